@@ -1,0 +1,37 @@
+# cranelib: two commands on a fresh machine.
+#   make book   -> create/reuse .venv, install, execute every chapter (papermill) and build _build/html
+#   make test   -> same environment, run the whole test suite
+# Options: make book PROFILE=quick | make book PARAMS=my.yaml
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.cranelib-installed
+PROFILE ?= paper
+PARAMS ?=
+
+.PHONY: all book test bench venv clean
+
+all: book
+
+$(STAMP): environment/requirements.txt pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r environment/requirements.txt
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+venv: $(STAMP)
+
+book: $(STAMP)
+	$(PY) book/build.py --profile $(PROFILE) $(if $(PARAMS),--params $(PARAMS),)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) -m pip install --quiet -r environment/requirements-bench.txt
+	$(PY) benchmarks/bench_simulation.py
+	$(PY) benchmarks/bench_training.py
+
+clean:
+	rm -rf _build

@@ -1,0 +1,2 @@
+"""Placeholder until the book builder lands: builds nothing but must not fail."""
+print("book: no chapters yet")

@@ -1,0 +1,61 @@
+"""Monte Carlo sampling of the five random inputs (paper Sec. 4.1).
+
+``mu_i = mean_i (1 + gamma_i)`` with independent ``gamma_i ~ N(0, sigma^2)``, ``sigma = 0.1``, for the
+inputs ``[EI, m_b, m_c, m_p, l]``. Random numbers are drawn here, outside jitted code, with
+``numpy.random.default_rng(seed)``: the same seed gives the same samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import INPUT_NAMES, CraneParams
+
+
+def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None, sigma: float = 0.1,
+                  on_nonpositive: str = "raise") -> np.ndarray:
+    """Draw ``n_samples`` input vectors ``[EI, m_b, m_c, m_p, l]``.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of configurations (>= 1).
+    seed : int or numpy.random.Generator
+        Seed of ``numpy.random.default_rng``; required for reproducibility (``None`` draws fresh entropy).
+    mean : CraneParams, optional
+        Supplies the mean values; default the paper's mean configuration.
+    sigma : float
+        Standard deviation of the relative perturbations ``gamma_i`` (> 0, < 1). Paper: 0.1.
+    on_nonpositive : {"raise", "redraw"}
+        A Gaussian can produce a non-positive mass or stiffness (for sigma = 0.1 that needs a 10-sigma
+        draw, probability ~1e-23). ``"raise"`` (default) raises ``ValueError``; ``"redraw"`` redraws
+        those rows from the same generator (documented truncation of the distribution).
+
+    Returns
+    -------
+    ndarray, shape (n_samples, 5)
+    """
+    if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 1:
+        raise ValueError(f"n_samples = {n_samples!r} is invalid; allowed: an integer >= 1")
+    if not (0.0 < float(sigma) < 1.0):
+        raise ValueError(f"sigma = {sigma!r} is invalid; allowed range: 0 < sigma < 1")
+    if on_nonpositive not in ("raise", "redraw"):
+        raise ValueError(f"on_nonpositive = {on_nonpositive!r} is invalid; allowed: 'raise', 'redraw'")
+    mean = CraneParams() if mean is None else mean
+    mu = mean.inputs()
+    rng = np.random.default_rng(seed)
+    gamma = rng.normal(0.0, float(sigma), size=(int(n_samples), len(INPUT_NAMES)))
+    X = mu * (1.0 + gamma)
+    bad = np.any(X <= 0, axis=1)
+    if bad.any():
+        if on_nonpositive == "raise":
+            i = int(np.flatnonzero(bad)[0])
+            j = int(np.flatnonzero(X[i] <= 0)[0])
+            raise ValueError(
+                f"sample {i} has {INPUT_NAMES[j]} = {X[i, j]!r} <= 0 (allowed range: > 0); "
+                f"use on_nonpositive='redraw' or a smaller sigma"
+            )
+        while bad.any():
+            X[bad] = mu * (1.0 + rng.normal(0.0, float(sigma), size=(int(bad.sum()), len(INPUT_NAMES))))
+            bad = np.any(X <= 0, axis=1)
+    return X
