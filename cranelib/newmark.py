@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .model import residual, sinc, solve_structured
+from .model import residual, solve_structured
 
 BETA = 0.25
 GAMMA = 0.5
@@ -63,130 +63,173 @@ def _integrate_one(
     PH, DPH, DDPH, XD, XDD, ph_out,
     out_w, out_dw, out_ddw, out_th, store_state, U, DU, DDU, rtol, atol, maxit,
 ):
-    """Integrate one configuration; write the outputs of each step; return ``(status, step)``."""
+    """Integrate one configuration; write the outputs of each step; return ``(status, step)``.
+
+    Every linear system of both schemes has the form (see :mod:`cranelib.model`)::
+
+        s theta + r_h (h . q)             = f_th          r = r_h h
+        c theta phi + (D + w_h phi h^T) q = f_q           w = w_h h
+
+    Eliminating ``q = D^-1 f_q - D^-1 phi sigma`` with ``sigma = w_h (h . q) + c theta`` leaves a 2 x 2
+    system for ``eta = h . q`` and ``theta``. Each step is then a few fused O(N) passes over the modes
+    (the same algebra as :func:`cranelib.model.solve_structured`, which the tests check against a
+    dense solve; the batch is also checked against a dense NumPy Newmark in ``benchmarks/``).
+    """
     nt = PH.shape[0]
     N = PH.shape[1]
-    half_mbL = 0.5 * m_b * L
+    hb = 0.5 * m_b * L
     mcp = m_c + m_p
-    k = EI * k_unit
+    e = coupling
+    mpl = m_p * l
     a0, a1, a2, a3, a4, a5, a6, a7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
-    w_static = mcp * g * L**3 / (48.0 * EI)
-    limit = DEFLECTION_LIMIT * w_static
+    dt = a7 / GAMMA
+    limit = DEFLECTION_LIMIT * mcp * g * L**3 / (48.0 * EI)
+    wh = e * mcp
 
+    k = np.empty(N)
     dinv = np.empty(N)
     for j in range(N):
-        dinv[j] = 1.0 / (half_mbL * a0 + k[j])
+        k[j] = EI * k_unit[j]
+        dinv[j] = 1.0 / (hb * a0 + k[j])
     q = np.zeros(N)
     dq = np.zeros(N)
     ddq = np.zeros(N)
-    qn = np.empty(N)
-    dqn = np.empty(N)
-    ddqn = np.empty(N)
-    rq = np.empty(N)
-    h = np.empty(N)
-    w = np.empty(N)
-    r = np.empty(N)
-    f = np.empty(N)
-    dlt = np.empty(N)
+    A = np.empty(N)  # a0 q + a2 q' + a3 q''  at the start of the step
+    B = np.empty(N)  # paper: a1 q + a4 q' + a5 q'' ; implicit: q' + a6 q''
+    G = np.empty(N)
+    H = np.empty(N)
 
     # ---- initial state and consistent initial acceleration: M u''(0) = -(C u' + K u - P)
     th = th0
     dth = dth0
-    zero = np.zeros(N)
-    r_th, wdd = residual(th, dth, 0.0, q, dq, zero, PH[0], DPH[0], DDPH[0], XD[0], XDD[0],
-                         half_mbL, k, m_c, m_p, l, g, coupling, rq)
+    rq = np.empty(N)
+    r0 = np.empty(N)
+    w0 = np.empty(N)
+    f0 = np.empty(N)
+    m0 = np.empty(N)
+    r_th, wdd = residual(th, dth, 0.0, q, dq, ddq, PH[0], DPH[0], DDPH[0], XD[0], XDD[0],
+                         hb, k, m_c, m_p, l, g, e, rq)
     sn = math.sin(th)
     for j in range(N):
-        r[j] = -coupling * m_p * l * sn * PH[0, j]
-        w[j] = coupling * mcp * PH[0, j]
-        f[j] = -rq[j]
-        h[j] = 1.0 / half_mbL
-    ddth = solve_structured(m_p * l * l, r, -coupling * m_p * l * sn, h, PH[0], w, -r_th, f, ddq)
+        r0[j] = -e * mpl * sn * PH[0, j]
+        w0[j] = e * mcp * PH[0, j]
+        f0[j] = -rq[j]
+        m0[j] = 1.0 / hb
+    ddth = solve_structured(mpl * l, r0, -e * mpl * sn, m0, PH[0], w0, -r_th, f0, ddq)
 
     for n in range(nt):
         if n > 0:
-            # ---------------------------------------------------------------- one step n-1 -> n
-            thn, dthn, ddthn = th, dth, ddth
-            for j in range(N):
-                qn[j] = q[j]
-                dqn[j] = dq[j]
-                ddqn[j] = ddq[j]
             if scheme == 1:
-                # the paper's Eq. (7): matrices at t_{n-1}, load at t_n, one linear solve
+                # ------------------------------------------------ the paper's Eq. (7), frozen at t_{n-1}
                 m = n - 1
                 xd = XD[m]
                 xdd = XDD[m]
-                sn = math.sin(thn)
-                cs = math.cos(thn)
-                phA = 0.0  # phi . A_q
-                dphB = 0.0  # phi' . B_q
-                A_th = a0 * thn + a2 * dthn + a3 * ddthn
-                B_th = a1 * thn + a4 * dthn + a5 * ddthn
+                sn = math.sin(th)
+                cs = math.cos(th)
+                sinc = 1.0 - th * th / 6.0 if abs(th) < 1e-4 else sn / th
+                A_th = a0 * th + a2 * dth + a3 * ddth
+                B_th = a1 * th + a4 * dth + a5 * ddth
+                phA = 0.0
+                dphB = 0.0
                 for j in range(N):
-                    h[j] = a0 * PH[m, j] + 2.0 * a1 * xd * DPH[m, j] + xd * xd * DDPH[m, j] + xdd * DPH[m, j]
-                    w[j] = coupling * mcp * h[j]
-                    r[j] = -coupling * m_p * l * sn * h[j]
-                    Aq = a0 * qn[j] + a2 * dqn[j] + a3 * ddqn[j]
-                    Bq = a1 * qn[j] + a4 * dqn[j] + a5 * ddqn[j]
-                    phA += PH[m, j] * Aq
-                    dphB += DPH[m, j] * Bq
-                    f[j] = half_mbL * Aq  # completed below
-                s_ = m_p * g * l * sinc(thn) + a0 * m_p * l * l
-                c_ = -coupling * m_p * l * (a0 * sn + a1 * cs * dthn)
-                coef = coupling * (-m_p * l * sn * A_th + mcp * phA - m_p * l * cs * dthn * B_th
-                                   + 2.0 * mcp * xd * dphB)
+                    Aj = a0 * q[j] + a2 * dq[j] + a3 * ddq[j]
+                    A[j] = Aj
+                    phA += PH[m, j] * Aj
+                    dphB += DPH[m, j] * (a1 * q[j] + a4 * dq[j] + a5 * ddq[j])
+                coef = e * (-mpl * sn * A_th + mcp * phA - mpl * cs * dth * B_th + 2.0 * mcp * xd * dphB)
+                f_th = -mpl * XDD[n] * cs + mpl * l * A_th - e * mpl * sn * (phA + 2.0 * xd * dphB)
+                c1 = 2.0 * a1 * xd + xdd
+                c2 = xd * xd
+                hg = 0.0
+                hp = 0.0
                 for j in range(N):
-                    f[j] += mcp * g * PH[n, j] + PH[m, j] * coef
-                f_th = (-m_p * l * XDD[n] * cs + m_p * l * l * A_th - coupling * m_p * l * sn * phA
-                        - coupling * 2.0 * m_p * l * sn * xd * dphB)
-                th = solve_structured(s_, r, c_, dinv, PH[m], w, f_th, f, q)
-                ddth = a0 * (th - thn) - a2 * dthn - a3 * ddthn
-                dth = dthn + a6 * ddthn + a7 * ddth
+                    hj = a0 * PH[m, j] + c1 * DPH[m, j] + c2 * DDPH[m, j]
+                    gj = dinv[j] * (mcp * g * PH[n, j] + hb * A[j] + coef * PH[m, j])
+                    G[j] = gj
+                    hg += hj * gj
+                    hp += hj * dinv[j] * PH[m, j]
+                s_ = m_p * g * l * sinc + a0 * mpl * l
+                c_ = -e * mpl * (a0 * sn + a1 * cs * dth)
+                r_h = -e * mpl * sn
+                a11 = 1.0 + wh * hp
+                det = a11 * s_ - hp * c_ * r_h
+                eta = (hg * s_ - hp * c_ * f_th) / det
+                th_new = (a11 * f_th - r_h * hg) / det
+                sigma = wh * eta + c_ * th_new
+                ddth_new = a0 * th_new - A_th
+                dth = dth + a6 * ddth + a7 * ddth_new
+                ddth = ddth_new
+                th = th_new
                 for j in range(N):
-                    ddq[j] = a0 * (q[j] - qn[j]) - a2 * dqn[j] - a3 * ddqn[j]
-                    dq[j] = dqn[j] + a6 * ddqn[j] + a7 * ddq[j]
+                    qj = G[j] - dinv[j] * PH[m, j] * sigma
+                    ddqj = a0 * qj - A[j]
+                    dq[j] = dq[j] + a6 * ddq[j] + a7 * ddqj
+                    ddq[j] = ddqj
+                    q[j] = qj
             else:
-                # consistent implicit Newmark: Newton on the residual at t_n
+                # ------------------------------------------------ consistent implicit: Newton at t_n
                 xd = XD[n]
                 xdd = XDD[n]
-                dt = a7 / GAMMA
-                th = thn + dt * dthn + 0.5 * dt * dt * ddthn
+                c1 = 2.0 * a1 * xd + xdd
+                c2 = xd * xd
+                A_th = a0 * th + a2 * dth + a3 * ddth
+                B_th = dth + a6 * ddth
+                th = th + dt * dth + 0.5 * dt * dt * ddth  # predictor
+                hp = 0.0
                 for j in range(N):
-                    q[j] = qn[j] + dt * dqn[j] + 0.5 * dt * dt * ddqn[j]
-                    h[j] = a0 * PH[n, j] + 2.0 * a1 * xd * DPH[n, j] + xd * xd * DDPH[n, j] + xdd * DPH[n, j]
-                    w[j] = coupling * mcp * h[j]
+                    A[j] = a0 * q[j] + a2 * dq[j] + a3 * ddq[j]
+                    B[j] = dq[j] + a6 * ddq[j]
+                    q[j] = q[j] + dt * dq[j] + 0.5 * dt * dt * ddq[j]
+                    hj = a0 * PH[n, j] + c1 * DPH[n, j] + c2 * DDPH[n, j]
+                    H[j] = hj
+                    hp += hj * dinv[j] * PH[n, j]
+                a11 = 1.0 + wh * hp
                 converged = False
                 for it in range(maxit):
-                    ddth = a0 * (th - thn) - a2 * dthn - a3 * ddthn
-                    dth = dthn + a6 * ddthn + a7 * ddth
+                    ddth = a0 * th - A_th
+                    dth = B_th + a7 * ddth
+                    s1 = 0.0
+                    s2 = 0.0
+                    s3 = 0.0
+                    t1 = 0.0
                     for j in range(N):
-                        ddq[j] = a0 * (q[j] - qn[j]) - a2 * dqn[j] - a3 * ddqn[j]
-                        dq[j] = dqn[j] + a6 * ddqn[j] + a7 * ddq[j]
-                    r_th, wdd = residual(th, dth, ddth, q, dq, ddq, PH[n], DPH[n], DDPH[n], xd, xdd,
-                                         half_mbL, k, m_c, m_p, l, g, coupling, rq)
+                        ddqj = a0 * q[j] - A[j]
+                        dqj = B[j] + a7 * ddqj
+                        ddq[j] = ddqj
+                        dq[j] = dqj
+                        s1 += PH[n, j] * ddqj
+                        s2 += DPH[n, j] * (2.0 * xd * dqj + xdd * q[j])
+                        s3 += DDPH[n, j] * q[j]
+                        t1 += H[j] * dinv[j] * (hb * ddqj + k[j] * q[j])
+                    wdd = s1 + s2 + c2 * s3
                     sn = math.sin(th)
                     cs = math.cos(th)
-                    for j in range(N):
-                        r[j] = -coupling * m_p * l * sn * h[j]
-                        f[j] = -rq[j]
-                    s_ = m_p * l * (l * a0 - coupling * wdd * cs + g * cs - xdd * sn)
-                    c_ = -coupling * m_p * l * (a0 * sn + ddth * cs + 2.0 * a1 * dth * cs - dth * dth * sn)
-                    dth_ = solve_structured(s_, r, c_, dinv, PH[n], w, -r_th, f, dlt)
-                    th += dth_
+                    load = e * (mcp * wdd - mpl * (ddth * sn + dth * dth * cs)) - mcp * g
+                    R_th = mpl * (l * ddth - e * wdd * sn + g * sn + xdd * cs)
+                    s_ = mpl * (l * a0 - e * wdd * cs + g * cs - xdd * sn)
+                    c_ = -e * mpl * (a0 * sn + ddth * cs + 2.0 * a1 * dth * cs - dth * dth * sn)
+                    r_h = -e * mpl * sn
+                    hg = -t1 - hp * load
+                    det = a11 * s_ - hp * c_ * r_h
+                    eta = (hg * s_ + hp * c_ * R_th) / det
+                    d_th = (-a11 * R_th - r_h * hg) / det
+                    tot = load + wh * eta + c_ * d_th
+                    th += d_th
                     qmax = 0.0
                     dmax = 0.0
                     for j in range(N):
-                        q[j] += dlt[j]
+                        dj = -dinv[j] * (hb * ddq[j] + k[j] * q[j] + PH[n, j] * tot)
+                        q[j] += dj
                         qmax = max(qmax, abs(q[j]))
-                        dmax = max(dmax, abs(dlt[j]))
-                    if abs(dth_) <= rtol * abs(th) + atol and dmax <= rtol * qmax + atol:
+                        dmax = max(dmax, abs(dj))
+                    if abs(d_th) <= rtol * abs(th) + atol and dmax <= rtol * qmax + atol:
                         converged = True
                         break
-                ddth = a0 * (th - thn) - a2 * dthn - a3 * ddthn
-                dth = dthn + a6 * ddthn + a7 * ddth
+                ddth = a0 * th - A_th
+                dth = B_th + a7 * ddth
                 for j in range(N):
-                    ddq[j] = a0 * (q[j] - qn[j]) - a2 * dqn[j] - a3 * ddqn[j]
-                    dq[j] = dqn[j] + a6 * ddqn[j] + a7 * ddq[j]
+                    ddq[j] = a0 * q[j] - A[j]
+                    dq[j] = B[j] + a7 * ddq[j]
                 if not converged:
                     return 2, n
         # ---------------------------------------------------------------- outputs and checks
@@ -217,7 +260,6 @@ def _integrate_one(
         if abs(wv) > limit:
             return 4, n
     return 0, nt - 1
-
 
 
 @njit(cache=True, parallel=True)
