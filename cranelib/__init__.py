@@ -2,8 +2,13 @@
 
 A reference implementation of V.-H. Trinh (2023), *Study of dynamic response of crane system via
 surrogates based on Karhunen–Loève expansion and neural networks*, J. Sci. Technol. Civ. Eng. 17(2).
+
+Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate_batch`` → ``KLExpansion``
+→ ``Surrogate`` (KL + MLP trained by Levenberg–Marquardt) → figures / book.
 """
 
+from .kl import KLExpansion, covariance_norm_curve
+from .metrics import error_split, max_abs_error, mse, r2_score, relative_l2
 from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
 from .sampling import sample_inputs
 from .simulate import BatchResponse, Response, SimulationError, simulate, simulate_batch
@@ -11,7 +16,21 @@ from .trolley import AtRest, ConstantSpeed
 
 __version__ = "0.1.0"
 
+_LAZY = {"Surrogate": ("surrogate", "Surrogate")}
+
+
+def __getattr__(name):
+    # torch is imported only when the surrogate is used, so that simulation starts fast
+    if name in _LAZY:
+        import importlib
+
+        mod, attr = _LAZY[name]
+        return getattr(importlib.import_module(f".{mod}", __name__), attr)
+    raise AttributeError(f"module 'cranelib' has no attribute {name!r}")
+
+
 __all__ = [
     "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "sample_inputs", "simulate", "simulate_batch", "Response",
-    "BatchResponse", "SimulationError", "AtRest", "ConstantSpeed", "__version__",
+    "BatchResponse", "SimulationError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
+    "Surrogate", "r2_score", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

@@ -15,16 +15,26 @@ Conventions
   vector ``theta`` (shape ``(N * n_out, n_params)``).
 * **MSE** is ``SSE / (N * n_out)``, the mean over all samples *and* outputs of the squared error
   on the targets as given. In :class:`cranelib.surrogate.Surrogate` the targets are the min–max
-  normalized KL coordinates (Eq. 19), so the recorded MSE is on normalized targets, as in the
-  paper's Fig. 7(a) (MATLAB's ``mse`` performance on ``mapminmax``-processed data).
+  normalized KL coordinates (Eq. 19), so ``train_mse`` / ``val_mse`` / ``test_mse`` are on
+  normalized targets. MATLAB by default reports the performance after reversing its output
+  normalization; pass ``target_scale = data_max - data_min`` to also record that
+  (``*_mse_orig``, in the units of ``eta``), as the surrogate does.
 * The gradient whose norm is compared with ``min_grad`` is ``g = J^T e``, the gradient of
   ``SSE / 2``.
+* ``J^T J`` and ``J^T e`` are by default computed layer-wise without forming ``J``
+  (``jacobian="layerwise"``, exact; about 6-9 ms per evaluation for the paper's 500-parameter
+  net on 760 x 10 targets, 2 threads on an idle machine); ``jacobian="jacrev"`` forms ``J``
+  (7600 x 500) with :mod:`torch.func` (``vmap`` of ``jacrev``, about 8 ms) and multiplies
+  ``J.T @ J`` (about 30 ms more). Both agree to
+  rounding (see ``tests/test_lm.py``).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -92,6 +102,9 @@ class TrainResult:
         ``"lm"`` or ``"adam"``.
     theta_history : ndarray or None
         Parameters at every epoch, shape ``(epochs + 1, n_params)``, if ``record_params=True``.
+    train_mse_orig, val_mse_orig, test_mse_orig : ndarray or None
+        If ``target_scale`` was given: the MSE of ``(net - Y) * target_scale`` per epoch, i.e. in
+        the original units of min–max normalized targets (``target_scale = data_max - data_min``).
     options : dict
         The hyper-parameters used.
     """
@@ -111,6 +124,9 @@ class TrainResult:
     n_rejected: np.ndarray | None = None
     accepted: np.ndarray | None = None
     theta_history: np.ndarray | None = None
+    train_mse_orig: np.ndarray | None = None
+    val_mse_orig: np.ndarray | None = None
+    test_mse_orig: np.ndarray | None = None
     options: dict = field(default_factory=dict)
 
     @property
@@ -121,19 +137,19 @@ class TrainResult:
     @property
     def history(self) -> dict[str, np.ndarray]:
         """Per-epoch records as a dict (only those that exist): ``epoch``, ``train_mse``,
-        ``val_mse``, ``test_mse``, ``grad_norm``, ``mu``, ``n_rejected``."""
+        ``val_mse``, ``test_mse``, ``grad_norm``, ``mu``, ``n_rejected``, ``*_mse_orig``."""
         out = {"epoch": np.arange(self.epochs + 1), "train_mse": self.train_mse, "grad_norm": self.grad_norm}
-        for name in ("val_mse", "test_mse", "mu", "n_rejected"):
+        for name in ("val_mse", "test_mse", "mu", "n_rejected", "train_mse_orig", "val_mse_orig", "test_mse_orig"):
             v = getattr(self, name)
             if v is not None:
                 out[name] = v
         return out
 
     def __repr__(self):
-        best = f"val_mse={self.val_mse[self.best_epoch]:.3e}" if self.val_mse is not None else ""
+        best = f"val_mse={self.val_mse[self.best_epoch]:.3e}, " if self.val_mse is not None else ""
         return (
             f"TrainResult(method={self.method!r}, epochs={self.epochs}, best_epoch={self.best_epoch}, "
-            f"stop_reason={self.stop_reason!r}, train_mse={self.train_mse[self.best_epoch]:.3e}, {best}, "
+            f"stop_reason={self.stop_reason!r}, train_mse={self.train_mse[self.best_epoch]:.3e}, {best}"
             f"wall_time_s={self.wall_time_s:.3f})"
         )
 
@@ -148,9 +164,12 @@ def jacobian(net: MLP, theta, X, method: str = "jacrev") -> torch.Tensor:
     theta : torch.Tensor or ndarray, shape (n_params,)
     X : torch.Tensor or ndarray, shape (N, n_in)
     method : {"jacrev", "jacfwd"}
-        ``"jacrev"``: one ``torch.func.vmap`` over samples of the per-sample reverse-mode Jacobian
-        (``n_out`` vector-Jacobian products per sample, batched); ``"jacfwd"``: forward mode over
-        the whole batch (``n_params`` batched Jacobian-vector products).
+        ``"jacrev"`` (default): one ``torch.func.vmap`` over samples of the per-sample
+        reverse-mode Jacobian (``n_out`` vector-Jacobian products per sample, batched), taken
+        with respect to the per-layer tensors of :meth:`MLP.split_params` and concatenated
+        (about 8 ms for the paper's net on 760 samples; 10x slower with respect to the flat
+        vector); ``"jacfwd"``: forward mode over the whole batch with respect to the flat
+        ``theta`` (``n_params`` batched Jacobian-vector products, slower).
 
     Returns
     -------
@@ -159,13 +178,17 @@ def jacobian(net: MLP, theta, X, method: str = "jacrev") -> torch.Tensor:
     """
     theta = torch.as_tensor(theta, dtype=torch.float64)
     X = torch.as_tensor(X, dtype=torch.float64)
+    N = X.shape[0]
     if method == "jacrev":
-        J = vmap(jacrev(net.forward), in_dims=(None, 0))(theta, X)
-    elif method == "jacfwd":
-        J = jacfwd(lambda th: net.forward(th, X))(theta)
-    else:
-        raise ValueError(f"method = {method!r} is invalid; allowed: 'jacrev', 'jacfwd'")
-    return J.reshape(X.shape[0] * net.n_out, net.n_params)
+        Js = vmap(jacrev(net.forward_params), in_dims=(None, 0))(net.split_params(theta), X)
+        # per layer: (N, n_out, n_{l+1}, n_l) and (N, n_out, n_{l+1}); row-major = theta layout
+        return torch.cat([j.reshape(N * net.n_out, -1) for j in Js], dim=1)
+    if method == "jacfwd":
+        with warnings.catch_warnings():  # torch's forward-AD set-up calls the deprecated torch.jit.script
+            warnings.filterwarnings("ignore", message=".*torch.jit.script.*", category=DeprecationWarning)
+            J = jacfwd(lambda th: net.forward(th, X))(theta)
+        return J.reshape(N * net.n_out, net.n_params)
+    raise ValueError(f"method = {method!r} is invalid; allowed: 'jacrev', 'jacfwd'")
 
 
 class _LayerwiseGN:
@@ -197,6 +220,14 @@ class _LayerwiseGN:
         self.inv_perm = torch.as_tensor(inv)  # theta index -> augmented index
         self.offsets = np.cumsum([0] + [sizes[i + 1] * (sizes[i] + 1) for i in range(len(sizes) - 1)])
         self.sigmoid = net.activation == "sigmoid"
+        widths = sizes[1:]
+        self.unit_starts = np.cumsum([0] + list(widths))
+        groups: dict[tuple, list] = {}
+        for l in range(len(widths) - 1):  # the (output, output) block is a Kronecker product
+            for mm in range(l, len(widths)):
+                key = (widths[l], sizes[l] + 1, widths[mm], sizes[mm] + 1)
+                groups.setdefault(key, []).append((l, mm))
+        self.groups = list(groups.items())
 
     def __call__(self, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, permute: bool = True):
         """Return ``(JtJ, Jte, e)`` at ``theta`` for the residual ``net(theta, X) - Y``.
@@ -207,14 +238,14 @@ class _LayerwiseGN:
         net = self.net
         layers = net.unflatten(theta)
         N = X.shape[0]
-        ones = torch.ones((N, 1), dtype=X.dtype)
-        zs = []  # augmented inputs of each layer
+        ones = torch.ones((1, N), dtype=X.dtype)
+        zs = []  # augmented inputs of each layer, transposed: (n_l + 1, N), samples innermost
         dact = []  # activation derivatives f'(s_l) of the hidden layers
         z = X
         last = len(layers) - 1
         for k, (W, b) in enumerate(layers):
-            zs.append(torch.cat([z, ones], dim=1))
-            s = torch.addmm(b, z, W.T)
+            zs.append(torch.cat([z.T, ones], dim=0))
+            s = z @ W.T + b  # same operations as MLP.forward: bit-identical residuals
             if k < last:
                 if self.sigmoid:
                     z = torch.sigmoid(s)
@@ -235,25 +266,34 @@ class _LayerwiseGN:
             deltas[k] = d.reshape(N, m, -1) * dact[k][:, None, :]
         E = e.reshape(N, m)
         P = net.n_params
-        G = torch.empty((P, P), dtype=X.dtype)
-        g = torch.empty(P, dtype=X.dtype)
         off = self.offsets
+        # transposed deltas (N, n_{l+1}, m), contiguous for fast batched GEMMs
+        dT = [d.transpose(1, 2).contiguous() for d in deltas[:last]]
+        g = torch.empty(P, dtype=X.dtype)
         for l in range(len(layers)):
-            A, B = deltas[l].shape[2], zs[l].shape[1]
-            eps_l = torch.bmm(E[:, None, :], deltas[l])[:, 0, :] if l < last else E  # (N, A)
-            g[off[l]:off[l + 1]] = (eps_l.T @ zs[l]).reshape(-1)
-            for mm in range(l, len(layers)):
-                C, Dd = deltas[mm].shape[2], zs[mm].shape[1]
-                if l == last:  # both output layer: D_i = I
-                    blk = torch.kron(torch.eye(A, dtype=X.dtype), zs[l].T @ zs[mm])
+            eps_l = torch.bmm(dT[l], E[:, :, None])[:, :, 0] if l < last else E  # backpropagated errors
+            g[off[l]:off[l + 1]] = (eps_l.T @ zs[l].T).reshape(-1)
+        # upper blocks of G; G = Gu + Gu^T with halved diagonal blocks (exactly symmetric)
+        Gu = torch.zeros((P, P), dtype=X.dtype)
+        zo = zs[last]
+        Gu[off[last]:, off[last]:] = torch.kron(torch.eye(m, dtype=X.dtype), 0.5 * (zo @ zo.T))
+        for (A, B, C, Dd), pairs in self.groups:
+            n = len(pairs)
+            Dst = torch.empty((n, N, A, C), dtype=X.dtype)
+            for j, (l, mm) in enumerate(pairs):
+                if mm == last:  # D_i[a, k] = delta_l[i, k, a]
+                    Dst[j].copy_(dT[l])
                 else:
-                    Dlm = torch.bmm(deltas[l].transpose(1, 2), deltas[mm]).reshape(N, A * C)
-                    Ylm = (zs[l][:, :, None] * zs[mm][:, None, :]).reshape(N, B * Dd)
-                    R = (Dlm.T @ Ylm).reshape(A, C, B, Dd)
-                    blk = R.permute(0, 2, 1, 3).reshape(A * B, C * Dd)
-                G[off[l]:off[l + 1], off[mm]:off[mm + 1]] = blk
-                if mm != l:
-                    G[off[mm]:off[mm + 1], off[l]:off[l + 1]] = blk.T
+                    torch.bmm(dT[l], deltas[mm], out=Dst[j])
+            Zl = torch.stack([zs[l] for l, _ in pairs])
+            Zm = Zl if all(l == mm for l, mm in pairs) else torch.stack([zs[mm] for _, mm in pairs])
+            Yst = Zl[:, :, None, :] * Zm[:, None, :, :]  # (n, B, Dd, N): samples innermost (vectorized)
+            R = torch.bmm(Dst.view(n, N, A * C).transpose(1, 2), Yst.view(n, B * Dd, N).transpose(1, 2))
+            blks = R.view(n, A, C, B, Dd).permute(0, 1, 3, 2, 4).reshape(n, A * B, C * Dd)
+            for j, (l, mm) in enumerate(pairs):
+                blk = blks[j] if mm != l else 0.5 * blks[j]
+                Gu[off[l]:off[l + 1], off[mm]:off[mm + 1]] = blk
+        G = Gu + Gu.T
         if not permute:
             return G, g, e
         ip = self.inv_perm
@@ -302,12 +342,46 @@ def _gn_function(net: MLP, method: str):
 
 
 # ---------------------------------------------------------------------------- helpers
+#: With ``num_threads="auto"``, problems with fewer Jacobian entries (N * n_out * n_params) than
+#: this train on one thread: their BLAS calls are too small to gain from a second thread.
+AUTO_THREADS_MIN_SIZE = 1_000_000
+
+
+def _resolve_threads(num_threads, net: MLP, n_rows: int):
+    """Number of torch threads for a training call (None: leave the setting alone).
+
+    ``"auto"``: 2 threads (at most the current setting and the CPUs available) for problems with
+    at least :data:`AUTO_THREADS_MIN_SIZE` Jacobian entries *and* an idle machine (1-minute load
+    average below ``n_cpu - 1.5``, i.e. 0.5 on 2 CPUs), else 1. On a busy machine every
+    multi-threaded BLAS call can wait a scheduler time slice for its partner thread: the paper's
+    problem measured 10.6 ms/epoch on 2 idle threads, 15-18 ms on 1, but 100-250 ms on 2 threads
+    of a 2-core machine shared with other jobs.
+    """
+    if num_threads is None:
+        return None
+    if isinstance(num_threads, str):
+        if num_threads != "auto":
+            raise ValueError(f"num_threads = {num_threads!r} is invalid; allowed: 'auto', None or an integer >= 1")
+        if n_rows * net.n_out * net.n_params < AUTO_THREADS_MIN_SIZE:
+            return 1
+        try:
+            n_cpu = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            n_cpu = os.cpu_count() or 1
+        n = max(1, min(2, torch.get_num_threads(), n_cpu))
+        try:
+            load = os.getloadavg()[0]
+        except (AttributeError, OSError):
+            load = 0.0
+        return n if load < n_cpu - n + 0.5 else 1
+    return _as_positive_int("num_threads", num_threads)
+
+
 @contextmanager
 def _torch_threads(n):
     if n is None:
         yield
         return
-    n = _as_positive_int("num_threads", n)
     old = torch.get_num_threads()
     if n != old:
         torch.set_num_threads(n)
@@ -374,20 +448,36 @@ def _check_real(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
     return v
 
 
-def _mse(net, theta, data):
+def _mse(net, theta, data, scale=None):
+    """MSE of ``net(theta, X) - Y``, and of the residual times ``scale`` (or None)."""
     if data is None:
-        return None
+        return None, None
     X, Y = data
     r = net.forward(theta, X) - Y
-    return float(torch.mean(r * r))
+    orig = None if scale is None else float(torch.mean((r * scale) ** 2))
+    return float(torch.mean(r * r)), orig
+
+
+def _prep_scale(net, target_scale):
+    if target_scale is None:
+        return None
+    sc = np.asarray(target_scale, dtype=np.float64)
+    if sc.shape != (net.n_out,) or not np.all(np.isfinite(sc)) or not np.all(sc > 0):
+        raise ValueError(
+            f"target_scale must be {net.n_out} finite positive numbers (data_max - data_min of the targets), "
+            f"got {target_scale!r}"
+        )
+    return torch.from_numpy(sc.copy())
 
 
 class _Tracker:
     """Per-epoch histories and the best-validation bookkeeping shared by both trainers."""
 
-    def __init__(self, net, theta, train, val, test, record_params):
+    def __init__(self, net, theta, train, val, test, record_params, scale=None):
         self.net, self.train, self.val, self.test = net, train, val, test
+        self.scale = scale
         self.train_mse, self.val_mse, self.test_mse, self.grad = [], [], [], []
+        self.orig = ([], [], [])
         self.record = [] if record_params else None
         self.best_vperf = math.inf
         self.best_epoch = 0
@@ -397,8 +487,12 @@ class _Tracker:
     def log(self, epoch, theta, train_mse, grad_norm):
         """Record epoch ``epoch`` at ``theta``; update best-validation state."""
         with torch.no_grad():
-            v = _mse(self.net, theta, self.val)
-            t = _mse(self.net, theta, self.test)
+            v, v_o = _mse(self.net, theta, self.val, self.scale)
+            t, t_o = _mse(self.net, theta, self.test, self.scale)
+            if self.scale is not None:
+                tr_o = _mse(self.net, theta, self.train, self.scale)[1]
+                for lst, val in zip(self.orig, (tr_o, v_o, t_o)):
+                    lst.append(val)
         self.train_mse.append(train_mse)
         self.grad.append(grad_norm)
         self.val_mse.append(v)
@@ -414,7 +508,7 @@ class _Tracker:
             self.val_fail += 1
 
     def result(self, theta_final, epochs, reason, t0, method, options, **extra):
-        arr = lambda lst: None if lst[0] is None else np.asarray(lst, dtype=np.float64)
+        arr = lambda lst: None if not lst or lst[0] is None else np.asarray(lst, dtype=np.float64)
         return TrainResult(
             theta=self.best_theta.numpy().copy(),
             theta_final=theta_final.detach().numpy().copy(),
@@ -428,6 +522,9 @@ class _Tracker:
             wall_time_s=time.perf_counter() - t0,
             method=method,
             theta_history=None if self.record is None else np.stack(self.record),
+            train_mse_orig=arr(self.orig[0]),
+            val_mse_orig=arr(self.orig[1]),
+            test_mse_orig=arr(self.orig[2]),
             options=options,
             **extra,
         )
@@ -456,7 +553,8 @@ def train_lm(
     max_time: float = math.inf,
     jacobian: str = "layerwise",
     record_params: bool = False,
-    num_threads: int | None = 2,
+    target_scale=None,
+    num_threads: int | str | None = "auto",
     verbose: bool = False,
 ) -> TrainResult:
     """Levenberg–Marquardt training with early stopping, as MATLAB's ``trainlm``.
@@ -497,11 +595,20 @@ def train_lm(
         Stop after this many seconds (> 0). Default: no limit.
     jacobian : {"layerwise", "jacrev", "jacfwd"}
         How ``J^T J`` and ``J^T e`` are computed, see :func:`gauss_newton`. All are exact; the
-        default ``"layerwise"`` is about 10x faster than forming ``J`` with :mod:`torch.func`.
+        default ``"layerwise"`` is about 6x faster than forming ``J`` with :mod:`torch.func`
+        and multiplying.
     record_params : bool
         Keep the parameters of every epoch in :attr:`TrainResult.theta_history`.
-    num_threads : int or None
+    target_scale : array_like, shape (n_out,), optional
+        Positive per-output factors; if given, the MSE of the residual times these factors is
+        also recorded (``*_mse_orig``): with ``target_scale = data_max - data_min`` of min–max
+        normalized targets this is the MSE in the targets' original units. Training itself always
+        minimizes the SSE of the targets as given.
+    num_threads : int, "auto" or None
         Torch intra-op threads during the call (restored afterwards); None leaves them as is.
+        ``"auto"`` (default): 2 threads for large problems
+        (``N * n_out * n_params >= 1e6``; the paper's is 3.8e6) on an idle machine, else 1
+        (see :func:`_resolve_threads`). The number used is in ``options["num_threads"]``.
     verbose : bool
         Print one line per epoch.
 
@@ -524,6 +631,7 @@ def train_lm(
     t0 = time.perf_counter()
     data = _prep_data(net, X_train, Y_train, X_val, Y_val, X_test, Y_test)
     theta = _prep_theta(net, theta0, seed)
+    scale = _prep_scale(net, target_scale)
     mu = _check_real("mu", mu, 0.0, lo_open=True)
     mu_dec = _check_real("mu_dec", mu_dec, 0.0, 1.0, lo_open=True, hi_open=True)
     mu_inc = _check_real("mu_inc", mu_inc, 1.0, lo_open=True)
@@ -541,11 +649,11 @@ def train_lm(
     train, val, test = data
     X, Y = train
     n_res = Y.numel()
-    P = net.n_params
-    eye = torch.eye(P, dtype=torch.float64)
 
-    with _torch_threads(num_threads):
-        tracker = _Tracker(net, theta, train, val, test, record_params)
+    n_threads = _resolve_threads(num_threads, net, X.shape[0])
+    options["num_threads"] = n_threads if n_threads is not None else torch.get_num_threads()
+    with _torch_threads(n_threads):
+        tracker = _Tracker(net, theta, train, val, test, record_params, scale)
         mu_hist, rej_hist, acc_hist = [mu], [0], [True]
         epoch = 0
         reason = None
@@ -586,7 +694,8 @@ def train_lm(
             neg_g = -g
             with torch.no_grad():
                 while mu <= mu_max:
-                    A = G + mu * eye
+                    A = G.clone()
+                    A.diagonal().add_(mu)
                     L, info = torch.linalg.cholesky_ex(A)
                     if int(info) == 0:
                         delta = torch.cholesky_solve(neg_g[:, None], L)[:, 0]
@@ -597,8 +706,8 @@ def train_lm(
                             delta = None
                     if delta is not None and bool(torch.all(torch.isfinite(delta))):
                         theta2 = theta + (delta if inv_perm is None else delta[inv_perm])
-                        r2 = net.forward(theta2, X) - Y
-                        sse2 = float(torch.sum(r2 * r2))
+                        r2 = (net.forward(theta2, X) - Y).reshape(-1)
+                        sse2 = float(r2 @ r2)  # computed exactly as the next epoch's e @ e
                         if sse2 < sse:
                             theta, sse = theta2, sse2
                             mu = max(mu * mu_dec, MU_MIN)
@@ -632,17 +741,23 @@ def train_adam(
     seed=0,
     lr: float = 1e-2,
     betas: tuple[float, float] = (0.9, 0.999),
+    eps: float = 1e-8,
     epochs: int = 1000,
     min_grad: float = 1e-7,
     max_fail: int = 50,
     goal: float = 0.0,
     max_time: float = math.inf,
     record_params: bool = False,
-    num_threads: int | None = 2,
+    target_scale=None,
+    num_threads: int | str | None = "auto",
     verbose: bool = False,
 ) -> TrainResult:
     """Full-batch Adam on the training MSE, with the same stopping and best-validation logic as
     :func:`train_lm`.
+
+    The update is that of ``torch.optim.Adam`` (bias-corrected first and second moments),
+    written out so that no optimizer object is needed (constructing the first
+    ``torch.optim`` optimizer of a process costs about 1.5 s of imports).
 
     Parameters
     ----------
@@ -652,6 +767,8 @@ def train_adam(
         Learning rate (> 0). Default 1e-2.
     betas : (float, float)
         Adam moment coefficients, each in [0, 1).
+    eps : float
+        Denominator offset (> 0). Default 1e-8.
     epochs : int
         Maximum number of epochs (one full-batch step each, >= 0). Default 1000.
     min_grad : float
@@ -659,7 +776,7 @@ def train_adam(
     max_fail : int
         Consecutive epochs without a new best validation MSE before stopping (>= 1).
         Default 50: Adam's small steps make single-epoch stalls common, where LM's default is 6.
-    goal, max_time, record_params, num_threads, verbose
+    goal, max_time, record_params, target_scale, num_threads, verbose
         As in :func:`train_lm`.
 
     Returns
@@ -670,6 +787,7 @@ def train_adam(
     t0 = time.perf_counter()
     data = _prep_data(net, X_train, Y_train, X_val, Y_val, X_test, Y_test)
     theta = _prep_theta(net, theta0, seed)
+    scale = _prep_scale(net, target_scale)
     lr = _check_real("lr", lr, 0.0, lo_open=True)
     try:
         b1, b2 = (float(b) for b in betas)
@@ -677,32 +795,36 @@ def train_adam(
         raise ValueError(f"betas = {betas!r} is invalid; allowed: two numbers in [0, 1)") from None
     _check_real("betas[0]", b1, 0.0, 1.0, hi_open=True)
     _check_real("betas[1]", b2, 0.0, 1.0, hi_open=True)
+    eps = _check_real("eps", eps, 0.0, lo_open=True)
     epochs = _as_positive_int("epochs", epochs, 0)
     min_grad = _check_real("min_grad", min_grad, 0.0)
     max_fail = _as_positive_int("max_fail", max_fail, 1)
     goal = _check_real("goal", goal, 0.0)
     max_time = _check_real("max_time", max_time, 0.0, lo_open=True)
-    options = dict(lr=lr, betas=(b1, b2), epochs=epochs, min_grad=min_grad, max_fail=max_fail, goal=goal,
+    options = dict(lr=lr, betas=(b1, b2), eps=eps, epochs=epochs, min_grad=min_grad, max_fail=max_fail, goal=goal,
                    max_time=max_time, seed=seed)
     train, val, test = data
     X, Y = train
     n_res = Y.numel()
 
-    with _torch_threads(num_threads):
-        param = theta.clone().requires_grad_(True)
-        opt = torch.optim.Adam([param], lr=lr, betas=(b1, b2))
-        tracker = _Tracker(net, theta, train, val, test, record_params)
+    n_threads = _resolve_threads(num_threads, net, X.shape[0])
+    options["num_threads"] = n_threads if n_threads is not None else torch.get_num_threads()
+    with _torch_threads(n_threads):
+        param = theta.clone()
+        m1 = torch.zeros_like(param)
+        m2 = torch.zeros_like(param)
+        tracker = _Tracker(net, theta, train, val, test, record_params, scale)
         epoch = 0
         reason = None
         while True:
-            opt.zero_grad(set_to_none=True)
-            r = net.forward(param, X) - Y
+            p_ = param.detach().requires_grad_(True)
+            r = net.forward(p_, X) - Y
             loss = torch.mean(r * r)
-            loss.backward()
-            perf = float(loss)
-            gnorm = float(torch.linalg.vector_norm(param.grad)) * n_res / 2.0
+            (grad,) = torch.autograd.grad(loss, p_)
+            perf = float(loss.detach())
+            gnorm = float(torch.linalg.vector_norm(grad)) * n_res / 2.0
             if epoch == 0:
-                tracker.log(0, param.detach(), perf, gnorm)
+                tracker.log(0, param, perf, gnorm)
             else:
                 tracker.train_mse[-1] = perf
                 tracker.grad[-1] = gnorm
@@ -720,7 +842,12 @@ def train_adam(
                 reason = "validation"
             if reason is not None:
                 break
-            opt.step()
+            # Adam step (Kingma & Ba 2015, as torch.optim.Adam with default eps, no weight decay)
             epoch += 1
-            tracker.log(epoch, param.detach(), math.nan, math.nan)
+            with torch.no_grad():
+                m1.mul_(b1).add_(grad, alpha=1.0 - b1)
+                m2.mul_(b2).addcmul_(grad, grad, value=1.0 - b2)
+                denom = (m2.sqrt() / math.sqrt(1.0 - b2 ** epoch)).add_(eps)
+                param = param - (lr / (1.0 - b1 ** epoch)) * m1 / denom
+            tracker.log(epoch, param, math.nan, math.nan)
     return tracker.result(param.detach(), epoch, reason, t0, "adam", options)

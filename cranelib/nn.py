@@ -283,6 +283,36 @@ class MLP:
 
     __call__ = forward
 
+    def split_params(self, theta) -> tuple:
+        """``(W_0, b_0, W_1, b_1, ...)`` as separate contiguous tensors/arrays (copies).
+
+        Use with :meth:`forward_params`: differentiating with respect to separate leaf tensors
+        avoids the scatter of slice gradients into a full-length vector, which makes
+        ``torch.func.jacrev`` about 10x faster than on the flat ``theta``.
+        """
+        out = []
+        for W, b in self.unflatten(theta):
+            if isinstance(W, torch.Tensor):
+                out += [W.contiguous().clone(), b.contiguous().clone()]
+            else:
+                out += [np.ascontiguousarray(W).copy(), np.ascontiguousarray(b).copy()]
+        return tuple(out)
+
+    def forward_params(self, params, x: torch.Tensor) -> torch.Tensor:
+        """Network output from per-layer parameters ``(W_0, b_0, W_1, b_1, ...)``.
+
+        Same result as :meth:`forward`; a pure function of ``params`` for :mod:`torch.func`.
+        """
+        if len(params) != 2 * self.n_layers:
+            raise ValueError(f"params must hold {2 * self.n_layers} tensors (W, b per layer), got {len(params)}")
+        z = x
+        last = self.n_layers - 1
+        for k in range(self.n_layers):
+            z = z @ params[2 * k].T + params[2 * k + 1]
+            if k < last:
+                z = self._act_torch(z)
+        return z
+
     def forward_numpy(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Same as :meth:`forward` in numpy float64 (no autograd)."""
         z = np.asarray(x, dtype=np.float64)

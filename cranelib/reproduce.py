@@ -22,9 +22,9 @@ import numpy as np
 #: The two standard profiles. ``paper`` uses the paper's sizes; ``quick`` runs in seconds.
 PROFILES = {
     "paper": dict(n_samples=1000, n_heldout=50, p=10, hidden=(10, 10, 10, 10), activation="sigmoid",
-                  epochs=1000, n_modes=10, dt=0.01, scheme="implicit", kl_weights="trapezoid"),
+                  epochs=1000, restarts=3, n_modes=10, dt=0.01, scheme="implicit", kl_weights="trapezoid"),
     "quick": dict(n_samples=200, n_heldout=20, p=10, hidden=(10, 10, 10, 10), activation="sigmoid",
-                  epochs=150, n_modes=10, dt=0.01, scheme="implicit", kl_weights="trapezoid"),
+                  epochs=150, restarts=1, n_modes=10, dt=0.01, scheme="implicit", kl_weights="trapezoid"),
 }
 
 
@@ -91,7 +91,7 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     t0 = time.perf_counter()
     sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], hidden=tuple(s["hidden"]),
                         activation=s["activation"], trainer="lm", seed=seed, epochs=s["epochs"],
-                        kl_weights=s["kl_weights"])
+                        restarts=s["restarts"], kl_weights=s["kl_weights"])
     t_train = time.perf_counter() - t0
     X1000 = sample_inputs(1000, seed=seed + 2, mean=base)
     sur.predict(X1000)
