@@ -1,0 +1,75 @@
+"""Command line: simulate and reproduce (quick profile)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import cranelib as cl
+from cranelib.__main__ import load_runs, main
+from cranelib.reproduce import load_results
+
+REQUIRED = {"kl_err_p10", "kl_err_p12", "kl_err_p15", "nn_mse_train", "nn_mse_val", "nn_mse_test", "nn_best_epoch",
+            "r2_heldout", "sim_time_1000_s", "nn_train_time_s", "nn_predict_time_1000_s"}
+
+
+def test_simulate_writes_runs_and_refuses_overwrite(tmp_path, capsys):
+    out = tmp_path / "runs.npz"
+    assert main(["simulate", "--samples", "6", "--seed", "7", "--out", str(out), "--quiet"]) == 0
+    d = load_runs(out)
+    X = cl.sample_inputs(6, seed=7)
+    assert np.array_equal(d["X"], X) and d["t"].shape == (1501,)
+    assert np.array_equal(d["displacement"], cl.simulate_batch(X).displacement)
+    assert d["meta"]["seed"] == 7 and d["meta"]["cranelib_version"] == cl.__version__
+    assert d["meta"]["base_params"]["EI"] == 4.5e4
+    before = out.read_bytes()
+    assert main(["simulate", "--samples", "3", "--out", str(out), "--quiet"]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert out.read_bytes() == before
+    assert main(["simulate", "--samples", "3", "--out", str(out), "--quiet", "--force"]) == 0
+    assert load_runs(out)["X"].shape == (3, 5)
+
+
+def test_simulate_bad_value_is_a_clear_error(tmp_path, capsys):
+    assert main(["simulate", "--samples", "3", "--dt", "0.007", "--out", str(tmp_path / "r.npz")]) == 2
+    assert "dt = 0.007 s is invalid" in capsys.readouterr().err
+
+
+def test_console_entry_point_runs(tmp_path):
+    out = tmp_path / "r.npz"
+    r = subprocess.run([sys.executable, "-m", "cranelib", "simulate", "--samples", "2", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "simulated 2 configurations" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def quick_results(tmp_path_factory):
+    path = tmp_path_factory.mktemp("repro") / "results.json"
+    assert main(["reproduce", "--profile", "quick", "--json", str(path), "--quiet"]) == 0
+    return path
+
+
+def test_reproduce_quick_writes_claims(quick_results, capsys):
+    res = load_results(quick_results)
+    assert res["profile"] == "quick"
+    ids = {c["id"] for c in res["claims"]}
+    assert REQUIRED <= ids
+    by = {c["id"]: c for c in res["claims"]}
+    # the values are measurements: consistent with their own 'holds'
+    assert by["kl_err_p10"]["holds"] == (by["kl_err_p10"]["value"] < 1e-3)
+    assert 0 < by["r2_heldout"]["value"] <= 1
+    assert by["r2_heldout"]["value"] <= by["r2_heldout_kl_projection"]["value"] + 1e-6
+    assert res["timings"]["simulation_s"] > 0
+    json.dumps(res)  # serialisable
+    assert main(["reproduce", "--profile", "quick", "--json", str(quick_results), "--quiet"]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+
+
+def test_load_results_rejects_foreign_json(tmp_path):
+    p = tmp_path / "x.json"
+    p.write_text(json.dumps({"claims": []}))
+    with pytest.raises(ValueError, match="not a cranelib results file"):
+        load_results(p)
