@@ -1,2 +1,390 @@
-"""Placeholder until the book builder lands: builds nothing but must not fail."""
-print("book: no chapters yet")
+#!/usr/bin/env python
+"""Build the book: execute every chapter of ``_toc.yml`` with papermill, then render HTML with Jupyter Book.
+
+    python book/build.py --profile paper                 # what `make book` runs
+    python book/build.py --profile quick                 # small sizes, under a minute
+    python book/build.py --profile paper --params my.yaml   # overlay your own values
+
+Parameters
+    A profile (``book/profiles/<name>.yaml``, or a path) maps parameter names to values. A top-level
+    key is given to every chapter whose parameters cell declares it; a key named after a chapter
+    (e.g. ``05_training:``) holding a mapping sets values for that chapter only. ``--params FILE``
+    is overlaid on the profile the same way. A key that no chapter declares, or a value that breaks
+    its spec in ``cranelib.bookutils.SPECS``, stops the build before anything runs. The builder
+    itself sets ``artifacts_dir``, ``surrogate_path``, ``results_path`` and ``profile``.
+
+Layout (all under ``<output>/_build``, ``<output>`` = the repository root by default)
+    ``html/``       the book (open ``html/index.html``)
+    ``src/``        the executed notebooks and the configuration Jupyter Book renders
+    ``artifacts/``  files chapters pass along: the Monte Carlo data set, the trained surrogate
+                    (``surrogate.npz`` from chapter 5, read by chapter 6), timings and the reproduce
+                    results (``results.json``, written by chapter 8); ``build.json`` records the
+                    parameters of every chapter
+    ``logs/``       one papermill log per chapter, ``sphinx.log`` and ``sphinx-warnings.log``
+
+MathJax
+    The pages use a local MathJax 2.7 (Debian's ``libjs-mathjax``, ``/usr/share/javascript/mathjax``,
+    or the folder named by ``$CRANELIB_MATHJAX_DIR``), copied into ``html/_static/mathjax``. If it is
+    missing the build stops at once with instructions: there is no silent fallback to a CDN.
+
+Sphinx warnings fail the build (``-W --keep-going``); they are collected in ``logs/sphinx-warnings.log``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from pathlib import Path
+
+import nbformat
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+BOOK = ROOT / "book"
+PROFILES = BOOK / "profiles"
+MATHJAX_DEFAULT = Path("/usr/share/javascript/mathjax")
+#: Parameters the builder sets itself (a profile may not).
+BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
+#: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
+PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
+
+sys.path.insert(0, str(ROOT))
+from cranelib.bookutils import ParameterError, validate  # noqa: E402
+
+
+class BuildError(RuntimeError):
+    """The build cannot go on; the message says why."""
+
+
+# --------------------------------------------------------------------------------- chapters
+def toc_chapters(toc_path: Path) -> list[str]:
+    """Files of ``_toc.yml`` in reading order (root first), e.g. ``["book/00_intro", ...]``."""
+    toc = yaml.safe_load(toc_path.read_text())
+    files = [toc["root"]]
+
+    def walk(entries):
+        for e in entries or []:
+            if "file" in e:
+                files.append(e["file"])
+            walk(e.get("sections"))
+            walk(e.get("chapters"))
+
+    walk(toc.get("chapters"))
+    for part in toc.get("parts", []) or []:
+        walk(part.get("chapters"))
+    return [re.sub(r"\.(ipynb|md)$", "", f) for f in files]
+
+
+def declared_parameters(nb_path: Path) -> dict:
+    """Names and default values assigned in the cell tagged ``parameters``."""
+    nb = nbformat.read(nb_path, as_version=4)
+    cells = [c for c in nb.cells if "parameters" in c.get("metadata", {}).get("tags", [])]
+    if len(cells) != 1:
+        raise BuildError(f"{nb_path}: expected exactly one cell tagged 'parameters', found {len(cells)}")
+    out = {}
+    for node in ast.parse(cells[0].source).body:
+        if isinstance(node, ast.Assign):
+            for tgt in node.targets:
+                if isinstance(tgt, ast.Name):
+                    try:
+                        out[tgt.id] = ast.literal_eval(node.value)
+                    except ValueError:
+                        out[tgt.id] = None
+    return out
+
+
+# --------------------------------------------------------------------------------- parameters
+def load_yaml(path: Path, what: str) -> dict:
+    if not path.is_file():
+        raise BuildError(f"{what} file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise BuildError(f"{what} file {path} is not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise BuildError(f"{what} file {path} must hold a mapping of parameter names to values")
+    return data
+
+
+def profile_path(profile: str) -> Path:
+    p = Path(profile)
+    if p.suffix in (".yaml", ".yml") or p.is_file():
+        return p.resolve()
+    path = PROFILES / f"{profile}.yaml"
+    if not path.is_file():
+        names = sorted(q.stem for q in PROFILES.glob("*.yaml"))
+        raise BuildError(f"unknown profile {profile!r}; available: {', '.join(names)} (or give a path to a YAML file)")
+    return path
+
+
+def chapter_parameters(chapters: dict[str, dict], layers: list[tuple[str, dict]]) -> dict[str, dict]:
+    """Resolve the values each chapter gets from the profile and overlay layers.
+
+    ``chapters``: ``{stem: declared defaults}``; ``layers``: ``[(label, mapping), ...]`` applied in order.
+    Raises BuildError naming the file and key for unknown keys and bad values.
+    """
+    declared_any = {k for d in chapters.values() for k in d}
+    out = {stem: {} for stem in chapters}
+    for label, data in layers:
+        for key, value in data.items():
+            if key in chapters:  # a per-chapter section
+                if not isinstance(value, dict):
+                    raise BuildError(f"{label}: section {key!r} must be a mapping of parameter names to values")
+                for k, v in value.items():
+                    if k not in chapters[key]:
+                        raise BuildError(f"{label}: chapter {key} has no parameter {k!r}; it accepts: "
+                                         f"{', '.join(sorted(set(chapters[key]) - set(BUILDER_SET)))}")
+                    out[key][k] = _checked(label, f"{key}.{k}", k, v)
+                continue
+            if key in BUILDER_SET:
+                raise BuildError(f"{label}: {key!r} is set by the builder and cannot be given in a profile")
+            if key not in declared_any:
+                import difflib
+
+                near = difflib.get_close_matches(key, sorted(declared_any | set(chapters)), n=1)
+                hint = f" (did you mean {near[0]!r}?)" if near else ""
+                raise BuildError(f"{label}: unknown parameter {key!r}{hint}; no chapter declares it. Known: "
+                                 f"{', '.join(sorted(declared_any - set(BUILDER_SET)))}")
+            v = _checked(label, key, key, value)
+            for stem, decl in chapters.items():
+                if key in decl:
+                    out[stem][key] = v
+    return out
+
+
+def _checked(label, where, name, value):
+    try:
+        return validate(name, value)
+    except ParameterError as exc:
+        raise BuildError(f"{label}: {where}: {exc}") from None
+
+
+# --------------------------------------------------------------------------------- MathJax
+def find_mathjax() -> Path:
+    env = os.environ.get("CRANELIB_MATHJAX_DIR")
+    d = Path(env) if env else MATHJAX_DEFAULT
+    if not (d / "MathJax.js").is_file() or not (d / "config" / "TeX-AMS-MML_HTMLorMML.js").is_file():
+        raise BuildError(
+            f"no local MathJax 2 found at {d} (MathJax.js and config/TeX-AMS-MML_HTMLorMML.js). The book "
+            f"serves MathJax from a local copy so that it works offline. Install it with "
+            f"`apt-get install libjs-mathjax` (Debian/Ubuntu), or point CRANELIB_MATHJAX_DIR at an unpacked "
+            f"MathJax 2.7 folder."
+        )
+    return d
+
+
+def copy_mathjax(src: Path, html: Path) -> Path:
+    dst = html / "_static" / "mathjax"
+    if dst.exists():
+        shutil.rmtree(dst)
+    ignore = shutil.ignore_patterns("unpacked", "test")  # the unminified duplicate and MathJax's own tests
+    shutil.copytree(src, dst, ignore=ignore, symlinks=False)
+    return dst
+
+
+# --------------------------------------------------------------------------------- execution
+def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, live: bool) -> float:
+    """Execute one chapter with papermill into the staging folder; return seconds; raise on failure."""
+    nb_in = ROOT / f"{stem}.ipynb"
+    nb_out = src_dir / f"{stem}.ipynb"
+    nb_out.parent.mkdir(parents=True, exist_ok=True)
+    pfile = logs / f"{Path(stem).name}.params.yaml"
+    pfile.write_text(yaml.safe_dump(params, sort_keys=True))
+    cmd = [sys.executable, "-m", "papermill", str(nb_in), str(nb_out), "-f", str(pfile), "-k", "python3",
+           "--cwd", str(cwd), "--log-output", "--no-progress-bar"]
+    log = logs / f"{Path(stem).name}.log"
+    # one OpenBLAS thread: multithreaded BLAS inside a Jupyter kernel, next to numba's and torch's threads,
+    # thrashes on a small machine (a 1501 x 1501 eigh went from 0.5 s to 7 s on 2 cores)
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+               MPLBACKEND="Agg", PYDEVD_DISABLE_FILE_VALIDATION="1", OPENBLAS_NUM_THREADS="1")
+    t0 = time.perf_counter()
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True, bufsize=1)
+        for line in proc.stdout:
+            fh.write(line)
+            if live:
+                sys.stdout.write(f"  {line}")
+        rc = proc.wait()
+    secs = time.perf_counter() - t0
+    if rc != 0:
+        raise BuildError(f"chapter {stem} failed after {secs:.1f} s: {_failure_summary(log)}\n"
+                         f"  full log: {log}\n  executed notebook (with the error): {nb_out}")
+    return secs
+
+
+def _failure_summary(log: Path) -> str:
+    text = log.read_text(errors="replace")
+    m = re.findall(r"^(\w*(?:Error|Exception)): (.+)$", text, flags=re.M)
+    if m:
+        return f"{m[-1][0]}: {m[-1][1]}"
+    return text.strip().splitlines()[-1] if text.strip() else "no output"
+
+
+def finish_notebook(path: Path) -> None:
+    """Hide papermill's injected-parameters cell in the rendered page; refuse error outputs."""
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        tags = cell.metadata.setdefault("tags", [])
+        if "injected-parameters" in tags and "remove-cell" not in tags:
+            tags.append("remove-cell")
+        for out in cell.get("outputs", []):
+            if out.get("output_type") == "error":
+                raise BuildError(f"{path}: a cell raised {out.get('ename')}: {out.get('evalue')}")
+    nbformat.write(nb, path)
+
+
+def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: Path, cwd: Path, jobs: int) -> dict:
+    """Run the chapters, ``jobs`` at a time, respecting the producer -> consumer order."""
+    needs = {}
+    for stem in chapters:
+        needs[stem] = {s for k, prod in PRODUCERS.items() if k in params[stem]
+                       for s in chapters if Path(s).name == prod and s != stem}
+    timings, done, running = {}, set(), {}
+    todo = list(chapters)
+    live = jobs == 1
+    try:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(chapters), desc="chapters", unit="ch", disable=live, file=sys.stdout)
+    except ImportError:  # pragma: no cover
+        bar = None
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        while todo or running:
+            for stem in [s for s in todo if needs[s] <= done][: max(0, jobs - len(running))]:
+                todo.remove(stem)
+                if live:
+                    print(f"[{len(done) + len(running) + 1}/{len(chapters)}] executing {stem}", flush=True)
+                running[pool.submit(run_chapter, stem, params[stem], src_dir, logs, cwd, live)] = stem
+            if not running:
+                raise BuildError(f"cannot order the chapters (dependency cycle among {todo})")
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                stem = running.pop(fut)
+                timings[stem] = fut.result()  # re-raises BuildError
+                done.add(stem)
+                msg = f"  {stem}: {timings[stem]:.1f} s"
+                if bar is not None and not live:
+                    bar.write(msg)
+                    bar.update(1)
+                else:
+                    print(msg, flush=True)
+    if bar is not None:
+        bar.close()
+    return timings
+
+
+def render(src_dir: Path, out_root: Path, logs: Path) -> float:
+    """Run Jupyter Book on the staged sources; warnings fail the build."""
+    build = out_root / "_build"
+    for d in (build / "html", build / ".doctrees", build / "jupyter_execute"):
+        if d.exists():
+            shutil.rmtree(d)
+    jb = Path(sys.executable).with_name("jupyter-book")
+    cmd = [str(jb) if jb.exists() else "jupyter-book", "build", str(src_dir), "--path-output", str(out_root),
+           "--builder", "html", "--all", "-W", "--keep-going"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    log = re.sub(r"\x1b\[[0-9;]*m", "", proc.stdout + proc.stderr)  # no terminal colours in the logs
+    (logs / "sphinx.log").write_text(log)
+    warnings = [ln for ln in log.splitlines() if re.search(r"\b(WARNING|ERROR|CRITICAL)\b", ln)]
+    (logs / "sphinx-warnings.log").write_text("\n".join(warnings) + ("\n" if warnings else ""))
+    if proc.returncode != 0 or warnings:
+        shown = "\n  ".join(warnings[:20]) or log.strip()[-2000:]
+        raise BuildError(f"Jupyter Book/Sphinx reported {len(warnings)} warning(s) (exit {proc.returncode}); "
+                         f"the book must build cleanly:\n  {shown}\n  full log: {logs / 'sphinx.log'}")
+    return time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------------- main
+def build(profile: str, params_file: str | None = None, output: str | None = None, jobs: int = 2,
+          only: list[str] | None = None) -> Path:
+    t_start = time.perf_counter()
+    out_root = Path(output).resolve() if output else ROOT
+    mathjax = find_mathjax()
+    chapters = toc_chapters(ROOT / "_toc.yml")
+    missing = [c for c in chapters if not (ROOT / f"{c}.ipynb").is_file()]
+    if missing:
+        raise BuildError(f"_toc.yml names chapters that do not exist: {missing}")
+    declared = {Path(c).name: declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
+    ppath = profile_path(profile)
+    layers = [(f"profile {ppath.name}", load_yaml(ppath, "profile"))]
+    if params_file:
+        layers.append((f"params {params_file}", load_yaml(Path(params_file), "params")))
+    per_name = chapter_parameters(declared, layers)
+
+    build_dir = out_root / "_build"
+    src_dir, artifacts, logs = build_dir / "src", build_dir / "artifacts", build_dir / "logs"
+    for d in (src_dir, artifacts, logs):
+        if d.exists():
+            shutil.rmtree(d)
+        d.mkdir(parents=True)
+    pname = ppath.stem
+    params = {}
+    for c in chapters:
+        name = Path(c).name
+        p = dict(per_name[name])
+        auto = {"artifacts_dir": str(artifacts), "surrogate_path": str(artifacts / "surrogate.npz"),
+                "results_path": str(artifacts / "results.json"), "profile": pname}
+        for k, v in auto.items():
+            if k in declared[name]:
+                p[k] = v
+        params[c] = p
+    (artifacts / "build.json").write_text(json.dumps(
+        {"profile": pname, "profile_file": str(ppath), "params_file": params_file,
+         "chapters": {Path(c).name: params[c] for c in chapters}}, indent=2))
+    for f in ("_config.yml", "_toc.yml"):
+        shutil.copy2(ROOT / f, src_dir / f)
+    if (BOOK / "_static").is_dir():  # style sheet (Jupyter Book adds every .css in the source's _static)
+        shutil.copytree(BOOK / "_static", src_dir / "_static")
+    for f in BOOK.iterdir():  # static assets of the chapters (images, bibliography), not the sources
+        if f.is_file() and f.suffix not in (".ipynb", ".py") and f.name != "README.md":
+            (src_dir / "book").mkdir(exist_ok=True)
+            shutil.copy2(f, src_dir / "book" / f.name)
+    run = [c for c in chapters if not only or Path(c).name in only or c in only]
+    print(f"book: profile {pname}" + (f" + {params_file}" if params_file else "") +
+          f", {len(run)} chapter(s), output {build_dir}", flush=True)
+    timings = execute(run, params, src_dir, logs, artifacts, jobs)
+    for c in run:
+        finish_notebook(src_dir / f"{c}.ipynb")
+    if only and len(run) < len(chapters):
+        print("book: --only given; skipping the HTML build", flush=True)
+        return build_dir
+    t_html = render(src_dir, out_root, logs)
+    copy_mathjax(mathjax, build_dir / "html")
+    total = time.perf_counter() - t_start
+    (logs / "timings.json").write_text(json.dumps({"chapters": timings, "html": t_html, "total": total}, indent=2))
+    print(f"book: executed {len(run)} chapters in {sum(timings.values()):.1f} s, HTML in {t_html:.1f} s, "
+          f"total {total:.1f} s\nbook: open {build_dir / 'html' / 'index.html'}", flush=True)
+    return build_dir
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--profile", default="paper", help="profile name in book/profiles (paper, quick) or a YAML path")
+    ap.add_argument("--params", default=None, help="YAML file overlaid on the profile")
+    ap.add_argument("--output", default=None, help="folder that receives _build/ (default: the repository root)")
+    ap.add_argument("--jobs", type=int, default=int(os.environ.get("BOOK_JOBS", "2")),
+                    help="chapters executed at once (default 2, or $BOOK_JOBS); with 1 every chapter's output, "
+                         "progress bars included, is streamed to the terminal, otherwise it goes to _build/logs")
+    ap.add_argument("--only", nargs="+", default=None, help="execute only these chapters (no HTML)")
+    a = ap.parse_args(argv)
+    if a.params == "":
+        a.params = None
+    try:
+        build(a.profile, a.params, a.output, max(1, a.jobs), a.only)
+    except BuildError as exc:
+        print(f"book: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,73 @@
+# Jupyter Book configuration of the cranelib companion. Build with `make book` (book/build.py): the
+# chapters are executed by papermill beforehand, so Jupyter Book itself never executes anything.
+title: "Crane dynamics via KL expansion and neural networks: a reproduction of Trinh (2023)"
+author: cranelib
+copyright: "2025"
+logo: ""
+only_build_toc_files: true
+exclude_patterns: [_build, "**.ipynb_checkpoints", "book/profiles", "book/build.py"]
+
+execute:
+  execute_notebooks: "off"   # book/build.py runs papermill; the staged notebooks already hold their outputs
+  stderr_output: remove      # progress bars (tqdm) go to stderr: shown while building, not in the pages
+
+parse:
+  myst_enable_extensions: [colon_fence, dollarmath, amsmath]
+
+html:
+  use_edit_page_button: false
+  use_repository_button: false
+  use_issues_button: false
+  use_multitoc_numbering: false
+  home_page_in_navbar: true
+  comments:
+    hypothesis: false
+    utterances: false
+
+launch_buttons:          # nothing that needs the network
+  notebook_interface: classic
+  binderhub_url: ""
+  jupyterhub_url: ""
+  thebe: false
+  colab_url: ""
+  deepnote_url: ""
+
+repository:
+  url: ""
+  path_to_book: ""
+  branch: main
+
+latex:
+  latex_engine: pdflatex
+  use_jupyterbook_latex: false
+
+sphinx:
+  config:
+    # MathJax 2.7 served from html/_static/mathjax (book/build.py copies Debian's libjs-mathjax there)
+    mathjax_path: mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML
+    myst_update_mathjax: false
+    mathjax2_config:
+      tex2jax:
+        inlineMath: [["\\(", "\\)"]]
+        displayMath: [["\\[", "\\]"]]
+        processEscapes: true
+      HTML-CSS:
+        linebreaks: {automatic: true}
+        availableFonts: [TeX]
+        preferredFont: TeX
+        webFont: TeX
+        imageFont: null
+      showMathMenu: false
+      messageStyle: none
+    numfig: false            # captions name the paper's figure numbers instead
+    nb_render_markdown_format: myst
+    nb_merge_streams: true
+    html_show_sourcelink: false
+    html_theme_options:
+      search_bar_text: "Search this book..."
+      use_download_button: false
+      use_fullscreen_button: false
+      repository_url: ""
+      launch_buttons: {}
+    intersphinx_mapping: {}
+    suppress_warnings: ["myst.domains"]

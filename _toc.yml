@@ -1,0 +1,13 @@
+# Only the files listed here are executed and built (book/build.py reads this file too).
+format: jb-book
+root: book/00_intro
+chapters:
+  - file: book/01_model
+  - file: book/02_simulation
+  - file: book/03_kl_convergence
+  - file: book/04_eigenfunctions
+  - file: book/05_training
+  - file: book/06_prediction
+  - file: book/07_verification
+  - file: book/08_scorecard
+  - file: book/09_beyond

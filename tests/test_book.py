@@ -1,0 +1,188 @@
+"""The whole book, built once with the quick profile into a temporary folder (a user's _build is untouched).
+
+Set ``CRANELIB_BOOK_DIR`` to reuse an existing quick build (a folder holding ``_build/``) instead.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import nbformat
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "book"))
+import build  # noqa: E402  (book/build.py)
+
+CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
+#: Figures each page must show (glued PNGs); pages not listed must show none.
+FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
+           "06_prediction": 2, "07_verification": 7, "09_beyond": 2}
+CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
+
+
+@pytest.fixture(scope="session")
+def quick_book(tmp_path_factory):
+    """Build the quick book once; return its ``_build`` folder."""
+    given = os.environ.get("CRANELIB_BOOK_DIR")
+    if given:
+        return Path(given) / "_build"
+    out = tmp_path_factory.mktemp("book")
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, str(ROOT / "book" / "build.py"), "--profile", "quick", "--output", str(out),
+                        "--jobs", "2"], capture_output=True, text=True, timeout=900)
+    if r.returncode != 0:
+        pytest.fail(f"quick book build failed ({time.perf_counter() - t0:.0f} s):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
+    return out / "_build"
+
+
+class _Imgs(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.imgs, self.scripts, self.links = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.imgs.append(a.get("src", ""))
+        elif tag == "script" and a.get("src"):
+            self.scripts.append(a["src"])
+        elif tag == "link" and a.get("href"):
+            self.links.append(a["href"])
+
+
+def _page(build_dir, stem):
+    return build_dir / "html" / f"{stem}.html"
+
+
+def _parse(path):
+    p = _Imgs()
+    p.feed(path.read_text())
+    return p
+
+
+def test_every_chapter_executed_without_errors(quick_book):
+    for stem in CHAPTERS:
+        nb = nbformat.read(quick_book / "src" / f"{stem}.ipynb", as_version=4)
+        assert nb.metadata["papermill"]["exception"] in (None, False), stem
+        for cell in nb.cells:
+            for out in cell.get("outputs", []):
+                assert out.get("output_type") != "error", f"{stem}: {out.get('ename')}: {out.get('evalue')}"
+        injected = [c for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+        assert len(injected) <= 1 and all("remove-cell" in c.metadata["tags"] for c in injected), stem
+
+
+def test_every_page_exists_with_its_figures(quick_book):
+    for stem in CHAPTERS:
+        page = _page(quick_book, stem)
+        assert page.is_file(), f"no HTML page for {stem}"
+        p = _parse(page)
+        figs = [s for s in p.imgs if "_images/" in s]
+        name = Path(stem).name
+        assert len(figs) == FIGURES.get(name, 0), f"{name}: {len(figs)} figures, expected {FIGURES.get(name, 0)}"
+        for src in figs:
+            f = (page.parent / src).resolve()
+            assert f.is_file() and f.stat().st_size > 1000, f"{name}: missing image {src}"
+    assert (quick_book / "html" / "index.html").is_file()
+
+
+def test_no_glue_left_unresolved_and_no_raw_roles(quick_book):
+    for stem in CHAPTERS:
+        text = _page(quick_book, stem).read_text()
+        assert "{glue:" not in text and "glue:text" not in text, stem
+        assert "np.float64(" not in text, stem
+
+
+def test_sphinx_log_has_no_warnings(quick_book):
+    log = (quick_book / "logs" / "sphinx.log").read_text()
+    assert "build succeeded" in log
+    assert not re.search(r"\b(WARNING|ERROR)\b", log), [ln for ln in log.splitlines() if "WARNING" in ln][:10]
+    assert (quick_book / "logs" / "sphinx-warnings.log").read_text().strip() == ""
+
+
+def test_mathjax_is_local_and_nothing_is_remote(quick_book):
+    html = quick_book / "html"
+    assert (html / "_static" / "mathjax" / "MathJax.js").is_file()
+    assert (html / "_static" / "mathjax" / "config" / "TeX-AMS-MML_HTMLorMML.js").is_file()
+    page = _parse(_page(quick_book, "book/01_model"))
+    assert any("_static/mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML" in s for s in page.scripts)
+    for stem in CHAPTERS:
+        p = _parse(_page(quick_book, stem))
+        remote = [u for u in p.scripts + p.links if re.match(r"(https?:)?//", u) and "stylesheet" not in u]
+        assert not remote, f"{stem} loads remote resources: {remote}"
+        assert "fonts.googleapis" not in _page(quick_book, stem).read_text()
+
+
+def test_artifacts_pass_between_chapters(quick_book):
+    art = quick_book / "artifacts"
+    info = json.loads((art / "build.json").read_text())
+    assert info["profile"] == "quick" and set(info["chapters"]) == {Path(c).name for c in CHAPTERS}
+    assert (art / "surrogate.npz").is_file() and (art / "results.json").is_file()
+    assert list(art.glob("mc-*.npz"))
+    page6 = _page(quick_book, "book/06_prediction").read_text()
+    assert "loaded from the file chapter 5 saved" in page6
+    page8 = _page(quick_book, "book/08_scorecard").read_text()
+    assert "read from the results file of this build" in page8
+
+
+# --------------------------------------------------------------------------- in a real browser
+WAIT_MATHJAX = """
+const done = arguments[arguments.length - 1];
+if (!window.MathJax || !MathJax.Hub) { done("none"); return; }
+MathJax.Hub.Queue(function () { done("done"); });
+"""
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
+        pytest.skip("Debian chromium and chromium-driver are not installed (/usr/bin/chromium, /usr/bin/chromedriver)")
+    pytest.importorskip("selenium", reason="selenium is not installed")
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    profile = tempfile.mkdtemp(prefix="cranelib-chromium-")
+    opts = webdriver.ChromeOptions()
+    for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+              "--disable-background-networking", "--disable-component-update", "--disable-sync",
+              "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=1280,1600"):
+        opts.add_argument(a)
+    opts.binary_location = str(CHROMIUM)
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
+    driver.set_script_timeout(60)
+    driver.set_page_load_timeout(60)
+    yield driver
+    driver.quit()
+    shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.mark.parametrize("stem", CHAPTERS, ids=lambda s: Path(s).name)
+def test_page_renders_in_chromium(quick_book, browser, stem):
+    page = _page(quick_book, stem)
+    browser.get(page.as_uri())
+    assert browser.title and "404" not in browser.title
+    state = browser.execute_async_script(WAIT_MATHJAX)
+    article = browser.find_element("css selector", "article")
+    imgs = browser.execute_script(
+        "return Array.from(document.querySelectorAll('article img')).map(i => [i.src, i.complete, i.naturalWidth]);")
+    for src, complete, width in imgs:
+        assert complete and width > 0, f"image did not load: {src}"
+    n_math = browser.execute_script("return document.querySelectorAll('article span.math, article div.math').length;")
+    if n_math:
+        assert state == "done", "MathJax was not loaded on a page with formulas"
+        rendered = browser.execute_script(
+            "return document.querySelectorAll('article .MathJax, article .MathJax_Display, article .MathJax_CHTML').length;")
+        errors = browser.execute_script("return document.querySelectorAll('.MathJax_Error, merror').length;")
+        assert rendered > 0 and errors == 0, f"{rendered} rendered formulas, {errors} MathJax errors"
+        text = article.text
+        for raw in ("$$", "\\(", "\\)", "\\[", "\\begin{"):
+            assert raw not in text, f"unrendered TeX {raw!r} left on the page"
