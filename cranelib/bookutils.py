@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .reproduce import heldout_split, results_from_pipeline  # noqa: F401  (used by the chapters)
+
 __all__ = [
     "SPECS", "Spec", "ParameterError", "start", "declare", "check", "validate", "glue", "glue_figure",
     "glue_text", "markdown", "table", "Stopwatch", "monte_carlo", "artifact_path", "read_json",
@@ -115,6 +117,7 @@ SPECS: dict[str, Spec] = {
     "activation": _S("str", "hidden-layer activation", choices=("sigmoid", "tanh")),
     "trainer": _S("str", "training algorithm", choices=("lm", "adam")),
     "max_epochs": _S("int", "maximum number of training epochs", 1, 100_000),
+    "restarts": _S("int", "independent trainings (new division and initial weights); the best validation is kept", 1, 50),
     "train_seed": _S("int", "seed of the network initialisation and data split", 0, 2**32 - 1),
     "surrogate_path": _S("path", "where chapter 5 saves the trained surrogate and chapter 6 reads it"),
     # chapter 7
@@ -682,43 +685,15 @@ def truncation_orders(kl, tolerances) -> list:
     return out
 
 
-def heldout_split(n_samples: int, n_holdout: int, seed: int):
-    """The split of :func:`cranelib.reproduce.run_pipeline`: ``(train_idx, heldout_idx)``, sorted.
-
-    ``numpy.random.default_rng(seed + 1).permutation(n_samples)``; the first ``n_holdout`` rows are
-    held out of everything the surrogate sees (KL fit and network).
-    """
-    perm = np.random.default_rng(int(seed) + 1).permutation(int(n_samples))
-    return np.sort(perm[int(n_holdout):]), np.sort(perm[: int(n_holdout)])
-
-
-def pipeline(*, n_samples, seed, dt, n_modes, scheme, p, hidden, activation, max_epochs, n_holdout, progress=True):
+def pipeline(*, n_samples, seed, dt, n_modes, scheme, p, hidden, activation, max_epochs, n_holdout, restarts=1,
+             progress=True):
     """:func:`cranelib.reproduce.run_pipeline` with the chapter parameters (simulate, KL, train, hold out)."""
     from .reproduce import run_pipeline
 
     return run_pipeline("paper", seed=int(seed), progress=progress, n_samples=int(n_samples),
                         n_heldout=int(n_holdout), p=int(p), hidden=tuple(int(h) for h in hidden),
-                        activation=activation, epochs=int(max_epochs), n_modes=int(n_modes), dt=float(dt),
-                        scheme=scheme)
-
-
-def results_from_pipeline(res, profile: str) -> dict:
-    """The dict :func:`cranelib.reproduce.reproduce` returns, built from an existing pipeline run."""
-    import platform
-
-    import numba
-    import torch
-
-    from . import __version__
-    from .reproduce import claims_from
-
-    settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in res.settings.items()}
-    return {
-        "profile": profile, "settings": settings, "claims": claims_from(res), "timings": res.timings,
-        "environment": {"cranelib": __version__, "python": platform.python_version(), "numba": numba.__version__,
-                        "torch": torch.__version__, "numba_threads": numba.get_num_threads(),
-                        "machine": platform.machine()},
-    }
+                        activation=activation, epochs=int(max_epochs), restarts=int(restarts),
+                        n_modes=int(n_modes), dt=float(dt), scheme=scheme)
 
 
 def surrogate_key(**settings) -> dict:

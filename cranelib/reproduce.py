@@ -85,9 +85,7 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     cov_curve = covariance_norm_curve(curves, ns_values)
 
     # hold out n_heldout configurations entirely; the surrogate (KL + network) sees only the rest
-    perm = np.random.default_rng(seed + 1).permutation(s["n_samples"])
-    heldout_idx = np.sort(perm[: s["n_heldout"]])
-    train_idx = np.sort(perm[s["n_heldout"]:])
+    train_idx, heldout_idx = heldout_split(s["n_samples"], s["n_heldout"], seed)
     t0 = time.perf_counter()
     sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], hidden=tuple(s["hidden"]),
                         activation=s["activation"], trainer="lm", seed=seed, epochs=s["epochs"],
@@ -101,6 +99,13 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     return PipelineResult(settings=s, X=X, t=t, curves=curves, train_idx=train_idx, heldout_idx=heldout_idx,
                           surrogate=sur, kl_full=kl_full, timings=timings,
                           extra={"ns_values": ns_values, "cov_curve": cov_curve})
+
+
+def heldout_split(n_samples: int, n_heldout: int, seed: int):
+    """``(train_idx, heldout_idx)``, sorted: ``default_rng(seed + 1).permutation(n_samples)``, the first
+    ``n_heldout`` rows held out of everything the surrogate sees (KL fit and network)."""
+    perm = np.random.default_rng(int(seed) + 1).permutation(int(n_samples))
+    return np.sort(perm[int(n_heldout):]), np.sort(perm[: int(n_heldout)])
 
 
 def _claim(id, statement, paper, value, holds):
@@ -158,8 +163,8 @@ def claims_from(res: PipelineResult) -> list[dict]:
     return out
 
 
-def reproduce(profile: str = "paper", *, seed: int = 2023, progress: bool = False, **overrides) -> dict:
-    """Run the pipeline and return ``{"profile", "settings", "claims", "timings", "environment"}``."""
+def results_from_pipeline(res: PipelineResult, profile: str) -> dict:
+    """The results dict (``profile``, ``settings``, ``claims``, ``timings``, ``environment``) of a pipeline run."""
     import platform
 
     import numba
@@ -167,7 +172,6 @@ def reproduce(profile: str = "paper", *, seed: int = 2023, progress: bool = Fals
 
     from . import __version__
 
-    res = run_pipeline(profile, seed=seed, progress=progress, **overrides)
     settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in res.settings.items()}
     return {
         "profile": profile,
@@ -178,6 +182,11 @@ def reproduce(profile: str = "paper", *, seed: int = 2023, progress: bool = Fals
                         "torch": torch.__version__, "numba_threads": numba.get_num_threads(),
                         "machine": platform.machine()},
     }
+
+
+def reproduce(profile: str = "paper", *, seed: int = 2023, progress: bool = False, **overrides) -> dict:
+    """Run the pipeline with the settings of ``profile`` (plus ``overrides``) and return its results dict."""
+    return results_from_pipeline(run_pipeline(profile, seed=seed, progress=progress, **overrides), profile)
 
 
 def format_table(results: dict) -> str:

@@ -10,4 +10,5 @@ p: 10
 hidden: [10, 10, 10, 10]
 activation: sigmoid
 max_epochs: 1000
+restarts: 3
 n_holdout: 50

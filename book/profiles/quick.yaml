@@ -8,6 +8,7 @@ p: 10
 hidden: [10, 10, 10, 10]
 activation: sigmoid
 max_epochs: 150
+restarts: 1
 n_holdout: 20
 08_scorecard:
   reproduce_profile: quick
