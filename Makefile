@@ -23,9 +23,11 @@ $(STAMP): environment/requirements.txt pyproject.toml
 venv: $(STAMP)
 
 book: $(STAMP)
+	@environment/system-deps.sh book
 	$(PY) book/build.py --profile $(PROFILE) $(if $(PARAMS),--params $(PARAMS),)
 
 test: $(STAMP)
+	@environment/system-deps.sh test
 	$(PY) -m pytest -q
 
 bench: $(STAMP)

@@ -2,7 +2,7 @@
 # chapters are executed by papermill beforehand, so Jupyter Book itself never executes anything.
 title: "Crane dynamics via KL expansion and neural networks: a reproduction of Trinh (2023)"
 author: cranelib
-copyright: "2025"
+copyright: "2026"
 logo: ""
 only_build_toc_files: true
 exclude_patterns: [_build, "**.ipynb_checkpoints", "book/profiles", "book/build.py"]
