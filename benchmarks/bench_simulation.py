@@ -12,7 +12,6 @@ Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3]``
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import subprocess
 import sys

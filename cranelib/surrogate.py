@@ -155,6 +155,13 @@ def _split_sizes(n: int, split) -> tuple[int, int, int]:
     return n_train, n_val, n_test
 
 
+def _rows(Xn, En, rows):
+    """``(Xn[rows], En[rows])``, or ``(None, None)`` for an empty set."""
+    if rows.size == 0:
+        return None, None
+    return Xn[rows], En[rows]
+
+
 def _fmt_err(path, why):
     return ValueError(f"not a cranelib surrogate file: {os.fspath(path)!r}: {why}")
 
@@ -435,13 +442,8 @@ class Surrogate:
             Xn = x_scaler.transform(X)
             En = eta_scaler.transform(eta)
 
-            def part(name):
-                if idx[name].size == 0:
-                    return None, None
-                return Xn[idx[name]], En[idx[name]]
-
-            Xv, Yv = part("val")
-            Xte, Yte = part("test")
+            Xv, Yv = _rows(Xn, En, idx["val"])
+            Xte, Yte = _rows(Xn, En, idx["test"])
             res = train_fn(net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte,
                            seed=np.random.default_rng(st_init), target_scale=eta_scaler.scale, **trainer_options)
             runs.append((res, idx, x_scaler, eta_scaler))

@@ -61,8 +61,6 @@ def test_dense_matrices_reproduce_residual(N):
 
 @pytest.mark.parametrize("N", [1, 2, 3])
 def test_mass_matrix_equals_sympy(N):
-    import sympy as sp
-
     d = derive(N)
     rng = np.random.default_rng(7)
     p = cl.CraneParams(n_modes=N)
