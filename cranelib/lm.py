@@ -554,7 +554,7 @@ def train_lm(
     jacobian: str = "layerwise",
     record_params: bool = False,
     target_scale=None,
-    num_threads: int | str | None = "auto",
+    num_threads: int | str | None = 1,
     verbose: bool = False,
 ) -> TrainResult:
     """Levenberg–Marquardt training with early stopping, as MATLAB's ``trainlm``.
@@ -606,9 +606,12 @@ def train_lm(
         minimizes the SSE of the targets as given.
     num_threads : int, "auto" or None
         Torch intra-op threads during the call (restored afterwards); None leaves them as is.
-        ``"auto"`` (default): 2 threads for large problems
-        (``N * n_out * n_params >= 1e6``; the paper's is 3.8e6) on an idle machine, else 1
-        (see :func:`_resolve_threads`). The number used is in ``options["num_threads"]``.
+        Default 1: the same seed then gives bit-identical weights on any load, because with two
+        threads BLAS orders its floating-point sums differently (the trajectories differ at the
+        1e-8 level after a few epochs and then diverge). ``"auto"``: 2 threads for large problems
+        (``N * n_out * n_params >= 1e6``; the paper's is 3.8e6) on an idle machine, else 1 (see
+        :func:`_resolve_threads`): faster, reproducible only per thread count. The number used is
+        in ``options["num_threads"]``.
     verbose : bool
         Print one line per epoch.
 
@@ -749,7 +752,7 @@ def train_adam(
     max_time: float = math.inf,
     record_params: bool = False,
     target_scale=None,
-    num_threads: int | str | None = "auto",
+    num_threads: int | str | None = 1,
     verbose: bool = False,
 ) -> TrainResult:
     """Full-batch Adam on the training MSE, with the same stopping and best-validation logic as

@@ -242,3 +242,26 @@ def test_recorded_training_mse_is_the_one_used_for_acceptance(smooth_data):
     for k in range(r.epochs + 1):
         e = (net.forward(torch.from_numpy(r.theta_history[k]), torch.from_numpy(Xt)) - torch.from_numpy(Yt)).reshape(-1)
         assert float(e @ e) / e.numel() == r.train_mse[k]
+
+
+def test_default_training_does_not_depend_on_the_process_thread_setting():
+    """Same seed, same weights, whatever torch's global thread count (BLAS sums differ across counts)."""
+    import torch
+
+    from cranelib.lm import train_lm
+    from cranelib.nn import MLP
+
+    net = MLP(5, 4, (8, 8))
+    rng = np.random.default_rng(3)
+    X = rng.random((300, 5))
+    Y = np.sin(X @ rng.random((5, 4)))
+    old = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)
+        a = train_lm(net, X, Y, X[:40], Y[:40], epochs=15, max_fail=100, seed=5)
+        torch.set_num_threads(1)
+        b = train_lm(net, X, Y, X[:40], Y[:40], epochs=15, max_fail=100, seed=5)
+    finally:
+        torch.set_num_threads(old)
+    assert a.options["num_threads"] == b.options["num_threads"] == 1
+    assert np.array_equal(a.theta, b.theta)
