@@ -433,28 +433,9 @@ def monte_carlo(n_samples: int, seed: int, base, *, scheme: str = "implicit", si
 # ----------------------------------------------------------------------------- chapter 1: errata
 def _symbolic_equations(n_modes: int):
     """The derived Lagrange residuals with plain symbols for the coordinates and their rates."""
-    import sympy as sp
-
     from .derivation import derive
 
-    d = derive(n_modes)
-    n = d.n_modes
-    th, dth, ddth = sp.symbols("theta dtheta ddtheta")
-    q = sp.symbols(f"q1:{n + 1}")
-    dq = sp.symbols(f"dq1:{n + 1}")
-    ddq = sp.symbols(f"ddq1:{n + 1}")
-    X, dX, ddX = sp.symbols("x_c dx_c ddx_c")
-    t = d.t
-    subs = {}
-    for c, s1, s2 in zip(d.coords, (dth,) + dq, (ddth,) + ddq):
-        subs[c.diff(t, 2)] = s2
-        subs[c.diff(t)] = s1
-    subs[d.x_c.diff(t, 2)] = ddX
-    subs[d.x_c.diff(t)] = dX
-    E = d.equations.subs(subs)
-    E = E.subs({c: s for c, s in zip(d.coords, (th,) + q)}).subs(d.x_c, X)
-    S = dict(d.symbols, theta=th, dtheta=dth, ddtheta=ddth, q=q, dq=dq, ddq=ddq, x_c=X, dx_c=dX, ddx_c=ddX)
-    return [sp.expand(e) for e in E], S
+    return derive(n_modes).plain()
 
 
 def errata_check(n_modes: int = 2, seed: int = 0, params=None):
@@ -763,18 +744,10 @@ def static_check(p, v: float, dt: float, scheme: str = "implicit") -> dict:
 
 
 def fryba_series(p, t, x):
-    """Frýba's modal series for a constant force ``F = (m_c + m_p) g`` crossing an undamped simply supported beam.
+    """Frýba's series for the moving force (see :func:`cranelib.analytic.moving_force_deflection`)."""
+    from .analytic import moving_force_deflection
 
-    ``u(x, t) = sum_j 2F/(m_b L) / (w_j² - W_j²) (sin W_j t - W_j/w_j sin w_j t) sin(j pi x / L)`` with
-    ``W_j = j pi v / L`` and ``w_j`` the natural frequencies.
-    """
-    F = (p.m_c + p.m_p) * p.g
-    j = np.arange(1, p.n_modes + 1)
-    om = p.natural_frequencies()
-    Om = j * math.pi * p.v / p.L
-    tt = np.asarray(t)[:, None]
-    q = 2 * F / (p.m_b * p.L) / (om**2 - Om**2) * (np.sin(Om * tt) - Om / om * np.sin(om * tt))
-    return q @ np.sin(j * math.pi * x / p.L)
+    return moving_force_deflection(p, t, x)
 
 
 def fryba_check(p, dt: float, v: float, x=None, scheme: str = "implicit") -> dict:

@@ -54,6 +54,36 @@ class Derivation:
     remainder: sp.Matrix
     symbols: dict
 
+    def plain(self):
+        """The equations with plain symbols in place of the time functions.
+
+        Returns
+        -------
+        equations : list of sympy expressions
+            The ``N + 1`` Lagrange residuals, expanded.
+        symbols : dict
+            The parameter symbols plus ``theta, dtheta, ddtheta`` (symbols), ``q, dq, ddq`` (tuples of
+            N symbols) and ``x_c, dx_c, ddx_c``.
+        """
+        n = self.n_modes
+        th, dth, ddth = sp.symbols("theta dtheta ddtheta")
+        q = sp.symbols(f"q1:{n + 1}")
+        dq = sp.symbols(f"dq1:{n + 1}")
+        ddq = sp.symbols(f"ddq1:{n + 1}")
+        X, dX, ddX = sp.symbols("x_c dx_c ddx_c")
+        t = self.t
+        subs = {}
+        # replace the highest derivatives first
+        for c, s1, s2 in zip(self.coords, (dth,) + dq, (ddth,) + ddq):
+            subs[c.diff(t, 2)] = s2
+            subs[c.diff(t)] = s1
+        subs[self.x_c.diff(t, 2)] = ddX
+        subs[self.x_c.diff(t)] = dX
+        E = self.equations.subs(subs)
+        E = E.subs({c: s for c, s in zip(self.coords, (th,) + q)}).subs(self.x_c, X)
+        S = dict(self.symbols, theta=th, dtheta=dth, ddtheta=ddth, q=q, dq=dq, ddq=ddq, x_c=X, dx_c=dX, ddx_c=ddX)
+        return [sp.expand(e) for e in E], S
+
     def lambdify(self):
         """Numerical residual ``R(u, u', u'', x_c, x_c', x_c'', params) = M u'' + F``.
 
@@ -62,28 +92,10 @@ class Derivation:
         """
         import numpy as np
 
-        n = self.n_modes
-        th = sp.Symbol("theta")
-        dth, ddth = sp.symbols("dtheta ddtheta")
-        q = sp.symbols(f"q1:{n + 1}")
-        dq = sp.symbols(f"dq1:{n + 1}")
-        ddq = sp.symbols(f"ddq1:{n + 1}")
-        X, dX, ddX = sp.symbols("xc dxc ddxc")
-        t = self.t
-        subs = {}
-        # replace highest derivatives first
-        for c, s0, s1, s2 in zip(self.coords, (th,) + q, (dth,) + dq, (ddth,) + ddq):
-            subs[c.diff(t, 2)] = s2
-            subs[c.diff(t)] = s1
-        subs[self.x_c.diff(t, 2)] = ddX
-        subs[self.x_c.diff(t)] = dX
-        expr = self.equations.subs(subs)
-        subs0 = {c: s0 for c, s0 in zip(self.coords, (th,) + q)}
-        subs0[self.x_c] = X
-        expr = expr.subs(subs0)
-        S = self.symbols
-        args = [th, q, dth, dq, ddth, ddq, X, dX, ddX, S["EI"], S["m_b"], S["m_c"], S["m_p"], S["l"], S["L"], S["g"]]
-        f = sp.lambdify(args, list(expr), modules="numpy")
+        E, S = self.plain()
+        args = [S[k] for k in ("theta", "q", "dtheta", "dq", "ddtheta", "ddq", "x_c", "dx_c", "ddx_c",
+                               "EI", "m_b", "m_c", "m_p", "l", "L", "g")]
+        f = sp.lambdify(args, E, modules="numpy")
 
         def residual(theta, q, dtheta, dq, ddtheta, ddq, xc, dxc, ddxc, EI, m_b, m_c, m_p, l, L, g):
             return np.array(

@@ -6,16 +6,14 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.model import modal_stiffness, mode_tables
+from cranelib.analytic import moving_force_deflection, static_deflection_exact, static_deflection_series
 
 P0 = cl.CraneParams()
 
 
 def static_midspan_series(p, N):
     """Midspan deflection of the N-mode model under F = (m_c + m_p) g at midspan: sum F phi_i(L/2)^2 / k_i."""
-    F = (p.m_c + p.m_p) * p.g
-    ph = mode_tables([p.L / 2], p.L, N)[0][0]
-    return float(np.sum(F * ph**2 / modal_stiffness(p.EI, p.L, N)))
+    return static_deflection_series(p, p.L / 2, p.L / 2, N)
 
 
 @pytest.mark.parametrize("scheme", ["implicit", "paper"])
@@ -27,6 +25,7 @@ def test_static_limit_slow_trolley(scheme):
     assert r.x_c[i] == pytest.approx(p.L / 2)
     F = (p.m_c + p.m_p) * p.g
     exact = F * p.L**3 / (48 * p.EI)
+    assert static_deflection_exact(p, p.L / 2, p.L / 2) == pytest.approx(exact, rel=1e-14)
     wN = static_midspan_series(p, p.n_modes)
     truncation = abs(wN - exact) / exact  # computed, not assumed: ~1.6e-4 for N = 10
     assert 1e-5 < truncation < 1e-3
@@ -37,23 +36,12 @@ def test_static_limit_slow_trolley(scheme):
     assert abs(r.displacement[i] - exact) / exact < truncation + 5e-4
 
 
-def fryba_midspan(p, t, x):
-    """Frýba's series for a constant force F moving at v over an undamped simply supported beam."""
-    F = (p.m_c + p.m_p) * p.g
-    j = np.arange(1, p.n_modes + 1)
-    om = p.natural_frequencies()
-    Om = j * math.pi * p.v / p.L
-    tt = np.asarray(t)[:, None]
-    q = 2 * F / (p.m_b * p.L) / (om**2 - Om**2) * (np.sin(Om * tt) - Om / om * np.sin(om * tt))
-    return q @ np.sin(j * math.pi * x / p.L)
-
-
 @pytest.mark.parametrize("scheme", ["implicit", "paper"])
 @pytest.mark.parametrize("x", [3.0, 1.7])
 def test_fryba_moving_force(scheme, x):
     p = P0.replace(dt=0.0005, v=1.5)
     r = cl.simulate(p, model="moving_force", scheme=scheme, x=x)
-    ref = fryba_midspan(p, r.t, x)
+    ref = moving_force_deflection(p, r.t, x)
     err = np.abs(r.displacement - ref).max() / np.abs(ref).max()
     # Newmark's phase error ~ (omega_1 dt)^2/12 * omega_1 t  ~ 1e-5 here
     assert err < 5e-5
