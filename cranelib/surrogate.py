@@ -155,6 +155,13 @@ def _split_sizes(n: int, split) -> tuple[int, int, int]:
     return n_train, n_val, n_test
 
 
+def _train_one(trainer, net, X, Y, Xv, Yv, Xte, Yte, seed_seq, target_scale, options):
+    """One training run (module level, so that worker processes can run it)."""
+    train_fn = train_lm if trainer == "lm" else train_adam
+    return train_fn(net, X, Y, Xv, Yv, Xte, Yte, seed=np.random.default_rng(seed_seq),
+                    target_scale=target_scale, **options)
+
+
 def _rows(Xn, En, rows):
     """``(Xn[rows], En[rows])``, or ``(None, None)`` for an empty set."""
     if rows.size == 0:
@@ -352,7 +359,7 @@ class Surrogate:
     @classmethod
     def fit(cls, X, curves, t, p: int = 10, *, hidden=(10, 10, 10, 10), activation: str = "sigmoid",
             trainer: str = "lm", split=(0.8, 0.1, 0.1), seed=2023, kl_weights="trapezoid",
-            input_names=None, restarts: int = 1, **trainer_options) -> "Surrogate":
+            input_names=None, restarts: int = 1, n_jobs: int = 1, **trainer_options) -> "Surrogate":
         """Fit the KL expansion and train the network.
 
         Parameters
@@ -388,6 +395,10 @@ class Surrogate:
             validation set holds an input far in the tail of the distribution (the network must
             extrapolate there, and that one error dominates the validation MSE): a few restarts make
             the result robust. ``train_time_s`` is the total; ``restart_val_mse`` lists every run.
+        n_jobs : int
+            Train the restarts in this many worker processes (>= 1; default 1, in this process).
+            The weights do not depend on it (each training uses the trainer's fixed thread count);
+            the workers start with a fresh interpreter, which costs about a second.
         **trainer_options
             Passed to the trainer (e.g. ``epochs``, ``mu``, ``max_fail``, ``lr``).
 
@@ -426,10 +437,8 @@ class Surrogate:
         eta = kl.transform(curves, p)
 
         restarts = _as_positive_int("restarts", restarts)
-        train_fn = train_lm if trainer == "lm" else train_adam
         streams = [(ss_split, ss_init)] if restarts == 1 else [tuple(c.spawn(2)) for c in ss_init.spawn(restarts)]
-        t0 = time.perf_counter()
-        runs = []
+        jobs = []
         for st_split, st_init in streams:
             perm = np.random.default_rng(st_split).permutation(Ns)
             idx = {
@@ -441,12 +450,25 @@ class Surrogate:
             eta_scaler = MinMaxScaler().fit(eta[idx["train"]], "eta (training rows)")
             Xn = x_scaler.transform(X)
             En = eta_scaler.transform(eta)
-
             Xv, Yv = _rows(Xn, En, idx["val"])
             Xte, Yte = _rows(Xn, En, idx["test"])
-            res = train_fn(net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte,
-                           seed=np.random.default_rng(st_init), target_scale=eta_scaler.scale, **trainer_options)
-            runs.append((res, idx, x_scaler, eta_scaler))
+            args = (trainer, net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte, st_init,
+                    eta_scaler.scale, trainer_options)
+            jobs.append((args, idx, x_scaler, eta_scaler))
+        n_jobs = min(_as_positive_int("n_jobs", n_jobs), len(jobs))
+        t0 = time.perf_counter()
+        if n_jobs == 1:
+            results = [_train_one(*a) for a, *_ in jobs]
+        else:
+            import concurrent.futures
+            import multiprocessing
+
+            # "spawn": torch's thread pools are not fork-safe. Each worker trains with the trainer's
+            # fixed thread count, so the weights are bit-identical to n_jobs = 1.
+            with concurrent.futures.ProcessPoolExecutor(
+                    max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
+                results = list(ex.map(_train_one, *zip(*(a for a, *_ in jobs))))
+        runs = [(res, idx, xs, es) for res, (_, idx, xs, es) in zip(results, jobs)]
 
         def score(r):
             h = r.val_mse_orig if r.val_mse_orig is not None else r.train_mse_orig

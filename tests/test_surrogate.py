@@ -272,3 +272,19 @@ def test_loaded_file_size_and_keys(saved):
                 "kl_eigenfunctions", "kl_rank", "weight_0", "bias_0", "weight_2", "bias_2"}
     assert required <= keys
     assert os.path.getsize(saved) < 200_000
+
+
+def test_parallel_restarts_give_the_same_surrogate():
+    """Restarts trained in worker processes give bit-identical weights and the same choice."""
+    rng = np.random.default_rng(11)
+    X = rng.uniform(0.5, 1.5, size=(80, 5))
+    t = np.linspace(0.0, 1.0, 40)
+    curves = np.outer(X[:, 0] ** 2, np.sin(3 * t)) + np.outer(X[:, 1] * X[:, 2], np.cos(2 * t))
+    kw = dict(p=2, hidden=(6,), restarts=3, epochs=15, seed=4)
+    a = Surrogate.fit(X, curves, t, n_jobs=1, **kw)
+    b = Surrogate.fit(X, curves, t, n_jobs=2, **kw)
+    assert a.restart_index == b.restart_index
+    assert np.array_equal(a.restart_val_mse, b.restart_val_mse)
+    assert np.array_equal(a.theta, b.theta)
+    with pytest.raises(ValueError, match="n_jobs"):
+        Surrogate.fit(X, curves, t, n_jobs=0, **kw)
