@@ -99,3 +99,16 @@ def test_divergence_raises_not_nan(monkeypatch):
     # the implicit scheme with an absurd dt drives the pendulum over: reported as a divergence
     with pytest.raises(cl.SimulationError, match="swing angle left the physical range"):
         cl.simulate(P0.replace(dt=7.5), check_dt=False)
+
+
+def test_new_parameter_values_do_not_recompile():
+    """The wrappers coerce every argument, so the kernels keep a single compiled signature."""
+    from cranelib import newmark
+
+    cl.simulate(cl.CraneParams(EI=45000, n_modes=3))  # an int EI, another mode count
+    cl.simulate(cl.CraneParams(m_b=150, dt=0.005), scheme="paper")
+    cl.simulate(model="moving_force", x=1)
+    cl.simulate_batch(cl.sample_inputs(5, seed=1), chunk_size=2)
+    cl.simulate_batch(cl.sample_inputs(5, seed=1), scheme="paper", x=2)
+    assert len(newmark.integrate_single.signatures) == 1
+    assert len(newmark.integrate_batch.signatures) == 1
