@@ -874,12 +874,12 @@ CLAIM_NOTES = {
               "expansion converges more slowly than the paper's (chapter 3).",
     "kl_cov": "Cov(Ns) is a random estimate that keeps fluctuating like 1/sqrt(Ns); with a small Monte Carlo "
               "(the quick profile) the last step can still move it by more than the claim's threshold.",
-    "nn_mse": "The network's mean squared error, in units of the unit-variance KL coordinates, is far above "
-              f"{PAPER['mse_max']:g}; the paper does not state the unit of its MSE, and neither scale we "
-              f"report (KL coordinates, min–max normalized coordinates) gives {PAPER['mse_max']:g} with the "
-              f"paper's network and {PAPER['n_network']} curves. The "
-              "curves themselves are still predicted well (R² below), because the poorly predicted "
-              "coordinates are the ones with small eigenvalues.",
+    "nn_mse": "The paper does not state the scale of its MSE. In units of the unit-variance KL coordinates "
+              f"ours is above {PAPER['mse_max']:g}; on the min–max normalized scale of Eq. 19 (the quantity the "
+              "training minimizes; the `_normalized` rows) it is far smaller. Where a set still misses the bound "
+              "on that scale, one configuration far in the tail of the input distribution, on which the network "
+              "must extrapolate, dominates the set's mean (chapter 5). The curves themselves are predicted well "
+              "(R² below): the poorly predicted coordinates are the ones with small eigenvalues.",
     "nn_best_epoch": "The best epoch is a property of one training run (initialisation, split), not of the "
                      "method; what is checked is that early stopping ended the training.",
     "r2_heldout": f"R² on the held-out curves is close to, but below, the paper's {PAPER['r2']} when it fails; the KL "

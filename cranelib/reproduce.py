@@ -141,6 +141,12 @@ def claims_from(res: PipelineResult) -> list[dict]:
     for split in ("train", "val", "test"):
         out.append(_claim(f"nn_mse_{split}", f"network MSE on the {split} set at the best epoch < 1e-4 "
                           "(KL coordinates eta, unit variance)", "< 1e-4", float(mse[split]), mse[split] < 1e-4))
+    # the paper does not say on which scale its MSE is; the other candidate is the [0, 1] scale of Eq. 19
+    mse_n = sur.best_mse("normalized")
+    for split in ("train", "val", "test"):
+        out.append(_claim(f"nn_mse_{split}_normalized", f"network MSE on the {split} set at the best epoch < 1e-4 "
+                          "(min-max normalized coordinates, Eq. 19: the scale the training minimizes)", "< 1e-4",
+                          float(mse_n[split]), mse_n[split] < 1e-4))
     be = int(sur.best_epoch)
     n_ep = int(sur.n_epochs)
     out.append(_claim("nn_best_epoch", "best validation epoch (paper: 130); checked: training stopped early, "
