@@ -726,16 +726,15 @@ def static_check(p, v: float, dt: float, scheme: str = "implicit") -> dict:
     ``series`` is the N-mode static value ``sum F phi_i(L/2)² / k_i``; the simulated value is averaged
     over about ±4 s around midspan to remove the small free vibration left by the start.
     """
-    from .model import modal_stiffness, mode_tables
+    from .analytic import static_deflection_exact, static_deflection_series
     from .simulate import simulate
 
     q = p.replace(v=v, theta0=0.0, dt=dt)
     r = simulate(q, scheme=scheme)
     i = len(r.t) // 2
     F = (q.m_c + q.m_p) * q.g
-    exact = F * q.L**3 / (48 * q.EI)
-    ph = mode_tables([q.L / 2], q.L, q.n_modes)[0][0]
-    series = float(np.sum(F * ph**2 / modal_stiffness(q.EI, q.L, q.n_modes)))
+    exact = static_deflection_exact(q, q.L / 2, q.L / 2)  # F L^3 / (48 EI)
+    series = static_deflection_series(q, q.L / 2, q.L / 2)
     half = max(1, int(round(4.0 / dt)))
     w_mid = float(r.displacement[max(0, i - half): i + half + 1].mean())
     return dict(x_c=r.x_c, w=r.displacement, F=F, exact=exact, series=series, w_mid=w_mid, params=q,

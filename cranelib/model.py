@@ -57,14 +57,6 @@ def modal_stiffness(EI, L, n_modes):
 
 
 @njit(cache=True)
-def sinc(theta):
-    """``sin(theta)/theta``, smooth at 0."""
-    if abs(theta) < 1e-4:
-        return 1.0 - theta * theta / 6.0
-    return math.sin(theta) / theta
-
-
-@njit(cache=True)
 def trolley_vertical_acceleration(q, dq, ddq, ph, dph, ddph, xd, xdd):
     """``w_c''``, the vertical acceleration of the trolley riding on the deflected girder (m/s²)."""
     a = 0.0
