@@ -26,9 +26,11 @@ book: $(STAMP)
 	@environment/system-deps.sh book
 	$(PY) book/build.py --profile $(PROFILE) $(if $(PARAMS),--params $(PARAMS),)
 
+# The suite runs on a fresh numba cache, so that no test can pass on stale compiled code.
 test: $(STAMP)
 	@environment/system-deps.sh test
-	$(PY) -m pytest -q
+	@cache=$$(mktemp -d) && trap 'rm -rf "$$cache"' EXIT && \
+	  echo "numba cache for this run: $$cache (fresh)" && NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -r environment/requirements-bench.txt

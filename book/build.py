@@ -6,11 +6,14 @@
     python book/build.py --profile paper --params my.yaml   # overlay your own values
 
 Parameters
-    A profile (``book/profiles/<name>.yaml``, or a path) maps parameter names to values. A top-level
+    A named profile is the pipeline sizes of ``cranelib.reproduce.PROFILES[<name>]`` (their one
+    source, shared with ``python -m cranelib reproduce``) overlaid with the chapter-only values of
+    ``book/profiles/<name>.yaml``; a profile given as a path is that YAML file alone. A profile maps
+    parameter names to values. A top-level
     key is given to every chapter whose parameters cell declares it; a key named after a chapter
     (e.g. ``05_training:``) holding a mapping sets values for that chapter only. ``--params FILE``
     is overlaid on the profile the same way. A key that no chapter declares, or a value that breaks
-    its spec in ``cranelib.bookutils.SPECS``, stops the build before anything runs. The builder
+    its spec in ``cranelib.book.params.SPECS``, stops the build before anything runs. The builder
     itself sets ``artifacts_dir``, ``surrogate_path``, ``results_path`` and ``profile``.
 
 Layout (all under ``<output>/_build``, ``<output>`` = the repository root by default)
@@ -57,7 +60,9 @@ BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 
 sys.path.insert(0, str(ROOT))
-from cranelib.bookutils import ParameterError, validate  # noqa: E402
+from cranelib.book.params import ParameterError, validate  # noqa: E402
+from cranelib._io import write_json_atomic  # noqa: E402
+from cranelib.reproduce import PROFILES as RUN_PROFILES  # noqa: E402
 
 
 class BuildError(RuntimeError):
@@ -99,6 +104,19 @@ def declared_parameters(nb_path: Path) -> dict:
                     except ValueError:
                         out[tgt.id] = None
     return out
+
+
+def source_digest() -> str:
+    """SHA-1 over every source the book is built from (library, chapters, profiles, configuration): a
+    build records it, so that a stale build can be told from a current one."""
+    import hashlib
+
+    files = sorted([*ROOT.glob("cranelib/**/*.py"), *BOOK.glob("*.ipynb"), *PROFILES.glob("*.yaml"),
+                    *(BOOK / "_static").glob("*"), ROOT / "_config.yml", ROOT / "_toc.yml", Path(__file__)])
+    h = hashlib.sha1()
+    for f in files:
+        h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 # --------------------------------------------------------------------------------- parameters
@@ -315,17 +333,31 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
         raise BuildError(f"_toc.yml names chapters that do not exist: {missing}")
     declared = {Path(c).name: declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
     ppath = profile_path(profile)
-    layers = [(f"profile {ppath.name}", load_yaml(ppath, "profile"))]
+    layers = []
+    if ppath.parent == PROFILES and ppath.stem in RUN_PROFILES:  # the pipeline sizes: one source
+        declared_any = {k for d in declared.values() for k in d}
+        layers.append((f"cranelib.reproduce.PROFILES[{ppath.stem!r}]",
+                       {k: v for k, v in RUN_PROFILES[ppath.stem].items() if k in declared_any}))
+    layers.append((f"profile {ppath.name}", load_yaml(ppath, "profile")))
     if params_file:
         layers.append((f"params {params_file}", load_yaml(Path(params_file), "params")))
     per_name = chapter_parameters(declared, layers)
 
     build_dir = out_root / "_build"
     src_dir, artifacts, logs = build_dir / "src", build_dir / "artifacts", build_dir / "logs"
-    for d in (src_dir, artifacts, logs):
-        if d.exists():
+    # executed notebooks and logs are per build (kept for the chapters not rerun under --only); artifacts
+    # are never deleted up front: each is replaced atomically once its successor exists, and a cached one
+    # (the Monte Carlo data keyed by its settings, the surrogate keyed in surrogate.npz.json) is reused
+    # by the chapters when its settings match the current ones
+    for d in (src_dir, logs):
+        if d.exists() and not only:
             shutil.rmtree(d)
-        d.mkdir(parents=True)
+        d.mkdir(parents=True, exist_ok=True)
+    artifacts.mkdir(parents=True, exist_ok=True)
+    kept = sorted(f.name for f in artifacts.iterdir() if f.is_file() and not f.name.startswith("."))
+    if kept:
+        print(f"book: earlier artifacts kept (reused where their settings match, else rebuilt): {', '.join(kept)}",
+              flush=True)
     pname = ppath.stem
     params = {}
     for c in chapters:
@@ -337,9 +369,9 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
             if k in declared[name]:
                 p[k] = v
         params[c] = p
-    (artifacts / "build.json").write_text(json.dumps(
-        {"profile": pname, "profile_file": str(ppath), "params_file": params_file,
-         "chapters": {Path(c).name: params[c] for c in chapters}}, indent=2))
+    write_json_atomic(artifacts / "build.json", (
+        {"profile": pname, "profile_file": str(ppath), "params_file": params_file, "source_digest": source_digest(),
+         "chapters": {Path(c).name: params[c] for c in chapters}}), overwrite=True)
     for f in ("_config.yml", "_toc.yml"):
         shutil.copy2(ROOT / f, src_dir / f)
     if (BOOK / "_static").is_dir():  # style sheet (Jupyter Book adds every .css in the source's _static)
@@ -360,7 +392,7 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     t_html = render(src_dir, out_root, logs)
     copy_mathjax(mathjax, build_dir / "html")
     total = time.perf_counter() - t_start
-    (logs / "timings.json").write_text(json.dumps({"chapters": timings, "html": t_html, "total": total}, indent=2))
+    write_json_atomic(logs / "timings.json", {"chapters": timings, "html": t_html, "total": total}, overwrite=True)
     print(f"book: executed {len(run)} chapters in {sum(timings.values()):.1f} s, HTML in {t_html:.1f} s, "
           f"total {total:.1f} s\nbook: open {build_dir / 'html' / 'index.html'}", flush=True)
     return build_dir

@@ -8,7 +8,7 @@ Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate
 """
 
 from .kl import KLExpansion, covariance_norm_curve
-from .metrics import error_split, max_abs_error, mse, r2_score, relative_l2
+from .metrics import error_split, max_abs_error, mse, r2_fluctuation, r2_score, relative_l2
 from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
 from .sampling import sample_inputs
 from .simulate import BatchResponse, Response, SimulationError, simulate, simulate_batch
@@ -32,5 +32,5 @@ def __getattr__(name):
 __all__ = [
     "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "sample_inputs", "simulate", "simulate_batch", "Response",
     "BatchResponse", "SimulationError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
-    "Surrogate", "r2_score", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
+    "Surrogate", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

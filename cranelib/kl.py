@@ -35,12 +35,15 @@ coordinates ``eta`` are dimensionless.
 from __future__ import annotations
 
 import numbers
-from collections.abc import Iterable
 
 import numpy as np
 import scipy.linalg
 
-__all__ = ["KLExpansion", "NotFittedError", "covariance_norm_curve", "quadrature_weights"]
+from .covariance import (_check_curves, _check_grid, _iter_chunks, _MomentAccumulator,  # noqa: F401
+                         covariance_norm_curve, quadrature_weights)
+
+__all__ = ["KLExpansion", "TruncatedKL", "NotFittedError", "covariance_norm_curve", "quadrature_weights",
+           "truncation_orders"]
 
 _EPS = np.finfo(np.float64).eps
 
@@ -50,93 +53,6 @@ class NotFittedError(ValueError, AttributeError):
 
 
 # --------------------------------------------------------------------------- validation helpers
-def _check_grid(t) -> np.ndarray:
-    t = np.asarray(t)
-    if np.iscomplexobj(t):
-        raise ValueError(f"t must be real, got dtype {t.dtype}")
-    t = np.asarray(t, dtype=np.float64)
-    if t.ndim != 1:
-        raise ValueError(f"t must be 1-D, shape (nt,), got shape {t.shape}")
-    if t.size < 2:
-        raise ValueError(f"t must have at least 2 points, got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise ValueError(f"t must be finite, got {int(np.sum(~np.isfinite(t)))} NaN/inf entries")
-    dt = np.diff(t)
-    if not np.all(dt > 0):
-        k = int(np.argmin(dt > 0))
-        raise ValueError(
-            f"t must be strictly increasing, but t[{k}] = {t[k]!r} >= t[{k + 1}] = {t[k + 1]!r}"
-        )
-    return t
-
-
-def quadrature_weights(t, weights="trapezoid") -> np.ndarray:
-    """Quadrature weights ``w`` (shape ``(nt,)``) on the grid ``t`` for the discrete inner product.
-
-    Parameters
-    ----------
-    t : array_like, shape (nt,)
-        Strictly increasing grid (nt >= 2), e.g. times in s.
-    weights : {"trapezoid", "none", None} or array_like, shape (nt,)
-        ``"trapezoid"``: trapezoid rule, ``w_0 = (t_1 - t_0)/2``,
-        ``w_k = (t_{k+1} - t_{k-1})/2``, ``w_{nt-1} = (t_{nt-1} - t_{nt-2})/2`` (unit of ``t``).
-        ``None`` or ``"none"``: all ones (plain Euclidean inner product, dimensionless).
-        An array: user-supplied weights, finite and > 0.
-
-    Returns
-    -------
-    w : ndarray, shape (nt,)
-        The weights, all > 0.
-    """
-    t = _check_grid(t)
-    nt = t.size
-    if weights is None or (isinstance(weights, str) and weights.lower() == "none"):
-        return np.ones(nt)
-    if isinstance(weights, str):
-        if weights.lower() != "trapezoid":
-            raise ValueError(
-                f"weights = {weights!r} is invalid; allowed: 'trapezoid', 'none', None or an array of shape ({nt},)"
-            )
-        dt = np.diff(t)
-        w = np.empty(nt)
-        w[0] = 0.5 * dt[0]
-        w[-1] = 0.5 * dt[-1]
-        w[1:-1] = 0.5 * (dt[:-1] + dt[1:])
-        return w
-    w = np.asarray(weights, dtype=np.float64)
-    if w.shape != (nt,):
-        raise ValueError(f"weights must have shape ({nt},) matching t, got shape {w.shape}")
-    if not np.all(np.isfinite(w)) or not np.all(w > 0):
-        raise ValueError(f"weights must be finite and > 0, got min(weights) = {np.min(w)!r}")
-    return w.copy()
-
-
-def _check_curves(curves, nt: int | None, name: str = "curves", *, allow_1d: bool = False) -> np.ndarray:
-    """Validate a block of curves, return a float64 array of shape (n, nt) (or (nt,) if 1-D allowed)."""
-    try:
-        x = np.asarray(curves)
-    except ValueError as exc:  # ragged nested sequences
-        raise ValueError(f"{name} must be a rectangular array of shape (n, nt): {exc}") from None
-    if np.iscomplexobj(x):
-        raise ValueError(f"{name} must be real, got dtype {x.dtype}")
-    try:
-        x = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real numeric array, got dtype {x.dtype}") from None
-    want = "(n, nt)" if nt is None else f"(n, {nt})"
-    if x.ndim == 1 and allow_1d:
-        if nt is not None and x.shape[0] != nt:
-            raise ValueError(f"{name} must have shape {want} or ({nt},), got shape {x.shape}")
-    elif x.ndim != 2:
-        extra = f" or ({nt},)" if allow_1d else ""
-        raise ValueError(f"{name} must be 2-D with shape {want}{extra}, got shape {x.shape}")
-    elif nt is not None and x.shape[1] != nt:
-        raise ValueError(f"{name} must have shape {want} matching t (nt = {nt}), got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} contains {int(np.sum(~np.isfinite(x)))} NaN/inf entries; all must be finite")
-    return x
-
-
 def _is_int(value) -> bool:
     return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
 
@@ -156,57 +72,150 @@ def _check_order(name: str, p, hi: int, what: str):
     return arr.astype(np.intp)
 
 
-# --------------------------------------------------------------------------- streaming moments
-class _MomentAccumulator:
-    """Running sample count, mean and centred cross-product matrix ``M2 = sum (x - mean)(x - mean)^T``.
-
-    Chunks are merged with the pairwise update of Chan, Golub & LeVeque (1979):
-    with chunk statistics ``(n_b, mean_b, M2_b)`` computed by two passes over the chunk,
-
-        ``n = n_a + n_b``, ``delta = mean_b - mean_a``, ``mean = mean_a + delta n_b / n``,
-        ``M2 = M2_a + M2_b + delta delta^T n_a n_b / n``.
-
-    Memory is O(nt²) independent of the number of samples.
-    """
-
-    def __init__(self, nt: int):
-        self.nt = nt
-        self.n = 0
-        self.mean = np.zeros(nt)
-        self.m2 = np.zeros((nt, nt))
-
-    def update(self, x: np.ndarray) -> None:
-        nb = x.shape[0]
-        if nb == 0:
-            return
-        mean_b = x.mean(axis=0)
-        xc = x - mean_b
-        m2_b = xc.T @ xc
-        if self.n == 0:
-            self.n, self.mean, self.m2 = nb, mean_b, m2_b
-            return
-        na = self.n
-        n = na + nb
-        delta = mean_b - self.mean
-        m2_b += np.multiply.outer(delta, delta * (na * nb / n))
-        self.m2 += m2_b
-        self.mean = self.mean + delta * (nb / n)  # new array: views handed out earlier stay valid
-        self.n = n
-
-    def covariance(self) -> np.ndarray:
-        """Unbiased sample covariance ``M2 / (n - 1)``, exactly symmetric."""
-        c = self.m2 / (self.n - 1)
-        return 0.5 * (c + c.T)
-
-
 def _readonly(a: np.ndarray) -> np.ndarray:
     v = a.view()
     v.flags.writeable = False
     return v
 
 
+# --------------------------------------------------------------------------- the KL formulas
+class _KLBasis:
+    """The formulas of a fitted expansion (Eqs. 11, 13, 15), shared by :class:`KLExpansion` and
+    :class:`TruncatedKL`: the only place they are written.
+
+    Subclasses provide ``_spectrum() -> (eigenvalues, eigenfunctions, rank, trace)``, ``_mean_vector()``,
+    ``_w`` (quadrature weights), ``nt`` and ``_coordinate_limit() -> (largest order, its name)``.
+    """
+
+    # ------------------------------------------------------------------ convergence (Eq. 15)
+    def err(self, p):
+        """Relative truncation error ``Err(p) = 1 - sum_{i<=p} lambda_i / tr(C~)`` (Eq. 15).
+
+        Parameters
+        ----------
+        p : int or array_like of int
+            Truncation order(s), ``0 <= p <= rank``.
+
+        Returns
+        -------
+        float or ndarray
+            ``Err(p)`` in ``[0, 1]``, same shape as ``p``; non-increasing in ``p``, ``Err(0) = 1``.
+
+        Notes
+        -----
+        Evaluated as the tail sum ``sum_{i>p} lambda_i / sum_i lambda_i``, which equals Eq. 15 in
+        exact arithmetic (``sum_i lambda_i = tr W^{1/2} C W^{1/2}``) but is non-negative and free of
+        cancellation when ``Err`` is tiny. ``Err(rank)`` is rounding-level, not exactly 0.
+        """
+        lam, _, rank, _ = self._spectrum()
+        p = _check_order("p", p, rank, "rank")
+        tail = _tail_sums(lam)
+        if tail[0] == 0.0:
+            raise ValueError("curves have zero variance (trace = 0); Err(p) is undefined")
+        out = tail[p] / tail[0]
+        return float(out) if np.ndim(out) == 0 else out
+
+    def truncation_order(self, tol: float) -> int:
+        """Smallest order ``p`` with ``Err(p) < tol``.
+
+        Parameters
+        ----------
+        tol : float
+            Error tolerance, ``0 < tol < 1`` (the paper: 1e-3 gives p = 10 for the displacement).
+
+        Returns
+        -------
+        int
+            The order, ``1 <= p <= rank``.
+        """
+        try:
+            tol_f = float(tol)
+        except (TypeError, ValueError):
+            raise ValueError(f"tol = {tol!r} is invalid; allowed range: 0 < tol < 1") from None
+        if not 0.0 < tol_f < 1.0:
+            raise ValueError(f"tol = {tol!r} is out of range; allowed range: 0 < tol < 1")
+        rank = self.rank
+        errs = self.err(np.arange(rank + 1))
+        ok = np.flatnonzero(errs < tol_f)
+        if ok.size == 0:
+            raise ValueError(
+                f"tol = {tol!r} is not reachable: the smallest attainable error is Err(rank = {rank}) = "
+                f"{errs[-1]:.3e}; allowed range for this fit: {errs[-1]:.3e} < tol < 1"
+            )
+        return int(ok[0])
+
+    # ------------------------------------------------------------------ coordinates (Eqs. 11, 13)
+    def transform(self, curves, p: int) -> np.ndarray:
+        """Reduced coordinates ``eta_i = <tau - mean, phi_i> / sqrt(lambda_i)`` (Eq. 11), i <= p.
+
+        Parameters
+        ----------
+        curves : array_like, shape (Ns, nt) or (nt,)
+            Curves on the fitted grid.
+        p : int
+            Truncation order, ``0 <= p <= rank``.
+
+        Returns
+        -------
+        eta : ndarray, shape (Ns, p) or (p,)
+            Dimensionless reduced coordinates. On the fitted data they have sample mean 0 and
+            sample covariance (ddof=1) equal to the identity.
+        """
+        lam, phi, _, _ = self._spectrum()
+        p = self._check_p(p)
+        x = _check_curves(curves, self.nt, "curves", allow_1d=True)
+        xc = (x - self._mean_vector()) * self._w
+        return (xc @ phi[:, :p]) / np.sqrt(lam[:p])
+
+    def reconstruct(self, eta) -> np.ndarray:
+        """Truncated expansion ``mean + sum_{i<=p} sqrt(lambda_i) eta_i phi_i`` (Eq. 13).
+
+        Parameters
+        ----------
+        eta : array_like, shape (Ns, p) or (p,)
+            Reduced coordinates; ``p = eta.shape[-1]`` must satisfy ``0 <= p <= rank``.
+
+        Returns
+        -------
+        curves : ndarray, shape (Ns, nt) or (nt,)
+        """
+        lam, phi, _, _ = self._spectrum()
+        limit, what = self._coordinate_limit()
+        e = np.asarray(eta)
+        if np.iscomplexobj(e):
+            raise ValueError(f"eta must be real, got dtype {e.dtype}")
+        e = np.asarray(e, dtype=np.float64)
+        if e.ndim not in (1, 2):
+            raise ValueError(f"eta must have shape (Ns, p) or (p,), got shape {e.shape}")
+        p = e.shape[-1]
+        if p > limit:
+            raise ValueError(
+                f"eta has p = {p} columns (shape {e.shape}), out of range; allowed range: 0 <= p <= {what} = {limit}"
+            )
+        if not np.all(np.isfinite(e)):
+            raise ValueError(f"eta contains {int(np.sum(~np.isfinite(e)))} NaN/inf entries; all must be finite")
+        return self._mean_vector() + (e * np.sqrt(lam[:p])) @ phi[:, :p].T
+
+    def project(self, curves, p: int) -> np.ndarray:
+        """``reconstruct(transform(curves, p))``: the p-term KL approximation of ``curves``.
+
+        This is the orthogonal projection (in the weighted inner product) of ``curves - mean``
+        onto the first ``p`` eigenfunctions, plus the mean. Shapes as :meth:`transform`.
+        """
+        return self.reconstruct(self.transform(curves, p))
+
+    def _check_p(self, p) -> int:
+        limit, what = self._coordinate_limit()
+        if not _is_int(p):
+            raise ValueError(f"p = {p!r} is invalid; allowed: an int with 0 <= p <= {what} = {limit}")
+        if not 0 <= p <= limit:
+            note = " (numerical rank: eigenvalues > lambda_1 * nt * eps)" if what == "rank" else ""
+            raise ValueError(f"p = {p!r} is out of range; allowed range: 0 <= p <= {what} = {limit}{note}")
+        return int(p)
+
+
 # --------------------------------------------------------------------------- KL expansion
-class KLExpansion:
+class KLExpansion(_KLBasis):
     """Truncated Karhunen–Loève expansion of a discretized random process (Eqs. 9–15).
 
     Two ways to build one:
@@ -415,136 +424,80 @@ class KLExpansion:
     def trace(self) -> float:
         return self._spectrum()[3]
 
+    def _mean_vector(self) -> np.ndarray:
+        return self._acc.mean
+
+    def _coordinate_limit(self) -> tuple[int, str]:
+        return self.rank, "rank"
+
+    def truncate(self, p: int) -> "TruncatedKL":
+        """The part a surrogate needs: the mean, all eigenvalues and the first ``p`` eigenfunctions."""
+        p = self._check_p(p)
+        return TruncatedKL(self.t.copy(), self.weights.copy(), self.mean.copy(), self.eigenvalues.copy(),
+                           np.ascontiguousarray(self.eigenfunctions[:, :p]), self.rank)
+
     def __repr__(self) -> str:
         kind = "unweighted" if np.all(self._w == 1.0) else "weighted"
         state = f"rank={self._eig[2]}" if self._eig is not None else "not finalized"
         return f"KLExpansion(nt={self.nt}, n_samples={self.n_samples}, {kind}, {state})"
 
-    # ------------------------------------------------------------------ convergence (Eq. 15)
-    def err(self, p):
-        """Relative truncation error ``Err(p) = 1 - sum_{i<=p} lambda_i / tr(C~)`` (Eq. 15).
 
-        Parameters
-        ----------
-        p : int or array_like of int
-            Truncation order(s), ``0 <= p <= rank``.
+# --------------------------------------------------------------------------- truncated expansion
+class TruncatedKL(_KLBasis):
+    """The part of a fitted :class:`KLExpansion` a surrogate needs: the mean, all eigenvalues and the
+    first ``p`` eigenfunctions (what a saved surrogate stores and a loaded one exposes as ``kl``).
 
-        Returns
-        -------
-        float or ndarray
-            ``Err(p)`` in ``[0, 1]``, same shape as ``p``; non-increasing in ``p``, ``Err(0) = 1``.
+    The same :meth:`transform`, :meth:`reconstruct`, :meth:`project`, :meth:`err` and
+    :meth:`truncation_order` as :class:`KLExpansion` (the same code), for orders ``<= p``.
 
-        Notes
-        -----
-        Evaluated as the tail sum ``sum_{i>p} lambda_i / sum_i lambda_i``, which equals Eq. 15 in
-        exact arithmetic (``sum_i lambda_i = tr W^{1/2} C W^{1/2}``) but is non-negative and free of
-        cancellation when ``Err`` is tiny. ``Err(rank)`` is rounding-level, not exactly 0.
-        """
-        lam, _, rank, _ = self._spectrum()
-        p = _check_order("p", p, rank, "rank")
-        tail = _tail_sums(lam)
-        if tail[0] == 0.0:
-            raise ValueError("curves have zero variance (trace = 0); Err(p) is undefined")
-        out = tail[p] / tail[0]
-        return float(out) if np.ndim(out) == 0 else out
+    Parameters
+    ----------
+    t : ndarray, shape (nt,)
+    weights : ndarray, shape (nt,)
+        Quadrature weights of the inner product.
+    mean : ndarray, shape (nt,)
+    eigenvalues : ndarray, shape (n_eig,)
+        All eigenvalues, descending (the first ``p`` are needed for prediction; the rest give :meth:`err`).
+    eigenfunctions : ndarray, shape (nt, p)
+    rank : int
+        Numerical rank of the original expansion.
+    """
 
-    def truncation_order(self, tol: float) -> int:
-        """Smallest order ``p`` with ``Err(p) < tol``.
+    def __init__(self, t, weights, mean, eigenvalues, eigenfunctions, rank):
+        self.t = np.asarray(t, dtype=np.float64)
+        self._w = self.weights = np.asarray(weights, dtype=np.float64)
+        self.mean = np.asarray(mean, dtype=np.float64)
+        self.eigenvalues = np.asarray(eigenvalues, dtype=np.float64)
+        self.eigenfunctions = np.asarray(eigenfunctions, dtype=np.float64)
+        self.rank = int(rank)
+        for a in (self.t, self.weights, self.mean, self.eigenvalues, self.eigenfunctions):
+            a.flags.writeable = False
 
-        Parameters
-        ----------
-        tol : float
-            Error tolerance, ``0 < tol < 1`` (the paper: 1e-3 gives p = 10 for the displacement).
+    @classmethod
+    def from_kl(cls, kl: KLExpansion, p: int) -> "TruncatedKL":
+        """``kl.truncate(p)``."""
+        return kl.truncate(p)
 
-        Returns
-        -------
-        int
-            The order, ``1 <= p <= rank``.
-        """
-        try:
-            tol_f = float(tol)
-        except (TypeError, ValueError):
-            raise ValueError(f"tol = {tol!r} is invalid; allowed range: 0 < tol < 1") from None
-        if not 0.0 < tol_f < 1.0:
-            raise ValueError(f"tol = {tol!r} is out of range; allowed range: 0 < tol < 1")
-        rank = self.rank
-        errs = self.err(np.arange(rank + 1))
-        ok = np.flatnonzero(errs < tol_f)
-        if ok.size == 0:
-            raise ValueError(
-                f"tol = {tol!r} is not reachable: the smallest attainable error is Err(rank = {rank}) = "
-                f"{errs[-1]:.3e}; allowed range for this fit: {errs[-1]:.3e} < tol < 1"
-            )
-        return int(ok[0])
+    @property
+    def p(self) -> int:
+        """Number of stored eigenfunctions."""
+        return self.eigenfunctions.shape[1]
 
-    # ------------------------------------------------------------------ coordinates (Eqs. 11, 13)
-    def transform(self, curves, p: int) -> np.ndarray:
-        """Reduced coordinates ``eta_i = <tau - mean, phi_i> / sqrt(lambda_i)`` (Eq. 11), i <= p.
+    @property
+    def nt(self) -> int:
+        return self.t.size
 
-        Parameters
-        ----------
-        curves : array_like, shape (Ns, nt) or (nt,)
-            Curves on the fitted grid.
-        p : int
-            Truncation order, ``0 <= p <= rank``.
+    def _spectrum(self):
+        return self.eigenvalues, self.eigenfunctions, self.rank, float(self.eigenvalues.sum())
 
-        Returns
-        -------
-        eta : ndarray, shape (Ns, p) or (p,)
-            Dimensionless reduced coordinates. On the fitted data they have sample mean 0 and
-            sample covariance (ddof=1) equal to the identity.
-        """
-        lam, phi, rank, _ = self._spectrum()
-        p = self._check_p(p, rank)
-        x = _check_curves(curves, self.nt, "curves", allow_1d=True)
-        xc = (x - self._acc.mean) * self._w
-        return (xc @ phi[:, :p]) / np.sqrt(lam[:p])
+    def _mean_vector(self) -> np.ndarray:
+        return self.mean
 
-    def reconstruct(self, eta) -> np.ndarray:
-        """Truncated expansion ``mean + sum_{i<=p} sqrt(lambda_i) eta_i phi_i`` (Eq. 13).
+    def _coordinate_limit(self) -> tuple[int, str]:
+        return self.p, "p (stored eigenfunctions)"
 
-        Parameters
-        ----------
-        eta : array_like, shape (Ns, p) or (p,)
-            Reduced coordinates; ``p = eta.shape[-1]`` must satisfy ``0 <= p <= rank``.
-
-        Returns
-        -------
-        curves : ndarray, shape (Ns, nt) or (nt,)
-        """
-        lam, phi, rank, _ = self._spectrum()
-        e = np.asarray(eta)
-        if np.iscomplexobj(e):
-            raise ValueError(f"eta must be real, got dtype {e.dtype}")
-        e = np.asarray(e, dtype=np.float64)
-        if e.ndim not in (1, 2):
-            raise ValueError(f"eta must have shape (Ns, p) or (p,), got shape {e.shape}")
-        p = e.shape[-1]
-        if p > rank:
-            raise ValueError(
-                f"eta has p = {p} columns (shape {e.shape}), out of range; allowed range: 0 <= p <= rank = {rank}"
-            )
-        if not np.all(np.isfinite(e)):
-            raise ValueError(f"eta contains {int(np.sum(~np.isfinite(e)))} NaN/inf entries; all must be finite")
-        return self._acc.mean + (e * np.sqrt(lam[:p])) @ phi[:, :p].T
-
-    def project(self, curves, p: int) -> np.ndarray:
-        """``reconstruct(transform(curves, p))``: the p-term KL approximation of ``curves``.
-
-        This is the orthogonal projection (in the weighted inner product) of ``curves - mean``
-        onto the first ``p`` eigenfunctions, plus the mean. Shapes as :meth:`transform`.
-        """
-        return self.reconstruct(self.transform(curves, p))
-
-    def _check_p(self, p, rank: int) -> int:
-        if not _is_int(p):
-            raise ValueError(f"p = {p!r} is invalid; allowed: an int with 0 <= p <= rank = {rank}")
-        if not 0 <= p <= rank:
-            raise ValueError(
-                f"p = {p!r} is out of range; allowed range: 0 <= p <= rank = {rank} "
-                f"(numerical rank: eigenvalues > lambda_1 * nt * eps)"
-            )
-        return int(p)
+    def __repr__(self):
+        return f"TruncatedKL(nt={self.nt}, p={self.p}, rank={self.rank})"
 
 
 def _orientation(phi: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -564,126 +517,12 @@ def _tail_sums(lam: np.ndarray) -> np.ndarray:
     return tail
 
 
-def _iter_chunks(curves):
-    """Yield (name, block) from an array, a list of rows, a list of 2-D chunks, or any iterable of chunks."""
-    if isinstance(curves, np.ndarray) or hasattr(curves, "__array__"):
-        yield "curves", curves
-        return
-    if isinstance(curves, (list, tuple)):
-        ndims = {np.ndim(c) for c in curves}
-        if not curves:
-            return
-        if ndims == {1}:  # a list of rows is one block
-            yield "curves", curves
-            return
-        if ndims != {2}:
-            raise ValueError(
-                f"curves given as a list/tuple must hold 1-D rows (nt,) or 2-D chunks (n, nt), "
-                f"got elements with ndim {sorted(ndims)}"
-            )
-    if not isinstance(curves, Iterable):
-        raise ValueError(f"curves must be an array of shape (Ns, nt) or an iterable of chunks, got {type(curves).__name__}")
-    for k, chunk in enumerate(curves):
-        yield f"curves chunk {k}", chunk
-
-
-# --------------------------------------------------------------------------- Eq. 14
-def covariance_norm_curve(curves, ns_values, *, norm="fro", t=None, weights=None, return_relative=False):
-    """Norm of the sample covariance of the first ``Ns`` curves, ``Cov(Ns) = ||C~(Ns)||`` (Eq. 14).
-
-    Used to choose the number of realizations (the paper's Fig. 4a): ``Cov(Ns)`` levels off once
-    the covariance has converged.
-
-    Parameters
-    ----------
-    curves : array_like, shape (N, nt)
-        Realizations, one per row, in the order they are used (first ``Ns`` rows for ``Cov(Ns)``).
-    ns_values : int or array_like of int, shape (m,)
-        Sample sizes, each ``2 <= Ns <= N``; any order, repeats allowed. Integer-valued floats
-        (e.g. from ``numpy.linspace``) are accepted.
-    norm : {"fro", 2, "2"}, optional
-        ``"fro"`` (default): Frobenius norm; ``2``: spectral norm (largest eigenvalue, since the
-        matrix is positive semi-definite).
-    t : array_like, shape (nt,), optional
-        Grid, needed only for ``weights="trapezoid"``.
-    weights : {None, "none", "trapezoid"} or array_like, shape (nt,), optional
-        ``None`` (default): the plain covariance matrix ``C`` of the discretized process, as in
-        Eq. 14. Otherwise the norm of ``W^{1/2} C W^{1/2}`` (the discretized covariance operator,
-        grid-independent); with the trapezoid rule its 2-norm is the leading KL eigenvalue.
-    return_relative : bool, optional
-        If True also return ``|Cov(Ns) - Cov(Ns_max)| / Cov(Ns_max)``, the relative deviation from
-        the value at the largest requested ``Ns``.
-
-    Returns
-    -------
-    cov_norm : ndarray, shape like ``ns_values``
-        ``Cov(Ns)``, in curve unit² (x time unit with trapezoid weights).
-    relative : ndarray, shape like ``ns_values``
-        Only if ``return_relative``.
-
-    Notes
-    -----
-    One pass over the data: the curves between consecutive (sorted) sample sizes are merged into
-    running moments with the Chan et al. pairwise update (see :class:`KLExpansion`), so the cost is
-    that of a single covariance plus one norm per distinct ``Ns`` (O(nt²) for Frobenius, O(nt³)
-    for the 2-norm).
-    """
-    x = _check_curves(curves, None, "curves")
-    n_total, nt = x.shape
-    if n_total < 2:
-        raise ValueError(f"curves must contain at least 2 curves, got shape {x.shape}")
-    ns = _check_ns_values(ns_values, n_total)
-    if norm not in ("fro", 2, "2"):
-        raise ValueError(f"norm = {norm!r} is invalid; allowed: 'fro', 2")
-    if weights is None or (isinstance(weights, str) and weights.lower() == "none"):
-        s = None
-    else:
-        if t is None:
-            if isinstance(weights, str):
-                raise ValueError(f"t is required for weights = {weights!r}; got t = None")
-            t = np.arange(nt, dtype=float)  # only used for shape checks of explicit weights
-        tt = _check_grid(t)
-        if tt.size != nt:
-            raise ValueError(f"t must have shape ({nt},) matching curves (nt = {nt}), got shape {tt.shape}")
-        s = np.sqrt(quadrature_weights(tt, weights))
-
-    uniq = np.unique(ns)
-    values = np.empty(uniq.size)
-    acc = _MomentAccumulator(nt)
-    start = 0
-    for j, n in enumerate(uniq):
-        acc.update(x[start:n])
-        start = n
-        c = acc.covariance()
-        if s is not None:
-            c = s[:, None] * c * s[None, :]
-        if norm == "fro":
-            values[j] = np.linalg.norm(c, "fro")
-        else:
-            top = scipy.linalg.eigh(c, eigvals_only=True, subset_by_index=[nt - 1, nt - 1])
-            values[j] = max(float(top[0]), 0.0)
-    out = values[np.searchsorted(uniq, ns)].reshape(np.shape(ns))
-    if not return_relative:
-        return out
-    ref = values[-1]
-    rel = np.abs(out - ref) / ref if ref > 0 else np.zeros_like(out)
-    return out, rel
-
-
-def _check_ns_values(ns_values, n_total: int) -> np.ndarray:
-    arr = np.asarray(ns_values)
-    if arr.ndim > 1:
-        raise ValueError(f"ns_values must be an int or 1-D, got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError("ns_values is empty; give at least one sample size 2 <= Ns <= len(curves)")
-    if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf":
-        raise ValueError(f"ns_values must be integers, got dtype {arr.dtype}")
-    if arr.dtype.kind == "f":
-        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
-            bad = arr[~(np.isfinite(arr) & (arr == np.round(arr)))].flat[0]
-            raise ValueError(f"ns_values must be integers, got {float(bad)!r}")
-    arr = arr.astype(np.int64)
-    if arr.min() < 2 or arr.max() > n_total:
-        bad = arr.min() if arr.min() < 2 else arr.max()
-        raise ValueError(f"ns_values contains {int(bad)}, out of range; allowed range: 2 <= Ns <= len(curves) = {n_total}")
-    return arr
+def truncation_orders(kl, tolerances) -> list:
+    """``kl.truncation_order(tol)`` for each tolerance, or ``None`` where the tolerance is unreachable."""
+    out = []
+    for tol in tolerances:
+        try:
+            out.append(kl.truncation_order(tol))
+        except ValueError:
+            out.append(None)
+    return out

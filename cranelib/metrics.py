@@ -12,11 +12,15 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._common import as_real_array
+
 __all__ = [
     "RegressionLine",
     "error_split",
     "max_abs_error",
     "mse",
+    "r2_columns",
+    "r2_fluctuation",
     "r2_score",
     "regression_line",
     "relative_l2",
@@ -24,16 +28,7 @@ __all__ = [
 
 
 def _as_real(name: str, value) -> np.ndarray:
-    try:
-        a = np.asarray(value)
-    except ValueError as exc:
-        raise ValueError(f"{name} must be a rectangular numeric array: {exc}") from None
-    if np.iscomplexobj(a):
-        raise ValueError(f"{name} must be real, got dtype {a.dtype}")
-    try:
-        a = np.asarray(a, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}") from None
+    a = as_real_array(name, value)
     if a.size == 0:
         raise ValueError(f"{name} is empty (shape {a.shape}); at least one point is required")
     if not np.all(np.isfinite(a)):
@@ -80,6 +75,35 @@ def r2_score(reference, prediction) -> float:
     """
     y, yhat = _pair(reference, prediction)
     return _r2(y, yhat)
+
+
+def r2_fluctuation(reference, prediction) -> float:
+    """R² of the configuration-to-configuration fluctuation: against the pointwise mean curve.
+
+    ``R²_fl = 1 - sum_ij (y_ij - yhat_ij)² / sum_ij (y_ij - ybar_j)²`` with ``ybar_j`` the mean over the
+    curves (rows) of ``reference`` at time point ``j``. The paper's :func:`r2_score` divides by the
+    spread around the single pooled mean instead, most of which is the shape of the mean curve itself:
+    predicting the mean curve for every input, with no model at all, already scores ``r2_score`` ≈ 0.9
+    on this problem, but ``r2_fluctuation`` = 0. This is the share of the variation between
+    configurations that the prediction explains, the stricter of the two.
+
+    Parameters
+    ----------
+    reference, prediction : array_like, shape (n_curves, nt)
+        At least two curves; finite.
+
+    Returns
+    -------
+    float
+        1 for a perfect prediction, 0 for predicting ``reference``'s own pointwise mean curve.
+    """
+    y, yhat = _pair(reference, prediction)
+    if y.ndim != 2 or y.shape[0] < 2:
+        raise ValueError(f"reference must have shape (n_curves, nt) with n_curves >= 2, got {y.shape}")
+    ss_tot = float(np.sum((y - y.mean(axis=0)) ** 2))
+    if ss_tot == 0.0:
+        raise ValueError(f"reference curves are all equal ({y.shape[0]} identical rows); R² of the fluctuation is undefined")
+    return 1.0 - float(np.sum((y - yhat) ** 2)) / ss_tot
 
 
 def mse(reference, prediction, *, axis=None):
@@ -252,3 +276,11 @@ def regression_line(reference, prediction) -> RegressionLine:
     intercept = float(yhat.mean()) - slope * float(y.mean())
     r = float(np.clip(syp / np.sqrt(syy * spp), -1.0, 1.0)) if spp > 0.0 else float("nan")
     return RegressionLine(slope, intercept, r)
+
+
+def r2_columns(reference, prediction) -> np.ndarray:
+    """R² of each column (e.g. each KL coordinate) of ``prediction`` against ``reference``, shape ``(k,)``."""
+    T, Y = _pair(reference, prediction)
+    if T.ndim != 2 or T.shape[0] < 2:
+        raise ValueError(f"reference must be 2-D with at least 2 rows, got shape {T.shape}")
+    return 1 - ((T - Y) ** 2).sum(axis=0) / ((T - T.mean(axis=0)) ** 2).sum(axis=0)

@@ -8,7 +8,8 @@ neurons (Sec. 4.2): 5-10-10-10-10-10, 500 weights and biases.
 The network is *functional*: :class:`MLP` holds only the architecture, and all weights and biases
 live in one flat ``float64`` vector ``theta``. ``MLP.forward(theta, x)`` is a pure function of
 ``theta`` and ``x``, so it can be differentiated with :mod:`torch.func` (``jacrev``, ``jacfwd``,
-``vmap``); see :mod:`cranelib.lm` for the Levenberg–Marquardt trainer built on it.
+``vmap``); see :mod:`cranelib.gauss_newton` for its ``J^T J`` and :mod:`cranelib.lm` for the
+Levenberg–Marquardt trainer built on it.
 
 Layout of ``theta``
 -------------------
@@ -26,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from ._common import as_2d_finite, as_positive_int
+
 __all__ = ["ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer"]
 
 #: Supported hidden-layer activations and their integer codes (used in saved surrogate files).
@@ -35,41 +38,6 @@ ACTIVATIONS: dict[str, int] = {"sigmoid": 0, "tanh": 1}
 # MATLAB's logsig('active') = [-4, 4] and tansig('active') = [-2, 2].
 _ACTIVE_RANGE = {"sigmoid": (-4.0, 4.0), "tanh": (-2.0, 2.0)}
 _OUTPUT_RANGE = {"sigmoid": (0.0, 1.0), "tanh": (-1.0, 1.0)}
-
-
-# --------------------------------------------------------------------------------- validation
-def _as_positive_int(name: str, value, minimum: int = 1) -> int:
-    """Return ``value`` as an ``int >= minimum`` or raise a ValueError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ValueError(f"{name} = {value!r} is invalid; allowed: an integer >= {minimum}")
-    value = int(value)
-    if value < minimum:
-        raise ValueError(f"{name} = {value!r} is invalid; allowed range: {name} >= {minimum}")
-    return value
-
-
-def _as_2d_finite(name: str, a, n_cols: int | None = None, dtype=np.float64) -> np.ndarray:
-    """Return ``a`` as a finite 2-D float64 array, optionally with ``n_cols`` columns."""
-    try:
-        arr = np.asarray(a, dtype=dtype)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a 2-D array of real numbers ({exc})") from None
-    if arr.ndim != 2:
-        raise ValueError(f"{name} must be 2-D, got shape {arr.shape}")
-    if n_cols is not None and arr.shape[1] != n_cols:
-        raise ValueError(f"{name} must have {n_cols} columns, got shape {arr.shape}")
-    if arr.shape[0] == 0:
-        raise ValueError(f"{name} has no rows (shape {arr.shape}); at least one row is required")
-    if not np.all(np.isfinite(arr)):
-        bad = np.argwhere(~np.isfinite(arr))[0]
-        raise ValueError(
-            f"{name} contains a non-finite value ({arr[tuple(bad)]!r} at row {bad[0]}, column {bad[1]}); "
-            "all entries must be finite"
-        )
-    return arr
 
 
 # ---------------------------------------------------------------------------- initialization
@@ -164,15 +132,15 @@ class MLP:
     activation: str = "sigmoid"
 
     def __post_init__(self):
-        object.__setattr__(self, "n_in", _as_positive_int("n_in", self.n_in))
-        object.__setattr__(self, "n_out", _as_positive_int("n_out", self.n_out))
+        object.__setattr__(self, "n_in", as_positive_int("n_in", self.n_in))
+        object.__setattr__(self, "n_out", as_positive_int("n_out", self.n_out))
         try:
             hidden = tuple(self.hidden)
         except TypeError:
             raise ValueError(
                 f"hidden = {self.hidden!r} is invalid; allowed: a sequence of integers >= 1"
             ) from None
-        hidden = tuple(_as_positive_int(f"hidden[{k}]", h) for k, h in enumerate(hidden))
+        hidden = tuple(as_positive_int(f"hidden[{k}]", h) for k, h in enumerate(hidden))
         object.__setattr__(self, "hidden", hidden)
         if self.activation not in ACTIVATIONS:
             raise ValueError(
@@ -288,7 +256,7 @@ class MLP:
 
         Use with :meth:`forward_params`: differentiating with respect to separate leaf tensors
         avoids the scatter of slice gradients into a full-length vector, which makes
-        ``torch.func.jacrev`` about 10x faster than on the flat ``theta``.
+        ``torch.func.jacrev`` much faster than on the flat ``theta``.
         """
         out = []
         for W, b in self.unflatten(theta):
@@ -428,7 +396,7 @@ class MinMaxScaler:
 
     def fit(self, X, name: str = "X") -> "MinMaxScaler":
         """Record the column minima and maxima of ``X`` (shape ``(n, n_features)``, finite)."""
-        X = _as_2d_finite(name, X)
+        X = as_2d_finite(name, X)
         lo, hi = X.min(axis=0), X.max(axis=0)
         self._check_range(lo, hi, name)
         self.data_min, self.data_max = lo, hi

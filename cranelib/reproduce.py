@@ -19,13 +19,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: The two standard profiles. ``paper`` uses the paper's sizes; ``quick`` runs in seconds.
+from .paper import CLAIMS, PAPER, claim_spec, judge
+
+#: The two standard run profiles: the one source of the pipeline's sizes, for ``reproduce`` and for the
+#: book (``book/build.py`` gives these to the chapters; ``book/profiles/*.yaml`` add chapter-only values).
+#: ``paper`` uses the paper's sizes; ``quick`` runs in seconds.
 PROFILES = {
     "paper": dict(n_samples=1000, n_heldout=50, p=10, hidden=(10, 10, 10, 10), activation="sigmoid",
                   epochs=1000, restarts=3, n_modes=10, dt=0.01, scheme="implicit", kl_weights="trapezoid"),
     "quick": dict(n_samples=200, n_heldout=20, p=10, hidden=(10, 10, 10, 10), activation="sigmoid",
                   epochs=150, restarts=1, n_modes=10, dt=0.01, scheme="implicit", kl_weights="trapezoid"),
 }
+
+
+def settings_from(values: dict) -> dict:
+    """The entries of ``values`` (e.g. a chapter's parameters) that are pipeline settings (:data:`PROFILES`
+    keys), ready for ``run_pipeline(**settings_from(values))``; ``hidden`` becomes a tuple."""
+    out = {k: v for k, v in values.items() if k in PROFILES["paper"]}
+    if "hidden" in out:
+        out["hidden"] = tuple(int(h) for h in out["hidden"])
+    return out
 
 
 @dataclass
@@ -43,8 +56,17 @@ class PipelineResult:
     timings: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
 
+    def network_data(self) -> dict:
+        """``{split: (targets, outputs)}``: the network's KL coordinates against the projected ones, for
+        the train / val / test rows of the surrogate's own division (Fig. 7b–d)."""
+        sur = self.surrogate
+        X, C = self.X[self.train_idx], self.curves[self.train_idx]
+        return {split: (sur.kl.transform(C[rows], sur.p), sur.predict_eta(X[rows]))
+                for split, rows in sur.split_indices.items() if len(rows)}
 
-def _best_time(fn, repeat=5):
+
+def best_time(fn, repeat: int = 5) -> float:
+    """The shortest wall time of ``repeat`` calls of ``fn()``, s."""
     best = math.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -56,7 +78,7 @@ def _best_time(fn, repeat=5):
 def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = False, **overrides) -> PipelineResult:
     """Run simulate → KL → network → held-out check with the settings of ``profile`` (plus overrides)."""
     from .kl import KLExpansion, covariance_norm_curve
-    from .params import CraneParams
+    from .params import INPUT_NAMES, CraneParams
     from .sampling import sample_inputs
     from .simulate import simulate_batch
     from .surrogate import Surrogate
@@ -69,8 +91,7 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
         raise ValueError(f"unknown setting(s) {sorted(unknown)}; allowed: {sorted(s)}")
     s.update(overrides)
     s["seed"] = int(seed)
-    if not (2 <= s["n_heldout"] < s["n_samples"]):
-        raise ValueError(f"n_heldout = {s['n_heldout']!r} is invalid; allowed range: 2 <= n_heldout < n_samples")
+    check_heldout(s["n_samples"], s["n_heldout"])
     base = CraneParams(dt=s["dt"], n_modes=s["n_modes"])
     X = sample_inputs(s["n_samples"], seed=seed, mean=base)
     simulate_batch(X[:2], base=base, scheme=s["scheme"])  # compile/load the jitted code outside the timing
@@ -87,18 +108,30 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     # hold out n_heldout configurations entirely; the surrogate (KL + network) sees only the rest
     train_idx, heldout_idx = heldout_split(s["n_samples"], s["n_heldout"], seed)
     t0 = time.perf_counter()
-    sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], hidden=tuple(s["hidden"]),
+    sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], hidden=tuple(s["hidden"]), input_names=INPUT_NAMES,
                         activation=s["activation"], trainer="lm", seed=seed, epochs=s["epochs"],
                         restarts=s["restarts"], kl_weights=s["kl_weights"])
     t_train = time.perf_counter() - t0
     X1000 = sample_inputs(1000, seed=seed + 2, mean=base)
     sur.predict(X1000)
-    t_pred = _best_time(lambda: sur.predict(X1000))
+    t_pred = best_time(lambda: sur.predict(X1000))
     timings = {"simulation_s": t_sim, "simulation_per_1000_s": t_sim * 1000 / s["n_samples"],
                "train_s": t_train, "predict_1000_s": t_pred}
     return PipelineResult(settings=s, X=X, t=t, curves=curves, train_idx=train_idx, heldout_idx=heldout_idx,
                           surrogate=sur, kl_full=kl_full, timings=timings,
                           extra={"ns_values": ns_values, "cov_curve": cov_curve})
+
+
+#: Fewest curves left for the surrogate after the hold-out (its KL fit and the 80/10/10 division need them).
+MIN_NETWORK_CURVES = 20
+
+
+def check_heldout(n_samples: int, n_heldout: int) -> None:
+    """The one check of the held-out size: ``2 <= n_heldout <= n_samples - MIN_NETWORK_CURVES``."""
+    hi = int(n_samples) - MIN_NETWORK_CURVES
+    if not 2 <= int(n_heldout) <= hi:
+        raise ValueError(f"n_heldout = {n_heldout!r} is invalid; allowed range: 2 <= n_heldout <= "
+                         f"n_samples - {MIN_NETWORK_CURVES} = {hi}")
 
 
 def heldout_split(n_samples: int, n_heldout: int, seed: int):
@@ -108,65 +141,55 @@ def heldout_split(n_samples: int, n_heldout: int, seed: int):
     return np.sort(perm[int(n_heldout):]), np.sort(perm[: int(n_heldout)])
 
 
-def _claim(id, statement, paper, value, holds):
-    v = value
-    if isinstance(v, (np.floating, np.integer)):
-        v = v.item()
-    return {"id": id, "statement": statement, "paper": paper, "value": v,
-            "holds": None if holds is None else bool(holds)}
+def _claim(claim_id: str, value, **context) -> dict:
+    """One row of the claims table: the spec of ``claim_id`` (:data:`cranelib.paper.CLAIMS`) judged on ``value``."""
+    spec = claim_spec(claim_id)
+    if isinstance(value, (np.floating, np.integer)):
+        value = value.item()
+    return {"id": spec.id, "where": spec.where, "statement": spec.describe(**context), "paper": spec.paper,
+            "value": value, "criterion": spec.criterion(), "holds": judge(spec, value)}
+
+
+def measured_values(res: PipelineResult) -> tuple[dict, dict]:
+    """``(values, context)``: our value of every claim of :data:`cranelib.paper.CLAIMS` for a pipeline
+    run, and the run's sizes that the statements quote."""
+    from .metrics import r2_fluctuation, r2_score
+
+    kl, sur, T = res.kl_full, res.surrogate, res.timings
+    values = {f"kl_err_p{p}": float(kl.err(p)) for p in PAPER["p_tol"].values()}
+    values.update({f"kl_order_{tol:g}": int(kl.truncation_order(tol)) for tol in PAPER["p_tol"]})
+    cov = res.extra["cov_curve"]
+    values["kl_cov_converged"] = float(abs(cov[-1] - cov[-2]) / cov[-1])
+    for scale, suffix in (("eta", ""), ("normalized", "_normalized")):
+        mse = sur.best_mse(scale)  # train/val/test at the best epoch
+        values.update({f"nn_mse_{split}{suffix}": float(mse[split]) for split in ("train", "val", "test")})
+    values["nn_best_epoch"] = int(sur.best_epoch)
+    Xh, Yh = res.X[res.heldout_idx], res.curves[res.heldout_idx]
+    values["r2_heldout"] = float(r2_score(Yh, sur.predict(Xh)))
+    values["r2_heldout_fluctuation"] = float(r2_fluctuation(Yh, sur.predict(Xh)))
+    values["r2_heldout_mean_curve_baseline"] = float(r2_score(Yh, np.broadcast_to(sur.kl.mean, Yh.shape)))
+    values["r2_heldout_kl_projection"] = float(r2_score(Yh, sur.kl.project(Yh, sur.p)))
+    values["sim_time_1000_s"] = T["simulation_per_1000_s"]
+    values["nn_train_time_s"] = T["train_s"]
+    values["nn_predict_time_1000_s"] = T["predict_1000_s"]
+    ns = res.extra["ns_values"]
+    context = dict(n_samples=len(res.curves), n_last=int(ns[-1]), n_step=int(ns[-1] - ns[-2]),
+                   epochs=res.settings["epochs"], n_heldout=len(Xh), n_points=Yh.size, p=sur.p)
+    return values, context
 
 
 def claims_from(res: PipelineResult) -> list[dict]:
-    """The paper's quantitative claims, each with our measured value."""
-    from .metrics import r2_score
+    """The paper's quantitative claims (:data:`cranelib.paper.CLAIMS`, in order), each with our value."""
+    values, context = measured_values(res)
+    return claims_table(values, context)
 
-    kl = res.kl_full
-    sur = res.surrogate
-    out = []
-    for p, tol in ((10, 1e-3), (12, 1e-4), (15, 1e-5)):
-        e = float(kl.err(p))
-        out.append(_claim(f"kl_err_p{p}", f"Err({p}) < {tol:g} (Eq. 15, displacement, Ns = {len(res.curves)})",
-                          f"< {tol:g}", e, e < tol))
-    for tol, p_paper in ((1e-3, 10), (1e-4, 12), (1e-5, 15)):
-        p = kl.truncation_order(tol)
-        out.append(_claim(f"kl_order_{tol:g}", f"smallest p with Err(p) < {tol:g} equals the paper's {p_paper}",
-                          p_paper, int(p), p == p_paper))
-    cov = res.extra["cov_curve"]
-    rel = abs(cov[-1] - cov[-2]) / cov[-1]
-    out.append(_claim("kl_cov_converged",
-                      f"Cov(Ns) has converged at Ns = {res.extra['ns_values'][-1]}: relative change over the last "
-                      f"{res.extra['ns_values'][-1] - res.extra['ns_values'][-2]} curves below 1%",
-                      "reasonable convergence at Ns = 1000", float(rel), rel < 1e-2))
-    mse = sur.best_mse()  # dict train/val/test, in the units of eta (unit-variance KL coordinates)
-    for split in ("train", "val", "test"):
-        out.append(_claim(f"nn_mse_{split}", f"network MSE on the {split} set at the best epoch < 1e-4 "
-                          "(KL coordinates eta, unit variance)", "< 1e-4", float(mse[split]), mse[split] < 1e-4))
-    # the paper does not say on which scale its MSE is; the other candidate is the [0, 1] scale of Eq. 19
-    mse_n = sur.best_mse("normalized")
-    for split in ("train", "val", "test"):
-        out.append(_claim(f"nn_mse_{split}_normalized", f"network MSE on the {split} set at the best epoch < 1e-4 "
-                          "(min-max normalized coordinates, Eq. 19: the scale the training minimizes)", "< 1e-4",
-                          float(mse_n[split]), mse_n[split] < 1e-4))
-    be = int(sur.best_epoch)
-    n_ep = int(sur.n_epochs)
-    out.append(_claim("nn_best_epoch", "best validation epoch (paper: 130); checked: training stopped early, "
-                      f"before the cap of {res.settings['epochs']} epochs", 130, be,
-                      n_ep < res.settings["epochs"]))
-    Xh, Yh = res.X[res.heldout_idx], res.curves[res.heldout_idx]
-    r2 = r2_score(Yh, sur.predict(Xh))
-    out.append(_claim("r2_heldout", f"R² of the surrogate on the {len(Xh)} held-out configurations "
-                      f"({Yh.size} points) >= 0.9997", 0.9997, float(r2), r2 >= 0.9997))
-    r2kl = r2_score(Yh, sur.kl.project(Yh, sur.p))
-    out.append(_claim("r2_heldout_kl_projection", f"R² of the {sur.p}-term KL projection of the held-out curves "
-                      "(the ceiling for any network)", None, float(r2kl), None))
-    T = res.timings
-    out.append(_claim("sim_time_1000_s", "time for 1000 simulations, s (paper ~800 s)", 800.0,
-                      T["simulation_per_1000_s"], T["simulation_per_1000_s"] <= 800.0))
-    out.append(_claim("nn_train_time_s", "network training time, s (paper ~160 s)", 160.0, T["train_s"],
-                      T["train_s"] <= 160.0))
-    out.append(_claim("nn_predict_time_1000_s", "surrogate prediction time for 1000 configurations, s (< 0.3 s)",
-                      0.3, T["predict_1000_s"], T["predict_1000_s"] < 0.3))
-    return out
+
+def claims_table(values: dict, context: dict) -> list[dict]:
+    """Judge ``values`` (``{claim id: value}``, every id of :data:`cranelib.paper.CLAIMS`) by the paper's criteria."""
+    missing = [c.id for c in CLAIMS if c.id not in values]
+    if missing:
+        raise ValueError(f"claims without a measured value: {missing}")
+    return [_claim(c.id, values[c.id], **context) for c in CLAIMS]
 
 
 def results_from_pipeline(res: PipelineResult, profile: str) -> dict:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -135,7 +136,33 @@ def _check_choice(name, value, allowed):
         raise ValueError(f"{name} = {value!r} is invalid; allowed: {sorted(allowed)}")
 
 
-def _prepare(p: CraneParams, trolley, x, scheme, model):
+class _Prepared(NamedTuple):
+    """What :func:`_prepare` computes once per call (shared by all configurations of a batch)."""
+
+    t: np.ndarray  # time grid (nt,), s
+    x: float  # output position, m
+    xc: np.ndarray  # trolley position (nt,), m
+    vc: np.ndarray  # trolley speed (nt,), m/s
+    ac: np.ndarray  # trolley acceleration (nt,), m/s²
+    PH: np.ndarray  # mode shapes along the trolley path (nt, N)
+    DPH: np.ndarray  # their x-derivatives (nt, N), 1/m
+    DDPH: np.ndarray  # second x-derivatives (nt, N), 1/m²
+    ph_out: np.ndarray  # mode shapes at x (N,)
+    a: np.ndarray  # Newmark constants (8,)
+    k_unit: np.ndarray  # modal stiffness per unit EI (N,), 1/m³
+
+    @property
+    def tables(self):
+        """The kernels' ``tables`` record (see :mod:`cranelib.newmark`)."""
+        return (self.a, self.k_unit, self.PH, self.DPH, self.DDPH, self.vc, self.ac, self.ph_out)
+
+
+def _f64(a):
+    """A C-contiguous, aligned, writable float64 array (one compiled kernel type whatever the source)."""
+    return np.require(a, dtype=np.float64, requirements=("C", "A", "W"))
+
+
+def _prepare(p: CraneParams, trolley, x, scheme, model) -> _Prepared:
     if not isinstance(p, CraneParams):
         raise TypeError(f"params must be a CraneParams, got {type(p).__name__}")
     _check_choice("scheme", scheme, newmark.SCHEMES)
@@ -149,7 +176,12 @@ def _prepare(p: CraneParams, trolley, x, scheme, model):
     ph_out = mode_tables([x], p.L, p.n_modes)[0][0]
     a = newmark.newmark_constants(p.dt)
     k_unit = modal_stiffness(1.0, p.L, p.n_modes)
-    return dict(t=t, x=x, xc=xc, vc=vc, ac=ac, PH=PH, DPH=DPH, DDPH=DDPH, ph_out=ph_out, a=a, k_unit=k_unit)
+    return _Prepared(t=t, x=x, xc=xc, vc=_f64(vc), ac=_f64(ac), PH=_f64(PH), DPH=_f64(DPH), DDPH=_f64(DDPH),
+                     ph_out=_f64(ph_out), a=_f64(a), k_unit=_f64(k_unit))
+
+
+def _newton():
+    return (float(NEWTON_RTOL), float(NEWTON_ATOL), int(NEWTON_MAXIT))
 
 
 def _raise_failure(status, step, t, dt, what):
@@ -223,21 +255,19 @@ def simulate(params: CraneParams | None = None, *, scheme: str = "implicit", x: 
     p = CraneParams() if params is None else params
     c = _prepare(p, trolley, x, scheme, model)
     _check_resolution(p.dt, p.EI, p.m_b, p.L, p.l, p.g, check_dt)
-    nt, N = c["PH"].shape
-    w, dw, ddw, th = (np.empty(nt) for _ in range(4))
-    U, DU, DDU = (np.empty((nt, N + 1)) for _ in range(3))
-    status, step = newmark.integrate_single(
-        float(p.EI), float(p.m_b), float(p.m_c), float(p.m_p), float(p.l), float(p.L), float(p.g),
-        float(p.theta0), float(p.dtheta0), float(MODELS[model]), int(newmark.SCHEMES[scheme]), c["a"],
-        c["k_unit"], c["PH"], c["DPH"], c["DDPH"], c["vc"], c["ac"], c["ph_out"],
-        w, dw, ddw, th, U, DU, DDU, float(NEWTON_RTOL), float(NEWTON_ATOL), int(NEWTON_MAXIT),
-    )
+    nt, N = c.PH.shape
+    outs = tuple(np.empty(nt) for _ in range(4))
+    state = tuple(np.empty((nt, N + 1)) for _ in range(3))
+    cfg = tuple(float(v) for v in (p.EI, p.m_b, p.m_c, p.m_p, p.l, p.L, p.g, p.theta0, p.dtheta0, MODELS[model]))
+    status, step = newmark.integrate_single(cfg, int(newmark.SCHEMES[scheme]), c.tables, _newton(), outs, state)
     if status != 0:
-        _raise_failure(status, step, c["t"], p.dt, "the configuration")
+        _raise_failure(status, step, c.t, p.dt, "the configuration")
+    w, dw, ddw, th = outs
+    U, DU, DDU = state
     return Response(
-        t=c["t"], x=c["x"], displacement=w, velocity=dw, acceleration=ddw, theta=th,
+        t=c.t, x=c.x, displacement=w, velocity=dw, acceleration=ddw, theta=th,
         dtheta=DU[:, 0].copy(), ddtheta=DDU[:, 0].copy(), q=U[:, 1:].copy(), dq=DU[:, 1:].copy(),
-        ddq=DDU[:, 1:].copy(), x_c=c["xc"], v_c=c["vc"], params=p, scheme=scheme, model=model,
+        ddq=DDU[:, 1:].copy(), x_c=c.xc, v_c=c.vc, params=p, scheme=scheme, model=model,
     )
 
 
@@ -291,7 +321,7 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     i, j = int(np.argmin(T1)), int(np.argmin(X[:, 4]))
     _check_resolution(p.dt, X[i, 0], X[i, 1], p.L, X[j, 4], p.g, check_dt)
     ns = X.shape[0]
-    nt = c["PH"].shape[0]
+    nt = c.PH.shape[0]
     out = {k: np.empty((ns, nt)) for k in ("w", "dw", "ddw", "th")}
     status = np.zeros(ns, dtype=np.int64)
     fail = np.zeros(ns, dtype=np.int64)
@@ -302,20 +332,19 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
         from tqdm.auto import tqdm
 
         starts = tqdm(starts, desc="simulating", unit="chunk", total=math.ceil(ns / chunk_size))
+    shared = tuple(float(v) for v in (p.L, p.g, p.theta0, p.dtheta0, MODELS[model]))
     for s0 in starts:
         sl = slice(s0, min(ns, s0 + int(chunk_size)))
         newmark.integrate_batch(
-            X[sl], float(p.L), float(p.g), float(p.theta0), float(p.dtheta0), float(MODELS[model]),
-            int(newmark.SCHEMES[scheme]), c["a"], c["k_unit"], c["PH"], c["DPH"], c["DDPH"], c["vc"], c["ac"],
-            c["ph_out"], out["w"][sl], out["dw"][sl], out["ddw"][sl], out["th"][sl], status[sl], fail[sl],
-            float(NEWTON_RTOL), float(NEWTON_ATOL), int(NEWTON_MAXIT),
+            X[sl], shared, int(newmark.SCHEMES[scheme]), c.tables, _newton(),
+            (out["w"][sl], out["dw"][sl], out["ddw"][sl], out["th"][sl]), status[sl], fail[sl],
         )
     bad = np.flatnonzero(status)
     if bad.size:
         i = int(bad[0])
-        _raise_failure(status[i], fail[i], c["t"], p.dt,
+        _raise_failure(status[i], fail[i], c.t, p.dt,
                        f"sample {i} (inputs {dict(zip(INPUT_NAMES, X[i].tolist()))}; {bad.size} sample(s) failed)")
     return BatchResponse(
-        t=c["t"], X=X, x=c["x"], displacement=out["w"], velocity=out["dw"], acceleration=out["ddw"],
+        t=c.t, X=X, x=c.x, displacement=out["w"], velocity=out["dw"], acceleration=out["ddw"],
         theta=out["th"], base=p, scheme=scheme, model=model,
     )

@@ -23,6 +23,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
 import build  # noqa: E402  (book/build.py)
 
+pytestmark = pytest.mark.slow  # builds the quick book and opens every page in Chromium
+
 CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
@@ -34,7 +36,11 @@ CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver"
 def quick_book(tmp_path_factory):
     """Build the quick book once; return its ``_build`` folder."""
     given = os.environ.get("CRANELIB_BOOK_DIR")
-    if given:
+    if given:  # a build made earlier may stand in only if it was made from exactly the current sources
+        info = json.loads((Path(given) / "_build" / "artifacts" / "build.json").read_text())
+        if info.get("source_digest") != build.source_digest():
+            pytest.fail(f"CRANELIB_BOOK_DIR={given} was built from other sources than the current ones "
+                        "(source digest differs); rebuild it or unset the variable")
         return Path(given) / "_build"
     out = tmp_path_factory.mktemp("book")
     t0 = time.perf_counter()
@@ -144,9 +150,14 @@ MathJax.Hub.Queue(function () { done("done"); });
 
 @pytest.fixture(scope="module")
 def browser():
-    if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
-        pytest.skip("Debian chromium and chromium-driver are not installed (/usr/bin/chromium, /usr/bin/chromedriver)")
-    pytest.importorskip("selenium", reason="selenium is not installed")
+    # the browser checks fail, not skip, when Chromium is missing: skipping needs an explicit request
+    missing = [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
+    if missing:
+        if os.environ.get("CRANELIB_SKIP_BROWSER") == "1":
+            pytest.skip(f"CRANELIB_SKIP_BROWSER=1 and {missing} missing")
+        pytest.fail(f"{missing} not installed (Debian chromium, chromium-driver; environment/system-deps.sh "
+                    "installs them); set CRANELIB_SKIP_BROWSER=1 to skip the browser checks on purpose")
+    import selenium  # noqa: F401  (pinned in environment/requirements.txt: its absence is a failure)
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from cranelib import bookutils as bu
+from cranelib import book as bu
 from cranelib import figures as F
 
 rng = np.random.default_rng(0)

@@ -1,10 +1,17 @@
 """Tests of cranelib.lm: Jacobian, Gauss-Newton matrices, Levenberg-Marquardt and Adam trainers."""
 
+import inspect
+import math
+import os
+
 import numpy as np
 import pytest
 import torch
 
-from cranelib.lm import MU_MIN, STOP_REASONS, _resolve_threads, gauss_newton, jacobian, train_adam, train_lm
+import cranelib.gauss_newton
+import cranelib.lm
+from cranelib.gauss_newton import gauss_newton, jacobian
+from cranelib.lm import MU_MIN, STOP_REASONS, _resolve_threads, train_adam, train_lm
 from cranelib.nn import MLP, MinMaxScaler
 
 
@@ -98,6 +105,14 @@ def test_lm_fits_smooth_function_and_beats_adam(smooth_data):
     assert lm.val_mse[lm.best_epoch] < 5e-5
     assert lm.train_mse[lm.best_epoch] < 1e-2 * adam.train_mse[adam.best_epoch]
     assert adam.method == "adam" and adam.mu is None and len(adam.train_mse) == adam.epochs + 1
+    # max_fail = epochs: the validation rule cannot fire first, both run the full budget
+    assert lm.stop_reason == adam.stop_reason == "epochs" and lm.epochs == adam.epochs == epochs
+    for r in (lm, adam):
+        assert r.best_epoch == np.argmin(r.val_mse)  # first epoch of the lowest validation MSE
+        # the returned weights really have the recorded errors (recomputed with numpy)
+        train = np.mean((net.forward_numpy(r.theta, Xt) - Yt) ** 2)
+        val = np.mean((net.forward_numpy(r.theta, Xv) - Yv) ** 2)
+        np.testing.assert_allclose([train, val], [r.train_mse[r.best_epoch], r.val_mse[r.best_epoch]], rtol=1e-10)
 
 
 def test_early_stopping_returns_best_validation_weights(overfit_data):
@@ -116,6 +131,11 @@ def test_early_stopping_returns_best_validation_weights(overfit_data):
     np.testing.assert_allclose(val, r.val_mse[r.best_epoch], rtol=1e-10)
     assert r.train_mse[-1] < r.train_mse[r.best_epoch]  # still improving on the training set
     assert r.theta_history.shape == (r.epochs + 1, net.n_params)
+    # the whole validation history, recomputed with numpy from the recorded parameters
+    val_hist = [np.mean((net.forward_numpy(th, Xv) - Yv) ** 2) for th in r.theta_history]
+    np.testing.assert_allclose(val_hist, r.val_mse, rtol=1e-10)
+    assert r.best_epoch == np.argmin(val_hist) and 0 < r.best_epoch < r.epochs < 200
+    assert all(v >= val_hist[r.best_epoch] for v in val_hist[r.best_epoch + 1:])  # six failures in a row
 
 
 def test_adam_early_stopping_uses_same_logic(overfit_data):
@@ -125,6 +145,12 @@ def test_adam_early_stopping_uses_same_logic(overfit_data):
     assert r.stop_reason == "validation"
     assert r.best_epoch == r.epochs - 10
     np.testing.assert_array_equal(r.theta, r.theta_history[r.best_epoch])
+    assert r.epochs < 2000 and r.stop_message == "Validation stop."
+    val_hist = [np.mean((net.forward_numpy(th, Xv) - Yv) ** 2) for th in r.theta_history]
+    np.testing.assert_allclose(val_hist, r.val_mse, rtol=1e-10)
+    assert r.best_epoch == np.argmin(val_hist) > 0
+    train_hist = [np.mean((net.forward_numpy(th, Xt) - Yt) ** 2) for th in r.theta_history]
+    np.testing.assert_allclose(train_hist, r.train_mse, rtol=1e-10)
 
 
 @pytest.mark.parametrize("mu_dec,mu_inc", [(0.1, 10.0), (0.5, 3.0)])
@@ -189,6 +215,11 @@ def test_history_records_all_sets_and_original_units(smooth_data):
     np.testing.assert_allclose(r.train_mse_orig, 9.0 * r.train_mse, rtol=1e-12)
     np.testing.assert_allclose(r.train_mse[0], np.mean((net.forward_numpy(net.init_params(0), Xt) - Yt) ** 2))
     assert np.all(np.isfinite(r.grad_norm)) and r.wall_time_s > 0
+    # epoch 0 recomputed independently: test MSE with numpy, ||J^T e|| with the torch.func Jacobian
+    th0 = net.init_params(0)
+    np.testing.assert_allclose(r.test_mse[0], np.mean((net.forward_numpy(th0, Xv[:10]) - Yv[:10]) ** 2), rtol=1e-12)
+    e0 = (net.forward_numpy(th0, Xt) - Yt).ravel()
+    np.testing.assert_allclose(r.grad_norm[0], np.linalg.norm(jacobian(net, th0, Xt).numpy().T @ e0), rtol=1e-10)
 
 
 def test_input_validation_messages(smooth_data):
@@ -265,3 +296,72 @@ def test_default_training_does_not_depend_on_the_process_thread_setting():
         torch.set_num_threads(old)
     assert a.options["num_threads"] == b.options["num_threads"] == 1
     assert np.array_equal(a.theta, b.theta)
+
+
+# ----------------------------------------------------------------------------- MATLAB trainlm
+def test_train_lm_defaults_are_matlab_trainlm():
+    """The paper uses MATLAB's default trainlm settings: pinned, so that any change fails here."""
+    p = inspect.signature(train_lm).parameters
+    names = ("mu", "mu_dec", "mu_inc", "mu_max", "epochs", "min_grad", "max_fail", "goal", "max_time")
+    assert {k: p[k].default for k in names} == {
+        "mu": 1e-3, "mu_dec": 0.1, "mu_inc": 10.0, "mu_max": 1e10, "epochs": 1000, "min_grad": 1e-7,
+        "max_fail": 6, "goal": 0.0, "max_time": math.inf,
+    }
+    assert p["jacobian"].default == "layerwise" and p["num_threads"].default == 1 and MU_MIN == 1e-20
+    q = inspect.signature(train_adam).parameters
+    assert {k: q[k].default for k in ("lr", "betas", "eps", "epochs", "min_grad", "max_fail")} == {
+        "lr": 1e-2, "betas": (0.9, 0.999), "eps": 1e-8, "epochs": 1000, "min_grad": 1e-7, "max_fail": 50,
+    }
+    # ... and they are what a default call really uses
+    r = train_lm(MLP(2, 1, (3,)), np.zeros((4, 2)), np.zeros((4, 1)), epochs=0)
+    assert {k: r.options[k] for k in names if k != "epochs"} == {k: p[k].default for k in names if k != "epochs"}
+
+
+def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
+    """With the default settings, the recorded mu history shows x10 per rejected trial step and
+    x0.1 per accepted step; a changed default mu_inc or mu_dec gives another history."""
+    Xt, Yt, _, _ = smooth_data
+    net = MLP(2, 1, (6, 6))
+    r = train_lm(net, Xt, Yt, epochs=12, min_grad=0.0, seed=2)  # every mu setting at its default
+    np.testing.assert_array_equal(r.history["mu"], r.mu)
+    assert r.mu[0] == 1e-3 and r.accepted.all()
+    assert set(r.n_rejected[1:]) == {0, 1, 2}  # steps taken at once, after one and after two rejections
+    for k in range(1, r.epochs + 1):
+        mu = r.mu[k - 1]
+        for _ in range(r.n_rejected[k]):
+            mu = mu * 10.0
+        assert r.mu[k] == mu * 0.1, (k, r.mu[k - 1], r.n_rejected[k], r.mu[k])
+        np.testing.assert_allclose(r.mu[k] / r.mu[k - 1], 10.0 ** (r.n_rejected[k] - 1), rtol=1e-12)
+    other = train_lm(net, Xt, Yt, epochs=12, min_grad=0.0, seed=2, mu_inc=5.0)
+    assert not np.array_equal(other.mu, r.mu)
+    # an epoch with no acceptable step: mu climbs by x10 per rejection until it passes mu_max
+    rng = np.random.default_rng(0)
+    X = rng.uniform(size=(40, 3))
+    Y = X @ rng.standard_normal((3, 2)) + 0.1 * rng.standard_normal((40, 2))
+    s = train_lm(MLP(3, 2, ()), X, Y, min_grad=0.0)
+    assert s.stop_reason == "mu_max" and not s.accepted[-1] and s.n_rejected[-1] > 1
+    mu = s.mu[-2]
+    for _ in range(s.n_rejected[-1]):
+        mu = mu * 10.0
+    assert s.mu[-1] == mu and s.mu[-1] / 10.0 <= 1e10 < s.mu[-1]
+
+
+def test_gauss_newton_names_still_importable_from_lm():
+    assert cranelib.lm.jacobian is cranelib.gauss_newton.jacobian
+    assert cranelib.lm.gauss_newton is cranelib.gauss_newton.gauss_newton
+
+
+def test_auto_threads_rule_is_deterministic_given_load(monkeypatch):
+    """``num_threads="auto"``: 2 threads only for a large problem on an idle machine."""
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    old = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)
+        monkeypatch.setattr(os, "getloadavg", lambda: (0.2, 0.2, 0.2))
+        assert _resolve_threads("auto", MLP(), 760) == 2  # paper size: 760 * 10 * 500 = 3.8e6 entries
+        assert _resolve_threads("auto", MLP(2, 1, (3,)), 760) == 1  # small problem
+        monkeypatch.setattr(os, "getloadavg", lambda: (1.0, 1.0, 1.0))
+        assert _resolve_threads("auto", MLP(), 760) == 1  # busy machine
+        assert _resolve_threads(3, MLP(), 760) == 3
+    finally:
+        torch.set_num_threads(old)

@@ -104,3 +104,30 @@ def test_bad_input():
         error_split(y, y, y, weights=np.ones(3))
     with pytest.raises(ValueError, match="reference must be real"):
         mse(y + 1j, y)
+
+
+# ----------------------------------------------------------------------------- fluctuation R² (issue 13)
+def test_fluctuation_r2_of_the_own_mean_curve_is_zero_and_of_a_perfect_predictor_one():
+    from cranelib.metrics import r2_fluctuation
+
+    rng = np.random.default_rng(5)
+    t = np.linspace(0, 1, 40)
+    Y = np.sin(np.pi * t) * (1 + 0.1 * rng.standard_normal((30, 1))) + 0.01 * rng.standard_normal((30, 40))
+    assert r2_fluctuation(Y, np.broadcast_to(Y.mean(axis=0), Y.shape)) == pytest.approx(0.0, abs=1e-12)
+    assert r2_fluctuation(Y, Y) == 1.0
+    # the paper's R² of the same mean-curve "predictor" is far from 0: most spread is the mean's shape
+    assert r2_score(Y, np.broadcast_to(Y.mean(axis=0), Y.shape)) > 0.5
+
+
+def test_both_r2_agree_with_a_direct_numpy_computation():
+    from cranelib.metrics import r2_fluctuation
+
+    rng = np.random.default_rng(9)
+    Y = rng.standard_normal((7, 11)) + np.linspace(0, 3, 11)
+    P = Y + 0.3 * rng.standard_normal(Y.shape)
+    res = np.sum((Y - P) ** 2)
+    assert r2_score(Y, P) == pytest.approx(1 - res / np.sum((Y - Y.mean()) ** 2), rel=1e-14)
+    assert r2_fluctuation(Y, P) == pytest.approx(1 - res / np.sum((Y - Y.mean(axis=0)) ** 2), rel=1e-14)
+    assert r2_fluctuation(Y, P) < r2_score(Y, P)
+    with pytest.raises(ValueError, match="n_curves >= 2"):
+        r2_fluctuation(Y[:1], P[:1])

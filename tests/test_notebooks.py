@@ -16,7 +16,7 @@ BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
 import build  # noqa: E402  (book/build.py)
 
-from cranelib import bookutils as bu  # noqa: E402
+from cranelib import book as bu  # noqa: E402
 
 CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
 SOURCES = [ROOT / f"{c}.ipynb" for c in CHAPTERS]
@@ -48,7 +48,7 @@ def test_source_is_output_free_with_one_parameters_cell(path):
     names = [t.id for n in ast.parse(src).body if isinstance(n, ast.Assign) for t in n.targets]
     assert names, "no parameters declared"
     for name in names:
-        assert name in bu.SPECS, f"{path.name}: parameter {name!r} has no spec in cranelib.bookutils.SPECS"
+        assert name in bu.SPECS, f"{path.name}: parameter {name!r} has no spec in cranelib.book.params.SPECS"
         bu.validate(name, ast.literal_eval(next(n.value for n in ast.parse(src).body
                                                   if isinstance(n, ast.Assign) and n.targets[0].id == name)))
     # the cell before snapshots the globals, the one after checks them
@@ -107,6 +107,7 @@ def _run_chapter(tmp_path, parameters):
     return exc.value
 
 
+@pytest.mark.slow
 def test_unknown_parameter_stops_the_chapter(tmp_path):
     err = _run_chapter(tmp_path, {"n_sample": 5})
     assert err.ename == "ParameterError"
@@ -114,6 +115,7 @@ def test_unknown_parameter_stops_the_chapter(tmp_path):
     assert "this chapter accepts: artifacts_dir, dt, n_modes, n_samples, scheme, seed" in err.evalue
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("parameters, message", [
     ({"n_samples": 5}, "parameter n_samples = 5 is invalid: out of range"),
     ({"dt": 0.013}, "must divide t_end"),
@@ -125,6 +127,7 @@ def test_bad_value_stops_the_chapter(tmp_path, parameters, message):
     assert message in err.evalue
 
 
+@pytest.mark.slow
 def test_papermill_command_line_reports_the_message(tmp_path):
     r = subprocess.run([sys.executable, "-m", "papermill", str(BOOK / "02_simulation.ipynb"), str(tmp_path / "o.ipynb"),
                         "-p", "n_sample", "5", "-k", "python3", "--cwd", str(tmp_path)],
@@ -133,7 +136,7 @@ def test_papermill_command_line_reports_the_message(tmp_path):
     assert "unknown parameter 'n_sample'" in r.stderr + r.stdout
 
 
-# --------------------------------------------------------------------------- bookutils parameter checking
+# --------------------------------------------------------------------------- chapter parameter checking
 def test_validate_normalises_and_rejects():
     assert bu.validate("n_samples", 2000.0) == 2000 and isinstance(bu.validate("n_samples", 2000.0), int)
     assert bu.validate("hidden", (10, 10)) == [10, 10]
@@ -166,6 +169,7 @@ def test_builder_stops_clearly_without_a_local_mathjax(tmp_path):
     assert "no local MathJax 2 found" in r.stderr and "apt-get install libjs-mathjax" in r.stderr
 
 
+@pytest.mark.slow
 def test_params_overlay_reaches_the_chapters(tmp_path):
     f = tmp_path / "my.yaml"
     f.write_text("n_samples: 300\n04_eigenfunctions:\n  n_show: 3\n")
@@ -176,13 +180,14 @@ def test_params_overlay_reaches_the_chapters(tmp_path):
     ch = info["chapters"]
     assert ch["02_simulation"]["n_samples"] == 300 and ch["05_training"]["n_samples"] == 300
     assert ch["04_eigenfunctions"]["n_show"] == 3 and "n_show" not in ch["09_beyond"]
-    assert ch["05_training"]["max_epochs"] == 150  # from the quick profile
+    assert ch["05_training"]["epochs"] == 150  # from the quick profile
     assert ch["06_prediction"]["surrogate_path"].endswith("surrogate.npz")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("chapter, parameters", [
     ("04_eigenfunctions", {"n_samples": 60, "n_show": 2}),
-    ("06_prediction", {"n_samples": 80, "n_holdout": 10, "max_epochs": 20}),  # no surrogate file: trains itself
+    ("06_prediction", {"n_samples": 80, "n_heldout": 10, "epochs": 20}),  # no surrogate file: trains itself
 ])
 def test_a_chapter_runs_on_its_own(tmp_path, chapter, parameters):
     import papermill as pm
@@ -195,3 +200,17 @@ def test_a_chapter_runs_on_its_own(tmp_path, chapter, parameters):
              or o.get("metadata", {}).get("scrapbook")]
     assert glued, "the chapter glued nothing"
     assert not any(o.get("output_type") == "error" for c in nb.cells for o in c.get("outputs", []))
+
+
+@pytest.mark.slow
+def test_builder_keeps_earlier_artifacts(tmp_path):
+    art = tmp_path / "_build" / "artifacts"
+    art.mkdir(parents=True)
+    (art / "surrogate.npz").write_bytes(b"an earlier build's surrogate")
+    (art / "results.json").write_text("{}")
+    r = subprocess.run([sys.executable, str(BOOK / "build.py"), "--profile", "quick", "--output", str(tmp_path),
+                        "--only", "00_intro"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (art / "surrogate.npz").read_bytes() == b"an earlier build's surrogate"
+    assert (art / "results.json").read_text() == "{}"
+    assert "earlier artifacts kept" in r.stdout and "surrogate.npz" in r.stdout

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from cranelib.kl import KLExpansion
+from cranelib.params import INPUT_NAMES
 from cranelib.surrogate import FORMAT_ID, FORMAT_VERSION, Surrogate, TruncatedKL, _split_sizes
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])  # the paper's mean crane configuration
@@ -32,7 +33,7 @@ def data():
 @pytest.fixture(scope="module")
 def sur(data):
     X, curves, t = data
-    return Surrogate.fit(X, curves, t, p=2, hidden=(8, 8), epochs=200, seed=7)
+    return Surrogate.fit(X, curves, t, p=2, hidden=(8, 8), epochs=200, seed=7, input_names=INPUT_NAMES)
 
 
 # ------------------------------------------------------------------------------ fit / predict

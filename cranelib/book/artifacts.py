@@ -1,0 +1,124 @@
+"""Files the chapters of one build pass each other (``_build/artifacts``): the Monte Carlo data set, the
+trained surrogate with the settings it was trained with, timings and the reproduce results.
+
+Every file is written atomically (:mod:`cranelib._io`); an artifact is replaced only once its successor
+exists, and a cached file is reused only when the settings that produced it match exactly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .._io import atomic_write, write_json_atomic
+from .glue import Stopwatch, plain, table
+
+__all__ = ["artifact_path", "read_json", "write_json", "update_json", "monte_carlo", "build_info",
+           "build_table", "surrogate_key", "save_surrogate", "load_surrogate"]
+
+
+def artifact_path(artifacts_dir: str, name: str) -> Path | None:
+    """``artifacts_dir/name`` (folder created), or ``None`` when ``artifacts_dir`` is empty."""
+    if not artifacts_dir:
+        return None
+    d = Path(artifacts_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    return d / name
+
+
+def write_json(path, data) -> None:
+    """Write JSON atomically, replacing an earlier version of this build's file (folder created)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(path, data, overwrite=True, default=plain)
+
+
+def read_json(path, default=None):
+    """Read a JSON file, or return ``default`` if the path is empty or absent."""
+    if not path or not Path(path).is_file():
+        return default
+    return json.loads(Path(path).read_text())
+
+
+def update_json(path, **items) -> None:
+    """Merge ``items`` into the JSON object at ``path`` (created if absent); no-op for an empty path."""
+    if not path:
+        return
+    data = read_json(path, {}) or {}
+    data.update(items)
+    write_json(path, data)
+
+
+def monte_carlo(n_samples: int, seed: int, base, *, scheme: str = "implicit", sigma: float = 0.1,
+                artifacts_dir: str = "", progress: bool = True, model: str = "moving_mass", force: bool = False):
+    """The Monte Carlo of the paper: ``sample_inputs(n_samples, seed)`` simulated with ``simulate_batch``.
+
+    With an ``artifacts_dir`` the batch is cached there (``mc-<hash>.npz``, keyed by every argument
+    that changes the numbers), so chapters of one build share one data set; a chapter run on its own
+    simply recomputes it; ``force`` recomputes (and re-saves) even when the cache exists. Returns
+    ``(BatchResponse, seconds, loaded)``; ``seconds`` is the wall time of the simulation (0 when loaded).
+    """
+    from ..sampling import sample_inputs
+    from ..simulate import BatchResponse, simulate_batch
+
+    key = dict(n_samples=int(n_samples), seed=int(seed), scheme=scheme, sigma=float(sigma), model=model,
+               base=base.to_dict())
+    digest = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]
+    path = artifact_path(artifacts_dir, f"mc-{digest}.npz")
+    if path is not None and path.is_file() and not force:
+        with np.load(path, allow_pickle=False) as z:
+            R = BatchResponse(t=z["t"], X=z["X"], x=float(z["x"]), displacement=z["displacement"],
+                              velocity=z["velocity"], acceleration=z["acceleration"], theta=z["theta"],
+                              base=base, scheme=scheme, model=model)
+        return R, 0.0, True
+    X = sample_inputs(int(n_samples), seed=int(seed), mean=base, sigma=float(sigma))
+    with Stopwatch() as sw:
+        R = simulate_batch(X, base=base, scheme=scheme, model=model, progress=progress)
+    if path is not None:
+        arrays = dict(t=R.t, X=R.X, x=R.x, displacement=R.displacement, velocity=R.velocity,
+                      acceleration=R.acceleration, theta=R.theta)
+        atomic_write(path, lambda fh: np.savez(fh, **arrays), overwrite=True)
+    return R, sw.seconds, False
+
+
+def build_info(artifacts_dir: str):
+    """The builder's record ``build.json`` of this build (profile and each chapter's parameters), or None."""
+    return read_json(artifact_path(artifacts_dir, "build.json")) if artifacts_dir else None
+
+
+def build_table(info: dict) -> str:
+    """A Markdown table: chapter, parameters it was executed with (builder-set paths left out)."""
+    rows = []
+    for ch, params in info["chapters"].items():
+        shown = {k: v for k, v in params.items() if k not in ("artifacts_dir", "surrogate_path", "results_path", "profile")}
+        rows.append([f"`{ch}`", ", ".join(f"`{k} = {v!r}`" for k, v in sorted(shown.items())) or "(defaults)"])
+    return table(["chapter", "parameters set by the profile"], rows)
+
+
+def surrogate_key(**settings) -> dict:
+    """The settings that identify a trained surrogate (stored beside it as ``<path>.json``)."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(settings.items())}
+
+
+def save_surrogate(sur, path, key: dict, timings: dict) -> None:
+    """Save ``sur`` to ``path`` (replacing this build's earlier file) and its settings/timings to
+    ``path + '.json'``; no-op for an empty path."""
+    if not path:
+        return
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    sur.save(path, overwrite=True)
+    write_json(str(path) + ".json", {"key": key, "timings": timings})
+
+
+def load_surrogate(path, key: dict):
+    """``(Surrogate, timings)`` from ``path`` if it exists and was trained with the same settings, else
+    ``(None, None)``."""
+    from ..surrogate import Surrogate
+
+    meta = read_json(str(path) + ".json") if path else None
+    if not meta or not Path(path).is_file() or meta.get("key") != key:
+        return None, None
+    return Surrogate.load(path), meta.get("timings", {})

@@ -1,0 +1,162 @@
+"""Glue and number formatting for the chapters: numbers, text and figures into the prose.
+
+Numbers that appear in the prose are glued with :func:`glue` (numpy scalars become Python numbers, so
+that myst-nb's ``{glue:text}`key:.3g``` formatting works), preformatted text with :func:`glue_text`,
+figures with :func:`glue_figure` (a PNG, placed by a ``{glue:figure}`` directive with its caption).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+
+import numpy as np
+
+__all__ = ["glue", "glue_text", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table",
+           "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain"]
+
+
+def plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def glue(name: str, value, display: bool = False):
+    """``myst_nb.glue`` with numpy scalars made plain Python numbers (so ``{glue:text}`name:.3f``` works)."""
+    from myst_nb import glue as _glue
+
+    _glue(name, plain(value), display=display)
+
+
+def glue_text(name: str, text: str):
+    """Glue a preformatted string; ``{glue:text}`name``` pastes it verbatim."""
+    from myst_nb import glue as _glue
+
+    _glue(name, str(text), display=False)
+
+
+def figure_png(fig, dpi: int = 110) -> bytes:
+    """PNG bytes of a matplotlib Figure."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def glue_figure(name: str, fig, dpi: int = 110):
+    """Glue a Figure as a PNG image; place it with ``{glue:figure} name`` and a caption."""
+    from IPython.display import Image
+    from myst_nb import glue as _glue
+
+    _glue(name, Image(data=figure_png(fig, dpi), format="png"), display=False)
+
+
+def markdown(text: str):
+    """Display Markdown (rendered by myst-nb as MyST, so math and tables work)."""
+    from IPython.display import Markdown, display
+
+    display(Markdown(text))
+
+
+def table(header, rows, align=None) -> str:
+    """A Markdown (pipe) table from a header and rows of cells (already formatted strings)."""
+    def cell(x):
+        return str(x).replace("|", "\\|").replace("\n", " ")
+
+    align = align or ["l"] * len(header)
+    sep = {"l": ":--", "r": "--:", "c": ":-:"}
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |",
+             "|" + "|".join(sep[a] for a in align) + "|"]
+    lines += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def fmt_sci(x: float, digits: int = 2) -> str:
+    """``1.23 × 10⁻⁴`` style (Unicode superscripts), plain decimal between 0.01 and 1e4."""
+    x = float(x)
+    if x == 0 or not math.isfinite(x):
+        return f"{x:g}"
+    if 1e-2 <= abs(x) < 1e4:
+        return f"{x:.{digits + 1}g}"
+    e = int(math.floor(math.log10(abs(x))))
+    m = x / 10**e
+    sup = str(e).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return f"{m:.{digits}f} × 10{sup}"
+
+
+def fmt_time(seconds: float) -> str:
+    """A duration in s or ms with 2–3 significant digits."""
+    s = float(seconds)
+    if s < 1:
+        return f"{s * 1e3:.3g} ms"
+    return f"{s:.3g} s"
+
+
+class Stopwatch:
+    """``with Stopwatch() as sw: ...``; then ``sw.seconds`` (wall clock, ``time.perf_counter``)."""
+
+    def __enter__(self):
+        self._t0 = time.perf_counter()
+        self.seconds = float("nan")
+        return self
+
+    def __exit__(self, *exc):
+        self.seconds = time.perf_counter() - self._t0
+        return False
+
+
+def glue_paper(prefix: str = "paper_") -> None:
+    """Glue the scalar entries of :data:`cranelib.paper.PAPER` as ``paper_<name>`` (``paper_p_tol_1e-03`` ...)."""
+    from ..paper import PAPER
+
+    for k, v in PAPER.items():
+        if isinstance(v, dict):
+            for tol, pv in v.items():
+                glue(f"{prefix}{k}_{tol:.0e}", pv)
+        elif isinstance(v, tuple):
+            glue_text(f"{prefix}{k}", "–".join(str(x) for x in v))
+        else:
+            glue(f"{prefix}{k}", v)
+
+
+def glue_all(**values) -> None:
+    """:func:`glue` every keyword argument under its name."""
+    for name, value in values.items():
+        glue(name, value)
+
+
+def crane_table(p) -> str:
+    """The model parameters of ``p`` as a Markdown table (value, unit, meaning)."""
+    rows = [
+        ("$EI$", f"{p.EI:.4g}", "N·m²", "bending stiffness of the girder (random input)"),
+        ("$m_b$", f"{p.m_b:.4g}", "kg/m", "distributed mass of the girder (random input)"),
+        ("$m_c$", f"{p.m_c:.4g}", "kg", "trolley mass (random input; the paper prints kg/m)"),
+        ("$m_p$", f"{p.m_p:.4g}", "kg", "payload mass (random input; the paper prints kg/m)"),
+        ("$l$", f"{p.l:.4g}", "m", "rope length (random input)"),
+        ("$L$", f"{p.L:.4g}", "m", "span of the girder"),
+        ("$v$", f"{p.v:.4g}", "m/s", "trolley speed, from $x_c=0$ to $L$"),
+        ("$g$", f"{p.g:.4g}", "m/s²", "gravity"),
+        (r"$\theta(0)$", f"{p.theta0:.4g}", "rad", r"initial swing angle, $\dot\theta(0)=0$, $q(0)=\dot q(0)=0$"),
+        (r"$\Delta t$", f"{p.dt:.4g}", "s", f"time step ({p.n_steps} steps over $L/v$ = {p.t_end:.4g} s)"),
+        ("$N$", f"{p.n_modes}", "", "number of sine modes of the girder"),
+    ]
+    return table(["symbol", "value", "unit", "meaning"], rows, ["l", "r", "l", "l"])
+
+
+def derivation_latex(d, expr) -> str:
+    """LaTeX of an expression of a :class:`~cranelib.derivation.Derivation` with dotted plain symbols
+    (``\\ddot{q}_1`` instead of ``Derivative(q1(t), (t, 2))``)."""
+    import sympy as sp
+
+    t = d.t
+    names = [r"\theta"] + [f"q_{{{i}}}" for i in range(1, d.n_modes + 1)] + ["x_c"]
+    subs = {}
+    for c, name in zip(list(d.coords) + [d.x_c], names):
+        subs[c.diff(t, 2)] = sp.Symbol(r"\ddot{%s}" % name)
+        subs[c.diff(t)] = sp.Symbol(r"\dot{%s}" % name)
+    expr = expr.subs(subs)
+    expr = expr.subs({c: sp.Symbol(name) for c, name in zip(list(d.coords) + [d.x_c], names)})
+    return sp.latex(expr)

@@ -1,0 +1,254 @@
+"""Chapter parameters: what each may hold (:data:`SPECS`) and the three-cell protocol of every chapter.
+
+Every chapter notebook opens with the same three cells::
+
+    # cell 1 (tag remove-cell)
+    from cranelib import book as bu
+    bu.start(globals())
+
+    # cell 2 (tag parameters): plain assignments, then one line recording them
+    n_samples = 1000
+    seed = 2023
+    bu.declare(globals())
+
+    # papermill injects its "injected-parameters" cell here
+
+    # cell 3 (tag remove-input)
+    bu.check(globals())
+
+:func:`check` stops the chapter with a one-line :class:`ParameterError` when a parameter was injected
+that the chapter does not declare ("unknown parameter 'n_sample' (did you mean 'n_samples'?); this
+chapter accepts: ...") or when a value breaks its :data:`SPECS` entry (type, range, choices). The book
+builder (``book/build.py``) uses the same :data:`SPECS` to reject bad profile or ``PARAMS`` values
+before it executes anything.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["SPECS", "Spec", "ParameterError", "validate", "start", "declare", "check", "check_crane"]
+
+
+# ----------------------------------------------------------------------------- parameter specs
+class ParameterError(ValueError):
+    """A chapter parameter is unknown or has a bad value (the message names it and what is allowed)."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What a chapter parameter may hold.
+
+    ``kind`` is one of ``int, float, str, bool, path, ints, floats`` (the last two are lists);
+    ``lo``/``hi`` bound numbers (and every list element), ``lo_open`` makes ``lo`` exclusive;
+    ``choices`` restricts a ``str``; ``min_len`` the length of a list.
+    """
+
+    kind: str
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    choices: tuple = ()
+    min_len: int = 1
+
+    def describe(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        what = {"int": "an integer", "float": "a number", "str": "a string", "bool": "true or false",
+                "path": "a file or folder path (a string; empty for none)", "ints": "a list of integers",
+                "floats": "a list of numbers"}[self.kind]
+        rng = []
+        if self.lo is not None:
+            rng.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
+        if self.hi is not None:
+            rng.append(f"<= {self.hi:g}")
+        if rng:
+            what += (" (each " if self.kind in ("ints", "floats") else " ") + " and ".join(rng)
+            what += ")" if self.kind in ("ints", "floats") else ""
+        return what
+
+
+def _S(kind, doc, lo=None, hi=None, **kw):
+    return Spec(kind, doc, lo, hi, **kw)
+
+
+#: Every parameter any chapter may declare. A chapter's parameters cell must only use names from here.
+SPECS: dict[str, Spec] = {
+    # the Monte Carlo (chapters 2-6, 9)
+    "n_samples": _S("int", "number of random crane configurations (paper: 1000)", 20, 100_000),
+    "seed": _S("int", "seed of the input sampling (numpy default_rng)", 0, 2**32 - 1),
+    "dt": _S("float", "Newmark time step, s (paper: 0.01); must divide L/v = 15 s", 0, 0.05, lo_open=True),
+    "n_modes": _S("int", "number of girder modes N (paper: 10)", 1, 60),
+    "scheme": _S("str", "time integration scheme", choices=("implicit", "paper")),
+    "sigma": _S("float", "relative standard deviation of the random inputs (paper: 0.1)", 0, 0.3, lo_open=True),
+    # chapter 1
+    "n_modes_derivation": _S("int", "modes N of the symbolic derivation and the errata check (N >= 2: at N = 1 the i³-vs-i⁴ misprint of Eq. 5 is invisible)", 2, 3),
+    # chapter 3
+    "tolerances": _S("floats", "Err(p) tolerances whose truncation orders are reported", 0, 0.5, lo_open=True),
+    "n_cov_points": _S("int", "number of sample sizes Ns at which Cov(Ns) is evaluated", 2, 500),
+    "p_max_plot": _S("int", "largest truncation order shown in Fig. 4b", 2, 200),
+    # chapters 4-6
+    "p": _S("int", "truncation order of the KL expansion (paper: 10)", 1, 100),
+    "n_show": _S("int", "configurations shown in Figs. 6 and 8", 1, 10),
+    "n_eigen_shown": _S("int", "eigenfunctions shown in Fig. 5", 1, 10),
+    "n_heldout": _S("int", "configurations held out of the KL fit and the training, for the R² check (paper: 50)", 2, 10_000),
+    "hidden": _S("ints", "neurons of each hidden layer (paper: 10, 10, 10, 10)", 1, 1000),
+    "activation": _S("str", "hidden-layer activation", choices=("sigmoid", "tanh")),
+    "trainer": _S("str", "training algorithm", choices=("lm", "adam")),
+    "epochs": _S("int", "maximum number of training epochs (MATLAB trainParam.epochs; paper: 1000)", 1, 100_000),
+    "restarts": _S("int", "independent trainings (new division and initial weights); the best validation is kept", 1, 50),
+    "train_seed": _S("int", "seed of the network initialisation and data split", 0, 2**32 - 1),
+    "surrogate_path": _S("path", "where chapter 5 saves the trained surrogate and chapter 6 reads it"),
+    # chapter 7
+    "dt_values": _S("floats", "time steps of the dt-convergence study, s", 0, 0.05, lo_open=True),
+    "dt_reference": _S("float", "time step of the reference solution of the dt study, s", 0, 0.01, lo_open=True),
+    "mode_values": _S("ints", "mode counts of the mode-convergence study", 1, 100),
+    "n_modes_reference": _S("int", "mode count of the reference of the mode study", 2, 200),
+    "dt_modes": _S("float", "time step of the mode-convergence study, s", 0, 0.01, lo_open=True),
+    "dt_fryba": _S("float", "time step of the moving-force check, s", 0, 0.01, lo_open=True),
+    "v_fryba": _S("float", "trolley speed of the moving-force check, m/s", 0, 10, lo_open=True),
+    "v_static": _S("float", "trolley speed of the quasi-static check, m/s", 0, 0.1, lo_open=True),
+    "dt_static": _S("float", "time step of the quasi-static check, s", 0, 0.1, lo_open=True),
+    "dt_energy": _S("float", "time step of the energy check, s", 0, 0.01, lo_open=True),
+    # chapter 8
+    "results_path": _S("path", "reproduce() results JSON (computed and saved there when absent)"),
+    "reproduce_profile": _S("str", "profile passed to cranelib.reproduce when results_path is absent",
+                            choices=("paper", "quick")),
+    # everywhere
+    "artifacts_dir": _S("path", "folder where chapters share results (empty: share nothing)"),
+    "profile": _S("str", "name of the build profile (informational)"),
+}
+
+
+def _closest(name, names):
+    m = difflib.get_close_matches(name, list(names), n=1, cutoff=0.6)
+    return f" (did you mean {m[0]!r}?)" if m else ""
+
+
+def validate(name: str, value, spec: Spec | None = None):
+    """Check ``value`` against the spec of ``name``; return it normalised (ints for integral floats...).
+
+    Raises :class:`ParameterError` with a one-line message.
+    """
+    spec = SPECS.get(name) if spec is None else spec
+    if spec is None:
+        raise ParameterError(f"unknown parameter {name!r}{_closest(name, SPECS)}")
+
+    def bad(why):
+        return ParameterError(f"parameter {name} = {value!r} is invalid: {why}; allowed: {spec.describe()}")
+
+    def number(x, integer):
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+            raise bad(f"{type(x).__name__} is not a number")
+        x = float(x)
+        if not math.isfinite(x):
+            raise bad("not finite")
+        if integer:
+            if not x.is_integer():
+                raise bad("not an integer")
+            x = int(x)
+        if spec.lo is not None and (x <= spec.lo if spec.lo_open else x < spec.lo):
+            raise bad("out of range")
+        if spec.hi is not None and x > spec.hi:
+            raise bad("out of range")
+        return x
+
+    k = spec.kind
+    if k in ("int", "float"):
+        return number(value, k == "int")
+    if k in ("ints", "floats"):
+        if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+            raise bad("not a list")
+        out = [number(x, k == "ints") for x in value]
+        if len(out) < spec.min_len:
+            raise bad(f"fewer than {spec.min_len} entries")
+        return out
+    if k == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            raise bad("not true/false")
+        return bool(value)
+    if k in ("str", "path"):
+        if not isinstance(value, str):
+            raise bad(f"{type(value).__name__} is not a string")
+        if spec.choices and value not in spec.choices:
+            raise bad("not an allowed choice")
+        return value
+    raise AssertionError(f"unknown spec kind {k!r}")
+
+
+# ----------------------------------------------------------------------------- the three cells
+_STATE = "_cranelib_book_state"
+_PATHS = ("artifacts_dir", "surrogate_path", "results_path", "profile")  # shown briefly in the summary
+
+
+def start(ns: dict) -> None:
+    """Snapshot the notebook's globals (call in the cell before the parameters cell)."""
+    ns[_STATE] = {"before": {k: id(v) for k, v in ns.items()}, "declared": None}
+
+
+def declare(ns: dict) -> None:
+    """Record the names assigned since :func:`start` as this chapter's parameters (last line of the
+    parameters cell)."""
+    st = ns.get(_STATE)
+    if st is None:
+        raise RuntimeError("bu.start(globals()) must run before bu.declare(globals())")
+    st["declared"] = {k: ns[k] for k in ns if k not in st["before"] and not k.startswith("_")}
+    undeclared_spec = sorted(set(st["declared"]) - set(SPECS))
+    if undeclared_spec:
+        raise RuntimeError(f"chapter parameter(s) without an entry in cranelib.book.params.SPECS: {undeclared_spec}")
+
+
+def check(ns: dict, show: bool = True) -> dict:
+    """Reject unknown or invalid injected parameters; return ``{name: value}`` of the chapter's parameters.
+
+    Unknown: a name injected after :func:`declare` that the parameters cell did not assign (or one that
+    rebinds a name that existed before, e.g. a module). Values are checked against :data:`SPECS` and
+    written back normalised. With ``show`` a one-line Markdown summary of the values is displayed.
+    """
+    st = ns.get(_STATE)
+    if st is None or st["declared"] is None:
+        raise RuntimeError("the parameters cell must end with bu.declare(globals())")
+    declared = st["declared"]
+    accepted = ", ".join(sorted(declared))
+    unknown = []
+    for k, v in ns.items():
+        if k.startswith("_") or k in declared or k == _STATE:
+            continue
+        if k not in st["before"] or st["before"][k] != id(v):
+            unknown.append(k)
+    if unknown:
+        k = sorted(unknown)[0]
+        more = f" (and {len(unknown) - 1} more: {sorted(unknown)[1:]})" if len(unknown) > 1 else ""
+        raise ParameterError(f"unknown parameter {k!r}{_closest(k, declared)}{more}; this chapter accepts: {accepted}") from None
+    values = {}
+    for k in declared:
+        try:
+            values[k] = validate(k, ns[k])
+        except ParameterError as exc:
+            raise ParameterError(str(exc)) from None
+        ns[k] = values[k]
+    changed = {k: v for k, v in values.items() if v != declared[k]}
+    if show:
+        from IPython.display import Markdown, display
+
+        shown = [k for k in declared if k not in _PATHS]
+        parts = [f"`{k} = {values[k]!r}`" + (" (set by the build)" if k in changed else "") for k in shown]
+        paths = [k for k in declared if k in _PATHS and values[k] and k != "profile"]
+        tail = f"; files passed by the build: {', '.join(f'`{k}`' for k in paths)}" if paths else ""
+        display(Markdown("**Parameters of this run:** " + ", ".join(parts) + tail))
+    return values
+
+
+def check_crane(**kw):
+    """Build the chapter's base :class:`~cranelib.CraneParams`; a bad value becomes a :class:`ParameterError`."""
+    from ..params import CraneParams
+
+    try:
+        return CraneParams(**kw)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"invalid crane parameters: {exc}") from None

@@ -1,0 +1,65 @@
+"""The scorecard chapter: the claims table of :func:`cranelib.reproduce.reproduce` as Markdown, and why a
+claim does not hold here."""
+
+from __future__ import annotations
+
+from ..paper import PAPER
+from .glue import fmt_sci, table
+
+__all__ = ["scorecard_table", "scorecard_notes", "CLAIM_NOTES"]
+
+
+def _fmt_value(v):
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float) and 0.99 < v < 1:
+        return f"{v:.6f}"
+    if isinstance(v, float):
+        return fmt_sci(v, 2) if (abs(v) < 1e-2 or abs(v) >= 1e4) and v != 0 else f"{v:.4g}"
+    return str(v)
+
+
+def scorecard_table(results: dict) -> str:
+    """Markdown table of the claims: statement, the paper's value, ours, and whether it holds."""
+    mark = {True: "✓ holds", False: "✗ **does not hold**", None: "· context"}
+    rows = [[f"`{c['id']}`", c.get("where", ""), c["statement"], _fmt_value(c["paper"]),
+             f"**{_fmt_value(c['value'])}**", c.get("criterion", ""), mark[c["holds"]]]
+            for c in results["claims"]]
+    return table(["claim", "where", "statement", "paper", "ours", "criterion", "verdict"], rows,
+                 ["l", "l", "l", "r", "r", "l", "l"])
+
+
+#: Why a claim may fail here, by claim-id prefix (used by :func:`scorecard_notes`).
+CLAIM_NOTES = {
+    "kl_err": "Err(p) at the paper's orders is computed on our curves; where it is above the tolerance the "
+              "expansion converges more slowly than the paper's (chapter 3).",
+    "kl_cov": "Cov(Ns) is a random estimate that keeps fluctuating like 1/sqrt(Ns); with a small Monte Carlo "
+              "(the quick profile) the last step can still move it by more than the claim's threshold.",
+    "nn_mse": "The paper does not state the scale of its MSE. In units of the unit-variance KL coordinates "
+              f"ours is above {PAPER['mse_max']:g}; on the min–max normalized scale of Eq. 19 (the quantity the "
+              "training minimizes; the `_normalized` rows) it is far smaller. Where a set still misses the bound "
+              "on that scale, one configuration far in the tail of the input distribution, on which the network "
+              "must extrapolate, dominates the set's mean (chapter 5). The curves themselves are predicted well "
+              "(the R² rows of this table): the poorly predicted coordinates are the ones with small eigenvalues.",
+    "r2_heldout": f"R² on the held-out curves is close to, but below, the paper's {PAPER['r2']} when it fails; the KL "
+                  "projection alone would exceed it (next row), so the shortfall is the network's.",
+    "sim_time": "Simulation time is machine-dependent; ours is an O(N)-per-step compiled solver.",
+    "nn_train_time": "Training time is machine-dependent.",
+    "nn_predict_time": "Prediction time is machine-dependent.",
+}
+
+
+def scorecard_notes(results: dict) -> str:
+    """Markdown bullet list: for each claim that does not hold, why (from :data:`CLAIM_NOTES`)."""
+    seen, lines = set(), []
+    for c in results["claims"]:
+        if c["holds"] is not False:
+            continue
+        for prefix, note in CLAIM_NOTES.items():
+            if c["id"].startswith(prefix) and prefix not in seen:
+                seen.add(prefix)
+                ids = [d["id"] for d in results["claims"] if d["id"].startswith(prefix) and d["holds"] is False]
+                lines.append(f"* {', '.join(f'`{i}`' for i in ids)}: {note}")
+    return "\n".join(lines) if lines else "Every claim holds."

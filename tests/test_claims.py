@@ -1,0 +1,71 @@
+"""The claims table: one source of thresholds and statements (cranelib.paper), judged on synthetic values."""
+
+import math
+
+import pytest
+
+from cranelib.paper import CLAIMS, PAPER, claim_spec, judge
+from cranelib.reproduce import claims_table
+
+CONTEXT = dict(n_samples=1000, n_last=1000, n_step=24, epochs=1000, n_heldout=50, n_points=75050, p=10)
+JUDGED = [c for c in CLAIMS if c.op is not None]
+
+
+def _values(**override):
+    base = {c.id: (c.threshold if c.threshold is not None else 1.0) for c in CLAIMS}
+    base.update(override)
+    return base
+
+
+def test_every_claim_has_a_source_and_unique_id():
+    ids = [c.id for c in CLAIMS]
+    assert len(ids) == len(set(ids))
+    assert all(c.where.startswith("Sec. ") for c in CLAIMS)
+    assert {"kl_err_p10", "kl_err_p12", "kl_err_p15", "r2_heldout", "nn_mse_test", "sim_time_1000_s"} <= set(ids)
+
+
+@pytest.mark.parametrize("spec", JUDGED, ids=lambda c: c.id)
+def test_verdict_flips_exactly_at_the_threshold(spec):
+    th = spec.threshold
+    eps = abs(th) * 1e-6 if th else 1e-12
+    inside, outside = {"<": (th - eps, th), "<=": (th, th + eps), ">=": (th, th - eps), ">": (th + eps, th),
+                       "==": (th, th + 1)}[spec.op]
+    assert judge(spec, inside) is True
+    assert judge(spec, outside) is False
+    assert judge(spec, math.nan) is False
+    rows = {r["id"]: r for r in claims_table(_values(**{spec.id: outside}), CONTEXT)}
+    assert rows[spec.id]["holds"] is False and rows[spec.id]["value"] == outside
+    rows = {r["id"]: r for r in claims_table(_values(**{spec.id: inside}), CONTEXT)}
+    assert rows[spec.id]["holds"] is True
+
+
+def test_the_statement_is_written_from_the_threshold_that_judges_it():
+    rows = {r["id"]: r for r in claims_table(_values(), CONTEXT)}
+    for spec in JUDGED:
+        if spec.op != "==":
+            assert f"{spec.threshold:g}" in rows[spec.id]["statement"], spec.id
+        assert rows[spec.id]["criterion"] == f"ours {spec.op} {spec.threshold:g}"
+    assert "0.9997" in rows["r2_heldout"]["statement"] and "50 held-out" in rows["r2_heldout"]["statement"]
+
+
+def test_the_paper_numbers_behind_the_thresholds():
+    assert claim_spec("r2_heldout").threshold == PAPER["r2"] == 0.9997
+    assert claim_spec("r2_heldout").op == ">="
+    assert {claim_spec(f"kl_err_p{p}").threshold for p in (10, 12, 15)} == {1e-3, 1e-4, 1e-5}
+    assert claim_spec("kl_err_p12").threshold == 1e-4 and claim_spec("kl_err_p15").threshold == 1e-5
+    assert all(claim_spec(f"nn_mse_{s}").threshold == 1e-4 for s in ("train", "val", "test"))
+    assert claim_spec("sim_time_1000_s").threshold == 800.0 and claim_spec("nn_train_time_s").threshold == 160.0
+    assert claim_spec("nn_predict_time_1000_s").threshold == 0.3
+
+
+def test_context_rows_have_no_verdict():
+    rows = {r["id"]: r for r in claims_table(_values(), CONTEXT)}
+    for cid in ("nn_best_epoch", "r2_heldout_kl_projection", "kl_order_0.001"):
+        assert rows[cid]["holds"] is None
+
+
+def test_a_missing_value_is_refused():
+    v = _values()
+    del v["r2_heldout"]
+    with pytest.raises(ValueError, match="claims without a measured value: \\['r2_heldout'\\]"):
+        claims_table(v, CONTEXT)
