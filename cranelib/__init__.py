@@ -10,6 +10,7 @@ Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate
 from .kl import KLExpansion, covariance_norm_curve
 from .metrics import error_split, max_abs_error, mse, r2_fluctuation, r2_score, relative_l2
 from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
+from .qoi import quantities
 from .sampling import sample_inputs
 from .simulate import BatchResponse, Response, SimulationError, simulate, simulate_batch
 from .trolley import AtRest, ConstantSpeed
@@ -21,6 +22,10 @@ _LAZY = {"Surrogate": ("surrogate", "Surrogate")}
 
 def __getattr__(name):
     # torch is imported only when the surrogate is used, so that simulation starts fast
+    if name in ("analytic", "verification", "errata", "reproduce", "figures", "paper"):
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
     if name in _LAZY:
         import importlib
 
@@ -32,5 +37,5 @@ def __getattr__(name):
 __all__ = [
     "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "sample_inputs", "simulate", "simulate_batch", "Response",
     "BatchResponse", "SimulationError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
-    "Surrogate", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
+    "Surrogate", "quantities", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

@@ -74,3 +74,113 @@ def as_real_array(name: str, value) -> np.ndarray:
         return np.asarray(a, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a real numeric array, got dtype {a.dtype}") from None
+
+
+def as_real(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False, unit: str = "") -> float:
+    """Like :func:`check_real`, but refuses booleans, strings and non-finite values first.
+
+    ``unit`` (e.g. ``"m"``) is written after the value in the message.
+    """
+    u = f" {unit}" if unit else ""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ValueError(f"{name} = {value!r}{u} is invalid; allowed: a real number{_range(name, lo, hi, lo_open, hi_open)}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is invalid; it must be a real number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} = {value!r}{u} is invalid; allowed: a finite real number"
+                         f"{_range(name, lo, hi, lo_open, hi_open)}")
+    return check_real(name, v, lo, hi, lo_open, hi_open)
+
+
+def _range(name, lo, hi, lo_open, hi_open) -> str:
+    if lo is None and hi is None:
+        return ""
+    lo_s = "" if lo is None else f"{lo} {'<' if lo_open else '<='} "
+    hi_s = "" if hi is None else f" {'<' if hi_open else '<='} {hi}"
+    return f" in the range {lo_s}{name}{hi_s}"
+
+
+_SEED_ALLOWED = "None, an integer >= 0, a sequence of such integers, or a numpy.random.Generator"
+
+
+def as_seed(name: str, seed):
+    """Check a seed for :func:`numpy.random.default_rng`; return it unchanged (ints as ``int``).
+
+    Accepted: ``None``, an integer ``>= 0`` (not a bool), a non-empty sequence of such integers, a
+    :class:`numpy.random.Generator`, ``BitGenerator`` or ``SeedSequence``.
+    """
+    if seed is None or isinstance(seed, (np.random.Generator, np.random.BitGenerator, np.random.SeedSequence)):
+        return seed
+
+    def ok(v):
+        return not isinstance(v, (bool, np.bool_)) and isinstance(v, (int, np.integer)) and v >= 0
+
+    if ok(seed):
+        return int(seed)
+    if isinstance(seed, (list, tuple, np.ndarray)) and len(seed) > 0 and np.ndim(seed) == 1 and all(map(ok, seed)):
+        return seed
+    raise ValueError(f"{name} = {seed!r} is invalid; allowed: {_SEED_ALLOWED}")
+
+
+class InsufficientMemoryError(MemoryError, ValueError):
+    """A computation was refused before it started because it would not fit in the available memory."""
+
+
+def available_memory_bytes():
+    """Memory available to a new allocation, in bytes (``MemAvailable`` of /proc/meminfo, else
+    ``os.sysconf('SC_AVPHYS_PAGES')`` pages); ``None`` where neither can be read."""
+    import os
+
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+#: Fraction of the available memory that one call may plan to use.
+MEMORY_FRACTION = 0.8
+
+
+def format_bytes(n: float) -> str:
+    """``n`` bytes in B, KiB, MiB, GiB or TiB, 3 significant digits."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if abs(n) < 1024 or unit == "TiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024.0
+
+
+def check_memory(what: str, need: float, breakdown: str, advice: str, available=None) -> None:
+    """Refuse (:class:`InsufficientMemoryError`) a call whose estimated need exceeds the available memory.
+
+    Parameters
+    ----------
+    what : str
+        The call, e.g. ``"simulate_batch"``.
+    need : float
+        Estimated bytes the call allocates.
+    breakdown : str
+        How ``need`` was estimated (shown in the message).
+    advice : str
+        The way out (chunks, fewer samples, ...).
+    available : int, optional
+        Bytes available (default :func:`available_memory_bytes`); the check is skipped where unknown.
+    """
+    avail = available_memory_bytes() if available is None else available
+    if avail is None:
+        return
+    budget = MEMORY_FRACTION * avail
+    if need > budget:
+        raise InsufficientMemoryError(
+            f"{what} would need about {format_bytes(need)} of memory ({breakdown}), more than the "
+            f"{format_bytes(budget)} it may use ({MEMORY_FRACTION:.0%} of the {format_bytes(avail)} available); "
+            f"{advice}"
+        )

@@ -20,6 +20,8 @@ INPUT_UNITS: tuple[str, ...] = ("N·m²", "kg/m", "kg", "kg", "m")
 
 
 def _check_finite(name: str, value) -> float:
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} = {value!r} is invalid; allowed: a finite real number, not a bool")
     try:
         x = float(value)
     except (TypeError, ValueError):

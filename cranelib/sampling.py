@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._common import as_positive_int, as_real, as_seed, check_memory
 from .params import INPUT_NAMES, CraneParams
 
 
@@ -19,9 +20,10 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
     Parameters
     ----------
     n_samples : int
-        Number of configurations (>= 1).
-    seed : int or numpy.random.Generator
-        Seed of ``numpy.random.default_rng``; required for reproducibility (``None`` draws fresh entropy).
+        Number of configurations (>= 1; not a bool).
+    seed : int, sequence of int, numpy.random.Generator or None
+        Seed of ``numpy.random.default_rng`` (an integer >= 0, not a bool); required for reproducibility
+        (``None`` draws fresh entropy).
     mean : CraneParams, optional
         Supplies the mean values; default the paper's mean configuration.
     sigma : float
@@ -34,13 +36,24 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
     Returns
     -------
     ndarray, shape (n_samples, 5)
+
+    Raises
+    ------
+    ValueError
+        A bad argument (one line naming it, its value and the allowed values), or a draw that would not
+        fit in the available memory (:class:`cranelib._common.InsufficientMemoryError`).
     """
-    if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 1:
-        raise ValueError(f"n_samples = {n_samples!r} is invalid; allowed: an integer >= 1")
-    if not (0.0 < float(sigma) < 1.0):
-        raise ValueError(f"sigma = {sigma!r} is invalid; allowed range: 0 < sigma < 1")
+    n_samples = as_positive_int("n_samples", n_samples)
+    seed = as_seed("seed", seed)
+    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
     if on_nonpositive not in ("raise", "redraw"):
         raise ValueError(f"on_nonpositive = {on_nonpositive!r} is invalid; allowed: 'raise', 'redraw'")
+    if mean is not None and not isinstance(mean, CraneParams):
+        raise ValueError(f"mean = {mean!r} is invalid; allowed: a CraneParams or None")
+    k = len(INPUT_NAMES)
+    check_memory("sample_inputs", 4.0 * n_samples * k * 8, f"{n_samples} samples x {k} inputs x 8 bytes x 4 arrays",
+                 "draw the samples in chunks (one Generator passed as seed to successive calls continues the "
+                 "same stream) or use fewer samples")
     mean = CraneParams() if mean is None else mean
     mu = mean.inputs()
     rng = np.random.default_rng(seed)

@@ -119,6 +119,9 @@ SPECS: dict[str, Spec] = {
     "results_path": _S("path", "reproduce() results JSON (computed and saved there when absent)"),
     "reproduce_profile": _S("str", "profile passed to cranelib.reproduce when results_path is absent",
                             choices=("paper", "quick")),
+    # chapter 10 (surrogates side by side): specs added by the surrogate-comparison work go here
+    # chapter 11 (uncertainty and sensitivity): specs added by the UQ work go here
+    # chapter 12 (sweeps beyond one machine): specs added by the sweep work go here
     # everywhere
     "artifacts_dir": _S("path", "folder where chapters share results (empty: share nothing)"),
     "profile": _S("str", "name of the build profile (informational)"),
