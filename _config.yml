@@ -43,20 +43,18 @@ latex:
 
 sphinx:
   config:
-    # MathJax 2.7 served from html/_static/mathjax (book/build.py copies Debian's libjs-mathjax there)
-    mathjax_path: mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML
+    # MathJax 2.7 served from html/_static/mathjax (book/build.py copies Debian's libjs-mathjax there), with
+    # the CommonHTML output: its inline boxes sit on the text baseline, as the theme's CSS expects
+    mathjax_path: mathjax/MathJax.js?config=TeX-AMS_CHTML
     myst_update_mathjax: false
     mathjax2_config:
       tex2jax:
         inlineMath: [["\\(", "\\)"]]
         displayMath: [["\\[", "\\]"]]
         processEscapes: true
-      HTML-CSS:
+      CommonHTML:
         linebreaks: {automatic: true}
-        availableFonts: [TeX]
-        preferredFont: TeX
-        webFont: TeX
-        imageFont: null
+        scale: 100
       showMathMenu: false
       messageStyle: none
     numfig: false            # captions name the paper's figure numbers instead

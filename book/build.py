@@ -189,9 +189,9 @@ def _checked(label, where, name, value):
 def find_mathjax() -> Path:
     env = os.environ.get("CRANELIB_MATHJAX_DIR")
     d = Path(env) if env else MATHJAX_DEFAULT
-    if not (d / "MathJax.js").is_file() or not (d / "config" / "TeX-AMS-MML_HTMLorMML.js").is_file():
+    if not (d / "MathJax.js").is_file() or not (d / "config" / "TeX-AMS_CHTML.js").is_file():
         raise BuildError(
-            f"no local MathJax 2 found at {d} (MathJax.js and config/TeX-AMS-MML_HTMLorMML.js). The book "
+            f"no local MathJax 2 found at {d} (MathJax.js and config/TeX-AMS_CHTML.js). The book "
             f"serves MathJax from a local copy so that it works offline. Install it with "
             f"`apt-get install libjs-mathjax` (Debian/Ubuntu), or point CRANELIB_MATHJAX_DIR at an unpacked "
             f"MathJax 2.7 folder."

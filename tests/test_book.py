@@ -118,9 +118,9 @@ def test_sphinx_log_has_no_warnings(quick_book):
 def test_mathjax_is_local_and_nothing_is_remote(quick_book):
     html = quick_book / "html"
     assert (html / "_static" / "mathjax" / "MathJax.js").is_file()
-    assert (html / "_static" / "mathjax" / "config" / "TeX-AMS-MML_HTMLorMML.js").is_file()
+    assert (html / "_static" / "mathjax" / "config" / "TeX-AMS_CHTML.js").is_file()
     page = _parse(_page(quick_book, "book/01_model"))
-    assert any("_static/mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML" in s for s in page.scripts)
+    assert any("_static/mathjax/MathJax.js?config=TeX-AMS_CHTML" in s for s in page.scripts)
     for stem in CHAPTERS:
         p = _parse(_page(quick_book, stem))
         remote = [u for u in p.scripts + p.links if re.match(r"(https?:)?//", u) and "stylesheet" not in u]
@@ -197,3 +197,83 @@ def test_page_renders_in_chromium(quick_book, browser, stem):
         text = article.text
         for raw in ("$$", "\\(", "\\)", "\\[", "\\begin{"):
             assert raw not in text, f"unrendered TeX {raw!r} left on the page"
+
+
+# --------------------------------------------------------------------------- layout as a reader sees it
+INLINE_MATH_JS = r"""
+// every inline formula sits in the line of its text, measured against an 'x' placed beside it
+const res = {checked: 0, tall: 0, html_css: document.querySelectorAll('article .MathJax').length, bad: []};
+document.querySelectorAll('article span.math > .MathJax_CHTML').forEach(m => {
+  const r = m.getBoundingClientRect(); if (!r.height) return;
+  const host = m.parentNode, cs = getComputedStyle(host.parentNode);
+  const fs = parseFloat(cs.fontSize), lh = parseFloat(cs.lineHeight) || 1.2 * fs;  // 'normal' in tables
+  let best = null;
+  for (const ref of [host, host.nextSibling]) {  // beside it on either side: one is on its line
+    const x = document.createElement('span'); x.textContent = 'x';
+    host.parentNode.insertBefore(x, ref);
+    const q = x.getBoundingClientRect(); x.remove();
+    const qc = (q.top + q.bottom) / 2, c = (r.top + r.bottom) / 2 - qc;
+    if (!best || Math.abs(c) < Math.abs(best.c)) best = {c, qc};
+  }
+  const name = m.textContent.slice(0, 40);
+  if (r.height > 2 * lh) return;  // broken over two lines
+  res.checked++;
+  if (r.height > lh) {  // taller than the line (fractions, stacked scripts): it must straddle the text
+    res.tall++;
+    if (!(r.top < best.qc && best.qc < r.bottom)) res.bad.push([name, 'does not straddle its line', best.c]);
+  } else if (Math.abs(best.c) > 3 + 0.25 * fs) {
+    // centre within 3 px of the text's, plus the quarter em by which a sub- or superscript (or a descender)
+    // moves the box off centre
+    res.bad.push([name, 'off the text line by (px)', Math.round(best.c * 10) / 10]);
+  }
+});
+return res;
+"""
+
+DISPLAY_MATH_JS = r"""
+const col = document.querySelector('article').getBoundingClientRect();
+const bad = [];
+document.querySelectorAll('article .MJXc-display, article .MathJax_Display').forEach(m => {
+  const r = m.getBoundingClientRect(), ox = getComputedStyle(m).overflowX;
+  const scrolls = ox === 'auto' || ox === 'scroll';
+  if ((m.scrollWidth > m.clientWidth + 1 && !scrolls) || r.right > col.right + 1)
+    bad.push([m.textContent.slice(0, 40), m.scrollWidth, m.clientWidth, ox]);
+});
+return {n: document.querySelectorAll('article .MJXc-display').length, bad,
+        page: [document.documentElement.scrollWidth, document.documentElement.clientWidth]};
+"""
+
+
+def _load(browser, page):
+    browser.get(page.as_uri())
+    return browser.execute_async_script(WAIT_MATHJAX)
+
+
+@pytest.mark.parametrize("stem", CHAPTERS, ids=lambda s: Path(s).name)
+def test_inline_math_sits_on_its_text_line(quick_book, browser, stem):
+    browser.set_window_size(1400, 1600)
+    _load(browser, _page(quick_book, stem))
+    res = browser.execute_script(INLINE_MATH_JS)
+    assert res["html_css"] == 0, "formulas rendered by MathJax's HTML-CSS output (the theme expects CommonHTML)"
+    assert not res["bad"], f"{len(res['bad'])} of {res['checked']} inline formulas off their line: {res['bad'][:5]}"
+
+
+@pytest.mark.parametrize("width", [1400, 390])
+@pytest.mark.parametrize("stem", CHAPTERS, ids=lambda s: Path(s).name)
+def test_display_math_fits_its_column_or_scrolls(quick_book, browser, stem, width):
+    browser.set_window_size(width, 1600)
+    _load(browser, _page(quick_book, stem))
+    res = browser.execute_script(DISPLAY_MATH_JS)
+    assert not res["bad"], f"display formulas clipped at {width} px: {res['bad'][:5]}"
+    assert res["page"][0] <= res["page"][1] + 1, f"the page scrolls sideways at {width} px: {res['page']}"
+
+
+@pytest.mark.parametrize("stem", CHAPTERS, ids=lambda s: Path(s).name)
+def test_images_are_sharp_on_2x_screens(quick_book, browser, stem):
+    browser.set_window_size(1400, 1600)
+    _load(browser, _page(quick_book, stem))
+    imgs = browser.execute_script(
+        "return Array.from(document.querySelectorAll('article img')).map(i => [i.src.slice(-40), i.naturalWidth, "
+        "i.getBoundingClientRect().width]);")
+    for src, natural, shown in imgs:
+        assert src.endswith(".svg") or natural >= 1.95 * shown, f"{src}: {natural} px shown at {shown:.0f} px (< 2x)"

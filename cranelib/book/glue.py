@@ -46,12 +46,18 @@ def figure_png(fig, dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
-def glue_figure(name: str, fig, dpi: int = 110):
-    """Glue a Figure as a PNG image; place it with ``{glue:figure} name`` and a caption."""
+def glue_figure(name: str, fig, dpi: int = 110, density: int = 2):
+    """Glue a Figure as a PNG image; place it with ``{glue:figure} name`` and a caption.
+
+    The PNG is rendered at ``density`` times ``dpi`` and displayed at the size of ``dpi`` (the width is
+    stored in the output's metadata), so that it stays sharp on high-density (2×) screens.
+    """
     from IPython.display import Image
     from myst_nb import glue as _glue
 
-    _glue(name, Image(data=figure_png(fig, dpi), format="png"), display=False)
+    data = figure_png(fig, dpi * density)
+    width = int(round(fig.get_figwidth() * dpi))
+    _glue(name, Image(data=data, format="png", width=width), display=False)
 
 
 def markdown(text: str):
