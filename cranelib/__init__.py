@@ -12,7 +12,8 @@ from .metrics import error_split, max_abs_error, mse, r2_fluctuation, r2_score, 
 from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
 from .qoi import quantities
 from .sampling import sample_inputs
-from .simulate import BatchResponse, Response, SimulationError, simulate, simulate_batch
+from .simulate import (BatchResponse, PhysicalValidityError, PhysicalValidityWarning, Response, SimulationError,
+                       simulate, simulate_batch)
 from .trolley import AtRest, ConstantSpeed
 
 __version__ = "0.1.0"
@@ -36,6 +37,6 @@ def __getattr__(name):
 
 __all__ = [
     "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "sample_inputs", "simulate", "simulate_batch", "Response",
-    "BatchResponse", "SimulationError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
+    "BatchResponse", "SimulationError", "PhysicalValidityWarning", "PhysicalValidityError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
     "Surrogate", "quantities", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

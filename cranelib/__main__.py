@@ -6,8 +6,6 @@ Installed as the ``cranelib`` console script too.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 import time
 
@@ -25,60 +23,64 @@ def _add_model_options(ap):
     ap.add_argument("--sigma", type=float, default=0.1, help="relative std of the random inputs (default 0.1)")
 
 
-def save_runs(path, R, *, seed, sigma, force=False):
-    """Write a batch of simulations to ``path`` (.npz, arrays only; loads with ``allow_pickle=False``)."""
-    from . import __version__
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), like every other error of the command line."""
 
-    if os.path.exists(path) and not force:
-        raise FileExistsError(f"{path} exists; refusing to overwrite it (use --force / force=True)")
-    meta = {
-        "cranelib_version": __version__, "seed": seed, "sigma": sigma, "scheme": R.scheme, "model": R.model,
-        "x": R.x, "base_params": R.base.to_dict(), "input_names": list(R.input_names),
-    }
-    tmp = path + ".tmp.npz"
-    np.savez(tmp, X=R.X, t=R.t, displacement=R.displacement, velocity=R.velocity, acceleration=R.acceleration,
-             theta=R.theta, input_names=np.array(R.input_names), meta=np.array(json.dumps(meta)))
-    os.replace(tmp, path)
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def load_runs(path):
-    """Read a file written by :func:`save_runs`: a dict of arrays plus ``meta`` (a dict)."""
-    with np.load(path, allow_pickle=False) as z:
-        out = {k: z[k] for k in z.files}
-    out["meta"] = json.loads(str(out["meta"]))
+    """Thin alias kept for old callers: :meth:`cranelib.BatchResponse.load` as a dict of arrays plus ``meta``."""
+    from .simulate import BatchResponse
+
+    R = BatchResponse.load(path)
+    out = {k: getattr(R, k) for k in ("X", "t", "displacement", "velocity", "acceleration", "theta")}
+    out["input_names"] = np.array(R.input_names)
+    out["meta"] = R.meta
     return out
 
 
+def _checked_common(a):
+    """Check the options every command shares, before any work."""
+    from ._common import as_seed
+
+    a.seed = as_seed("--seed", a.seed)
+
+
 def cmd_simulate(a) -> int:
+    from ._common import as_positive_int
+    from ._io import check_output_path
     from .params import CraneParams
     from .sampling import sample_inputs
-    from .simulate import simulate_batch
+    from .simulate import _memory_guard, simulate_batch
 
-    if os.path.exists(a.out) and not a.force:
-        print(f"error: {a.out} exists; refusing to overwrite it (use --force)", file=sys.stderr)
-        return 2
+    _checked_common(a)
+    samples = as_positive_int("--samples", a.samples)
+    check_output_path(a.out, overwrite=a.force, flag="--force")  # before any work
     base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v)
-    X = sample_inputs(a.samples, seed=a.seed, mean=base, sigma=a.sigma)
+    _memory_guard("simulate", base, ns=samples)
+    X = sample_inputs(samples, seed=a.seed, mean=base, sigma=a.sigma)
     t0 = time.perf_counter()
-    R = simulate_batch(X, base=base, scheme=a.scheme, progress=not a.quiet and a.samples >= 2000)
+    R = simulate_batch(X, base=base, scheme=a.scheme, progress=not a.quiet and samples >= 2000)
     el = time.perf_counter() - t0
-    save_runs(a.out, R, seed=a.seed, sigma=a.sigma, force=a.force)
+    R.save(a.out, overwrite=a.force, seed=a.seed, sigma=a.sigma, flag="--force")
     if not a.quiet:
-        print(f"simulated {a.samples} configurations x {R.t.size} samples ({a.scheme} scheme) in {el:.3f} s -> {a.out}")
+        print(f"simulated {samples} configurations x {R.t.size} samples ({a.scheme} scheme) in {el:.3f} s -> {a.out}")
     return 0
 
 
 def cmd_reproduce(a) -> int:
+    from ._io import check_output_path, write_json_atomic
     from .reproduce import format_table, reproduce
 
-    if a.json and os.path.exists(a.json) and not a.force:
-        print(f"error: {a.json} exists; refusing to overwrite it (use --force)", file=sys.stderr)
-        return 2
+    _checked_common(a)
+    if a.json:
+        check_output_path(a.json, overwrite=a.force, flag="--force")  # before any work
     res = reproduce(profile=a.profile, seed=a.seed, progress=not a.quiet)
     print(format_table(res))
     if a.json:
-        with open(a.json, "w") as f:
-            json.dump(res, f, indent=2)
+        write_json_atomic(a.json, res, overwrite=a.force, flag="--force")
         print(f"wrote {a.json}")
     return 0
 
@@ -86,10 +88,11 @@ def cmd_reproduce(a) -> int:
 def main(argv=None) -> int:
     from . import __version__
 
-    ap = argparse.ArgumentParser(prog="cranelib", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="cranelib", description=__doc__.splitlines()[0])
     ap.add_argument("--version", action="version", version=f"cranelib {__version__}")
     sub = ap.add_subparsers(dest="cmd", required=True)
-    s = sub.add_parser("simulate", help="Monte Carlo simulation of the paper's setup, saved as .npz")
+    s = sub.add_parser("simulate", help="Monte Carlo simulation of the paper's setup, saved as .npz "
+                                         "(cranelib.BatchResponse.load reads it)")
     s.add_argument("--samples", type=int, default=1000, help="number of configurations (default 1000)")
     s.add_argument("--seed", type=int, default=2023, help="random seed (default 2023)")
     s.add_argument("--out", required=True, help="output .npz file")
@@ -103,11 +106,19 @@ def main(argv=None) -> int:
     r.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     r.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
+    from .simulate import SimulationError
+
     try:
         return {"simulate": cmd_simulate, "reproduce": cmd_reproduce}[a.cmd](a)
-    except (ValueError, FileExistsError) as e:
+    except (ValueError, OSError) as e:  # bad values, memory refused, existing/missing/unwritable output
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except SimulationError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted; no output file was written", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -83,7 +83,8 @@ def as_real(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False, un
     """
     u = f" {unit}" if unit else ""
     if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise ValueError(f"{name} = {value!r}{u} is invalid; allowed: a real number{_range(name, lo, hi, lo_open, hi_open)}")
+        allowed = _range(name, lo, hi, lo_open, hi_open)
+        raise ValueError(f"{name} = {value!r}{u} is invalid; allowed: a real number{allowed}")
     try:
         v = float(value)
     except (TypeError, ValueError):

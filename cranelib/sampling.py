@@ -45,7 +45,7 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
     """
     n_samples = as_positive_int("n_samples", n_samples)
     seed = as_seed("seed", seed)
-    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
+    sigma = as_real("sigma", sigma, 0, 1, lo_open=True, hi_open=True)
     if on_nonpositive not in ("raise", "redraw"):
         raise ValueError(f"on_nonpositive = {on_nonpositive!r} is invalid; allowed: 'raise', 'redraw'")
     if mean is not None and not isinstance(mean, CraneParams):

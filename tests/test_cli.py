@@ -73,3 +73,27 @@ def test_load_results_rejects_foreign_json(tmp_path):
     p.write_text(json.dumps({"claims": []}))
     with pytest.raises(ValueError, match="not a cranelib results file"):
         load_results(p)
+
+
+def test_simulate_file_is_a_batch_file(tmp_path):
+    out = tmp_path / "runs.npz"
+    assert main(["simulate", "--samples", "4", "--seed", "11", "--scheme", "paper", "--out", str(out), "--quiet"]) == 0
+    R = cl.BatchResponse.load(out)
+    assert isinstance(R, cl.BatchResponse) and len(R) == 4 and R.scheme == "paper" and R.model == "moving_mass"
+    assert R.base == cl.CraneParams() and R.x == 3.0 and R.meta["seed"] == 11 and R.meta["sigma"] == 0.1
+    assert np.array_equal(R.displacement, cl.simulate_batch(cl.sample_inputs(4, seed=11), scheme="paper").displacement)
+
+
+def test_bad_seed_and_samples_are_clean_one_line_errors(tmp_path, capsys):
+    out = str(tmp_path / "r.npz")
+    assert main(["simulate", "--seed", "-1", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --seed = -1 is invalid; allowed: None, an integer >= 0") and err.count("\n") == 1
+    assert main(["simulate", "--samples", "0", "--out", out]) == 2
+    assert "--samples = 0 is invalid; allowed range: --samples >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        main(["simulate", "--samples", "x", "--out", out])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid int value: 'x'" in err and err.count("\n") == 1
+    assert not (tmp_path / "r.npz").exists()

@@ -77,3 +77,28 @@ def test_sample_inputs_nonpositive_handling():
         cl.sample_inputs(0, seed=1)
     with pytest.raises(ValueError, match="sigma"):
         cl.sample_inputs(10, seed=1, sigma=-0.1)
+
+
+@pytest.mark.parametrize("field", ["EI", "m_b", "m_c", "m_p", "l", "L", "v", "g", "theta0", "dtheta0", "dt", "n_modes"])
+def test_booleans_are_refused_where_numbers_are_meant(field):
+    with pytest.raises(ValueError, match=rf"^{field} = True is invalid"):
+        cl.CraneParams(**{field: True})
+
+
+@pytest.mark.parametrize("kw,match", [
+    (dict(n_samples=True), r"n_samples = True is invalid"),
+    (dict(n_samples=3, seed=True), r"seed = True is invalid"),
+    (dict(n_samples=3, seed=-1), r"seed = -1 is invalid"),
+    (dict(n_samples=3, seed=0.5), r"seed = 0.5 is invalid"),
+    (dict(n_samples=3, sigma=False), r"sigma = False is invalid"),
+])
+def test_sample_inputs_refuses_bools_and_bad_seeds(kw, match):
+    with pytest.raises(ValueError, match=match):
+        cl.sample_inputs(**kw)
+
+
+def test_sample_inputs_accepts_generators_and_integral_counts():
+    rng = np.random.default_rng(5)
+    a = cl.sample_inputs(4, seed=rng)
+    b = cl.sample_inputs(4.0, seed=np.random.default_rng(5))
+    assert np.array_equal(a, b) and np.array_equal(cl.sample_inputs(3, seed=np.int64(2)), cl.sample_inputs(3, seed=2))

@@ -112,3 +112,31 @@ def test_new_parameter_values_do_not_recompile():
     cl.simulate_batch(cl.sample_inputs(5, seed=1), scheme="paper", x=2)
     assert len(newmark.integrate_single.signatures) == 1
     assert len(newmark.integrate_batch.signatures) == 1
+
+
+def test_prepare_returns_a_named_record():
+    c = simmod._prepare(P0, None, None, "implicit", "moving_mass")
+    assert c._fields[:4] == ("t", "x", "xc", "vc") and c.PH.shape == (1501, 10) and c.x == 3.0
+    assert c.tables[2] is c.PH and len(c.tables) == 8
+
+
+def test_failure_diagnosis_and_validity_keep_one_kernel_signature():
+    from cranelib import newmark
+
+    with pytest.raises(cl.SimulationError):
+        cl.simulate(P0.replace(dt=7.5), check_dt=False)
+    with pytest.raises(cl.SimulationError):
+        cl.simulate_batch(np.tile(P0.inputs(), (2, 1)), base=P0.replace(theta0=0.5, dtheta0=6.0))
+    with pytest.warns(cl.PhysicalValidityWarning):
+        cl.simulate_batch(np.tile(P0.replace(m_p=1e7).inputs(), (2, 1)))
+    cl.simulate(trolley=cl.AtRest(2.0))  # read-only kinematics arrays are coerced too
+    assert len(newmark.integrate_single.signatures) == 1
+    assert len(newmark.integrate_batch.signatures) == 1
+
+
+def test_batch_rows_are_independent_of_internal_chunks(monkeypatch):
+    X = cl.sample_inputs(9, seed=3)
+    ref = cl.simulate_batch(X)
+    monkeypatch.setattr(simmod, "FIRST_CHUNK_WORK", 1.0)
+    R = cl.simulate_batch(X, chunk_size=4)
+    assert np.array_equal(R.theta, ref.theta) and np.array_equal(R.acceleration, ref.acceleration)

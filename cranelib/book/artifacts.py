@@ -11,9 +11,7 @@ import hashlib
 import json
 from pathlib import Path
 
-import numpy as np
-
-from .._io import atomic_write, write_json_atomic
+from .._io import write_json_atomic
 from .glue import Stopwatch, plain, table
 
 __all__ = ["artifact_path", "read_json", "write_json", "update_json", "monte_carlo", "build_info",
@@ -69,18 +67,12 @@ def monte_carlo(n_samples: int, seed: int, base, *, scheme: str = "implicit", si
     digest = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]
     path = artifact_path(artifacts_dir, f"mc-{digest}.npz")
     if path is not None and path.is_file() and not force:
-        with np.load(path, allow_pickle=False) as z:
-            R = BatchResponse(t=z["t"], X=z["X"], x=float(z["x"]), displacement=z["displacement"],
-                              velocity=z["velocity"], acceleration=z["acceleration"], theta=z["theta"],
-                              base=base, scheme=scheme, model=model)
-        return R, 0.0, True
+        return BatchResponse.load(path), 0.0, True
     X = sample_inputs(int(n_samples), seed=int(seed), mean=base, sigma=float(sigma))
     with Stopwatch() as sw:
         R = simulate_batch(X, base=base, scheme=scheme, model=model, progress=progress)
     if path is not None:
-        arrays = dict(t=R.t, X=R.X, x=R.x, displacement=R.displacement, velocity=R.velocity,
-                      acceleration=R.acceleration, theta=R.theta)
-        atomic_write(path, lambda fh: np.savez(fh, **arrays), overwrite=True)
+        R.save(path, overwrite=True, seed=int(seed), sigma=float(sigma))
     return R, sw.seconds, False
 
 

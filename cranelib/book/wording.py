@@ -1,0 +1,90 @@
+"""Sentences the chapters fill in from numbers: each chooses its wording from the numbers it states, so
+that it stays true for any numbers a chapter can produce (tested on both sides of every threshold in
+``tests/test_wording.py``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .glue import fmt_sci
+
+__all__ = ["order_phrase", "stop_phrase", "worst_coordinate_phrase", "dominance_phrase", "error_share_phrase",
+           "verdict_word"]
+
+#: How far an observed convergence order may be from a theoretical one and still be called "that order".
+ORDER_TOLERANCE = 0.3
+#: The share of a set's squared error above which one configuration "dominates" it.
+DOMINANCE_SHARE = 0.5
+
+
+def order_phrase(observed: float, expected: float = 2.0) -> str:
+    """``"keeps the second order (2.02)"`` or ``"shows an observed order of 0.69, not 2"``."""
+    names = {1.0: "first", 2.0: "second", 3.0: "third", 4.0: "fourth"}
+    if abs(observed - expected) <= ORDER_TOLERANCE:
+        name = names.get(float(expected), f"{expected:g}th")
+        return f"keeps the {name} order ({observed:.2f})"
+    return f"shows an observed order of {observed:.2f}, not {expected:g}"
+
+
+_STOPS = {
+    "validation": "early stopping: the validation error had not improved for {max_fail} epochs in a row",
+    "epochs": "the cap of {epochs} epochs was reached",
+    "min_grad": "the gradient fell below its minimum",
+    "mu_max": "the damping μ exceeded its maximum (no further descent step)",
+    "goal": "the error goal was reached",
+    "time": "the time limit was reached",
+}
+
+
+def stop_phrase(reason: str, *, max_fail: int = 6, epochs: int = 1000) -> str:
+    """Why a training run stopped, in words (the trainer's ``stop_reason`` code otherwise)."""
+    text = _STOPS.get(reason)
+    return text.format(max_fail=max_fail, epochs=epochs) if text else f"stop reason {reason!r}"
+
+
+def worst_coordinate_phrase(r2_per_coordinate) -> str:
+    """``"the last one 0.041, which is also the worst"`` or ``"the last one 0.52 (the worst: coordinate 7,
+    0.041)"`` for per-coordinate R² values (coordinates numbered from 1)."""
+    r2 = np.asarray(r2_per_coordinate, dtype=float)
+    k = int(np.argmin(r2))
+    last = f"the last one {r2[-1]:.3g}"
+    if k == r2.size - 1:
+        return f"{last}, which is also the worst"
+    return f"{last} (the worst: coordinate {k + 1}, {r2[k]:.3g})"
+
+
+def dominance_phrase(row_errors, labels, set_name: str = "testing") -> str:
+    """Whether one row carries most of a set's squared error, naming it and the set's MSE without it.
+
+    ``row_errors``: squared error of each row (e.g. the mean over its KL coordinates); ``labels``: how to
+    name each row (e.g. ``"configuration 412, 3.6 σ from the mean"``).
+    """
+    e = np.asarray(row_errors, dtype=float)
+    k = int(np.argmax(e))
+    share = e[k] / e.sum() if e.sum() > 0 else 0.0
+    mse, rest = e.mean(), (np.delete(e, k).mean() if e.size > 1 else float("nan"))
+    if share > DOMINANCE_SHARE:
+        return (f"one configuration dominates the {set_name} error: {labels[k]} carries {share:.0%} of it; the "
+                f"{set_name} MSE is {fmt_sci(mse)} with it and {fmt_sci(rest)} without it")
+    return (f"no single configuration dominates the {set_name} error: the largest share, {share:.0%}, is "
+            f"{labels[k]}'s (MSE {fmt_sci(mse)} with it, {fmt_sci(rest)} without it)")
+
+
+def error_share_phrase(r2: float, r2_projection: float) -> str:
+    """How the remaining error ``1 - r2`` splits between the KL truncation (``1 - r2_projection``) and the
+    network."""
+    total, trunc = 1.0 - r2, 1.0 - r2_projection
+    if total <= 0:
+        return "no error remains"
+    share = min(max(trunc / total, 0.0), 1.0)
+    if share < 0.2:
+        return f"almost all of the remaining error is the network's (the truncation's share is {share:.0%})"
+    if share > 0.8:
+        return f"almost all of the remaining error is the truncation's ({share:.0%}), not the network's"
+    return f"the truncation carries {share:.0%} of the remaining error and the network the rest"
+
+
+def verdict_word(value: float, threshold: float, *, higher_is_better: bool = True) -> str:
+    """``"meets"`` or ``"falls short of"`` a threshold."""
+    ok = value >= threshold if higher_is_better else value <= threshold
+    return "meets" if ok else "falls short of"

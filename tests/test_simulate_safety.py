@@ -1,0 +1,270 @@
+"""Safety of the solver and its command line: output files, Ctrl-C, memory, validity, failures, cache, batch files."""
+
+import importlib
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+import warnings
+import zipfile
+
+import numpy as np
+import pytest
+
+import cranelib as cl
+from cranelib.__main__ import main
+
+simmod = importlib.import_module("cranelib.simulate")
+P0 = cl.CraneParams()
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _cli(*args, **kw):
+    env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.Popen([sys.executable, "-m", "cranelib", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env, **kw)
+
+
+# ------------------------------------------------------------------------------------------ output files
+def test_two_concurrent_writers_one_wins_the_other_gets_a_clear_error(tmp_path):
+    out = tmp_path / "runs.npz"
+    # both pass the up-front check (no file yet) and race for the name when publishing their result
+    procs = [_cli("simulate", "--samples", "1500", "--seed", str(s), "--out", str(out), "--quiet") for s in (1, 2)]
+    res = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
+    codes = sorted(rc for rc, _ in res)
+    assert codes == [0, 2], res
+    loser = next(err for rc, err in res if rc == 2)
+    assert "already exists; refusing to overwrite it (pass --force" in loser
+    assert loser.count("\n") == 1  # one line, no traceback
+    R = cl.BatchResponse.load(out)  # complete, from the winner
+    winner = R.meta["seed"]
+    assert winner in (1, 2) and np.array_equal(R.X, cl.sample_inputs(1500, seed=winner))
+    assert [f.name for f in tmp_path.iterdir()] == ["runs.npz"]  # no temporary file left
+
+
+def test_output_path_checked_before_any_work(tmp_path, monkeypatch, capsys):
+    def boom(*a, **k):
+        raise AssertionError("the simulation must not start")
+
+    monkeypatch.setattr(simmod, "simulate_batch", boom)
+    (tmp_path / "old.npz").write_bytes(b"old")
+    assert main(["simulate", "--samples", "3", "--out", str(tmp_path / "old.npz")]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert (tmp_path / "old.npz").read_bytes() == b"old"
+    assert main(["simulate", "--samples", "3", "--out", str(tmp_path / "nope" / "r.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["simulate", "--samples", "3", "--out", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    rep = importlib.import_module("cranelib.reproduce")
+    monkeypatch.setattr(rep, "reproduce", boom)
+    (tmp_path / "res.json").write_text("{}")
+    assert main(["reproduce", "--profile", "quick", "--json", str(tmp_path / "res.json"), "--quiet"]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert main(["reproduce", "--profile", "quick", "--json", str(tmp_path / "no" / "r.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_unwritable_output_folder_is_refused_first(tmp_path, capsys):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        assert main(["simulate", "--samples", "3", "--out", str(ro / "r.npz")]) == 2
+        assert "is not writable" in capsys.readouterr().err
+    finally:
+        ro.chmod(0o700)
+
+
+# ------------------------------------------------------------------------------------------------ Ctrl-C
+def test_ctrl_c_stops_a_large_batch_within_seconds_and_writes_nothing(tmp_path):
+    out = tmp_path / "big.npz"
+    # 10000 configurations with 300 modes: ~35 s of work on two cores, 240 MB of outputs
+    p = _cli("simulate", "--samples", "10000", "--n-modes", "300", "--dt", "0.02", "--seed", "3", "--out", str(out),
+             "--quiet")
+    time.sleep(2.5)  # import, sampling and the first chunks
+    if p.poll() is not None:
+        pytest.skip(f"the batch finished before the signal (rc {p.returncode}): a machine too fast for this test")
+    t0 = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    try:
+        _, err = p.communicate(timeout=20)
+    finally:
+        p.kill()
+    latency = time.perf_counter() - t0
+    assert latency < 3.0, latency
+    assert p.returncode == 130 and "interrupted; no output file was written" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_chunking_does_not_change_the_numbers(monkeypatch):
+    X = cl.sample_inputs(40, seed=5)
+    ref = cl.simulate_batch(X, scheme="paper")
+    calls = []
+    real = simmod._run_kernel
+    monkeypatch.setattr(simmod, "FIRST_CHUNK_WORK", 1.0)  # one row first, then chunks sized by time
+    monkeypatch.setattr(simmod, "CHUNK_SECONDS", 1e-4)
+    monkeypatch.setattr(simmod, "_run_kernel", lambda k, *a: (calls.append(a[0].shape[0]), real(k, *a))[1])
+    R = cl.simulate_batch(X, scheme="paper")
+    assert len(calls) > 3 and sum(calls) == 40 and calls[0] == 1
+    for name in ("displacement", "velocity", "acceleration", "theta"):
+        assert np.array_equal(getattr(R, name), getattr(ref, name))
+
+
+# ------------------------------------------------------------------------------------------------ memory
+@pytest.mark.parametrize("kw,what", [
+    (dict(v=1e-6), r"600000001 time steps"),
+    (dict(dt=1e-7), r"150000001 time steps"),
+    (dict(n_modes=10**6), r"N = 1000000 modes"),
+])
+def test_allocation_guard_single(kw, what):
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=rf"simulate would need about .* GiB of memory \(.*{what}.*more than the .* "
+                                         r"available\); use a larger dt") as e:
+        cl.simulate(P0.replace(**kw))
+    assert isinstance(e.value, MemoryError)
+    assert time.perf_counter() - t0 < 1.0  # refused before allocating
+
+
+def test_allocation_guard_batch_and_sampling(monkeypatch):
+    X = np.broadcast_to(P0.inputs(), (10**7, 5))  # a view: 400 MB if copied
+    with pytest.raises(MemoryError, match=r"simulate_batch would need about .* \(10000000 samples x 1501 time steps .* "
+                                          r"simulate X in chunks of at most \d+ rows"):
+        cl.simulate_batch(X)
+    with pytest.raises(MemoryError, match=r"sample_inputs would need about .* TiB"):
+        cl.sample_inputs(10**11, seed=1)
+    common = importlib.import_module("cranelib._common")
+    monkeypatch.setattr(common, "available_memory_bytes", lambda: 2_000_000)
+    monkeypatch.setattr(simmod, "MEMORY_CHECK_ABOVE", 0)
+    with pytest.raises(MemoryError, match=r"simulate_batch would need about 4.\d+ MiB .* chunks of at most \d+ rows"):
+        cl.simulate_batch(cl.sample_inputs(100, seed=1))
+    cl.simulate_batch(cl.sample_inputs(5, seed=1))  # a small batch still runs
+
+
+# ---------------------------------------------------------------------------------------------- validity
+def test_paper_monte_carlo_is_within_the_model_range():
+    X = cl.sample_inputs(1000, seed=2023)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cl.PhysicalValidityWarning)
+        R = cl.simulate_batch(X)
+    # the measured margins that the bounds are chosen against (module constants of cranelib.simulate)
+    assert np.abs(R.displacement).max() / P0.L < 0.06 < simmod.MAX_DEFLECTION_PER_SPAN
+    assert np.abs(R.theta).max() < 0.02 < simmod.MAX_SWING_ANGLE
+
+
+def test_huge_payload_warns_and_can_raise():
+    p = P0.replace(m_p=1e7)
+    with pytest.warns(cl.PhysicalValidityWarning, match=r"peak \|deflection\| at x = 3 m is 33573.1 m = 5.6e\+03 L, "
+                                                        r"beyond the small-deflection bound L/10 = 0.6 m"):
+        cl.simulate(p)
+    with pytest.raises(cl.PhysicalValidityError, match="peak .deflection"):
+        cl.simulate(p, validity="raise")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cl.simulate(p, validity="ignore")
+    with pytest.warns(cl.PhysicalValidityWarning, match=r"peak \|swing angle\| is 1.2 rad .* bound pi/3"):
+        cl.simulate(P0.replace(theta0=1.2))
+
+
+def test_batch_validity_names_samples_and_count():
+    X = cl.sample_inputs(30, seed=4)
+    X[[4, 9], 3] = [5e3, 2e4]
+    with pytest.warns(cl.PhysicalValidityWarning, match=r"in 2 of 30 samples \(first: sample 4, .*largest: sample 9"):
+        R = cl.simulate_batch(X, scheme="paper")
+    assert np.all(np.isfinite(R.displacement))
+
+
+# ---------------------------------------------------------------------------------------------- failures
+def test_failure_says_when_a_smaller_dt_helps():
+    with pytest.raises(cl.SimulationError, match=r"theta = -3.19\d* rad .* With dt = 0.1724 s the same configuration "
+                                                r"runs past that time, so the time step dt = 7.5 s is too large") as e:
+        cl.simulate(P0.replace(dt=7.5), check_dt=False)
+    assert e.value.status == 3 and e.value.time == 7.5
+
+
+def test_failure_says_when_the_configuration_is_outside_the_model():
+    with pytest.raises(cl.SimulationError, match=r"failed at t = 0.19 s .* swing angle left the physical range "
+                                                r"\|theta\| < pi/2: theta = 1.57\d* rad .* it fails too .* the "
+                                                r"configuration itself is outside the model's range"):
+        cl.simulate(P0.replace(theta0=0.5, dtheta0=6.0))
+    X = np.tile(P0.inputs(), (3, 1))
+    with pytest.raises(cl.SimulationError, match=r"sample 0 .*3 sample\(s\) failed.*outside the model's range") as e:
+        cl.simulate_batch(X, base=P0.replace(theta0=0.5, dtheta0=6.0))
+    assert e.value.sample == 0
+
+
+# ------------------------------------------------------------------------------------------------- cache
+@pytest.mark.slow  # compiles the single-run kernel twice in a private cache (~15 s)
+def test_corrupted_numba_cache_is_repaired_with_one_warning(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    code = ("import warnings, cranelib as cl; warnings.simplefilter('always'); "
+            "print(repr(cl.simulate(cl.CraneParams(n_modes=2)).displacement[750]))")
+    run = lambda: subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env,
+                                 timeout=300)
+    first = run()
+    assert first.returncode == 0, first.stderr
+    files = [os.path.join(d, f) for d, _, fs in os.walk(tmp_path / "cache") for f in fs
+             if f.startswith("newmark.integrate_single") and f.endswith((".nbc", ".nbi"))]
+    assert len(files) == 2
+    for f in files:
+        os.truncate(f, 40)
+    second = run()
+    assert second.returncode == 0, second.stderr
+    assert second.stdout == first.stdout
+    assert second.stderr.count("cache of the cranelib solver was unreadable") == 1
+    third = run()  # repaired: silent again
+    assert third.returncode == 0 and "unreadable" not in third.stderr and third.stdout == first.stdout
+
+
+# ------------------------------------------------------------------------------------------- batch files
+def test_batch_file_round_trip(tmp_path):
+    R = cl.simulate_batch(cl.sample_inputs(4, seed=9), base=P0.replace(n_modes=4), scheme="paper", x=2.0,
+                          model="moving_force")
+    path = tmp_path / "b.npz"
+    assert R.save(path, seed=9, sigma=0.1) == str(path)
+    S = cl.BatchResponse.load(path)
+    for k in ("t", "X", "displacement", "velocity", "acceleration", "theta"):
+        assert np.array_equal(getattr(S, k), getattr(R, k)), k
+    assert (S.base, S.scheme, S.model, S.x, S.input_names) == (R.base, "paper", "moving_force", 2.0, R.input_names)
+    assert S.meta["seed"] == 9 and S.meta["sigma"] == 0.1 and S.meta["format"] == "cranelib.batch"
+    assert S.meta["format_version"] == 1 and S.meta["cranelib_version"] == cl.__version__
+    with np.load(path, allow_pickle=False) as z:  # arrays only
+        assert {"format", "format_version", "meta", "X", "t", "theta"} <= set(z.files)
+    with pytest.raises(FileExistsError, match="refusing to overwrite"):
+        R.save(path)
+    S.save(path, overwrite=True)  # keeps the provenance read from the file
+    assert cl.BatchResponse.load(path).meta["seed"] == 9
+
+
+def test_batch_file_rejects_foreign_corrupt_and_pickled_files(tmp_path):
+    R = cl.simulate_batch(cl.sample_inputs(2, seed=1))
+    good = tmp_path / "good.npz"
+    R.save(good)
+    cases = {}
+    cases["truncated"] = good.read_bytes()[: good.stat().st_size // 2]
+    cases["text"] = b"hello"
+    np.save(tmp_path / "pickled.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    cases["pickled"] = (tmp_path / "pickled.npy").read_bytes()
+    np.savez(tmp_path / "f.npz", a=np.ones(3))
+    cases["foreign"] = (tmp_path / "f.npz").read_bytes()
+    np.savez(tmp_path / "w.npz", format=np.array("other.format"), format_version=np.array(1))
+    cases["wrong_format"] = (tmp_path / "w.npz").read_bytes()
+    with zipfile.ZipFile(good) as z, zipfile.ZipFile(tmp_path / "bad.npz", "w") as out:
+        for n in z.namelist():
+            out.writestr(n, b"\x93NUMPY garbage" if n == "displacement.npy" else z.read(n))
+    cases["bad_member"] = (tmp_path / "bad.npz").read_bytes()
+    cases["pickle"] = pickle.dumps({"X": np.ones((2, 5))})
+    with np.load(good) as z:
+        d = {k: z[k] for k in z.files}
+    d["meta"] = np.array([{"evil": 1}], dtype=object)
+    np.savez(tmp_path / "o.npz", **d)
+    cases["npz_with_object_meta"] = (tmp_path / "o.npz").read_bytes()
+    for name, data in cases.items():
+        p = tmp_path / f"{name}.bin"
+        p.write_bytes(data)
+        with pytest.raises(ValueError, match=r"^not a cranelib batch file: .*\(.+\)$"):
+            cl.BatchResponse.load(p)
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        cl.BatchResponse.load(tmp_path / "missing.npz")

@@ -1,0 +1,49 @@
+"""Generated sentences choose their wording from their numbers: both sides of every threshold."""
+
+import numpy as np
+import pytest
+
+from cranelib.book import wording as w
+
+
+@pytest.mark.parametrize("observed, expect", [(2.02, "keeps the second order (2.02)"), (1.71, "keeps the second"),
+                                              (0.69, "observed order of 0.69, not 2"), (1.69, "observed order of 1.69")])
+def test_order_phrase(observed, expect):
+    assert expect in w.order_phrase(observed, 2.0)
+
+
+def test_stop_phrase_is_words_not_a_code():
+    assert w.stop_phrase("validation", max_fail=6) == ("early stopping: the validation error had not improved for 6 "
+                                                        "epochs in a row")
+    assert "cap of 150 epochs" in w.stop_phrase("epochs", epochs=150)
+    assert "'weird'" in w.stop_phrase("weird")
+
+
+def test_worst_coordinate_phrase_does_not_repeat_itself():
+    assert w.worst_coordinate_phrase([0.99, 0.5, 0.041]) == "the last one 0.041, which is also the worst"
+    s = w.worst_coordinate_phrase([0.99, 0.041, 0.5])
+    assert s == "the last one 0.5 (the worst: coordinate 2, 0.041)" and s.count("0.041") == 1
+
+
+def test_dominance_phrase_both_sides():
+    labels = [f"configuration {i}" for i in range(4)]
+    one = w.dominance_phrase([1.0, 1.0, 1.0, 97.0], labels)
+    assert one.startswith("one configuration dominates") and "configuration 3 carries 97%" in one
+    assert "25 with it and 1 without it" in one
+    none = w.dominance_phrase([1.0, 1.0, 1.0, 2.0], labels)
+    assert none.startswith("no single configuration dominates") and "40%" in none
+    edge = w.dominance_phrase([1.0, 1.0], labels[:2])  # exactly half: not "dominates"
+    assert edge.startswith("no single")
+
+
+@pytest.mark.parametrize("r2, r2_kl, start", [(0.9999, 0.99999, "almost all of the remaining error is the network's"),
+                                              (0.9999, 0.99991, "almost all of the remaining error is the truncation's"),
+                                              (0.9999, 0.99995, "the truncation carries 50%")])
+def test_error_share_phrase(r2, r2_kl, start):
+    assert w.error_share_phrase(r2, r2_kl).startswith(start)
+
+
+def test_verdict_word():
+    assert w.verdict_word(0.99971, 0.9997) == "meets" and w.verdict_word(0.99969, 0.9997) == "falls short of"
+    assert w.verdict_word(0.9997, 0.9997) == "meets"
+    assert w.verdict_word(5.0, 4.0, higher_is_better=False) == "falls short of"
