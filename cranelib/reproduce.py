@@ -64,6 +64,21 @@ class PipelineResult:
         return {split: (sur.kl.transform(C[rows], sur.p), sur.predict_eta(X[rows]))
                 for split, rows in sur.split_indices.items() if len(rows)}
 
+    def network_row_errors(self, split: str = "test") -> dict:
+        """Per configuration of one split of the network's division: its index in the whole sample
+        (``index``), its squared error in KL coordinates averaged over the ``p`` outputs (``mse``, eta
+        units; their mean is the split's MSE), and how far its inputs lie from the mean (``z_max``, the
+        largest ``|x_i / mean_i - 1| / sigma`` over the five inputs, in standard deviations, and
+        ``z_input``, the name of that input)."""
+        from .params import INPUT_NAMES, CraneParams
+
+        targets, outputs = self.network_data()[split]
+        rows = self.train_idx[self.surrogate.split_indices[split]]
+        base = CraneParams(dt=self.settings["dt"], n_modes=self.settings["n_modes"])
+        z = np.abs(self.X[rows] / base.inputs() - 1.0) / self.settings.get("sigma", 0.1)
+        return {"index": rows, "mse": np.mean((targets - outputs) ** 2, axis=1), "z_max": z.max(axis=1),
+                "z_input": [INPUT_NAMES[j] for j in z.argmax(axis=1)]}
+
 
 def best_time(fn, repeat: int = 5) -> float:
     """The shortest wall time of ``repeat`` calls of ``fn()``, s."""

@@ -7,7 +7,7 @@ from cranelib.book import wording as w
 
 
 @pytest.mark.parametrize("observed, expect", [(2.02, "keeps the second order (2.02)"), (1.71, "keeps the second"),
-                                              (0.69, "observed order of 0.69, not 2"), (1.69, "observed order of 1.69")])
+                                              (0.69, "falls to an observed order of 0.69 (not 2)"), (1.69, "observed order of 1.69")])
 def test_order_phrase(observed, expect):
     assert expect in w.order_phrase(observed, 2.0)
 
@@ -29,7 +29,7 @@ def test_dominance_phrase_both_sides():
     labels = [f"configuration {i}" for i in range(4)]
     one = w.dominance_phrase([1.0, 1.0, 1.0, 97.0], labels)
     assert one.startswith("one configuration dominates") and "configuration 3 carries 97%" in one
-    assert "25 with it and 1 without it" in one
+    assert "25.0 with it and 1.00 without it" in one
     none = w.dominance_phrase([1.0, 1.0, 1.0, 2.0], labels)
     assert none.startswith("no single configuration dominates") and "40%" in none
     edge = w.dominance_phrase([1.0, 1.0], labels[:2])  # exactly half: not "dominates"
@@ -47,3 +47,12 @@ def test_verdict_word():
     assert w.verdict_word(0.99971, 0.9997) == "meets" and w.verdict_word(0.99969, 0.9997) == "falls short of"
     assert w.verdict_word(0.9997, 0.9997) == "meets"
     assert w.verdict_word(5.0, 4.0, higher_is_better=False) == "falls short of"
+
+
+@pytest.mark.parametrize("x, text", [(5.58e-5, "5.58 × 10⁻⁵"), (9.999e-5, "1.00 × 10⁻⁴"), (0.0171, "0.0171"),
+                                     (0.125, "0.125"), (192.08, "192"), (1234.5, "1234"), (12345.0, "1.23 × 10⁴"),
+                                     (-3.2e-7, "-3.20 × 10⁻⁷"), (0.0, "0")])
+def test_one_number_style(x, text):
+    from cranelib.book.glue import fmt_sci
+
+    assert fmt_sci(x) == text and "e-" not in fmt_sci(x) and "e+" not in fmt_sci(x)

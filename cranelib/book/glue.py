@@ -26,10 +26,17 @@ def plain(value):
 
 
 def glue(name: str, value, display: bool = False):
-    """``myst_nb.glue`` with numpy scalars made plain Python numbers (so ``{glue:text}`name:.3f``` works)."""
+    """``myst_nb.glue`` with numpy scalars made plain Python numbers (so ``{glue:text}`name:.3f``` works).
+
+    A float is also glued as ``<name>_sci``, formatted by :func:`fmt_sci` (3 significant figures, plain
+    between 0.01 and 10⁴, else ``5.58 × 10⁻⁵``): prose uses that instead of Python's ``e`` notation.
+    """
     from myst_nb import glue as _glue
 
-    _glue(name, plain(value), display=display)
+    value = plain(value)
+    _glue(name, value, display=display)
+    if isinstance(value, float):  # the book's one scientific style, for {glue:text}`name_sci`
+        _glue(f"{name}_sci", fmt_sci(value), display=False)
 
 
 def glue_text(name: str, text: str):
@@ -85,10 +92,12 @@ def fmt_sci(x: float, digits: int = 2) -> str:
     x = float(x)
     if x == 0 or not math.isfinite(x):
         return f"{x:g}"
-    if 1e-2 <= abs(x) < 1e4:
-        return f"{x:.{digits + 1}g}"
     e = int(math.floor(math.log10(abs(x))))
+    if 1e-2 <= abs(x) < 1e4:  # plain decimals, digits + 1 significant figures (more for 100..9999)
+        return f"{x:.{max(0, digits - e)}f}"
     m = x / 10**e
+    if abs(round(m, digits)) >= 10:  # 9.999e-5 is 1.00 × 10⁻⁴, not 10.00 × 10⁻⁵
+        m, e = m / 10, e + 1
     sup = str(e).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
     return f"{m:.{digits}f} × 10{sup}"
 

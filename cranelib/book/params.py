@@ -121,7 +121,20 @@ SPECS: dict[str, Spec] = {
                             choices=("paper", "quick")),
     # chapter 10 (surrogates side by side): specs added by the surrogate-comparison work go here
     # chapter 11 (uncertainty and sensitivity): specs added by the UQ work go here
+    "n_uq_direct": _S("int", "direct simulations of the UQ Monte Carlo (the first of the surrogate's inputs)", 100, 10_000_000),
+    "n_uq_surrogate": _S("int", "surrogate evaluations of the UQ Monte Carlo (>= n_uq_direct)", 100, 10_000_000),
+    "uq_seed": _S("int", "seed of the UQ inputs, Sobol' design, bootstrap and importance sampling", 0, 2**32 - 1),
+    "sobol_n_base": _S("int", "Saltelli base sample, a power of 2 (7 x this many runs per model)", 16, 2**20),
+    "sobol_n_times": _S("int", "times of the time-resolved Sobol' indices", 2, 500),
+    "n_speeds": _S("int", "trolley speeds of the moving-load sweep", 3, 200),
+    "speed_n_mc": _S("int", "random configurations simulated at each speed", 5, 100_000),
+    "rare_p": _S("float", "FORM probability of the rare limit", 0, 0.01, lo_open=True),
+    "rare_n_direct": _S("int", "importance-sampling budget of the direct solver", 100, 1_000_000),
+    "rare_n_surrogate": _S("int", "importance-sampling budget of the surrogate", 100, 10_000_000),
     # chapter 12 (sweeps beyond one machine): specs added by the sweep work go here
+    "n_sweep": _S("int", "curves of the large Dask sweep (chapter 12)", 200, 100_000_000),
+    "sweep_chunk": _S("int", "configurations per Dask task of the sweep (a multiple of sweep_block)", 10, 1_000_000),
+    "sweep_block": _S("int", "configurations per generator, simulate_batch call and Zarr chunk of the sweep", 10, 100_000),
     # everywhere
     "artifacts_dir": _S("path", "folder where chapters share results (empty: share nothing)"),
     "profile": _S("str", "name of the build profile (informational)"),

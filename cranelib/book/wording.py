@@ -23,7 +23,7 @@ def order_phrase(observed: float, expected: float = 2.0) -> str:
     if abs(observed - expected) <= ORDER_TOLERANCE:
         name = names.get(float(expected), f"{expected:g}th")
         return f"keeps the {name} order ({observed:.2f})"
-    return f"shows an observed order of {observed:.2f}, not {expected:g}"
+    return f"falls to an observed order of {observed:.2f} (not {expected:g})"
 
 
 _STOPS = {
@@ -66,8 +66,8 @@ def dominance_phrase(row_errors, labels, set_name: str = "testing") -> str:
     if share > DOMINANCE_SHARE:
         return (f"one configuration dominates the {set_name} error: {labels[k]} carries {share:.0%} of it; the "
                 f"{set_name} MSE is {fmt_sci(mse)} with it and {fmt_sci(rest)} without it")
-    return (f"no single configuration dominates the {set_name} error: the largest share, {share:.0%}, is "
-            f"{labels[k]}'s (MSE {fmt_sci(mse)} with it, {fmt_sci(rest)} without it)")
+    return (f"no single configuration dominates the {set_name} error: the largest share, {share:.0%}, belongs "
+            f"to {labels[k]} (the {set_name} MSE is {fmt_sci(mse)} with it, {fmt_sci(rest)} without it)")
 
 
 def error_share_phrase(r2: float, r2_projection: float) -> str:
