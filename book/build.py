@@ -95,14 +95,23 @@ def declared_parameters(nb_path: Path) -> dict:
     if len(cells) != 1:
         raise BuildError(f"{nb_path}: expected exactly one cell tagged 'parameters', found {len(cells)}")
     out = {}
-    for node in ast.parse(cells[0].source).body:
-        if isinstance(node, ast.Assign):
-            for tgt in node.targets:
-                if isinstance(tgt, ast.Name):
-                    try:
-                        out[tgt.id] = ast.literal_eval(node.value)
-                    except ValueError:
-                        out[tgt.id] = None
+    for name, value, _ in parameter_assignments(cells[0].source):
+        try:
+            out[name] = ast.literal_eval(value)
+        except ValueError:
+            out[name] = None
+    return out
+
+
+def parameter_assignments(source: str) -> list[tuple[str, ast.expr, str | None]]:
+    """``(name, value node, annotation or None)`` of each assignment in a parameters cell
+    (``n_samples: int = 1000`` or ``n_samples = 1000``)."""
+    out = []
+    for node in ast.parse(source).body:
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and node.value is not None:
+            out.append((node.target.id, node.value, ast.unparse(node.annotation)))
+        elif isinstance(node, ast.Assign):
+            out += [(t.id, node.value, None) for t in node.targets if isinstance(t, ast.Name)]
     return out
 
 

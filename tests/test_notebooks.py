@@ -44,13 +44,15 @@ def test_source_is_output_free_with_one_parameters_cell(path):
     params = _params_cell(nb)
     assert len(params) == 1, f"{path.name}: {len(params)} cells tagged 'parameters'"
     src = params[0].source
-    assert src.strip().splitlines()[-1].strip() == "bu.declare(globals())"
-    names = [t.id for n in ast.parse(src).body if isinstance(n, ast.Assign) for t in n.targets]
+    assert src.strip().splitlines()[-1].split("#")[0].strip() == "bu.declare(globals())"
+    assigned = build.parameter_assignments(src)
+    names = [name for name, _, _ in assigned]
     assert names, "no parameters declared"
-    for name in names:
+    for name, value, annotation in assigned:
         assert name in bu.SPECS, f"{path.name}: parameter {name!r} has no spec in cranelib.book.params.SPECS"
-        bu.validate(name, ast.literal_eval(next(n.value for n in ast.parse(src).body
-                                                  if isinstance(n, ast.Assign) and n.targets[0].id == name)))
+        bu.validate(name, ast.literal_eval(value))
+        # annotated with the Python type of its spec, so that `papermill --help-notebook` shows it
+        assert annotation == bu.SPECS[name].python_type, f"{path.name}: {name}: {annotation!r}"
     # the cell before snapshots the globals, the one after checks them
     i = nb.cells.index(params[0])
     assert "bu.start(globals())" in nb.cells[i - 1].source
@@ -214,3 +216,17 @@ def test_builder_keeps_earlier_artifacts(tmp_path):
     assert (art / "surrogate.npz").read_bytes() == b"an earlier build's surrogate"
     assert (art / "results.json").read_text() == "{}"
     assert "earlier artifacts kept" in r.stdout and "surrogate.npz" in r.stdout
+
+
+@pytest.mark.slow
+def test_parameter_error_is_one_line_without_traceback(tmp_path):
+    err = _run_chapter(tmp_path, {"n_samples": 5})
+    assert err.traceback == [f"ParameterError: {err.evalue}"]
+
+
+def test_papermill_help_shows_the_parameter_types():
+    r = subprocess.run([sys.executable, "-m", "papermill", "--help-notebook", str(BOOK / "05_training.ipynb")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0
+    assert "n_samples: int (default 1000)" in r.stdout and "hidden: list (default [10, 10, 10, 10])" in r.stdout
+    assert "Unknown type" not in r.stdout and "bu.declare" not in r.stdout

@@ -6,10 +6,10 @@ Every chapter notebook opens with the same three cells::
     from cranelib import book as bu
     bu.start(globals())
 
-    # cell 2 (tag parameters): plain assignments, then one line recording them
-    n_samples = 1000
-    seed = 2023
-    bu.declare(globals())
+    # cell 2 (tag parameters): annotated assignments, then one line recording them
+    n_samples: int = 1000   # random crane configurations
+    seed: int = 2023        # seed of the input sampling
+    bu.declare(globals())  # = the end of the parameters
 
     # papermill injects its "injected-parameters" cell here
 
@@ -38,6 +38,10 @@ __all__ = ["SPECS", "Spec", "ParameterError", "validate", "start", "declare", "c
 class ParameterError(ValueError):
     """A chapter parameter is unknown or has a bad value (the message names it and what is allowed)."""
 
+    def _render_traceback_(self):
+        # IPython (and so papermill) shows only this line: the error is the reader's input, not our code
+        return [f"ParameterError: {self}"]
+
 
 @dataclass(frozen=True)
 class Spec:
@@ -55,6 +59,12 @@ class Spec:
     lo_open: bool = False
     choices: tuple = ()
     min_len: int = 1
+
+    @property
+    def python_type(self) -> str:
+        """The annotation of the parameter in a chapter's parameters cell (``int``, ``list``, ...)."""
+        return {"int": "int", "float": "float", "str": "str", "bool": "bool", "path": "str", "ints": "list",
+                "floats": "list"}[self.kind]
 
     def describe(self) -> str:
         if self.choices:
