@@ -121,8 +121,21 @@ def _cost_specs() -> list[ClaimSpec]:
     ]
 
 
+def _response_specs() -> list[ClaimSpec]:
+    """The first numbers a dynamicist checks; the paper shows them only as curves (Fig. 3a): context."""
+    return [
+        ClaimSpec("u_max_mean_config_m", "Sec. 4.1, Fig. 3a",
+                  "peak midspan deflection of the mean configuration, m", None),
+        ClaimSpec("t_max_mean_config_s", "Sec. 4.1, Fig. 3a", "time of that peak, s (L/2v = {t_half:g} s)", None),
+        ClaimSpec("u_static_mean_config_m", "Sec. 4.1, Fig. 3a",
+                  "static midspan deflection F L³/(48 EI) of the mean configuration, m", None),
+        ClaimSpec("daf_mean_config", "Sec. 4.1, Fig. 3a",
+                  "dynamic amplification factor of the mean configuration, u_max / u_static", None),
+    ]
+
+
 #: Every claim :func:`cranelib.reproduce.claims_from` reports, in table order.
-CLAIMS: tuple[ClaimSpec, ...] = tuple(_kl_specs() + _nn_specs() + _cost_specs())
+CLAIMS: tuple[ClaimSpec, ...] = tuple(_response_specs() + _kl_specs() + _nn_specs() + _cost_specs())
 
 _BY_ID = {c.id: c for c in CLAIMS}
 

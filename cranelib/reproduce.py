@@ -95,7 +95,8 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     from .kl import KLExpansion, covariance_norm_curve
     from .params import INPUT_NAMES, CraneParams
     from .sampling import sample_inputs
-    from .simulate import simulate_batch
+    from .qoi import quantities
+    from .simulate import simulate, simulate_batch
     from .surrogate import Surrogate
 
     if profile not in PROFILES:
@@ -130,11 +131,16 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     X1000 = sample_inputs(1000, seed=seed + 2, mean=base)
     sur.predict(X1000)
     t_pred = best_time(lambda: sur.predict(X1000))
+    r0 = simulate(base, scheme=s["scheme"])  # the mean configuration on its own
+    q0 = quantities(base.inputs()[None], r0.displacement[None], r0.t, base=base)
+    mean_config = {"u_max_mean_config_m": float(q0.u_max[0]), "t_max_mean_config_s": float(q0.t_max[0]),
+                   "u_static_mean_config_m": float(q0.u_static[0]), "daf_mean_config": float(q0.daf[0])}
     timings = {"simulation_s": t_sim, "simulation_per_1000_s": t_sim * 1000 / s["n_samples"],
                "train_s": t_train, "predict_1000_s": t_pred}
     return PipelineResult(settings=s, X=X, t=t, curves=curves, train_idx=train_idx, heldout_idx=heldout_idx,
                           surrogate=sur, kl_full=kl_full, timings=timings,
-                          extra={"ns_values": ns_values, "cov_curve": cov_curve})
+                          extra={"ns_values": ns_values, "cov_curve": cov_curve, "mean_config": mean_config,
+                                 "t_half": base.L / (2 * base.v)})
 
 
 #: Fewest curves left for the surrogate after the hold-out (its KL fit and the 80/10/10 division need them).
@@ -187,8 +193,9 @@ def measured_values(res: PipelineResult) -> tuple[dict, dict]:
     values["sim_time_1000_s"] = T["simulation_per_1000_s"]
     values["nn_train_time_s"] = T["train_s"]
     values["nn_predict_time_1000_s"] = T["predict_1000_s"]
+    values.update(res.extra["mean_config"])
     ns = res.extra["ns_values"]
-    context = dict(n_samples=len(res.curves), n_last=int(ns[-1]), n_step=int(ns[-1] - ns[-2]),
+    context = dict(t_half=res.extra["t_half"], n_samples=len(res.curves), n_last=int(ns[-1]), n_step=int(ns[-1] - ns[-2]),
                    epochs=res.settings["epochs"], n_heldout=len(Xh), n_points=Yh.size, p=sur.p)
     return values, context
 

@@ -7,7 +7,7 @@ import pytest
 from cranelib.paper import CLAIMS, PAPER, claim_spec, judge
 from cranelib.reproduce import claims_table
 
-CONTEXT = dict(n_samples=1000, n_last=1000, n_step=24, epochs=1000, n_heldout=50, n_points=75050, p=10)
+CONTEXT = dict(t_half=7.5, n_samples=1000, n_last=1000, n_step=24, epochs=1000, n_heldout=50, n_points=75050, p=10)
 JUDGED = [c for c in CLAIMS if c.op is not None]
 
 

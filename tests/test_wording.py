@@ -56,3 +56,20 @@ def test_one_number_style(x, text):
     from cranelib.book.glue import fmt_sci
 
     assert fmt_sci(x) == text and "e-" not in fmt_sci(x) and "e+" not in fmt_sci(x)
+
+
+def test_scorecard_note_on_r2_follows_the_kl_projection():
+    from cranelib.book.scorecard import scorecard_notes
+
+    def notes(kl):
+        return scorecard_notes({"claims": [{"id": "r2_heldout", "holds": False, "value": 0.9977},
+                                           {"id": "r2_heldout_kl_projection", "holds": None, "value": kl}]})
+    assert "exceeds it, so the shortfall is the network's" in notes(0.99971)
+    assert "even the KL projection alone" in notes(0.99969)
+    assert scorecard_notes({"claims": [{"id": "r2_heldout", "holds": True, "value": 0.9999}]}) == "Every claim holds."
+
+
+def test_scorecard_statements_use_the_book_number_style():
+    from cranelib.book.scorecard import _pretty
+
+    assert _pretty("Err(15) < 1e-05; 1.5e+03; 0.001") == "Err(15) < 1 × 10⁻⁵; 1.5 × 10³; 0.001"

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-__all__ = ["glue", "glue_text", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table",
+__all__ = ["glue", "glue_text", "glue_markdown", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table",
            "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain"]
 
 
@@ -44,6 +44,14 @@ def glue_text(name: str, text: str):
     from myst_nb import glue as _glue
 
     _glue(name, str(text), display=False)
+
+
+def glue_markdown(name: str, text: str):
+    """Glue MyST Markdown (directives included); place it with a ``{glue:md}`` directive, ``:format: myst``."""
+    from IPython.display import Markdown
+    from myst_nb import glue as _glue
+
+    _glue(name, Markdown(text), display=False)
 
 
 def figure_png(fig, dpi: int = 110) -> bytes:

@@ -130,6 +130,14 @@ SPECS: dict[str, Spec] = {
     "reproduce_profile": _S("str", "profile passed to cranelib.reproduce when results_path is absent",
                             choices=("paper", "quick")),
     # chapter 10 (surrogates side by side): specs added by the surrogate-comparison work go here
+    "cmp_replicates": _S("int", "replicates of the paper's pipeline per regressor (new sample, hold-out, division, weights)", 1, 1000),
+    "cmp_sizes": _S("ints", "training sizes of the learning curves", 10, 100_000),
+    "cmp_lc_replicates": _S("int", "replicates of each learning-curve point", 1, 100),
+    "cmp_design_n": _S("int", "training simulations of each design in the design comparison", 20, 100_000),
+    "cmp_design_heldout": _S("int", "random held-out configurations shared by the designs", 10, 100_000),
+    "cmp_design_replicates": _S("int", "replicates of the design comparison", 1, 100),
+    "cmp_settings": _S("str", "regressor settings of the comparison (cranelib.comparison.regressor_options)",
+                       choices=("paper", "quick")),
     # chapter 11 (uncertainty and sensitivity): specs added by the UQ work go here
     "n_uq_direct": _S("int", "direct simulations of the UQ Monte Carlo (the first of the surrogate's inputs)", 100, 10_000_000),
     "n_uq_surrogate": _S("int", "surrogate evaluations of the UQ Monte Carlo (>= n_uq_direct)", 100, 10_000_000),
@@ -266,7 +274,8 @@ def check(ns: dict, show: bool = True) -> dict:
         parts = [f"`{k} = {values[k]!r}`" + (" (set by the build)" if k in changed else "") for k in shown]
         paths = [k for k in declared if k in _PATHS and values[k] and k != "profile"]
         tail = f"; files passed by the build: {', '.join(f'`{k}`' for k in paths)}" if paths else ""
-        display(Markdown("**Parameters of this run:** " + ", ".join(parts) + tail))
+        display(Markdown(":::{admonition} Parameters of this run\n:class: dropdown\n"
+                         + ", ".join(parts) + tail + "\n:::"))
     return values
 
 

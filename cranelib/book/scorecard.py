@@ -3,6 +3,8 @@ claim does not hold here."""
 
 from __future__ import annotations
 
+import re
+
 from ..paper import PAPER
 from .glue import fmt_sci, table
 
@@ -24,8 +26,8 @@ def _fmt_value(v):
 def scorecard_table(results: dict) -> str:
     """Markdown table of the claims: statement, the paper's value, ours, and whether it holds."""
     mark = {True: "✓ holds", False: "✗ **does not hold**", None: "· context"}
-    rows = [[f"`{c['id']}`", c.get("where", ""), c["statement"], _fmt_value(c["paper"]),
-             f"**{_fmt_value(c['value'])}**", c.get("criterion", ""), mark[c["holds"]]]
+    rows = [[f"`{c['id']}`", c.get("where", ""), _pretty(c["statement"]), _pretty(_fmt_value(c["paper"])),
+             f"**{_fmt_value(c['value'])}**", _pretty(c.get("criterion", "")), mark[c["holds"]]]
             for c in results["claims"]]
     return table(["claim", "where", "statement", "paper", "ours", "criterion", "verdict"], rows,
                  ["l", "l", "l", "r", "r", "l", "l"])
@@ -43,12 +45,32 @@ CLAIM_NOTES = {
               "on that scale, one configuration far in the tail of the input distribution, on which the network "
               "must extrapolate, dominates the set's mean (chapter 5). The curves themselves are predicted well "
               "(the R² rows of this table): the poorly predicted coordinates are the ones with small eigenvalues.",
-    "r2_heldout": f"R² on the held-out curves is close to, but below, the paper's {PAPER['r2']} when it fails; the KL "
-                  "projection alone would exceed it (next row), so the shortfall is the network's.",
+    "r2_heldout": "R² on the held-out curves falls short of the paper's {r2}: {why}.",
     "sim_time": "Simulation time is machine-dependent; ours is an O(N)-per-step compiled solver.",
     "nn_train_time": "Training time is machine-dependent.",
     "nn_predict_time": "Prediction time is machine-dependent.",
 }
+
+
+def _fill(note: str, results: dict) -> str:
+    """Fill the run-dependent parts of a note, choosing the wording from the numbers."""
+    if "{why}" not in note:
+        return note
+    by = {c["id"]: c["value"] for c in results["claims"]}
+    kl = by.get("r2_heldout_kl_projection")
+    if kl is not None and kl >= PAPER["r2"]:
+        why = (f"the {kl:.6f} of the KL projection alone (the "
+               "`r2_heldout_kl_projection` row) exceeds it, so the shortfall is the network's")
+    else:
+        why = "even the KL projection alone (the `r2_heldout_kl_projection` row) falls short, so the truncation order limits it"
+    return note.format(r2=PAPER["r2"], why=why)
+
+
+def _pretty(text: str) -> str:
+    """``1e-05`` in a statement becomes ``1 × 10⁻⁵``, the book's number style."""
+    sup = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+    return re.sub(r"\b(\d(?:\.\d+)?)e([-+]?)0*(\d+)\b",
+                  lambda m: f"{m.group(1)} × 10{(m.group(2).replace('+', '') + m.group(3)).translate(sup)}", str(text))
 
 
 def scorecard_notes(results: dict) -> str:
@@ -61,5 +83,5 @@ def scorecard_notes(results: dict) -> str:
             if c["id"].startswith(prefix) and prefix not in seen:
                 seen.add(prefix)
                 ids = [d["id"] for d in results["claims"] if d["id"].startswith(prefix) and d["holds"] is False]
-                lines.append(f"* {', '.join(f'`{i}`' for i in ids)}: {note}")
+                lines.append(f"* {', '.join(f'`{i}`' for i in ids)}: {_fill(note, results)}")
     return "\n".join(lines) if lines else "Every claim holds."
