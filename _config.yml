@@ -5,7 +5,7 @@ author: cranelib
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, "**.ipynb_checkpoints", "book/profiles", "book/build.py"]
+exclude_patterns: [_build, "**.ipynb_checkpoints", "book/profiles", "book/build.py", "book/README.md"]
 
 execute:
   execute_notebooks: "off"   # book/build.py runs papermill; the staged notebooks already hold their outputs
@@ -14,7 +14,12 @@ execute:
 parse:
   myst_enable_extensions: [colon_fence, dollarmath, amsmath]
 
+bibtex_bibfiles:
+  - book/references.bib
+
 html:
+  extra_footer: |
+    <p>Code: MIT licence. Text and figures: CC BY 4.0. See <a href="cite.html">how to cite</a>.</p>
   use_edit_page_button: false
   use_repository_button: false
   use_issues_button: false
@@ -62,6 +67,7 @@ sphinx:
     nb_merge_streams: true
     html_show_sourcelink: false
     html_theme_options:
+      extra_footer: '<p>Code: MIT licence. Text and figures: CC BY 4.0. <a href="cite.html">How to cite</a>.</p>'
       search_bar_text: "Search this book..."
       use_download_button: false
       use_fullscreen_button: false

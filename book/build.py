@@ -70,8 +70,17 @@ class BuildError(RuntimeError):
 
 
 # --------------------------------------------------------------------------------- chapters
+#: Pages of ``_toc.yml`` the builder writes itself (after executing the chapters).
+GENERATED = ("book/execution",)
+
+
 def toc_chapters(toc_path: Path) -> list[str]:
-    """Files of ``_toc.yml`` in reading order (root first), e.g. ``["book/00_intro", ...]``."""
+    """The executed chapters of ``_toc.yml`` (notebooks), in reading order, e.g. ``["book/00_intro", ...]``."""
+    return [f for f in toc_pages(toc_path) if f not in GENERATED and not (toc_path.parent / f"{f}.md").is_file()]
+
+
+def toc_pages(toc_path: Path) -> list[str]:
+    """Every page of ``_toc.yml`` in reading order (root first): chapters, static and generated pages."""
     toc = yaml.safe_load(toc_path.read_text())
     files = [toc["root"]]
 
@@ -330,6 +339,120 @@ def render(src_dir: Path, out_root: Path, logs: Path) -> float:
     return time.perf_counter() - t0
 
 
+# --------------------------------------------------------------------------------- execution page
+def _versions() -> list[tuple[str, str]]:
+    from importlib import metadata
+
+    names = ["numpy", "scipy", "numba", "torch", "matplotlib", "sympy", "scikit-learn", "SALib", "openturns",
+             "chaospy", "dask", "distributed", "zarr", "papermill", "jupyter-book", "sphinx", "myst-nb"]
+    out = [("Python", sys.version.split()[0])]
+    for n in names:
+        try:
+            out.append((n, metadata.version(n)))
+        except metadata.PackageNotFoundError:
+            out.append((n, "not installed"))
+    return out
+
+
+def _machine() -> list[tuple[str, str]]:
+    import platform
+
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = "unknown"
+    try:
+        kb = next(int(ln.split()[1]) for ln in Path("/proc/meminfo").read_text().splitlines() if ln.startswith("MemTotal"))
+        mem = f"{kb / 2**20:.1f} GiB"
+    except (OSError, StopIteration):
+        pass
+    return [("CPU", cpu), ("cores", str(os.cpu_count())), ("memory", mem), ("system", platform.platform())]
+
+
+def _commit() -> str:
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+    if head.returncode != 0:
+        return "unknown (not a git checkout)"
+    return head.stdout.strip() + (" with uncommitted changes" if dirty.stdout.strip() else "")
+
+
+def write_execution_page(src_dir: Path, chapters: list[str], artifacts: Path, info: dict) -> Path:
+    """``src/book/execution.md``: when, from which code, on which machine and software, each chapter's run
+    time and status (from papermill's record in the executed notebook), and the downloads."""
+    import datetime
+
+    rows = []
+    for c in chapters:
+        nb_path = src_dir / f"{c}.ipynb"
+        pm = nbformat.read(nb_path, as_version=4).metadata.get("papermill", {}) if nb_path.is_file() else {}
+        status = ("failed" if pm.get("exception") else "ok") if pm else "not executed in this build"
+        dur = f"{pm['duration']:.1f} s" if isinstance(pm.get("duration"), (int, float)) else "–"
+        name = Path(c).name
+        link = f"{{download}}`{name}.ipynb <{name}.ipynb>`" if nb_path.is_file() else "–"
+        rows.append(f"| {name} | {status} | {dur} | {link} |")
+    down = src_dir / "book" / "downloads"
+    down.mkdir(parents=True, exist_ok=True)
+    files = []
+    what = {"surrogate.npz": "the trained surrogate (chapter 5; `cranelib.Surrogate.load`)",
+            "surrogate.npz.json": "the settings and timings it was trained with",
+            "results.json": "the claims of the scorecard (`cranelib.reproduce.load_results`)",
+            "build.json": "the parameters every chapter was executed with"}
+    for f in sorted(artifacts.iterdir()) if artifacts.is_dir() else []:
+        if not f.is_file() or f.name.startswith("."):
+            continue
+        desc = what.get(f.name, "a Monte Carlo sample: inputs and midspan curves (`cranelib.BatchResponse.load`)"
+                        if f.name.startswith("mc-") else None)
+        if desc is None:
+            continue
+        shutil.copy2(f, down / f.name)
+        files.append(f"* {{download}}`{f.name} <downloads/{f.name}>`: {desc} ({f.stat().st_size / 2**20:.1f} MiB)")
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    table = lambda pairs: "\n".join(f"| {k} | {v} |" for k, v in pairs)  # noqa: E731
+    text = f"""# Execution and downloads
+
+Every number in this book was computed by the build described here. Timings quoted in the chapters are
+measured on this machine, in this build.
+
+| build | |
+|:--|:--|
+| date | {now} |
+| profile | `{info['profile']}`{' + `' + str(info['params_file']) + '`' if info.get('params_file') else ''} |
+| cranelib commit | `{_commit()}` |
+| source digest | `{info['source_digest'][:16]}` |
+
+| machine | |
+|:--|:--|
+{table(_machine())}
+
+| software | version |
+|:--|:--|
+{table(_versions())}
+
+## The chapters
+
+| chapter | status | run time | executed notebook |
+|:--|:--|--:|:--|
+{chr(10).join(rows)}
+
+## Downloads
+
+{chr(10).join(files) if files else 'No artifacts were kept by this build.'}
+"""
+    path = src_dir / "book" / "execution.md"
+    path.write_text(text)
+    return path
+
+
 # --------------------------------------------------------------------------------- main
 def build(profile: str, params_file: str | None = None, output: str | None = None, jobs: int = 2,
           only: list[str] | None = None) -> Path:
@@ -337,7 +460,8 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     out_root = Path(output).resolve() if output else ROOT
     mathjax = find_mathjax()
     chapters = toc_chapters(ROOT / "_toc.yml")
-    missing = [c for c in chapters if not (ROOT / f"{c}.ipynb").is_file()]
+    missing = [c for c in toc_pages(ROOT / "_toc.yml") if c not in GENERATED and not (ROOT / f"{c}.ipynb").is_file()
+               and not (ROOT / f"{c}.md").is_file()]
     if missing:
         raise BuildError(f"_toc.yml names chapters that do not exist: {missing}")
     declared = {Path(c).name: declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
@@ -395,6 +519,8 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     timings = execute(run, params, src_dir, logs, artifacts, jobs)
     for c in run:
         finish_notebook(src_dir / f"{c}.ipynb")
+    write_execution_page(src_dir, chapters, artifacts, {"profile": pname, "params_file": params_file,
+                                                        "source_digest": source_digest()})
     if only and len(run) < len(chapters):
         print("book: --only given; skipping the HTML build", flush=True)
         return build_dir

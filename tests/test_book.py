@@ -28,7 +28,7 @@ pytestmark = pytest.mark.slow  # builds the quick book and opens every page in C
 CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
-           "06_prediction": 2, "07_verification": 7, "09_beyond": 2}
+           "06_prediction": 2, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 6, "12_scale": 2}
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
 
 
@@ -277,3 +277,44 @@ def test_images_are_sharp_on_2x_screens(quick_book, browser, stem):
         "i.getBoundingClientRect().width]);")
     for src, natural, shown in imgs:
         assert src.endswith(".svg") or natural >= 1.95 * shown, f"{src}: {natural} px shown at {shown:.0f} px (< 2x)"
+
+
+# --------------------------------------------------------------------------- reproducibility furniture
+def test_execution_page_records_the_build(quick_book):
+    page = _page(quick_book, "book/execution").read_text()
+    for what in ("cranelib commit", "source digest", "CPU", "cores", "Python", "numba", "torch"):
+        assert what in page, what
+    for stem in CHAPTERS:
+        assert f"{Path(stem).name}.ipynb" in page
+    assert page.count(">ok<") == len(CHAPTERS), "every chapter ran and is reported ok"
+    assert "not executed" not in page
+
+
+def test_download_links_resolve(quick_book, browser):
+    browser.set_window_size(1400, 1600)
+    browser.get(_page(quick_book, "book/execution").as_uri())
+    links = browser.execute_script(
+        "return Array.from(document.querySelectorAll('article a.download, article a[href*=\"_downloads\"]'))"
+        ".map(a => a.href);")
+    names = " ".join(links)
+    assert len(links) >= len(CHAPTERS) + 3, links  # executed notebooks, the sample, the surrogate, the results
+    for must in ("surrogate.npz", "results.json", ".ipynb", "mc-"):
+        assert must in names, must
+    from urllib.parse import unquote, urlparse
+
+    for href in links:
+        path = Path(unquote(urlparse(href).path))
+        assert path.is_file() and path.stat().st_size > 0, f"download link does not resolve: {href}"
+
+
+def test_bibliography_and_citations(quick_book, browser):
+    refs = _page(quick_book, "book/references").read_text()
+    for author in ("Trinh", "Newmark", "Fr&#253;ba|Frýba", "Marquardt", "Hagan", "Nguyen", "Ghanem"):
+        assert any(a in refs for a in author.split("|")), author
+    assert "10.31814/stce.huce2023-17(2)-17" in refs
+    browser.get(_page(quick_book, "book/00_intro").as_uri())
+    cites = browser.execute_script("return Array.from(document.querySelectorAll('article a[href*=\"references.html\"]'))"
+                                   ".map(a => a.textContent);")
+    assert cites, "the intro cites the paper"
+    footer = browser.execute_script("const f = document.querySelector('.extra_footer'); return f ? f.innerText : '';")
+    assert "MIT" in footer and "CC BY 4.0" in footer
