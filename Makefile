@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(PY) -m pip install --quiet -r environment/requirements-bench.txt
 	$(PY) benchmarks/bench_simulation.py
 	$(PY) benchmarks/bench_training.py
+	$(PY) benchmarks/readme_table.py
 
 clean:
 	rm -rf _build

@@ -6,7 +6,14 @@ configurations: dense M, C, K, P assembled for all configurations at once and ``
 stacked (ns, N+1, N+1) systems, one call per time step. Both results are compared, so the benchmark
 also checks that the two implementations agree.
 
-Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3]``
+What the ratio measures: cranelib's compiled O(N)-per-step structured solve (numba, all cores) against a
+dense O(N³) batched solve of the same scheme in NumPy. Both sides get the same warm-up (one small call)
+and the same number of timed repeats, best kept; cranelib's compilation is not in its timing (its
+compiled code is cached on disk) and is reported separately as the cold start of a new process.
+
+Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3] [--out FILE]``; the results
+go to ``benchmarks/results/simulation.json`` (replaced on every run: it is this benchmark's own record,
+which README.md quotes through ``benchmarks/readme_table.py``).
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -82,6 +90,30 @@ def numpy_paper_scheme(X, p: cl.CraneParams):
     return out
 
 
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def write_results(path, name: str, numbers: dict) -> None:
+    """This benchmark's record: the numbers, the machine and the date (what README.md quotes)."""
+    import datetime
+    import platform
+
+    from cranelib._io import write_json_atomic
+
+    cpu = platform.processor()
+    try:
+        cpu = next(ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                   if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    write_json_atomic(path, {"benchmark": name, "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
+        timespec="seconds"), "machine": {"cpu": cpu, "cores": os.cpu_count(), "load_1min": load,
+                                         "python": platform.python_version()}, "results": numbers}, overwrite=True)
+    print(f"results written to {path}")
+
+
 def best_of(fn, repeat):
     ts = []
     for _ in range(repeat):
@@ -102,6 +134,7 @@ def main(argv=None):
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=2023)
+    ap.add_argument("--out", default=str(RESULTS / "simulation.json"), help="results JSON (replaced)")
     a = ap.parse_args(argv)
     import numba
 
@@ -110,13 +143,15 @@ def main(argv=None):
     steps = a.samples * p.n_steps
     print(f"{a.samples} configurations x {p.n_steps + 1} samples, N = {p.n_modes} modes, "
           f"{numba.get_num_threads()} numba threads, {os.cpu_count()} cores")
-    print(f"cold start (new process, import + first simulate, compiled code cached): {cold_start_seconds():.3f} s")
-    cl.simulate_batch(X[:4], base=p, scheme="paper")  # warm the jit
+    t_cold = cold_start_seconds()
+    print(f"cold start (new process, import + first simulate, compiled code cached): {t_cold:.3f} s")
+    cl.simulate_batch(X[:4], base=p, scheme="paper")  # the same warm-up for every side
     cl.simulate_batch(X[:4], base=p, scheme="implicit")
+    numpy_paper_scheme(X[:4], p)
     t_one, _ = best_of(lambda: cl.simulate(p.with_inputs(X[0])), a.repeat)
     t_paper, Rp = best_of(lambda: cl.simulate_batch(X, base=p, scheme="paper"), a.repeat)
     t_impl, Ri = best_of(lambda: cl.simulate_batch(X, base=p, scheme="implicit"), a.repeat)
-    t_np, W_np = best_of(lambda: numpy_paper_scheme(X, p), 1)
+    t_np, W_np = best_of(lambda: numpy_paper_scheme(X, p), a.repeat)
     diff = np.abs(W_np - Rp.displacement).max() / np.abs(Rp.displacement).max()
     print(f"one configuration (simulate, implicit, full state kept): {t_one * 1e3:8.3f} ms")
     print(f"cranelib, paper scheme     : {t_paper:8.4f} s  ({t_paper / steps * 1e9:6.1f} ns per configuration-step)")
@@ -126,7 +161,10 @@ def main(argv=None):
     print(f"speed-up over the NumPy peer (paper scheme): {t_np / t_paper:7.1f} x")
     print(f"max |cranelib - NumPy| / max|w| (same scheme): {diff:.2e}")
     print(f"paper reports ~800 s for 1000 simulations: ratio {800.0 / (t_paper * 1000 / a.samples):.0f} x")
-    return dict(t_paper=t_paper, t_implicit=t_impl, t_numpy=t_np, t_one=t_one, diff=diff)
+    res = dict(samples=a.samples, repeat=a.repeat, t_paper=t_paper, t_implicit=t_impl, t_numpy=t_np, t_one=t_one,
+               t_cold=t_cold, diff=diff, ns_per_config_step=t_paper / steps * 1e9)
+    write_results(a.out, "simulation", res)
+    return res
 
 
 if __name__ == "__main__":

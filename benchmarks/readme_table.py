@@ -1,0 +1,86 @@
+"""Write README.md's speed section from the benchmarks' own records (benchmarks/results/*.json).
+
+No timing in README.md is typed by hand: this script renders the section between the markers
+``<!-- speed:begin -->`` and ``<!-- speed:end -->`` from the JSON files the benchmarks write, with the
+machine and the date of each run. ``tests/test_readme.py`` checks that the section is what this script
+renders from the committed records.
+
+Run: ``python benchmarks/readme_table.py`` (rewrites README.md) or ``--check`` (exit 1 if out of date).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+BEGIN, END = "<!-- speed:begin -->", "<!-- speed:end -->"
+
+
+def _t(seconds: float) -> str:
+    return f"{seconds * 1e3:.3g} ms" if seconds < 1 else f"{seconds:.3g} s"
+
+
+def _machine(rec: dict) -> str:
+    m = rec["machine"]
+    load = f", load {m['load_1min']:.1f}" if m.get("load_1min") is not None else ""
+    return f"{rec['date'][:10]}, {m['cpu']}, {m['cores']} cores{load}"
+
+
+def _simulation(rec: dict) -> list[str]:
+    r = rec["results"]
+    n = r["samples"]
+    per1000 = r["t_paper"] * 1000 / n
+    return [
+        f"| {n} simulations, paper scheme (Eq. 7) | {_t(r['t_paper'])} ({r['ns_per_config_step']:.0f} ns per "
+        f"configuration-step) | batched NumPy Newmark of the same scheme {_t(r['t_numpy'])} "
+        f"({r['t_numpy'] / r['t_paper']:.0f}x slower; agreement {r['diff']:.0e}) | ~800 s "
+        f"({800 / per1000:.0f}x ours) |",
+        f"| {n} simulations, implicit scheme (default) | {_t(r['t_implicit'])} "
+        f"({r['t_implicit'] / r['t_paper']:.2f}x the paper scheme) | | |",
+        f"| one `simulate` (implicit, full state kept) | {_t(r['t_one'])} | | |",
+        f"| first `simulate` in a new process (compiled code cached) | {_t(r['t_cold'])} | | |",
+    ]
+
+
+RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation)}
+
+
+def render() -> str:
+    lines = [BEGIN, "", "| what | cranelib | peer in the same run | paper |", "|---|---|---|---|"]
+    sources = []
+    for name, (script, fn) in RENDERERS.items():
+        path = RESULTS / name
+        if not path.is_file():
+            continue
+        rec = json.loads(path.read_text())
+        lines += fn(rec)
+        sources.append(f"{script} ({_machine(rec)}; `benchmarks/results/{name}`)")
+    lines += ["", "Measured by " + "; ".join(sources) + ". Timings vary with the machine's load; rerun the "
+              "benchmarks and `python benchmarks/readme_table.py` to refresh this table.", "", END]
+    return "\n".join(lines)
+
+
+def updated(readme: str) -> str:
+    i, j = readme.index(BEGIN), readme.index(END) + len(END)
+    return readme[:i] + render() + readme[j:]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 if README.md is out of date")
+    a = ap.parse_args(argv)
+    path = ROOT / "README.md"
+    text = path.read_text()
+    new = updated(text)
+    if a.check:
+        return 0 if new == text else 1
+    path.write_text(new)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
