@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
@@ -92,3 +94,5 @@ def test_beyond_figures():
 @pytest.mark.parametrize("name", F.__all__)
 def test_every_figure_function_is_tested(name):
     assert callable(getattr(F, name))
+    # called by a test of this module (not only listed): its source holds "F.<name>("
+    assert f"F.{name}(" in Path(__file__).read_text().replace(f"F.{{name}}(", ""), f"no test calls figures.{name}"

@@ -51,6 +51,12 @@ def test_paper_scheme_loses_second_order():
     d = ver.dt_study(P0, (0.01, 0.005, 0.0025), 0.000625, n_modes=1, schemes=("paper",))
     ratios = d.ratios("paper: swing angle")
     assert ratios[-1] < 3.0  # far from 4: first-order term dominates
+    # and bounded on both sides, for both quantities: measured 2.27 (swing angle) and 1.60 (displacement) at
+    # the finest step; a ratio of 2 is first order, 4 second. An observed order outside 0.5..1.6 (ratio
+    # 1.41..3.03) would mean the scheme or its reference changed.
+    disp = d.ratios("paper: displacement")
+    for r in (ratios[-1], disp[-1]):
+        assert 2 ** 0.5 < r < 2 ** 1.6, (ratios, disp)
 
 
 def test_mode_count_convergence_displacement():
@@ -84,3 +90,5 @@ def test_schemes_agree_on_mean_configuration():
     c = ver.scheme_comparison(P0)
     assert c.dw < 1e-3
     assert c.dth < 5e-2
+    # measured: 2.9e-4 and 8.6e-4; the bounds above are 3.5x and 58x looser, these 2-3x
+    assert 1e-5 < c.dw < 6e-4 and 1e-5 < c.dth < 2e-3  # the schemes differ (not identical), but little
