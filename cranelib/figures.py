@@ -144,10 +144,14 @@ def fig4_kl_convergence(ns_values, cov_values, p_values, err_values, tolerances=
     ax.semilogy(p_values, err_values, "o-", ms=3, color="tab:blue")
     for k, tol in enumerate(tolerances):
         ax.axhline(tol, color="0.5", lw=0.8, ls="--")
-        if orders is not None:
-            ax.plot([orders[k]], [tol], "s", color="tab:red", ms=5)
-            ax.annotate(f"p = {orders[k]}", (orders[k], tol), textcoords="offset points", xytext=(6, 4),
-                        fontsize="small", color="tab:red")
+        if orders is not None:  # the mark sits on the curve, at (p, Err(p)), below its tolerance line
+            pv = np.asarray(p_values)
+            hit = np.flatnonzero(pv == orders[k])
+            if hit.size:
+                y = float(np.asarray(err_values)[hit[0]])
+                ax.plot([orders[k]], [y], "s", color="tab:red", ms=5, zorder=3)
+                ax.annotate(f"p = {orders[k]}", (orders[k], y), textcoords="offset points", xytext=(6, -10),
+                            fontsize="small", color="tab:red")
     ax.set_xlabel("truncation order p")
     ax.set_ylabel("Err(p)")
     _label(ax, "(b)")
@@ -230,7 +234,7 @@ def fig7_training(history, best_epoch, regressions):
         ax.plot(y, yhat, "o", ms=2, mfc="none", color=_SPLIT_COLORS[k], alpha=0.5, label="data")
         ax.plot([lo, hi], [lo, hi], ":", color="0.3", lw=1, label="Y = T")
         ax.plot([lo, hi], [slope * lo + intercept, slope * hi + intercept], color="k", lw=1,
-                label=f"fit: {slope:.3f} T + {intercept:.2g}")
+                label=f"fit: {slope:.3f} T {'-' if intercept < 0 else '+'} {abs(intercept):.2g}")
         ax.set_xlabel("target T")
         if j == 0:
             ax.set_ylabel("output Y")
@@ -332,13 +336,19 @@ def fig_dt_convergence(dt_values, errors, ylabel="max error"):
     fig, (ax,) = _fig(size=(5.6, 4.0))
     dt = np.asarray(dt_values, dtype=float)
     for label, e in errors.items():
-        ax.loglog(dt, e, "o-", label=label)
-    ref = max(float(np.max(e)) for e in errors.values())
-    for order, ls in ((1, ":"), (2, "--")):
-        ax.loglog(dt, ref * (dt / dt.max()) ** order, ls, color="0.5", lw=0.8, label=f"slope {order}")
+        ax.loglog(dt, e, "o-", label=label, zorder=3)
+    ref = min(float(np.min(e)) for e in errors.values()) * (dt.max() / dt.min()) ** 2 / 3
+    for order, ls in ((1, ":"), (2, "--")):  # guides drawn under the data and offset below it
+        ax.loglog(dt, ref * (dt / dt.max()) ** order, ls, color="0.45", lw=1.0, label=f"slope {order}", zorder=1)
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
+
+    ax.xaxis.set_major_locator(FixedLocator(dt))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.tick_params(axis="x", labelrotation=30)
     ax.set_xlabel("time step Δt (s)")
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize="small")
+    ax.legend(fontsize="small", loc="lower right")
     ax.grid(alpha=0.3, which="both")
     return fig
 

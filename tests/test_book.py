@@ -318,3 +318,20 @@ def test_bibliography_and_citations(quick_book, browser):
     assert cites, "the intro cites the paper"
     footer = browser.execute_script("const f = document.querySelector('.extra_footer'); return f ? f.innerText : '';")
     assert "MIT" in footer and "CC BY 4.0" in footer
+
+
+#: The central library call each chapter shows as code a reader can see (the rest sits behind toggles).
+CENTRAL_CALLS = {"02_simulation": "monte_carlo", "03_kl_convergence": "KLExpansion.fit",
+                 "04_eigenfunctions": "KLExpansion.fit", "05_training": "run_pipeline"}
+
+
+@pytest.mark.parametrize("name, call", sorted(CENTRAL_CALLS.items()))
+def test_central_library_calls_are_visible_and_the_rest_toggles(quick_book, browser, name, call):
+    browser.set_window_size(1400, 1600)
+    browser.get(_page(quick_book, f"book/{name}").as_uri())
+    shown = browser.execute_script(
+        "return Array.from(document.querySelectorAll('article .cell_input')).filter(e => e.offsetParent !== null)"
+        ".map(e => e.innerText);")
+    assert any(call in s for s in shown), f"{name}: no visible code cell with {call}"
+    toggles = browser.execute_script("return document.querySelectorAll('article details.hide').length;")
+    assert toggles >= 1, f"{name}: figure/table code is not behind a toggle"
