@@ -111,7 +111,7 @@ def _nn_specs() -> list[ClaimSpec]:
 
 def _cost_specs() -> list[ClaimSpec]:
     return [
-        ClaimSpec("sim_time_1000_s", "Sec. 4.2", "time for 1000 simulations, s (paper ~{threshold} s)",
+        ClaimSpec("sim_time_1000_s", "Sec. 4.2", "time for 1000 simulations in the pipeline run, s (paper ~{threshold} s)",
                   PAPER["t_sim"], "<=", PAPER["t_sim"]),
         ClaimSpec("nn_train_time_s", "Sec. 4.2", "network training time, s (paper ~{threshold} s)",
                   PAPER["t_train"], "<=", PAPER["t_train"]),
