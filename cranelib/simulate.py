@@ -9,17 +9,16 @@ second), turn a kernel failure into a :class:`SimulationError` that says what fa
 smaller time step would help, and check the response against the range of the model
 (:class:`PhysicalValidityWarning`).
 
-One file format holds a batch of simulations: :meth:`BatchResponse.save` / :meth:`BatchResponse.load`.
+The result records and the one batch file format live in :mod:`cranelib.response`, the checks of a call
+and of its result (time step, physical validity) in :mod:`cranelib._sim_checks`; both are re-exported here.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
 import warnings
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -29,36 +28,18 @@ from ._common import as_positive_int, as_real, check_memory
 from .model import modal_stiffness, mode_tables
 from .params import INPUT_NAMES, CraneParams
 from .trolley import ConstantSpeed, trolley_kinematics
+from ._sim_checks import (MODELS, MAX_DEFLECTION_PER_SPAN, MAX_SWING_ANGLE, MIN_STEPS_PER_PERIOD, VALIDITY,  # noqa: F401
+                          WARN_STEPS_PER_PERIOD, PhysicalValidityError, PhysicalValidityWarning, SimulationError,
+                          _check_choice, _check_flag, _check_options, _check_positions, _check_resolution,
+                          _check_validity, _periods, _validity_problems)
+from .response import BATCH_FORMAT, BATCH_FORMAT_VERSION, BatchResponse, Response  # noqa: F401
 
-MODELS = {"moving_mass": 1.0, "moving_force": 0.0}
 
 #: Newton tolerances of the implicit scheme (relative to the state, absolute in m or rad).
 NEWTON_RTOL = 1e-10
 NEWTON_ATOL = 1e-15
 NEWTON_MAXIT = 25
 
-#: Time-step resolution checks (steps per fundamental period): refuse below, warn below.
-MIN_STEPS_PER_PERIOD = 4
-WARN_STEPS_PER_PERIOD = 8
-
-#: Physical validity of a response (see :func:`simulate`, ``validity``). The girder is an Euler–Bernoulli
-#: beam with the small-deflection curvature ``w''``: it neglects ``w'^2`` against 1. For the sine shape
-#: of the first mode the largest slope is ``pi w_max / L``; at ``w_max = L/10`` it is 0.31 and the
-#: neglected factor ``(1 + w'^2)^{3/2}`` is already 1.15, a 15 % error in the bending moment (and the
-#: trolley's vertical path is no longer the beam's deflection curve). The paper's Monte Carlo
-#: (1000 samples, seed 2023) peaks at ``|w| = 0.053 L`` (L/19), so the bound leaves it a factor 1.9.
-MAX_DEFLECTION_PER_SPAN = 0.1
-
-#: :mod:`cranelib.derivation` keeps ``sin(theta)`` and ``cos(theta)`` exact, so the equations hold at any
-#: angle as long as its rope, a rigid massless link of length ``l``, is in tension. At the end of a
-#: swing the tension is ``m_p [(g - w_c'') cos(theta) - x_c'' sin(theta)]``: it vanishes at
-#: ``|theta| = pi/2`` (where the kernel stops with a :class:`SimulationError`) and at ``pi/3`` it is
-#: already down to half the payload's weight, so a vertical girder acceleration of ``g/2`` at the trolley
-#: or a trolley acceleration of ``0.58 g`` would slacken the rope, which the model cannot represent.
-#: The paper's Monte Carlo peaks at ``|theta| = 0.011`` rad.
-MAX_SWING_ANGLE = math.pi / 3
-
-VALIDITY = ("warn", "raise", "ignore")
 
 #: A batch runs in compiled chunks of about this many seconds, so that Ctrl-C is honoured quickly.
 CHUNK_SECONDS = 0.25
@@ -71,311 +52,6 @@ DIAGNOSIS_MAX_WORK = 5.0e7
 #: Calls that plan to allocate less than this (bytes) skip the memory check (reading the free memory
 #: costs more than such a call's arrays could ever matter).
 MEMORY_CHECK_ABOVE = 64 * 2**20
-
-#: Format id and version of the batch files written by :meth:`BatchResponse.save`.
-BATCH_FORMAT = "cranelib.batch"
-BATCH_FORMAT_VERSION = 1
-_BATCH_ARRAYS = ("X", "t", "displacement", "velocity", "acceleration", "theta")
-
-
-class SimulationError(RuntimeError):
-    """The time integration failed (diverged, turned non-finite, or Newton did not converge).
-
-    Attributes
-    ----------
-    status : int
-        The kernel's status code (:data:`cranelib.newmark.STATUS_MESSAGES`), 0 for a validity failure.
-    time : float or None
-        Time of the failure, s.
-    sample : int or None
-        Row of the failing configuration in a batch.
-    """
-
-    def __init__(self, message, status=0, time=None, sample=None):
-        super().__init__(message)
-        self.status = status
-        self.time = time
-        self.sample = sample
-
-    def __reduce__(self):  # keep the attributes across processes
-        return (type(self), (str(self), self.status, self.time, self.sample))
-
-
-class PhysicalValidityWarning(UserWarning):
-    """A response left the range the model is derived for (small deflections, taut rope)."""
-
-
-class PhysicalValidityError(SimulationError):
-    """A response left the range of the model and ``validity="raise"`` was asked for."""
-
-
-# ---------------------------------------------------------------------------------------------- records
-@dataclass(frozen=True)
-class Response:
-    """Response of one configuration.
-
-    Attributes
-    ----------
-    t : ndarray (nt,)
-        Time grid, s.
-    x : float
-        Girder position of the point outputs, m (default midspan ``L/2``).
-    displacement, velocity, acceleration : ndarray (nt,)
-        Girder deflection (positive downward, m), velocity (m/s) and acceleration (m/s²) at ``x``.
-    theta, dtheta, ddtheta : ndarray (nt,)
-        Swing angle (rad) and its rates.
-    q, dq, ddq : ndarray (nt, N)
-        Modal coordinates (m) and their rates.
-    x_c, v_c : ndarray (nt,)
-        Trolley position (m) and speed (m/s).
-    params : CraneParams
-    scheme, model : str
-    """
-
-    t: np.ndarray
-    x: float
-    displacement: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    theta: np.ndarray
-    dtheta: np.ndarray
-    ddtheta: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    x_c: np.ndarray
-    v_c: np.ndarray
-    params: CraneParams
-    scheme: str
-    model: str
-
-    def at(self, x):
-        """Deflection, velocity and acceleration of the girder at position(s) ``x`` (m).
-
-        Returns three arrays of shape ``(nt,)`` for a scalar ``x``, ``(nt, len(x))`` for an array.
-        """
-        xs = np.atleast_1d(np.asarray(x, dtype=float))
-        _check_positions(xs, self.params.L)
-        ph = mode_tables(xs, self.params.L, self.params.n_modes)[0]  # (nx, N)
-        out = tuple(z @ ph.T for z in (self.q, self.dq, self.ddq))
-        return tuple(o[:, 0] for o in out) if np.ndim(x) == 0 else out
-
-    def energy(self):
-        """Total mechanical energy ``T + V`` (J) along the run (Eqs. 2–3); conserved when the trolley rests."""
-        from .model import energy
-
-        return energy(self.params, self.theta, self.dtheta, self.q, self.dq, self.x_c, self.v_c)
-
-
-@dataclass(frozen=True)
-class BatchResponse:
-    """Responses of many configurations on one time grid.
-
-    Attributes
-    ----------
-    t : ndarray (nt,)
-        Time grid, s.
-    X : ndarray (ns, 5)
-        The inputs ``[EI, m_b, m_c, m_p, l]`` of each row (N·m², kg/m, kg, kg, m).
-    x : float
-        Output position on the girder, m.
-    displacement, velocity, acceleration, theta : ndarray (ns, nt)
-        Deflection (m), velocity (m/s) and acceleration (m/s²) at ``x``; swing angle (rad).
-    base : CraneParams
-        The configuration that supplied everything but the five inputs.
-    scheme, model : str
-    input_names : tuple of str
-    meta : dict
-        Provenance written to and read from a batch file (``seed``, ``sigma``, ``cranelib_version``, ...).
-    """
-
-    t: np.ndarray
-    X: np.ndarray
-    x: float
-    displacement: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    theta: np.ndarray
-    base: CraneParams
-    scheme: str
-    model: str
-    input_names: tuple = field(default=INPUT_NAMES)
-    meta: dict = field(default_factory=dict, compare=False)
-
-    def __len__(self):
-        return self.X.shape[0]
-
-    def save(self, path, overwrite: bool = False, *, seed=None, sigma=None, flag: str = "overwrite=True") -> str:
-        """Write the batch to ``path`` (``.npz``, arrays only: it loads with ``allow_pickle=False``).
-
-        The file holds the arrays ``X, t, displacement, velocity, acceleration, theta``, the format id
-        ``"cranelib.batch"`` and its version, and ``meta``: a JSON string with ``base_params``, ``scheme``,
-        ``model``, ``x``, ``input_names``, ``seed``, ``sigma`` and ``cranelib_version``. It is written
-        atomically (:func:`cranelib._io.atomic_write`): never half a file, and of two concurrent writers
-        without ``overwrite`` only one succeeds.
-
-        Parameters
-        ----------
-        path : str or os.PathLike
-        overwrite : bool
-            Replace an existing file (default: refuse with :class:`FileExistsError`).
-        seed, sigma : optional
-            Provenance of the inputs (default: taken from ``self.meta``).
-        flag : str
-            How the caller spells "overwrite" (for the error message), e.g. ``"--force"``.
-
-        Returns
-        -------
-        str
-            ``path``.
-        """
-        from . import __version__
-        from ._io import atomic_write
-
-        meta = dict(self.meta)
-        meta.update(
-            format=BATCH_FORMAT, format_version=BATCH_FORMAT_VERSION, cranelib_version=__version__,
-            seed=_jsonable_seed(meta.get("seed") if seed is None else seed),
-            sigma=meta.get("sigma") if sigma is None else float(sigma),
-            scheme=self.scheme, model=self.model, x=float(self.x), base_params=self.base.to_dict(),
-            input_names=list(self.input_names),
-        )
-        text = json.dumps(meta)
-        arrays = {k: np.ascontiguousarray(getattr(self, k), dtype=np.float64) for k in _BATCH_ARRAYS}
-
-        def write(fh):
-            np.savez(fh, format=np.array(BATCH_FORMAT), format_version=np.array(BATCH_FORMAT_VERSION),
-                     meta=np.array(text), input_names=np.array(self.input_names), **arrays)
-
-        return atomic_write(path, write, overwrite=overwrite, flag=flag)
-
-    @classmethod
-    def load(cls, path) -> "BatchResponse":
-        """Read a file written by :meth:`save` (also the older ``simulate --out`` files without a format id).
-
-        Raises
-        ------
-        ValueError
-            ``not a cranelib batch file: ...`` for a corrupt, truncated, foreign or pickled file.
-        FileNotFoundError
-            ``path`` does not exist.
-        """
-        path = os.fspath(path)
-        if not os.path.exists(path):
-            raise FileNotFoundError(f"batch file {path!r} does not exist")
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                files = set(z.files)
-                data = {k: z[k] for k in files}
-        except Exception as exc:  # noqa: BLE001 - a foreign file can fail in many ways
-            raise _not_batch(path, f"{type(exc).__name__}: {exc}") from None
-        try:
-            return cls._from_arrays(data)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise _not_batch(path, str(exc).strip("'\"")) from None
-
-    @classmethod
-    def _from_arrays(cls, data):
-        if "format" in data:
-            fmt, ver = str(data["format"]), int(data["format_version"])
-            if fmt != BATCH_FORMAT:
-                raise ValueError(f"format id {fmt!r}, expected {BATCH_FORMAT!r}")
-            if not 1 <= ver <= BATCH_FORMAT_VERSION:
-                raise ValueError(f"format version {ver}, this cranelib reads 1..{BATCH_FORMAT_VERSION}")
-        elif "meta" not in data:
-            raise ValueError("no format id and no meta")
-        missing = [k for k in _BATCH_ARRAYS + ("meta",) if k not in data]
-        if missing:
-            raise ValueError(f"missing arrays {missing}")
-        meta = json.loads(str(data["meta"]))
-        if not isinstance(meta, dict):
-            raise ValueError("meta is not a JSON object")
-        base = CraneParams(**meta["base_params"])
-        arr = {k: np.asarray(data[k]) for k in _BATCH_ARRAYS}
-        for k, a in arr.items():
-            if a.dtype.kind != "f":
-                raise ValueError(f"array {k} has dtype {a.dtype}, expected float")
-        ns, nt = arr["X"].shape[0], arr["t"].shape[0]
-        if arr["X"].shape != (ns, len(INPUT_NAMES)) or arr["t"].shape != (nt,):
-            raise ValueError(f"X has shape {arr['X'].shape} and t {arr['t'].shape}")
-        for k in _BATCH_ARRAYS[2:]:
-            if arr[k].shape != (ns, nt):
-                raise ValueError(f"{k} has shape {arr[k].shape}, expected {(ns, nt)}")
-        _check_choice("scheme", meta["scheme"], newmark.SCHEMES)
-        _check_choice("model", meta["model"], MODELS)
-        names = tuple(str(n) for n in meta.get("input_names", INPUT_NAMES))
-        return cls(t=arr["t"], X=arr["X"], x=float(meta["x"]), displacement=arr["displacement"],
-                   velocity=arr["velocity"], acceleration=arr["acceleration"], theta=arr["theta"], base=base,
-                   scheme=meta["scheme"], model=meta["model"], input_names=names, meta=meta)
-
-
-def _not_batch(path, reason):
-    return ValueError(f"not a cranelib batch file: {path!r} ({reason})")
-
-
-def _jsonable_seed(seed):
-    if seed is None or isinstance(seed, (bool, int, float, str)):
-        return seed
-    if isinstance(seed, np.integer):
-        return int(seed)
-    if isinstance(seed, (list, tuple, np.ndarray)):
-        return [int(s) for s in seed]
-    return repr(seed)
-
-
-# ---------------------------------------------------------------------------------------------- checks
-def _check_positions(xs, L):
-    if not np.all(np.isfinite(xs)) or xs.min() < 0 or xs.max() > L:
-        raise ValueError(f"x = {xs.tolist()!r} m is invalid; allowed range: 0 <= x <= L = {L!r} m")
-
-
-def _check_choice(name, value, allowed):
-    if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name} = {value!r} is invalid; allowed: {sorted(allowed)}")
-
-
-def _check_flag(name, value):
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} = {value!r} is invalid; allowed: True or False")
-    return bool(value)
-
-
-def _periods(EI, m_b, L, l, g):
-    """Fundamental girder period and pendulum period, s."""
-    return 2 * math.pi / ((math.pi / L) ** 2 * math.sqrt(EI / m_b)), 2 * math.pi * math.sqrt(l / g)
-
-
-def _check_resolution(dt, EI, m_b, L, l, g, check_dt=True):
-    """Refuse a time step that cannot resolve the dynamics; warn when it resolves them only coarsely.
-
-    The average-acceleration rule is unconditionally stable, so a huge ``dt`` does not blow up: it gives
-    a smooth but wrong answer. We therefore require at least ``MIN_STEPS_PER_PERIOD`` steps per
-    fundamental period of the bare girder, ``T1 = 2 pi / ((pi/L)^2 sqrt(EI/m_b))``, and per pendulum
-    period ``2 pi sqrt(l/g)`` (``check_dt=False`` lifts this, e.g. for a deliberately rigid girder), and
-    warn below ``WARN_STEPS_PER_PERIOD``.
-    """
-    T1, Tp = _periods(EI, m_b, L, l, g)
-    T = min(T1, Tp)
-    which = "fundamental girder period" if T1 <= Tp else "pendulum period"
-    if check_dt and dt > T / MIN_STEPS_PER_PERIOD:
-        raise ValueError(
-            f"dt = {dt!r} s is invalid: the {which} is {T:.4g} s, and the time step must resolve it with at "
-            f"least {MIN_STEPS_PER_PERIOD} steps (allowed range: 0 < dt <= {T / MIN_STEPS_PER_PERIOD:.4g} s). "
-            f"Newmark's average-acceleration rule does not blow up for large dt; it silently returns a wrong "
-            f"response, which is why this is refused (pass check_dt=False to override)."
-        )
-    if check_dt and dt > T / WARN_STEPS_PER_PERIOD:
-        warnings.warn(
-            f"dt = {dt!r} s gives fewer than {WARN_STEPS_PER_PERIOD} steps per {which} ({T:.4g} s): the "
-            f"response will be inaccurate",
-            stacklevel=3,
-        )
-
-
-def _check_options(validity, check_dt):
-    _check_choice("validity", validity, VALIDITY)
-    return _check_flag("check_dt", check_dt)
-
 
 def _memory_guard(what, p: CraneParams, ns=None):
     """Refuse, before anything is allocated, a call whose arrays would not fit in the available memory."""
@@ -594,51 +270,6 @@ def _raise_failure(status, step, c: _Prepared, p: CraneParams, cfg, scheme, outs
                        else ".")
     raise SimulationError(f"simulation of {what} failed at t = {t_fail:.6g} s (step {step}): {detail}. {advice}",
                           status=int(status), time=t_fail, sample=sample)
-
-
-def _validity_problems(w, th, L, x, batch=False):
-    """Messages for responses beyond :data:`MAX_DEFLECTION_PER_SPAN` or :data:`MAX_SWING_ANGLE`.
-
-    ``w, th``: ``(nt,)`` for one configuration or ``(ns, nt)`` for a batch.
-    """
-    out = []
-    w2, th2 = np.atleast_2d(w), np.atleast_2d(th)
-    wpk = np.maximum(w2.max(axis=1), -w2.min(axis=1))  # peak |.| per row without a temporary array
-    thpk = np.maximum(th2.max(axis=1), -th2.min(axis=1))
-    ns = wpk.shape[0]
-    wb = MAX_DEFLECTION_PER_SPAN * L
-    checks = (
-        (wpk, wb, f"peak |deflection| at x = {x:.6g} m", "m",
-         f"the small-deflection bound L/{1 / MAX_DEFLECTION_PER_SPAN:g} = {wb:.6g} m of the Euler-Bernoulli girder",
-         lambda v: (f" = L/{L / v:.3g}" if v <= L else f" = {v / L:.3g} L") if v > 0 else ""),
-        (thpk, MAX_SWING_ANGLE, "peak |swing angle|", "rad",
-         f"the bound pi/3 = {MAX_SWING_ANGLE:.4g} rad of the taut-rope (rigid link) payload model",
-         lambda v: f" ({math.degrees(v):.3g} deg)"),
-    )
-    for pk, bound, what, unit, bound_s, extra in checks:
-        bad = np.flatnonzero(~(pk <= bound))  # NaN counts as beyond
-        if not bad.size:
-            continue
-        i, j = int(bad[0]), int(bad[np.argmax(pk[bad])])
-        if not batch:
-            out.append(f"{what} is {pk[i]:.6g} {unit}{extra(pk[i])}, beyond {bound_s}")
-        else:
-            out.append(f"{what} exceeds {bound_s} in {bad.size} of {ns} samples (first: sample {i}, "
-                       f"{pk[i]:.6g} {unit}{extra(pk[i])}; largest: sample {j}, {pk[j]:.6g} {unit})")
-    return out
-
-
-def _check_validity(w, th, L, x, validity, batch=False):
-    if validity == "ignore":
-        return
-    problems = _validity_problems(w, th, L, x, batch)
-    if not problems:
-        return
-    msg = ("; ".join(problems) + ": the response is outside the range the model is derived for "
-           "(validity='ignore' silences this check, validity='raise' makes it an error)")
-    if validity == "raise":
-        raise PhysicalValidityError(msg)
-    warnings.warn(msg, PhysicalValidityWarning, stacklevel=3)
 
 
 # ----------------------------------------------------------------------------------------------- drivers
