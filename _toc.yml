@@ -11,3 +11,7 @@ chapters:
   - file: book/07_verification
   - file: book/08_scorecard
   - file: book/09_beyond
+  - file: book/11_uq
+  - file: book/execution
+  - file: book/references
+  - file: book/cite

@@ -15,7 +15,7 @@ from ..paper import PAPER
 from ..reproduce import best_time, check_heldout, heldout_split, results_from_pipeline, run_pipeline, settings_from
 from .artifacts import (artifact_path, build_info, build_table, load_surrogate, monte_carlo, read_json,
                         save_surrogate, surrogate_key, update_json, write_json)
-from .glue import (Stopwatch, crane_table, derivation_latex, figure_png, fmt_sci, fmt_time, glue, glue_all,
+from .glue import (Stopwatch, aligned_sum, crane_table, derivation_latex, figure_png, fmt_sci, fmt_time, glue, glue_all,
                    glue_figure, glue_markdown, glue_paper, glue_text, markdown, plain, table)
 from .params import SPECS, ParameterError, Spec, check, check_crane, declare, start, validate
 from .scorecard import CLAIM_NOTES, scorecard_notes, scorecard_table
@@ -23,7 +23,7 @@ from .scorecard import CLAIM_NOTES, scorecard_notes, scorecard_table
 __all__ = [
     "PAPER", "SPECS", "Spec", "ParameterError", "start", "declare", "check", "check_crane", "validate",
     "glue", "glue_text", "glue_markdown", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table", "plain",
-    "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "artifact_path", "read_json",
+    "fmt_sci", "fmt_time", "Stopwatch", "aligned_sum", "crane_table", "derivation_latex", "artifact_path", "read_json",
     "write_json", "update_json", "monte_carlo", "build_info", "build_table", "surrogate_key", "save_surrogate",
     "load_surrogate", "scorecard_table", "scorecard_notes", "CLAIM_NOTES", "heldout_split", "check_heldout",
     "results_from_pipeline", "run_pipeline", "settings_from", "best_time",

@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 __all__ = ["glue", "glue_text", "glue_markdown", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table",
-           "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain"]
+           "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain", "aligned_sum"]
 
 
 def plain(value):
@@ -183,3 +183,17 @@ def derivation_latex(d, expr) -> str:
     expr = expr.subs(subs)
     expr = expr.subs({c: sp.Symbol(name) for c, name in zip(list(d.coords) + [d.x_c], names)})
     return sp.latex(expr)
+
+
+def aligned_sum(lhs: str, terms, to_latex, per_line: int = 2) -> str:
+    """A long sum as display math broken into lines (``aligned`` on "="), ``per_line`` terms a line.
+
+    ``terms``: the summands (sympy expressions); ``to_latex``: how to print one (e.g. ``derivation_latex``).
+    """
+    parts = [to_latex(t) for t in terms]
+    lines = []
+    for k in range(0, len(parts), per_line):
+        chunk = " + ".join(parts[k:k + per_line]).replace("+ -", "- ")
+        lines.append(("&= " if k == 0 else "&\\quad + ") + chunk)
+    body = " \\\\\n".join(lines)
+    return f"$$\n\\begin{{aligned}}\n{lhs} {body}\n\\end{{aligned}}\n$$"
