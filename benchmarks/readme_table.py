@@ -30,6 +30,24 @@ def _machine(rec: dict) -> str:
     return f"{rec['date'][:10]}, {m['cpu']}, {m['cores']} cores{load}"
 
 
+def _uq(rec: dict) -> list[str]:
+    mc, sb = rec["monte_carlo"], rec["sobol"]
+    scaled = " (direct scaled from {:,} runs)".format(mc["direct_runs"]) if mc.get("direct_scaled") else ""
+    return [
+        f"| {mc['surrogate_runs']:,} evaluations for UQ | surrogate {_t(mc['surrogate_s'])} | direct solver "
+        f"{_t(mc['direct_s_scaled_to_surrogate_runs'])}{scaled}: {mc['ratio_direct_over_surrogate_per_run']:.1f}x "
+        "the surrogate per run | |",
+        f"| Sobol study ({sb['direct']['n_runs']:,} runs each, SALib) | surrogate {_t(sb['surrogate']['total_s'])} "
+        f"| direct {_t(sb['direct']['total_s'])} ({sb['ratio_direct_over_surrogate_total']:.1f}x) | |",
+    ]
+
+
+def _machine_uq(rec: dict) -> dict:
+    m = rec["machine"]
+    return {"date": rec["date"], "machine": {"cpu": m.get("cpu_model", "?"), "cores": m.get("cpus", "?"),
+                                             "load_1min": (m.get("load_average_start") or [None])[0]}}
+
+
 def _simulation(rec: dict) -> list[str]:
     r = rec["results"]
     n = r["samples"]
@@ -46,19 +64,26 @@ def _simulation(rec: dict) -> list[str]:
     ]
 
 
-RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation)}
+#: record file (or the newest ``<prefix>_*.json``) -> (script, rows, machine normaliser)
+RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation, None),
+             "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq)}
+
+
+def _record(pattern: str) -> Path | None:
+    files = sorted(RESULTS.glob(pattern))  # timestamped names sort by time
+    return files[-1] if files else None
 
 
 def render() -> str:
     lines = [BEGIN, "", "| what | cranelib | peer in the same run | paper |", "|---|---|---|---|"]
     sources = []
-    for name, (script, fn) in RENDERERS.items():
-        path = RESULTS / name
-        if not path.is_file():
+    for pattern, (script, fn, norm) in RENDERERS.items():
+        path = _record(pattern)
+        if path is None:
             continue
         rec = json.loads(path.read_text())
         lines += fn(rec)
-        sources.append(f"{script} ({_machine(rec)}; `benchmarks/results/{name}`)")
+        sources.append(f"{script} ({_machine(norm(rec) if norm else rec)}; `benchmarks/results/{path.name}`)")
     lines += ["", "Measured by " + "; ".join(sources) + ". Timings vary with the machine's load; rerun the "
               "benchmarks and `python benchmarks/readme_table.py` to refresh this table.", "", END]
     return "\n".join(lines)
