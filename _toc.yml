@@ -11,7 +11,9 @@ chapters:
   - file: book/07_verification
   - file: book/08_scorecard
   - file: book/09_beyond
+  - file: book/10_surrogates
   - file: book/11_uq
+  - file: book/12_scale
   - file: book/execution
   - file: book/references
   - file: book/cite

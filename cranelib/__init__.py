@@ -18,7 +18,7 @@ from .trolley import AtRest, ConstantSpeed
 
 __version__ = "0.1.0"
 
-_LAZY = {"Surrogate": ("surrogate", "Surrogate")}
+_LAZY = {"Surrogate": ("surrogate", "Surrogate"), "ExtrapolationWarning": ("surrogate", "ExtrapolationWarning")}
 
 
 def __getattr__(name):
@@ -38,5 +38,5 @@ def __getattr__(name):
 __all__ = [
     "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "sample_inputs", "simulate", "simulate_batch", "Response",
     "BatchResponse", "SimulationError", "PhysicalValidityWarning", "PhysicalValidityError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
-    "Surrogate", "quantities", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
+    "Surrogate", "ExtrapolationWarning", "quantities", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

@@ -105,11 +105,16 @@ def main(argv=None) -> int:
     r.add_argument("--json", help="write the results to this JSON file")
     r.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     r.add_argument("--quiet", action="store_true")
+    from .sweep import add_cli_arguments, run_cli
+
+    w = sub.add_parser("sweep", help="Monte Carlo sweep on a Dask cluster into a resumable Zarr store")
+    add_cli_arguments(w)
+    _add_model_options(w)
     a = ap.parse_args(argv)
     from .simulate import SimulationError
 
     try:
-        return {"simulate": cmd_simulate, "reproduce": cmd_reproduce}[a.cmd](a)
+        return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "sweep": run_cli}[a.cmd](a)
     except (ValueError, OSError) as e:  # bad values, memory refused, existing/missing/unwritable output
         print(f"error: {e}", file=sys.stderr)
         return 2

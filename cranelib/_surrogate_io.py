@@ -11,6 +11,15 @@ training record ``best_epoch``, ``n_epochs``, ``stop_reason``, ``trainer``,
 The training record also holds ``restart_index`` (which restart was kept) and ``restart_val_mse`` (the
 validation MSE of every restart, eta units); files written without them load with ``restart_index = None``.
 
+Every file also holds ``regressor`` (str id, :data:`cranelib.regressors.REGRESSORS`; a file without it
+is an ``"lm-mlp"`` file written before the other regressors existed). A file of another regressor holds
+``format``, ``format_version``, ``regressor``, ``n_in``, ``p``, ``input_names``, the KL keys,
+``domain_min``/``domain_max`` (the training inputs' range), the regressor's own arrays as ``reg_<name>``
+(see its ``to_arrays``), optionally ``train_time_s`` and the split; it has no network keys, so a reader of
+format version 1 that predates the key refuses it ("missing key 'hidden'") instead of misreading it: the
+version stays 1. Only the registered regressors can be saved (a user's own ``Regressor`` subclass is refused
+with a ``ValueError``: the file could not be read back).
+
 Reading checks every key, dtype, shape and value and refuses anything else with one message,
 ``"not a cranelib surrogate file: <path>: <why>"``; files are written with :func:`cranelib._io.atomic_write`.
 """
@@ -47,10 +56,43 @@ def save(sur, path, overwrite: bool = False) -> None:
     atomic_write(path, lambda fh: np.savez(fh, **arrays), overwrite=overwrite)
 
 
+def _kl_arrays(sur) -> dict:
+    tk = sur._tkl
+    return {"t": tk.t, "kl_weights": tk.weights, "kl_mean": tk.mean, "kl_eigenvalues": tk.eigenvalues,
+            "kl_eigenfunctions": np.ascontiguousarray(tk.eigenfunctions[:, : sur.p]),
+            "kl_rank": np.array(tk.rank, dtype=np.int64)}
+
+
+def _other_to_arrays(sur) -> dict:
+    from .regressors import REGRESSORS
+
+    if REGRESSORS.get(sur.regressor.name) is not type(sur.regressor):
+        raise ValueError(f"regressor {sur.regressor.name!r} ({type(sur.regressor).__name__}) cannot be saved; allowed: "
+                         f"the regressors of cranelib.regressors.REGRESSORS ({', '.join(REGRESSORS)})")
+    a = {"format": np.array(FORMAT_ID), "format_version": np.array(FORMAT_VERSION, dtype=np.int64),
+         "regressor": np.array(sur.regressor.name), "n_in": np.array(sur.n_in, dtype=np.int64),
+         "p": np.array(sur.p, dtype=np.int64), "input_names": np.array(sur.input_names, dtype=np.str_),
+         "domain_min": sur.domain[0], "domain_max": sur.domain[1], **_kl_arrays(sur)}
+    for key, val in sur.regressor.to_arrays().items():
+        val = np.asarray(val)
+        if val.dtype == object:
+            raise TypeError(f"regressor array {key!r} is an object array; only numeric and string arrays are saved")
+        a[f"reg_{key}"] = val
+    if sur.train_time_s is not None:
+        a["train_time_s"] = np.array(sur.train_time_s, dtype=np.float64)
+    if sur.split_indices is not None:
+        for key, val in sur.split_indices.items():
+            a[f"split_{key}"] = np.asarray(val, dtype=np.int64)
+    return a
+
+
 def to_arrays(sur) -> dict:
     """Every array of the file layout (see the module docstring) for surrogate ``sur``."""
+    if sur.net is None:
+        return _other_to_arrays(sur)
     tk = sur._tkl
     a = {
+        "regressor": np.array("lm-mlp"),
         "format": np.array(FORMAT_ID),
         "format_version": np.array(FORMAT_VERSION, dtype=np.int64),
         "n_in": np.array(sur.net.n_in, dtype=np.int64),
@@ -151,6 +193,9 @@ def from_arrays(path, d: dict, cls):
     ver = scalar_int("format_version")
     if ver != FORMAT_VERSION:
         raise _fmt_err(path, f"format_version {ver}, this cranelib reads version {FORMAT_VERSION}")
+    reg_id = text("regressor") if "regressor" in d else "lm-mlp"
+    if reg_id != "lm-mlp":
+        return _other_from_arrays(path, d, cls, reg_id, scalar_int, text, floats)
     n_in = scalar_int("n_in")
     p = scalar_int("p")
     hidden = need("hidden")
@@ -241,3 +286,71 @@ def from_arrays(path, d: dict, cls):
             split[k] = v
     return cls(net, theta, x_scaler, eta_scaler, tkl, input_names=[str(s) for s in names],
                split_indices=split, record=record)
+
+
+def _read_kl(path, d, p, floats, scalar_int):
+    """The stored :class:`TruncatedKL` (keys ``t``, ``kl_*``), checked."""
+    t = d.get("t")
+    if t is None:
+        raise _fmt_err(path, "missing key 't'")
+    if t.ndim != 1 or t.size < 2:
+        raise _fmt_err(path, f"'t' must be 1-D with at least 2 points, got shape {t.shape}")
+    nt = t.size
+    t = floats("t", (nt,))
+    if not np.all(np.diff(t) > 0):
+        raise _fmt_err(path, "'t' is not strictly increasing")
+    w = floats("kl_weights", (nt,))
+    if not np.all(w > 0):
+        raise _fmt_err(path, "'kl_weights' must be positive")
+    mean = floats("kl_mean", (nt,))
+    lam = d.get("kl_eigenvalues")
+    if lam is None or lam.ndim != 1 or lam.size < p:
+        raise _fmt_err(path, f"'kl_eigenvalues' must be 1-D with at least p = {p} entries")
+    lam = floats("kl_eigenvalues", lam.shape)
+    if not np.all(lam[:p] > 0):
+        raise _fmt_err(path, f"the first p = {p} KL eigenvalues must be positive")
+    phi = floats("kl_eigenfunctions", (nt, p))
+    rank = scalar_int("kl_rank")
+    if not p <= rank <= lam.size:
+        raise _fmt_err(path, f"kl_rank = {rank} inconsistent with p = {p} and {lam.size} eigenvalues")
+    return TruncatedKL(t, w, mean, lam, phi, rank)
+
+
+def _other_from_arrays(path, d, cls, reg_id, scalar_int, text, floats):
+    """A surrogate of a regressor other than ``"lm-mlp"`` (layout in the module docstring)."""
+    from .regressors import REGRESSORS, ArrayReader
+
+    if reg_id not in REGRESSORS:
+        raise _fmt_err(path, f"regressor {reg_id!r}, allowed {sorted(REGRESSORS)}")
+    n_in = scalar_int("n_in")
+    p = scalar_int("p")
+    if n_in < 1 or p < 1:
+        raise _fmt_err(path, f"n_in = {n_in} and p = {p} must be >= 1")
+    names = d.get("input_names")
+    if names is None or names.shape != (n_in,) or names.dtype.kind != "U":
+        raise _fmt_err(path, f"'input_names' must be {n_in} strings")
+    lo, hi = floats("domain_min", (n_in,)), floats("domain_max", (n_in,))
+    if not np.all(lo <= hi):
+        raise _fmt_err(path, "'domain_min' exceeds 'domain_max'")
+    tkl = _read_kl(path, d, p, floats, scalar_int)
+    reader = ArrayReader({k[4:]: v for k, v in d.items() if k.startswith("reg_")}, lambda why: _fmt_err(path, why))
+    reg = REGRESSORS[reg_id].from_arrays(reader)
+    try:
+        probe = np.asarray(reg.predict(lo[None, :]))
+    except Exception as exc:  # noqa: BLE001 - any failure of the rebuilt regressor means a bad file
+        raise _fmt_err(path, f"the stored {reg_id} regressor cannot predict ({type(exc).__name__}: {exc})") from None
+    if probe.shape != (1, p):
+        raise _fmt_err(path, f"the stored {reg_id} regressor predicts {probe.shape[1:]} outputs, expected p = {p}")
+    record = {}
+    if "train_time_s" in d:
+        record["train_time_s"] = float(floats("train_time_s", ()))
+    split = None
+    if "split_train" in d:
+        split = {}
+        for k in ("train", "val", "test"):
+            v = d.get(f"split_{k}")
+            if v is None or v.ndim != 1 or (v.size and v.dtype.kind not in "iu"):
+                raise _fmt_err(path, f"'split_{k}' must be a 1-D integer array")
+            split[k] = v
+    return cls.from_regressor(reg, tkl, p, (lo, hi), input_names=[str(s) for s in names], split_indices=split,
+                              record=record)

@@ -117,7 +117,10 @@ class _MomentAccumulator:
             return
         mean_b = x.mean(axis=0)
         xc = x - mean_b
-        m2_b = xc.T @ xc
+        self._add(nb, mean_b, xc.T @ xc)  # the chunk's own arrays: no copy needed
+
+    def _add(self, nb: int, mean_b: np.ndarray, m2_b: np.ndarray) -> None:
+        """Chan's pairwise update with the moments ``(nb, mean_b, m2_b)`` of another set; ``m2_b`` is consumed."""
         if self.n == 0:
             self.n, self.mean, self.m2 = nb, mean_b, m2_b
             return
@@ -128,6 +131,32 @@ class _MomentAccumulator:
         self.m2 += m2_b
         self.mean = self.mean + delta * (nb / n)  # new array: views handed out earlier stay valid
         self.n = n
+
+    @classmethod
+    def from_moments(cls, n: int, mean, m2) -> "_MomentAccumulator":
+        """An accumulator holding given moments: count ``n``, ``mean`` (nt,), ``m2`` (nt, nt) (copied)."""
+        mean = np.array(mean, dtype=np.float64)
+        m2 = np.array(m2, dtype=np.float64)
+        if mean.ndim != 1 or m2.shape != (mean.size, mean.size):
+            raise ValueError(f"m2 must have shape ({mean.size}, {mean.size}) matching mean, got {m2.shape}")
+        if int(n) < 0:
+            raise ValueError(f"n = {n!r} is invalid; allowed range: n >= 0")
+        acc = cls(mean.size)
+        acc.n, acc.mean, acc.m2 = int(n), mean, m2
+        return acc
+
+    def merge(self, other: "_MomentAccumulator") -> "_MomentAccumulator":
+        """Merge the moments of ``other`` (another chunk of samples) into ``self``; return ``self``.
+
+        The same pairwise update (Chan et al.) as :meth:`update`, with ``other`` in the role of the
+        chunk, so ``a.merge(B)`` equals ``a.update(x)`` when ``B`` holds the moments of ``x``.
+        ``other`` is left unchanged.
+        """
+        if other.nt != self.nt:
+            raise ValueError(f"cannot merge moments of nt = {other.nt} points into nt = {self.nt}")
+        if other.n:
+            self._add(other.n, other.mean.copy(), other.m2.copy())  # copies: other is left unchanged
+        return self
 
     def covariance(self) -> np.ndarray:
         """Unbiased sample covariance ``M2 / (n - 1)``, exactly symmetric."""

@@ -97,6 +97,9 @@ def _nn_specs() -> list[ClaimSpec]:
     out.append(ClaimSpec("r2_heldout", "Sec. 4.2, Fig. 9",
                          "R² of the surrogate on the {n_heldout} held-out configurations ({n_points} points) "
                          ">= {threshold}", PAPER["r2"], ">=", PAPER["r2"]))
+    out.append(ClaimSpec("heldout_outside_training_box", "Sec. 4.2, Fig. 9",
+                         "held-out configurations with an input outside the box of the training inputs (the "
+                         "surrogate extrapolates there)", None))
     out.append(ClaimSpec("r2_heldout_fluctuation", "Sec. 4.2, Fig. 9",
                          "R² of the fluctuation on the same held-out curves (against their pointwise mean curve; "
                          "the stricter measure, which the paper does not report)", None))

@@ -129,8 +129,8 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
                         restarts=s["restarts"], kl_weights=s["kl_weights"])
     t_train = time.perf_counter() - t0
     X1000 = sample_inputs(1000, seed=seed + 2, mean=base)
-    sur.predict(X1000)
-    t_pred = best_time(lambda: sur.predict(X1000))
+    sur.predict(X1000, warn=False)  # timing only: the extrapolation warning is for the held-out check
+    t_pred = best_time(lambda: sur.predict(X1000, warn=False))
     r0 = simulate(base, scheme=s["scheme"])  # the mean configuration on its own
     q0 = quantities(base.inputs()[None], r0.displacement[None], r0.t, base=base)
     mean_config = {"u_max_mean_config_m": float(q0.u_max[0]), "t_max_mean_config_s": float(q0.t_max[0]),
@@ -186,8 +186,10 @@ def measured_values(res: PipelineResult) -> tuple[dict, dict]:
         values.update({f"nn_mse_{split}{suffix}": float(mse[split]) for split in ("train", "val", "test")})
     values["nn_best_epoch"] = int(sur.best_epoch)
     Xh, Yh = res.X[res.heldout_idx], res.curves[res.heldout_idx]
-    values["r2_heldout"] = float(r2_score(Yh, sur.predict(Xh)))
-    values["r2_heldout_fluctuation"] = float(r2_fluctuation(Yh, sur.predict(Xh)))
+    pred = sur.predict(Xh, warn=False)  # the extrapolation is reported as its own row instead
+    values["heldout_outside_training_box"] = int(sur.outside_domain(Xh).any(axis=1).sum())
+    values["r2_heldout"] = float(r2_score(Yh, pred))
+    values["r2_heldout_fluctuation"] = float(r2_fluctuation(Yh, pred))
     values["r2_heldout_mean_curve_baseline"] = float(r2_score(Yh, np.broadcast_to(sur.kl.mean, Yh.shape)))
     values["r2_heldout_kl_projection"] = float(r2_score(Yh, sur.kl.project(Yh, sur.p)))
     values["sim_time_1000_s"] = T["simulation_per_1000_s"]

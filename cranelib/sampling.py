@@ -14,7 +14,7 @@ from .params import INPUT_NAMES, CraneParams
 
 
 def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None, sigma: float = 0.1,
-                  on_nonpositive: str = "raise") -> np.ndarray:
+                  on_nonpositive: str = "raise", design: str = "random") -> np.ndarray:
     """Draw ``n_samples`` input vectors ``[EI, m_b, m_c, m_p, l]``.
 
     Parameters
@@ -32,6 +32,10 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
         A Gaussian can produce a non-positive mass or stiffness (for sigma = 0.1 that needs a 10-sigma
         draw, probability ~1e-23). ``"raise"`` (default) raises ``ValueError``; ``"redraw"`` redraws
         those rows from the same generator (documented truncation of the distribution).
+    design : {"random", "lhs", "sobol", "wide"}
+        ``"random"`` (default): the i.i.d. normal draws described here. The others are training designs of
+        :func:`cranelib.designs.design_inputs` (Latin hypercube or scrambled Sobol' mapped through the normal
+        quantile; a Latin hypercube uniform on the ±4 sigma box), seeded by ``seed``.
 
     Returns
     -------
@@ -50,6 +54,10 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
         raise ValueError(f"on_nonpositive = {on_nonpositive!r} is invalid; allowed: 'raise', 'redraw'")
     if mean is not None and not isinstance(mean, CraneParams):
         raise ValueError(f"mean = {mean!r} is invalid; allowed: a CraneParams or None")
+    if design != "random":
+        from .designs import design_inputs
+
+        return design_inputs(n_samples, seed, design, mean=mean, sigma=sigma)
     k = len(INPUT_NAMES)
     check_memory("sample_inputs", 4.0 * n_samples * k * 8, f"{n_samples} samples x {k} inputs x 8 bytes x 4 arrays",
                  "draw the samples in chunks (one Generator passed as seed to successive calls continues the "

@@ -1,7 +1,8 @@
-"""KL + neural-network surrogate of the girder response (Trinh 2023, Sec. 3 and 4.2).
+"""KL reduction + regressor surrogate of the girder response (Trinh 2023, Sec. 3 and 4.2).
 
-:class:`Surrogate` ties the truncated Karhunen–Loève expansion (:mod:`cranelib.kl`) to the
-feed-forward network (:mod:`cranelib.nn`) trained by Levenberg–Marquardt (:mod:`cranelib.lm`):
+:class:`Surrogate` ties the truncated Karhunen–Loève expansion (:mod:`cranelib.kl`) to a regressor of the
+KL coordinates from the inputs (:mod:`cranelib.regressors`). The default, ``regressor="lm-mlp"``, is the
+paper's feed-forward network (:mod:`cranelib.nn`) trained by Levenberg–Marquardt (:mod:`cranelib.lm`):
 
 1. fit the KL expansion on the curves and compute the reduced coordinates ``eta`` (Eq. 11),
 2. split the rows at random into training / validation / test sets (MATLAB ``dividerand``:
@@ -10,61 +11,53 @@ feed-forward network (:mod:`cranelib.nn`) trained by Levenberg–Marquardt (:mod
 4. train the 5 → (10, 10, 10, 10) → p network with early stopping on the validation set,
 5. predict: de-normalize the network output and reconstruct the curves (Eq. 13).
 
+The other regressors (``"mlp-lbfgs"``, ``"gp"``, ``"pce"``, ``"rbf"``) replace steps 2–4 by their own
+fit on the training rows. Predictions outside the training domain (the per-column range of the training
+inputs) raise an :class:`ExtrapolationWarning` naming the columns; :meth:`Surrogate.outside_domain`
+gives the flags.
+
 A fitted surrogate is saved to a plain ``.npz`` file that holds only numeric and string arrays
 (no pickle); see :meth:`Surrogate.save` for the format.
 """
 
 from __future__ import annotations
 
-import time
+import warnings
 
 import numpy as np
 
 from .kl import KLExpansion, TruncatedKL
-from .lm import TrainResult, train_adam, train_lm
+from .lm import TrainResult
 from ._common import as_2d_finite, as_positive_int
 from ._surrogate_io import FORMAT_ID, FORMAT_VERSION  # noqa: F401  (re-exported)
 from ._surrogate_io import load as _load
 from ._surrogate_io import save as _save
 from .nn import MLP, MinMaxScaler
+from .regressors import LMMLPRegressor, Regressor
+from .regressors import fit_on_rows as _fit_on_rows
+from .regressors import regressor_for as _regressor_for
+from .regressors.lm_mlp import TRAINERS as _TRAINERS
+from .regressors.lm_mlp import fit_restarts as _fit_restarts
+from .regressors.lm_mlp import split_sizes as _split_sizes
 
-__all__ = ["Surrogate", "TruncatedKL"]
+__all__ = ["Surrogate", "TruncatedKL", "ExtrapolationWarning"]
 
-_TRAINERS = ("lm", "adam")
+
+class ExtrapolationWarning(UserWarning):
+    """:meth:`Surrogate.predict` was asked for inputs outside the training domain (it extrapolates)."""
 
 
 # ------------------------------------------------------------------------------ helpers
-def _split_sizes(n: int, split) -> tuple[int, int, int]:
-    try:
-        r = tuple(float(x) for x in split)
-    except (TypeError, ValueError):
-        raise ValueError(f"split = {split!r} is invalid; allowed: three fractions (train, val, test)") from None
-    if len(r) != 3 or not all(np.isfinite(r)) or min(r) < 0 or abs(sum(r) - 1.0) > 1e-9 or r[0] <= 0:
-        raise ValueError(
-            f"split = {split!r} is invalid; allowed: (train, val, test) fractions >= 0 summing to 1 with train > 0"
-        )
-    n_val = int(round(r[1] * n))
-    n_test = int(round(r[2] * n))
-    n_train = n - n_val - n_test
-    if n_train < 2:
-        raise ValueError(
-            f"split = {split!r} leaves {n_train} training rows out of {n}; at least 2 are required"
-        )
-    return n_train, n_val, n_test
-
-
-def _train_one(trainer, net, X, Y, Xv, Yv, Xte, Yte, seed_seq, target_scale, options):
-    """One training run (module level, so that worker processes can run it)."""
-    train_fn = train_lm if trainer == "lm" else train_adam
-    return train_fn(net, X, Y, Xv, Yv, Xte, Yte, seed=np.random.default_rng(seed_seq),
-                    target_scale=target_scale, **options)
-
-
-def _rows(Xn, En, rows):
-    """``(Xn[rows], En[rows])``, or ``(None, None)`` for an empty set."""
-    if rows.size == 0:
-        return None, None
-    return Xn[rows], En[rows]
+def _kl_for(kl, curves, t, kl_weights):
+    """``kl`` checked against ``curves`` (its sample count, grid and mean), or a new fit."""
+    if kl is None:
+        return KLExpansion.fit(curves, t, weights=kl_weights)
+    if (not isinstance(kl, KLExpansion) or kl.n_samples != curves.shape[0] or kl.nt != curves.shape[1]
+            or not np.array_equal(kl.t, np.asarray(t, dtype=np.float64))
+            or not np.allclose(kl.mean, curves.mean(axis=0), rtol=1e-10, atol=0.0)):
+        raise ValueError("kl = a KLExpansion that was not fitted on these curves; allowed: None or "
+                         "KLExpansion.fit(curves, t)")
+    return kl
 
 
 def _mode_shares(eta_err, lam):
@@ -76,9 +69,10 @@ def _mode_shares(eta_err, lam):
 
 # ---------------------------------------------------------------------------- surrogate
 class Surrogate:
-    """KL expansion + neural network mapping crane inputs to response curves.
+    """KL expansion + regressor mapping crane inputs to response curves.
 
-    Create one with :meth:`fit` or :meth:`load`; the constructor takes the fitted parts.
+    Create one with :meth:`fit` or :meth:`load`; the constructor takes the fitted parts of the paper's
+    network (``regressor="lm-mlp"``), :meth:`from_regressor` those of any other regressor.
 
     Parameters
     ----------
@@ -101,7 +95,12 @@ class Surrogate:
     Attributes
     ----------
     p : int
-        KL truncation order = number of network outputs.
+        KL truncation order = number of regressor outputs.
+    regressor : cranelib.regressors.Regressor
+        The fitted regressor (``regressor.name`` its id); for ``"lm-mlp"`` also :attr:`net`, :attr:`theta`,
+        :attr:`x_scaler`, :attr:`eta_scaler` (``None`` for the other regressors).
+    domain : (ndarray, ndarray)
+        Per-column ``(min, max)`` of the training inputs; outside it :meth:`predict` warns.
     kl : KLExpansion or TruncatedKL
     history : dict of ndarray
         Per-epoch training record (see :attr:`cranelib.lm.TrainResult.history`): MSE of the
@@ -118,12 +117,25 @@ class Surrogate:
     def __init__(self, net: MLP, theta, x_scaler: MinMaxScaler, eta_scaler: MinMaxScaler, kl,
                  input_names=None, train_result: TrainResult | None = None, split_indices=None,
                  record: dict | None = None):
-        self.net = net
-        self.theta = np.array(theta, dtype=np.float64)
-        self.theta.flags.writeable = False
-        self.x_scaler = x_scaler
-        self.eta_scaler = eta_scaler
-        self.p = net.n_out
+        reg = LMMLPRegressor(net, theta, x_scaler, eta_scaler)
+        self.net, self.theta, self.x_scaler, self.eta_scaler = net, reg.theta, x_scaler, eta_scaler
+        self._setup(reg, kl, net.n_out, net.n_in, input_names, reg.domain, split_indices, record, train_result)
+
+    @classmethod
+    def from_regressor(cls, regressor: Regressor, kl, p: int, domain, input_names=None, split_indices=None,
+                       record: dict | None = None) -> "Surrogate":
+        """A surrogate from a fitted regressor of ``p`` KL coordinates and its training ``domain`` ``(min, max)``."""
+        self = cls.__new__(cls)
+        self.net = self.theta = self.x_scaler = self.eta_scaler = None
+        lo, hi = (np.array(d, dtype=np.float64).reshape(-1) for d in domain)
+        self._setup(regressor, kl, int(p), lo.size, input_names, (lo, hi), split_indices, record, None)
+        return self
+
+    def _setup(self, reg, kl, p, n_in, input_names, domain, split_indices, record, train_result):
+        self.regressor = reg
+        self.p = p
+        self.n_in = n_in
+        self.domain = (np.array(domain[0], dtype=np.float64), np.array(domain[1], dtype=np.float64))
         if isinstance(kl, KLExpansion):
             self.kl = kl
             self._tkl = kl.truncate(self.p)
@@ -131,10 +143,10 @@ class Surrogate:
             self.kl = kl
             self._tkl = kl
         if input_names is None:
-            input_names = tuple(f"x{k}" for k in range(net.n_in))
+            input_names = tuple(f"x{k}" for k in range(n_in))
         input_names = tuple(str(s) for s in input_names)
-        if len(input_names) != net.n_in:
-            raise ValueError(f"input_names has {len(input_names)} entries, expected n_in = {net.n_in}")
+        if len(input_names) != n_in:
+            raise ValueError(f"input_names has {len(input_names)} entries, expected n_in = {n_in}")
         self.input_names = input_names
         self.train_result = train_result
         rec = dict(record or {})
@@ -154,18 +166,6 @@ class Surrogate:
         self.restart_index: int | None = None if ri is None else int(ri)
         self.restart_val_mse = rec.get("restart_val_mse")
         self.split_indices = split_indices
-        self._build_cache()
-
-    # ------------------------------------------------------------------ fast evaluation
-    def _build_cache(self):
-        """Contiguous numpy copies of everything ``predict`` needs (no per-call overhead)."""
-        layers = self.net.unflatten(self.theta)
-        self._WT = [np.ascontiguousarray(W.T) for W, _ in layers]
-        self._b = [np.ascontiguousarray(b) for _, b in layers]
-        self._xmin = self.x_scaler.data_min.copy()
-        self._xrange = self.x_scaler.data_max - self.x_scaler.data_min
-        self._emin = self.eta_scaler.data_min.copy()
-        self._erange = self.eta_scaler.data_max - self.eta_scaler.data_min
         tk = self._tkl
         # curves = [eta, 1] @ B with B = [sqrt(lambda_i) phi_i^T ; mean]: one GEMM, no extra pass
         B = np.empty((self.p + 1, tk.nt))
@@ -178,62 +178,89 @@ class Surrogate:
         single = Xa.ndim == 1
         if single:
             Xa = Xa[None, :]
-        if Xa.ndim != 2 or Xa.shape[1] != self.net.n_in:
+        if Xa.ndim != 2 or Xa.shape[1] != self.n_in:
             raise ValueError(
-                f"{name} must have shape (n, {self.net.n_in}) (columns {', '.join(self.input_names)}) "
-                f"or ({self.net.n_in},), got shape {np.shape(X)}"
+                f"{name} must have shape (n, {self.n_in}) (columns {', '.join(self.input_names)}) "
+                f"or ({self.n_in},), got shape {np.shape(X)}"
             )
         if not np.all(np.isfinite(Xa)):
             bad = np.argwhere(~np.isfinite(Xa))[0]
             raise ValueError(f"{name} contains a non-finite value at row {bad[0]}, column {bad[1]}")
         return Xa, single
 
-    def _eta(self, Xa, out=None):
-        z = (Xa - self._xmin) / self._xrange
-        last = len(self._WT) - 1
-        sig = self.net.activation == "sigmoid"
-        for k, (WT, b) in enumerate(zip(self._WT, self._b)):
-            z = z @ WT
-            z += b
-            if k < last:
-                if sig:
-                    with np.errstate(over="ignore"):
-                        np.negative(z, out=z)
-                        np.exp(z, out=z)
-                        z += 1.0
-                        np.reciprocal(z, out=z)
-                else:
-                    np.tanh(z, out=z)
-        return np.add(np.multiply(z, self._erange, out=z), self._emin, out=z if out is None else out)
+    def outside_domain(self, X) -> np.ndarray:
+        """Flags ``X < min`` or ``X > max`` of the training inputs, per entry: bool, shape ``(n, n_in)`` or ``(n_in,)``."""
+        Xa, single = self._check_X(X)
+        out = (Xa < self.domain[0]) | (Xa > self.domain[1])
+        return out[0] if single else out
 
-    def predict_eta(self, X) -> np.ndarray:
-        """Reduced coordinates predicted by the network (de-normalized).
+    def _warn_outside(self, Xa):
+        out = (Xa < self.domain[0]) | (Xa > self.domain[1])
+        if out.any():
+            cols = np.flatnonzero(out.any(axis=0))
+            names = ", ".join(f"{self.input_names[j]} ({int(out[:, j].sum())} rows)" for j in cols)
+            warnings.warn(f"{int(out.any(axis=1).sum())} of {Xa.shape[0]} input rows lie outside the training "
+                          f"domain in columns {names}; the surrogate extrapolates there",
+                          ExtrapolationWarning, stacklevel=3)
+
+    def _eta(self, Xa, out=None):
+        if self.net is not None:
+            return self.regressor.predict(Xa, out=out)
+        eta = np.asarray(self.regressor.predict(Xa), dtype=np.float64)
+        if out is None:
+            return eta
+        out[...] = eta
+        return out
+
+    def predict_eta(self, X, *, warn: bool = True) -> np.ndarray:
+        """Reduced coordinates predicted by the regressor (de-normalized).
 
         Parameters
         ----------
         X : array_like, shape (n, n_in) or (n_in,)
             Inputs in physical units, columns :attr:`input_names`.
+        warn : bool
+            Warn (:class:`ExtrapolationWarning`, naming the columns) when a row lies outside the training
+            domain. Default True.
 
         Returns
         -------
         ndarray, shape (n, p) or (p,)
         """
         Xa, single = self._check_X(X)
+        if warn:
+            self._warn_outside(Xa)
         eta = self._eta(Xa)
         return eta[0] if single else eta
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X, *, warn: bool = True) -> np.ndarray:
         """Response curves ``mean + sum_i sqrt(lambda_i) eta_i(X) phi_i`` (Eq. 13) for inputs ``X`` (as in
         :meth:`predict_eta`), shape ``(n, nt)`` or ``(nt,)`` on the grid :attr:`t`.
 
-        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))``; numpy only, no torch call.
+        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))``; for ``"lm-mlp"`` numpy only, no torch call.
+        Inputs outside the training domain give an :class:`ExtrapolationWarning` unless ``warn=False``.
         """
         Xa, single = self._check_X(X)
+        if warn:
+            self._warn_outside(Xa)
         eta1 = np.empty((Xa.shape[0], self.p + 1))
         eta1[:, self.p] = 1.0
         self._eta(Xa, out=eta1[:, : self.p])
         out = eta1 @ self._recon
         return out[0] if single else out
+
+    def sobol_indices(self):
+        """Pointwise first-order and total Sobol indices of the predicted curve (``"pce"`` only).
+
+        Returns
+        -------
+        first, total : ndarray, shape (nt, n_in)
+            From the chaos coefficients of the KL coordinates on the chaos's input distribution
+            (:meth:`cranelib.regressors.PCERegressor.sobol_indices`); NaN where the curve has no variance.
+        """
+        if not hasattr(self.regressor, "sobol_indices"):
+            raise ValueError(f"regressor = {self.regressor.name!r} has no Sobol indices; allowed: 'pce'")
+        return self.regressor.sobol_indices(self._recon[: self.p])
 
     @property
     def t(self) -> np.ndarray:
@@ -247,9 +274,10 @@ class Surrogate:
     # ------------------------------------------------------------------ fit
     @classmethod
     def fit(cls, X, curves, t, p: int = 10, *, hidden=(10, 10, 10, 10), activation: str = "sigmoid",
-            trainer: str = "lm", split=(0.8, 0.1, 0.1), seed=2023, kl_weights="trapezoid",
-            input_names=None, restarts: int = 1, n_jobs: int = 1, **trainer_options) -> "Surrogate":
-        """Fit the KL expansion and train the network.
+            trainer: str = "lm", split=None, seed=2023, kl_weights="trapezoid",
+            input_names=None, restarts: int = 1, n_jobs: int = 1, regressor="lm-mlp", regressor_options=None,
+            kl=None, **trainer_options) -> "Surrogate":
+        """Fit the KL expansion and train the regressor (default: the paper's network).
 
         Parameters
         ----------
@@ -266,9 +294,11 @@ class Surrogate:
         activation : {"sigmoid", "tanh"}
         trainer : {"lm", "adam"}
             :func:`cranelib.lm.train_lm` (paper, MATLAB ``trainlm``) or :func:`cranelib.lm.train_adam`.
-        split : (float, float, float)
+        split : (float, float, float), optional
             Train / validation / test fractions (>= 0, sum 1). Row counts: ``n_val = round(f_val Ns)``,
-            ``n_test = round(f_test Ns)``, the rest for training (950 -> 760 / 95 / 95).
+            ``n_test = round(f_test Ns)``, the rest for training (950 -> 760 / 95 / 95). Default
+            ``(0.8, 0.1, 0.1)`` for ``"lm-mlp"``; for the other regressors all rows train (with a
+            ``split``, they train on its training rows only).
         seed : int
             Seeds the random split and the network initialization (two independent streams of
             ``numpy.random.SeedSequence(seed)``). The same seed reproduces the fit exactly.
@@ -288,6 +318,15 @@ class Surrogate:
             Train the restarts in this many worker processes (>= 1; default 1, in this process).
             The weights do not depend on it (each training uses the trainer's fixed thread count);
             the workers start with a fresh interpreter, which costs about a second.
+        regressor : str or cranelib.regressors.Regressor
+            ``"lm-mlp"`` (default: the paper's network, trained as described here), ``"mlp-lbfgs"``, ``"gp"``,
+            ``"pce"``, ``"rbf"`` (:mod:`cranelib.regressors`), or an unfitted regressor object. ``hidden``,
+            ``activation``, ``trainer``, ``restarts``, ``n_jobs`` and the trainer options are the network's.
+        regressor_options : dict, optional
+            Constructor options of a regressor given by id (e.g. ``{"max_degree": 4}`` for ``"pce"``).
+        kl : KLExpansion, optional
+            The expansion already fitted on exactly these ``curves`` (with these ``kl_weights``), to share one
+            fit between several regressors; checked by its sample count, grid and mean curve.
         **trainer_options
             Passed to the trainer (e.g. ``epochs``, ``mu``, ``max_fail``, ``lr``).
 
@@ -305,6 +344,8 @@ class Surrogate:
         for key in ("X_val", "Y_val", "X_test", "Y_test", "seed", "target_scale"):
             if key in trainer_options:
                 raise ValueError(f"trainer option {key!r} is set by Surrogate.fit and cannot be passed")
+        is_lm, reg = _regressor_for(regressor, regressor_options, trainer_options, hidden=hidden,
+                                    activation=activation, trainer=trainer, restarts=restarts, n_jobs=n_jobs)
         X = as_2d_finite("X", X)
         curves = as_2d_finite("curves", curves)
         if curves.shape[0] != X.shape[0]:
@@ -313,63 +354,28 @@ class Surrogate:
             )
         Ns = X.shape[0]
         p = as_positive_int("p", p)
-        net = MLP(n_in=X.shape[1], n_out=p, hidden=hidden, activation=activation)
-        n_train, n_val, n_test = _split_sizes(Ns, split)
-        ss_split, ss_init = np.random.SeedSequence(seed).spawn(2)
+        if is_lm:
+            net = MLP(n_in=X.shape[1], n_out=p, hidden=hidden, activation=activation)
+            _split_sizes(Ns, (0.8, 0.1, 0.1) if split is None else split)
+        elif split is not None:
+            _split_sizes(Ns, split)
 
-        kl = KLExpansion.fit(curves, t, weights=kl_weights)
+        kl = _kl_for(kl, curves, t, kl_weights)
         if p > kl.rank:
             raise ValueError(
                 f"p = {p} is out of range; allowed range: 1 <= p <= KL rank = {kl.rank} "
                 f"({Ns} curves give rank <= {Ns - 1})"
             )
         eta = kl.transform(curves, p)
-
-        restarts = as_positive_int("restarts", restarts)
-        streams = [(ss_split, ss_init)] if restarts == 1 else [tuple(c.spawn(2)) for c in ss_init.spawn(restarts)]
-        jobs = []
-        for st_split, st_init in streams:
-            perm = np.random.default_rng(st_split).permutation(Ns)
-            idx = {
-                "train": np.sort(perm[:n_train]),
-                "val": np.sort(perm[n_train:n_train + n_val]),
-                "test": np.sort(perm[n_train + n_val:]),
-            }
-            x_scaler = MinMaxScaler().fit(X[idx["train"]], "X (training rows)")
-            eta_scaler = MinMaxScaler().fit(eta[idx["train"]], "eta (training rows)")
-            Xn = x_scaler.transform(X)
-            En = eta_scaler.transform(eta)
-            Xv, Yv = _rows(Xn, En, idx["val"])
-            Xte, Yte = _rows(Xn, En, idx["test"])
-            args = (trainer, net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte, st_init,
-                    eta_scaler.scale, trainer_options)
-            jobs.append((args, idx, x_scaler, eta_scaler))
-        n_jobs = min(as_positive_int("n_jobs", n_jobs), len(jobs))
-        t0 = time.perf_counter()
-        if n_jobs == 1:
-            results = [_train_one(*a) for a, *_ in jobs]
-        else:
-            import concurrent.futures
-            import multiprocessing
-
-            # "spawn": torch's thread pools are not fork-safe. Each worker trains with the trainer's
-            # fixed thread count, so the weights are bit-identical to n_jobs = 1.
-            with concurrent.futures.ProcessPoolExecutor(
-                    max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
-                results = list(ex.map(_train_one, *zip(*(a for a, *_ in jobs))))
-        runs = [(res, idx, xs, es) for res, (_, idx, xs, es) in zip(results, jobs)]
-
-        def score(r):
-            h = r.val_mse_orig if r.val_mse_orig is not None else r.train_mse_orig
-            return float(h[r.best_epoch])
-
-        best = min(range(len(runs)), key=lambda i: score(runs[i][0]))
-        res, idx, x_scaler, eta_scaler = runs[best]
-        train_time = time.perf_counter() - t0
-        record = {"train_time_s": train_time, "restart_index": best,
-                  "restart_val_mse": np.array([score(r[0]) for r in runs])}
-        return cls(net, res.theta, x_scaler, eta_scaler, kl, input_names=input_names, train_result=res,
-                   split_indices=idx, record=record)
+        if is_lm:
+            res, idx, x_scaler, eta_scaler, record = _fit_restarts(
+                net, X, eta, (0.8, 0.1, 0.1) if split is None else split, seed, restarts, n_jobs, trainer,
+                trainer_options)
+            return cls(net, res.theta, x_scaler, eta_scaler, kl, input_names=input_names, train_result=res,
+                       split_indices=idx, record=record)
+        idx, rows, record = _fit_on_rows(reg, X, eta, split, seed)
+        return cls.from_regressor(reg, kl, p, (X[rows].min(axis=0), X[rows].max(axis=0)), input_names=input_names,
+                                  split_indices=idx, record=record)
 
     def best_mse(self, units: str = "eta") -> dict:
         """MSE at the best epoch for the train / val / test rows (NaN for an empty set).
@@ -417,14 +423,14 @@ class Surrogate:
 
         Xa, _ = self._check_X(X)
         if Xa.ndim != 2 or np.ndim(X) != 2:
-            raise ValueError(f"X must be 2-D (n, {self.net.n_in}), got shape {np.shape(X)}")
+            raise ValueError(f"X must be 2-D (n, {self.n_in}), got shape {np.shape(X)}")
         C = as_2d_finite("curves", curves, self.nt)
         if C.shape[0] != Xa.shape[0]:
             raise ValueError(f"curves has {C.shape[0]} rows but X has {Xa.shape[0]}; they must match")
-        pred = self.predict(Xa)
+        pred = self.predict(Xa, warn=False)
         eta_ref = self._tkl.transform(C, self.p)
         proj = self._tkl.reconstruct(eta_ref)
-        eta_pred = self.predict_eta(Xa)
+        eta_pred = self.predict_eta(Xa, warn=False)
         return {
             "r2": metrics.r2_score(C, pred),
             "r2_fluctuation": metrics.r2_fluctuation(C, pred) if C.shape[0] > 1 else float("nan"),
@@ -471,6 +477,8 @@ class Surrogate:
         return _load(path, cls)
 
     def __repr__(self):
-        layers = "-".join(str(s) for s in self.net.layer_sizes)
         tr = f", best_epoch={self.best_epoch}" if self.best_epoch is not None else ""
+        if self.net is None:
+            return f"Surrogate({self.regressor.name}, n_in={self.n_in}, p={self.p}, nt={self.nt})"
+        layers = "-".join(str(s) for s in self.net.layer_sizes)
         return f"Surrogate({layers} {self.net.activation}, p={self.p}, nt={self.nt}{tr})"

@@ -14,3 +14,18 @@ n_cov_points: 12
   speed_n_mc: 20
   rare_n_direct: 1000
   rare_n_surrogate: 4000
+12_scale:
+  n_sweep: 2000
+  sweep_chunk: 400
+  sweep_block: 100
+10_surrogates:
+  n_samples: 80
+  n_heldout: 20
+  p: 4
+  cmp_replicates: 2
+  cmp_sizes: [30, 60]
+  cmp_lc_replicates: 1
+  cmp_design_n: 40
+  cmp_design_heldout: 30
+  cmp_design_replicates: 1
+  cmp_settings: quick

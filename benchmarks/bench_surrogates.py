@@ -1,0 +1,174 @@
+"""Surrogates side by side: every cranelib regressor and the peers a practitioner would pick, one run.
+
+Same process, same data, same split: ``--samples`` configurations (``cl.sample_inputs``, ``--seed``)
+simulated with ``cl.simulate_batch``; ``--heldout`` of them held out (``cranelib.reproduce.heldout_split``,
+as the reproduce pipeline does), the rest (950 by default) train every method. Compared:
+
+* ours: ``Surrogate.fit(..., p=10, regressor=...)`` for ``lm-mlp`` (the paper's network, LM, 3 restarts,
+  1000 epochs), ``mlp-lbfgs``, ``gp``, ``pce``, ``rbf`` with the paper-profile settings of
+  :func:`cranelib.comparison.regressor_options`;
+* peers, set up as their users would: scikit-learn ``PCA(10)`` + ``StandardScaler`` + ``MLPRegressor``
+  ((10,)*4, tanh, L-BFGS, ``max_iter=2000``); scikit-learn ``PCA(10)`` + ``GaussianProcessRegressor`` (one
+  anisotropic RBF kernel for all scores, ``normalize_y=True``, 2 optimizer restarts) on standardized
+  inputs; scipy ``RBFInterpolator`` (thin-plate spline) straight from standardized inputs to the curves.
+
+Reported per method: held-out R² (the paper's, ``cranelib.metrics.r2_score``) and fluctuation R²
+(``r2_fluctuation``), max |error| (mm), fit wall time (curves to predictor, including the KL / PCA fit),
+prediction time for 1000 fresh configurations (best of 5), and each method's time ratio to the scikit-learn
+MLP peer. BLAS runs on one thread (threadpoolctl) and torch on one thread: the machine is shared.
+Results go to ``benchmarks/results/bench_surrogates_<UTC time>.json`` with the machine and its load.
+
+Run: ``python benchmarks/bench_surrogates.py [--samples 1000] [--heldout 50] [--sizes 100 400 950]
+[--only gp pce ...] [--quick]``; ``--sizes`` repeats the comparison on the first n training curves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import time
+import warnings
+
+import numpy as np
+
+import cranelib as cl
+from cranelib import comparison, metrics
+from cranelib._io import write_json_atomic
+from cranelib.reproduce import best_time, heldout_split
+from cranelib.surrogate import Surrogate
+
+
+def machine() -> dict:
+    model = ""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            model = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), "")
+    except OSError:
+        pass
+    return {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+            "cpu_model": model, "load_average_start": list(os.getloadavg()),
+            "note": "shared machine: other work ran at the same time; timings vary with load"}
+
+
+class _Peer:
+    """A fitted peer: ``predict(X) -> curves``."""
+
+    def __init__(self, predict):
+        self.predict = predict
+
+
+def peer_sklearn_mlp(X, C, seed):
+    from sklearn.decomposition import PCA
+    from sklearn.neural_network import MLPRegressor
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    pca = PCA(n_components=10).fit(C)
+    net = make_pipeline(StandardScaler(), MLPRegressor(hidden_layer_sizes=(10,) * 4, activation="tanh", solver="lbfgs",
+                                                       max_iter=2000, random_state=seed))
+    ys = StandardScaler().fit(pca.transform(C))
+    net.fit(X, ys.transform(pca.transform(C)))
+    return _Peer(lambda Xn: pca.inverse_transform(ys.inverse_transform(net.predict(Xn))))
+
+
+def peer_sklearn_gp(X, C, seed):
+    from sklearn.decomposition import PCA
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+    from sklearn.preprocessing import StandardScaler
+
+    pca = PCA(n_components=10).fit(C)
+    xs = StandardScaler().fit(X)
+    kern = ConstantKernel() * RBF(np.ones(X.shape[1]), (1e-2, 1e3)) + WhiteKernel(1e-5, (1e-10, 1e-1))
+    gp = GaussianProcessRegressor(kern, normalize_y=True, n_restarts_optimizer=2, random_state=seed)
+    gp.fit(xs.transform(X), pca.transform(C))
+    return _Peer(lambda Xn: pca.inverse_transform(gp.predict(xs.transform(Xn))))
+
+
+def peer_scipy_rbf(X, C, seed):
+    from scipy.interpolate import RBFInterpolator
+
+    m, s = X.mean(axis=0), X.std(axis=0)
+    rbf = RBFInterpolator((X - m) / s, C, kernel="thin_plate_spline")
+    return _Peer(lambda Xn: rbf((Xn - m) / s))
+
+
+PEERS = {"sklearn PCA+MLPRegressor (tanh, lbfgs)": peer_sklearn_mlp,
+         "sklearn PCA+GaussianProcessRegressor": peer_sklearn_gp, "scipy RBFInterpolator on curves": peer_scipy_rbf}
+
+
+def run_one(label, fit, Xtr, Ctr, Xh, Ch, X1000):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        model = fit(Xtr, Ctr)
+        fit_s = time.perf_counter() - t0
+        pred = model.predict(Xh)
+        model.predict(X1000)
+        pred_s = best_time(lambda: model.predict(X1000))
+    row = {"method": label, "r2": metrics.r2_score(Ch, pred), "r2_fluctuation": metrics.r2_fluctuation(Ch, pred),
+           "max_error_mm": 1e3 * metrics.max_abs_error(Ch, pred), "fit_s": fit_s, "predict_1000_s": pred_s}
+    print(f"{label:42s} R² {row['r2']:.7f}  R²_fl {row['r2_fluctuation']:.6f}  max {row['max_error_mm']:.4f} mm  "
+          f"fit {fit_s:8.2f} s  predict(1000) {pred_s * 1e3:8.2f} ms", flush=True)
+    return row
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=1000)
+    ap.add_argument("--heldout", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=2023)
+    ap.add_argument("--sizes", type=int, nargs="+", default=None,
+                    help="training sizes (the first n rows of the training pool; default: all of it)")
+    ap.add_argument("--only", nargs="+", default=None, help="subset of method labels / regressor ids")
+    ap.add_argument("--quick", action="store_true", help="quick-profile regressor settings")
+    ap.add_argument("--no-json", action="store_true")
+    a = ap.parse_args()
+    from threadpoolctl import threadpool_limits
+
+    info = machine()
+    X = cl.sample_inputs(a.samples, seed=a.seed)
+    R = cl.simulate_batch(X)
+    tr, held = heldout_split(a.samples, a.heldout, a.seed)
+    Xtr, Ctr, Xh, Ch = X[tr], R.displacement[tr], X[held], R.displacement[held]
+    X1000 = cl.sample_inputs(1000, seed=a.seed + 2)
+    profile = "quick" if a.quick else "paper"
+    methods = {f"cranelib {n}": (lambda n: lambda Xa, Ca: Surrogate.fit(
+        Xa, Ca, R.t, p=10, seed=a.seed, input_names=cl.INPUT_NAMES, **comparison.regressor_options(n, profile)))(n)
+        for n in comparison.REGRESSOR_IDS}
+    methods.update({k: (lambda f: lambda Xa, Ca: f(Xa, Ca, a.seed))(f) for k, f in PEERS.items()})
+    if a.only:
+        methods = {k: v for k, v in methods.items() if any(o in k for o in a.only)}
+    rows = []
+    for n in a.sizes or [len(tr)]:
+        print(f"--- {n} training curves, {a.heldout} held out", flush=True)
+        block = []
+        with threadpool_limits(limits=1):
+            for label, fit in methods.items():
+                block.append(dict(run_one(label, fit, Xtr[:n], Ctr[:n], Xh, Ch, X1000), n_train=n))
+        ref = next((r for r in block if r["method"].startswith("sklearn PCA+MLP")), None)
+        for r in block:
+            if ref is not None:
+                r["fit_ratio_to_sklearn_mlp"] = r["fit_s"] / ref["fit_s"]
+                r["predict_ratio_to_sklearn_mlp"] = r["predict_1000_s"] / ref["predict_1000_s"]
+                print(f"{r['method']:42s} fit time / sklearn MLP {r['fit_ratio_to_sklearn_mlp']:7.2f}   "
+                      f"predict time / sklearn MLP {r['predict_ratio_to_sklearn_mlp']:7.2f}")
+        best = max(block, key=lambda r: r["r2_fluctuation"])
+        print(f"best fluctuation R² at {n}: {best['method']} ({best['r2_fluctuation']:.6f})")
+        rows += block
+    info["load_average_end"] = list(os.getloadavg())
+    now = datetime.datetime.now(datetime.timezone.utc)
+    res = {"benchmark": "bench_surrogates", "date": now.isoformat(timespec="seconds"), "machine": info,
+           "settings": {"samples": a.samples, "heldout": a.heldout, "seed": a.seed, "p": 10, "profile": profile,
+                        "sizes": a.sizes or [len(tr)]},
+           "runs": rows}
+    if not a.no_json:
+        folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+        os.makedirs(folder, exist_ok=True)
+        print("wrote", write_json_atomic(os.path.join(folder, f"bench_surrogates_{now:%Y%m%dT%H%M%SZ}.json"), res))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,163 @@
+"""Tests of cranelib.designs and cranelib.comparison: seeded designs, reproducible studies, wording."""
+
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+import cranelib as cl
+from cranelib import comparison as cmp
+from cranelib.designs import DESIGNS, design_inputs
+
+MU = cl.CraneParams().inputs()
+
+
+# ------------------------------------------------------------------------------ designs
+def test_random_design_is_sample_inputs():
+    np.testing.assert_array_equal(design_inputs(30, 5, "random"), cl.sample_inputs(30, seed=5))
+
+
+@pytest.mark.parametrize("design", ["lhs", "sobol", "wide"])
+def test_space_filling_designs_are_seeded(design):
+    a, b, c = design_inputs(64, 1, design), design_inputs(64, 1, design), design_inputs(64, 2, design)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c) and a.shape == (64, 5) and np.all(a > 0)
+
+
+def test_lhs_is_stratified_in_probability_and_wide_fills_its_box():
+    n = 40
+    u = norm.cdf((design_inputs(n, 3, "lhs") / MU - 1) / 0.1)
+    for j in range(5):  # one point in each of the n strata of every column
+        assert np.array_equal(np.sort(np.floor(u[:, j] * n).astype(int)), np.arange(n))
+    g = (design_inputs(n, 3, "wide", width=4.0) / MU - 1) / 0.1
+    assert np.all(np.abs(g) <= 4.0) and np.all(np.abs(g).max(axis=0) > 3.5)
+    for j in range(5):
+        assert np.array_equal(np.sort(np.floor((g[:, j] + 4) / 8 * n).astype(int)), np.arange(n))
+
+
+def test_design_validation():
+    with pytest.raises(ValueError, match="design = 'grid' is invalid; allowed: 'random', 'lhs'"):
+        design_inputs(10, 0, "grid")
+    with pytest.raises(ValueError, match="width"):
+        design_inputs(10, 0, "wide", width=12.0)
+    with pytest.raises(ValueError, match="n_samples"):
+        design_inputs(True, 0, "lhs")
+    assert DESIGNS == ("random", "lhs", "sobol", "wide")
+
+
+# ------------------------------------------------------------------------------ studies
+FAST = ("rbf", "pce")
+
+
+def test_replicate_study_is_seeded_and_replicates_differ():
+    kw = dict(regressors=FAST, n_replicates=2, n_samples=40, n_heldout=10, p=2, profile="quick")
+    a, b = cmp.replicate_study(seed=3, **kw), cmp.replicate_study(seed=3, **kw)
+    assert [r["r2_fluctuation"] for r in a] == [r["r2_fluctuation"] for r in b]
+    assert [(r["regressor"], r["replicate"]) for r in a] == [(n, k) for k in range(2) for n in FAST]
+    assert a[0]["r2"] != a[2]["r2"]  # another Monte Carlo sample and hold-out
+    c = cmp.replicate_study(seed=4, **kw)
+    assert a[0]["r2"] != c[0]["r2"]
+    s = cmp.summarize(a)
+    assert set(s) == set(FAST) and s["rbf"]["n"] == 2 and s["rbf"]["worst"] <= s["rbf"]["median"] <= s["rbf"]["best"]
+
+
+def test_learning_curves_and_design_comparison_share_their_held_out_sets():
+    lc = cmp.learning_curves(regressors=("rbf",), sizes=(20, 40), n_replicates=1, n_heldout=10, p=2, seed=1,
+                             profile="quick")
+    assert [r["n_train"] for r in lc] == [20, 40]
+    np.testing.assert_array_equal(lc[0]["distance"], lc[1]["distance"])
+    levels, med, lo, hi = cmp.bands(lc)
+    assert levels == [20, 40] and med["rbf"].shape == (2,) and np.all(lo["rbf"] <= hi["rbf"])
+    dc = cmp.design_comparison(regressors=("rbf",), designs=("random", "wide"), n_train=30, n_heldout=12,
+                               n_replicates=1, p=2, seed=1, profile="quick")
+    assert [r["design"] for r in dc] == ["random", "wide"]
+    np.testing.assert_array_equal(dc[0]["distance"], dc[1]["distance"])
+
+
+def test_failing_configurations_name_the_extreme_input():
+    X = np.tile(MU, (6, 1))
+    X[4, 2] *= 1.35  # m_c at +3.5 sigma
+    err = np.array([1.0, 1.1, 0.9, 1.0, 20.0, 1.2]) * 1e-5
+    bad = cmp.failing_configurations(X, err, factor=5.0)
+    assert [b["row"] for b in bad] == [4] and bad[0]["extreme_input"] == "m_c"
+    assert bad[0]["distance"] == pytest.approx(3.5) and bad[0]["z"]["m_c"] == pytest.approx(3.5)
+    assert cmp.distances(X)[4] == pytest.approx(3.5)
+    assert bad[0]["outside"] == []
+    lo, hi = MU * 0.9, MU * 1.1
+    assert cmp.failing_configurations(X, err, domain=(lo, hi))[0]["outside"] == ["m_c"]
+
+
+def test_wording_follows_the_numbers_on_both_sides():
+    assert cmp.paper_position_phrase(0.0) == "below every replicate"
+    assert cmp.paper_position_phrase(1.0) == "above every replicate"
+    assert cmp.paper_position_phrase(0.25) == "above 25% of the replicates"
+    assert cmp.design_phrase(1.0, 0.5) == "lowers"
+    assert cmp.design_phrase(1.0, 0.95) == "does not lower"
+    assert cmp.design_phrase(1.0, float("nan")) == "cannot be compared on"
+    assert cmp.percentile_of(0.5, [0.1, 0.2, 0.9, 1.0]) == 0.5
+
+
+def test_study_size_validation():
+    with pytest.raises(ValueError, match="n_heldout = 30 is invalid; allowed range: 2 <= n_heldout <= n_samples - 20 = 20"):
+        cmp.replicate_study(n_samples=40, n_heldout=30)
+    with pytest.raises(ValueError, match="p = 30 is invalid; allowed range: p < n_samples - n_heldout = 30"):
+        cmp.replicate_study(n_samples=40, n_heldout=10, p=30)
+    with pytest.raises(ValueError, match="n_train = 5 is invalid; allowed range: n_train > p = 10"):
+        cmp.design_comparison(n_train=5)
+
+
+def test_regressor_options_validation():
+    paper = cmp.regressor_options("lm-mlp", "paper")
+    assert {k: paper[k] for k in ("regressor", "restarts", "epochs")} == {"regressor": "lm-mlp", "restarts": 3,
+                                                                          "epochs": 1000}
+    with pytest.raises(ValueError, match="profile = 'fast' is invalid"):
+        cmp.regressor_options("gp", "fast")
+    with pytest.raises(ValueError, match="regressor = 'svm' is invalid"):
+        cmp.regressor_options("svm")
+
+
+def test_failure_sentence_and_size_to_reach_on_both_sides():
+    assert cmp.failure_sentence([]) == "no held-out curve has a largest error above 5 times the median curve's"
+    one = [{"row": 4, "max_error": 2e-4, "distance": 3.5, "z": {"m_c": 3.5}, "extreme_input": "m_c", "outside": []}]
+    assert cmp.failure_sentence(one).startswith("1 held-out curve has a largest error above 5 times")
+    assert "0.2 mm" in cmp.failure_sentence(one) and "m_c lies +3.50 σ" in cmp.failure_sentence(one)
+    assert cmp.failure_sentence(one).endswith("inside the training domain")
+    one[0]["outside"] = ["m_c", "l"]
+    assert cmp.failure_sentence(one).endswith("outside the training domain in m_c, l")
+    assert cmp.failure_sentence(one * 2).startswith("2 held-out curves have")
+    assert cmp.size_to_reach([50, 100, 200], [1e-2, 1e-3, 1e-4], 1e-3) == 100
+    assert cmp.size_to_reach([50, 100, 200], [1e-2, 1e-3, 1e-4], 1e-5) is None
+
+
+def test_sample_inputs_design_keyword():
+    X = cl.sample_inputs(25, seed=11, design="random")
+    ref = MU * (1.0 + np.random.default_rng(11).normal(0.0, 0.1, size=(25, 5)))
+    np.testing.assert_array_equal(X, ref)                      # "random" is today's draw, bit for bit
+    np.testing.assert_array_equal(X, cl.sample_inputs(25, seed=11))
+    np.testing.assert_array_equal(cl.sample_inputs(25, seed=11, design="sobol"), design_inputs(25, 11, "sobol"))
+    with pytest.raises(ValueError, match="design = True is invalid"):
+        cl.sample_inputs(5, seed=1, design=True)
+
+
+@pytest.mark.slow
+def test_velocity_study_chooses_p_by_the_error_tolerance():
+    from cranelib.kl import KLExpansion
+
+    rec, p = cmp.velocity_study(regressors=("rbf",), n_samples=40, n_heldout=10, seed=5, tol=1e-2, profile="quick")
+    rep = cmp.replicate_study(regressors=("rbf",), n_replicates=1, n_samples=40, n_heldout=10, seed=5, p=2,
+                              profile="quick")
+    np.testing.assert_array_equal(rec[0]["heldout_X"], rep[0]["heldout_X"])   # replicate 0's sample and hold-out
+    assert rec[0]["output"] == "velocity" and rec[0]["p"] == p and rec[0]["surrogate"].p == p
+    s_sample, s_hold, _ = cmp._streams(5, 0)
+    X = cl.sample_inputs(40, seed=s_sample)
+    R = cl.simulate_batch(X)
+    train = np.setdiff1d(np.arange(40), np.random.default_rng(s_hold).permutation(40)[:10])
+    kl = KLExpansion.fit(R.velocity[train], R.t)
+    assert kl.err(p) < 1e-2 <= kl.err(p - 1)
+
+
+def test_verdict_text_on_both_sides():
+    v = cmp.verdict_text([0.9998, 0.9999], 0.9997, "lm-mlp", 0.9995, 0.9995)
+    assert "reaches R² ≥ 0.9997 in every one" in v and v.endswith("the paper's network ranks first")
+    v = cmp.verdict_text([0.9990, 0.9999, 0.9980], 0.9997, "gp", 0.9996, 0.9990)
+    assert "in 1 of them" in v and v.endswith("gp ranks first (0.9996) ahead of the paper's network")
+    assert "in none" in cmp.verdict_text([0.99], 0.9997, "gp", 0.9, 0.8)

@@ -1,0 +1,314 @@
+"""Dask sweeps (cranelib.sweep): seeded blocks, streaming KL, Zarr store, resume, faults.
+
+The tests start their own LocalCluster (2 worker processes, one thread each) and need nothing else.
+"""
+
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import cranelib as cl
+from cranelib import sweep as sw
+from cranelib.covariance import _MomentAccumulator
+
+distributed = pytest.importorskip("distributed")
+cloudpickle = pytest.importorskip("cloudpickle")
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the fault injection below runs on the workers
+
+SMALL = dict(chunk=40, block=20)  # 200 configurations: 5 chunks of 2 blocks
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def reference(client):
+    """The uninterrupted, store-less sweep every other run is compared with."""
+    return sw.sweep(200, 11, client=client, **SMALL)
+
+
+def _same(a, b):
+    """Bitwise-identical results (inputs, QoIs, moments)."""
+    assert np.array_equal(np.asarray(a.X[:]), np.asarray(b.X[:]))
+    assert np.array_equal(np.asarray(a.qoi[:]), np.asarray(b.qoi[:]))
+    assert a.kl.n_samples == b.kl.n_samples
+    assert np.array_equal(a.kl.mean, b.kl.mean)
+    assert np.array_equal(a.kl.covariance, b.kl.covariance)
+
+
+# --------------------------------------------------------------------------- no cluster needed
+def test_block_seed_is_the_spawned_child():
+    kids = np.random.SeedSequence(2023).spawn(7)
+    for b in (0, 3, 6):
+        assert np.array_equal(sw.block_seed(2023, b).generate_state(4), kids[b].generate_state(4))
+    assert not np.array_equal(sw.block_seed(2023, 1).generate_state(4), kids[2].generate_state(4))
+
+
+def test_merge_equals_update_and_one_pass():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(50, 6)) + 3.0
+    a, b, whole = _MomentAccumulator(6), _MomentAccumulator(6), _MomentAccumulator(6)
+    a.update(x[:20])
+    b.update(x[20:])
+    whole.update(x)
+    seq = _MomentAccumulator(6)
+    seq.update(x[:20])
+    seq.update(x[20:])
+    a.merge(b)
+    assert a.n == 50 and np.array_equal(a.m2, seq.m2) and np.array_equal(a.mean, seq.mean)
+    np.testing.assert_allclose(a.covariance(), np.cov(x.T), rtol=1e-12)
+    assert b.n == 30  # the merged-in accumulator is left alone
+    with pytest.raises(ValueError, match="nt = 3"):
+        a.merge(_MomentAccumulator(3))
+
+
+def test_sample_is_per_block_not_sample_inputs():
+    plan = sw._make_plan(50, 4, 20, 10, "displacement", False, False, 0.1, "implicit", None)
+    X = np.concatenate([sw.block_inputs(plan, b) for b in range(plan.n_blocks)])
+    assert X.shape == (50, 5)
+    assert np.array_equal(sw.block_inputs(plan, 2), cl.sample_inputs(10, np.random.default_rng(sw.block_seed(4, 2))))
+    assert not np.allclose(X, cl.sample_inputs(50, 4))  # documented: another stream than sample_inputs
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(seed=-1), "seed = -1"), (dict(seed=True), "seed = True"), (dict(n_samples=0), "n_samples = 0"),
+    (dict(chunk=30, block=20), "chunk = 30 .* multiple of block = 20"), (dict(quantity="strain"), "quantity = 'strain'"),
+    (dict(store_curves=True), "store_curves = True needs a store"), (dict(sigma=1.5), "sigma"),
+])
+def test_bad_arguments_are_refused_before_any_work(kw, match):
+    args = dict(n_samples=10, seed=1, chunk=20, block=10) | kw
+    with pytest.raises(ValueError, match=match):
+        sw.sweep(args.pop("n_samples"), args.pop("seed"), client=object(), **args)
+
+
+def test_simulation_error_pickles_with_index_and_inputs():
+    e = pickle.loads(pickle.dumps(sw.SweepSimulationError("boom", 12, {"EI": 1.0})))
+    assert isinstance(e, cl.SimulationError) and e.index == 12 and e.inputs == {"EI": 1.0} and str(e) == "boom"
+
+
+def test_compare_kl_and_the_words_chosen_from_it():
+    from cranelib.sweep_study import (compare_kl, comparison_wording, distance_slope, phi_wording, scatter_wording,
+                                      slope_wording, summarize)
+
+    rng = np.random.default_rng(1)
+    t = np.linspace(0, 1, 30)
+    base = np.vstack([np.sin(np.pi * t), np.sin(2 * np.pi * t), np.sin(3 * np.pi * t)])
+    big = cl.KLExpansion.fit(rng.normal(size=(4000, 3)) * [3, 2, 1] @ base, t)
+    small = cl.KLExpansion.fit(rng.normal(size=(100, 3)) * [3, 2, 1] @ base, t)
+    same = compare_kl(big, big, k=3)
+    assert np.all(same["eig_rel"] == 0) and np.all(same["phi_dist"] == 0)
+    d = compare_kl(small, big, k=2)
+    assert d["scatter"] == pytest.approx(np.sqrt(2 / 100)) and np.all(d["eig_rel"] > 0) and np.all(d["phi_dist"] < 0.5)
+    with pytest.raises(ValueError, match="k = 5"):
+        compare_kl(small, big, k=5)
+    assert scatter_wording(0.099, 0.05) == "within" and scatter_wording(0.101, 0.05) == "beyond"
+    assert slope_wording(-0.3) == "consistent with" and slope_wording(-0.2) == "unlike"
+    assert slope_wording(-0.8) == "unlike" and slope_wording(float("nan")) == "so not comparable with"
+    assert phi_wording(0.09) == "agree closely with" and phi_wording(0.11) == "differ visibly from"
+    assert comparison_wording(0.5, 1.0) == "smaller than" and comparison_wording(0.95, 1.0) == "close to"
+    assert comparison_wording(1.2, 1.0) == "larger than"
+    numbers, texts = summarize(small, big, [50, 100, 1000, 4000], [1.2, 1.1, 1.01, 1.0], k=2, p=2)
+    assert numbers["ns_near"] == 100 and numbers["cov_dev"] == pytest.approx(0.1)
+    assert numbers["eig_rel_max"] == d["eig_rel"].max() and texts["scatter_words"] == scatter_wording(d["eig_rel"].max(), d["scatter"])
+    assert texts["err_words"] in texts["verdict_box"] and "from 100 curves" in texts["verdict_box"]
+    ns = np.array([100, 200, 400, 800, 1600, 10**7])
+    assert distance_slope(ns, 1 + 1 / np.sqrt(ns)) == pytest.approx(-0.5, abs=0.01)
+    assert np.isnan(distance_slope(ns[-3:], 1 + 1 / np.sqrt(ns[-3:])))
+
+
+def test_sweep_figures():
+    from cranelib import figures_sweep
+
+    ns = np.array([100, 200, 400, 1000])
+    f = figures_sweep.fig_covariance_convergence(ns, [1.1, 0.95, 1.02, 1.0], n_mark=200)
+    assert len(f.axes) == 2 and len(f.axes[1].lines) == 3  # the distance, the Ns^-1/2 line, the mark
+    t = np.linspace(0, 1, 5)
+    g = figures_sweep.fig_kl_small_vs_large([1, 2], [0.1, 0.01], [0.1, 0.02], t, np.eye(5)[:, :2], -np.eye(5)[:, :2], 9, 3)
+    assert len(g.axes) == 2 and np.array_equal(g.axes[1].lines[1].get_ydata(), np.eye(5)[:, 0])  # sign aligned
+
+
+# --------------------------------------------------------------------------- on the cluster
+def test_kl_equals_one_shot_fit_on_the_stored_curves(client, reference, tmp_path, capsys):
+    r = sw.sweep(200, 11, client=client, store=tmp_path / "s.zarr", store_curves=True, progress=True,
+                 cov_norms=True, **SMALL)
+    assert "100%" in capsys.readouterr().out  # Dask's progress bar
+    curves = r.curves[:]
+    assert curves.shape == (200, 1501) and r.n_computed == 5
+    one = cl.KLExpansion.fit(curves, r.t)
+    np.testing.assert_allclose(r.kl.mean, one.mean, rtol=1e-13, atol=1e-16)
+    scale = np.abs(one.covariance).max()
+    assert np.abs(r.kl.covariance - one.covariance).max() < 1e-12 * scale
+    np.testing.assert_allclose(r.kl.eigenvalues[:5], one.eigenvalues[:5], rtol=1e-10)
+    np.testing.assert_allclose(np.abs(r.kl.eigenfunctions[:, :3]), np.abs(one.eigenfunctions[:, :3]), atol=1e-8)
+    ns, norms = r.cov_norms  # Eq. 14 along the way: every block of chunk 0, then the tree's left spine
+    assert ns.tolist() == [20, 40, 80, 160, 200]
+    np.testing.assert_allclose(norms, cl.covariance_norm_curve(curves, ns), rtol=1e-12)
+    q = cl.quantities(r.X[:], curves, r.t)
+    assert np.array_equal(r.qoi[:], q.as_array())
+    _same(r, reference)  # a store changes nothing
+    assert np.array_equal(sw.completed_chunks(r.store), np.arange(5))
+
+
+def test_result_does_not_depend_on_chunk_size(client, reference):
+    r = sw.sweep(200, 11, client=client, chunk=100, block=20)
+    assert np.array_equal(r.X, reference.X) and np.array_equal(r.qoi, reference.qoi)
+    scale = np.abs(reference.kl.covariance).max()
+    assert np.abs(r.kl.covariance - reference.kl.covariance).max() < 1e-13 * scale
+    other_seed = sw.sweep(40, 12, client=client, **SMALL)
+    assert not np.allclose(other_seed.X, reference.X[:40])
+
+
+def test_float32_store_and_other_quantity(client, tmp_path):
+    r = sw.sweep(40, 3, client=client, store=tmp_path / "f.zarr", store_curves=True, float32=True,
+                 quantity="velocity", chunk=20, block=20)
+    assert r.curves.dtype == np.float32
+    one = cl.KLExpansion.fit(r.curves[:].astype(np.float64), r.t)
+    np.testing.assert_allclose(r.kl.eigenvalues[0], one.eigenvalues[0], rtol=1e-5)  # float32 rounding of the curves
+    direct = cl.simulate_batch(r.X[:])
+    np.testing.assert_allclose(r.curves[:], direct.velocity, rtol=1e-6, atol=1e-6 * np.abs(direct.velocity).max())
+
+
+def test_store_of_other_settings_is_refused(client, tmp_path):
+    path = tmp_path / "s.zarr"
+    sw.sweep(40, 3, client=client, store=path, chunk=20, block=20)
+    with pytest.raises(FileExistsError, match="differs in seed"):
+        sw.sweep(40, 4, client=client, store=path, chunk=20, block=20)
+    again = sw.sweep(40, 3, client=client, store=path, chunk=20, block=20)
+    assert again.n_computed == 0  # finished store: nothing recomputed
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "keep.txt").write_text("x")
+    with pytest.raises(FileExistsError, match="not a cranelib sweep store"):
+        sw.sweep(40, 3, client=client, store=other, chunk=20, block=20, overwrite=True)
+    assert (other / "keep.txt").exists()
+
+
+def _inject_failure(target_ei):
+    """On a worker: make simulate_batch fail for the configuration whose EI is ``target_ei`` (fault injection)."""
+    sm = sys.modules["cranelib.simulate"]  # (the attribute cranelib.simulate is the function)
+
+    orig = getattr(sm, "_test_original", sm.simulate_batch)
+    sm._test_original = orig
+
+    def failing(X, *a, **k):
+        hit = np.flatnonzero(np.asarray(X)[:, 0] == target_ei)
+        if hit.size:
+            raise sm.SimulationError(f"simulation of sample {int(hit[0])} failed (injected by the test)")
+        return orig(X, *a, **k)
+
+    sm.simulate_batch = failing
+
+
+def _remove_failure():
+    sm = sys.modules["cranelib.simulate"]  # (the attribute cranelib.simulate is the function)
+
+    if hasattr(sm, "_test_original"):
+        sm.simulate_batch = sm._test_original
+        del sm._test_original
+
+
+def test_failing_chunk_reports_configuration_keeps_completed_chunks_and_resumes(client, reference, tmp_path):
+    plan = sw._make_plan(200, 11, 40, 20, "displacement", False, False, 0.1, "implicit", None)
+    target = sw.block_inputs(plan, 6)[10]  # global row 130, in chunk 3 of 5
+    path = tmp_path / "s.zarr"
+    client.run(_inject_failure, float(target[0]))
+    try:
+        with pytest.raises(cl.SimulationError, match=r"configuration 130 .*4 of 5 chunks are complete") as info:
+            sw.sweep(200, 11, client=client, store=path, **SMALL)
+    finally:
+        client.run(_remove_failure)
+    assert info.value.index == 130 and info.value.inputs["EI"] == target[0]
+    assert np.array_equal(sw.completed_chunks(path), [0, 1, 2, 4])
+    resumed = sw.sweep(200, 11, client=client, store=path, **SMALL)  # the interrupted sweep, resumed
+    assert resumed.n_computed == 1
+    _same(resumed, reference)
+
+
+@pytest.mark.slow
+def test_killed_driver_then_resume_equals_uninterrupted_run(client, reference, tmp_path):
+    path = tmp_path / "s.zarr"
+    code = (f"import cranelib.sweep as s; s.sweep(200, 11, store={str(path)!r}, chunk=40, block=20)")
+    proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if path.exists() and sw.completed_chunks(path).size >= 1:
+                break
+            time.sleep(0.02)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)  # the driver and its LocalCluster, without warning
+    finally:
+        proc.wait()
+    done = sw.completed_chunks(path).size
+    if done == 5:
+        pytest.skip("the sweep finished before it could be interrupted (machine too fast for this size)")
+    assert done >= 1
+    resumed = sw.sweep(200, 11, client=client, store=path, **SMALL)
+    assert resumed.n_computed == 5 - done
+    _same(resumed, reference)
+
+
+@pytest.mark.slow
+def test_worker_killed_mid_sweep_gives_the_identical_result():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    c = distributed.Client(cluster)
+    try:
+        ref = sw.sweep(2000, 5, client=c, chunk=200, block=100)
+        pids = c.run(os.getpid)  # {worker address: process id}
+        out = {}
+        th = threading.Thread(target=lambda: out.setdefault("r", sw.sweep(2000, 5, client=c, chunk=200, block=100)))
+        th.start()
+        busy, deadline = [], time.monotonic() + 60
+        while time.monotonic() < deadline and not busy:
+            busy = [w for w, keys in c.processing().items() if any("sweep-chunk" in str(k) for k in keys)]
+            time.sleep(0.01)
+        assert busy, "no chunk started"
+        time.sleep(0.1)  # inside simulate_batch of that chunk
+        os.kill(pids[busy[0]], signal.SIGKILL)
+        th.join(180)
+        assert not th.is_alive()
+        assert pids[busy[0]] not in c.run(os.getpid).values()  # the worker really died (and was replaced)
+        _same(out["r"], ref)
+    finally:
+        c.close()
+        cluster.close()
+
+
+def test_command_line_refuses_other_settings_and_resumes(client, tmp_path, capsys):
+    from cranelib.__main__ import main
+
+    out = str(tmp_path / "cli.zarr")
+    args = ["sweep", "--samples", "40", "--seed", "3", "--out", out, "--chunk", "20", "--block", "20",
+            "--scheduler", client.scheduler.address]
+    assert main(args) == 0
+    assert "(2 of 2 chunks computed now)" in capsys.readouterr().out
+    assert main(args[:4] + ["4"] + args[5:]) == 2  # another seed on the same store
+    assert "differs in seed" in capsys.readouterr().err and sw.open_sweep(out).settings["seed"] == 3
+    assert main(args) == 0 and "(0 of 2 chunks computed now)" in capsys.readouterr().out  # same settings: resumed
+    assert main(args[:4] + ["4"] + args[5:] + ["--force", "--quiet"]) == 0
+    assert sw.open_sweep(out).settings["seed"] == 4
+    assert main(args[:2] + ["0"] + args[3:]) == 2 and "n_samples = 0" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_command_line_on_its_own_local_cluster(tmp_path):
+    out = tmp_path / "own.zarr"
+    r = subprocess.run([sys.executable, "-m", "cranelib", "sweep", "--samples", "40", "--seed", "3", "--out", str(out),
+                        "--chunk", "20", "--block", "20", "--store-curves", "--float32"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = sw.open_sweep(out)
+    assert res.curves.dtype == np.float32 and res.n_samples == 40 and "swept 40 configurations" in r.stdout
