@@ -158,6 +158,7 @@ def load(path, cls):
     return from_arrays(path, data, cls)
 
 
+# from_arrays is long by design: it checks every key of the file format in order, one line per rule
 def from_arrays(path, d: dict, cls):
     """Check every array of ``d`` (read from ``path``) and build the ``cls`` they describe."""
     def need(key):
@@ -225,28 +226,7 @@ def from_arrays(path, d: dict, cls):
         if str(exc).startswith("not a cranelib"):
             raise
         raise _fmt_err(path, f"invalid normalization ranges ({exc})") from None
-    t = need("t")
-    if t.ndim != 1 or t.size < 2:
-        raise _fmt_err(path, f"'t' must be 1-D with at least 2 points, got shape {t.shape}")
-    nt = t.size
-    t = floats("t", (nt,))
-    if not np.all(np.diff(t) > 0):
-        raise _fmt_err(path, "'t' is not strictly increasing")
-    w = floats("kl_weights", (nt,))
-    if not np.all(w > 0):
-        raise _fmt_err(path, "'kl_weights' must be positive")
-    mean = floats("kl_mean", (nt,))
-    lam = need("kl_eigenvalues")
-    if lam.ndim != 1 or lam.size < p:
-        raise _fmt_err(path, f"'kl_eigenvalues' must be 1-D with at least p = {p} entries, got shape {lam.shape}")
-    lam = floats("kl_eigenvalues", lam.shape)
-    if not np.all(lam[:p] > 0):
-        raise _fmt_err(path, f"the first p = {p} KL eigenvalues must be positive")
-    phi = floats("kl_eigenfunctions", (nt, p))
-    rank = scalar_int("kl_rank")
-    if not p <= rank <= lam.size:
-        raise _fmt_err(path, f"kl_rank = {rank} inconsistent with p = {p} and {lam.size} eigenvalues")
-    tkl = TruncatedKL(t, w, mean, lam, phi, rank)
+    tkl = _read_kl(path, d, p, floats, scalar_int)
     theta = net.flatten(layers)
 
     record = {}
@@ -305,7 +285,8 @@ def _read_kl(path, d, p, floats, scalar_int):
     mean = floats("kl_mean", (nt,))
     lam = d.get("kl_eigenvalues")
     if lam is None or lam.ndim != 1 or lam.size < p:
-        raise _fmt_err(path, f"'kl_eigenvalues' must be 1-D with at least p = {p} entries")
+        raise _fmt_err(path, f"'kl_eigenvalues' must be 1-D with at least p = {p} entries, got "
+                             f"{'nothing' if lam is None else f'shape {lam.shape}'}")
     lam = floats("kl_eigenvalues", lam.shape)
     if not np.all(lam[:p] > 0):
         raise _fmt_err(path, f"the first p = {p} KL eigenvalues must be positive")

@@ -87,6 +87,7 @@ class ErrataCheck:
         raise KeyError(f"no errata row {term!r}; rows: {[r.term for r in self.rows]}")
 
 
+# errata_check is long by design: one row per printed block of Eq. 5, kept together so it reads as the paper
 def errata_check(n_modes: int = 2, seed: int = 0, params: CraneParams | None = None) -> ErrataCheck:
     """Compare the paper's printed Eq. (5) with the equations derived from its own energies.
 

@@ -58,6 +58,7 @@ MU_MIN = 1e-20
 
 
 # ---------------------------------------------------------------------------------- LM
+# train_lm is long only by its signature and numpydoc (the MATLAB trainParam list); its code is ~11 lines
 def train_lm(
     net: MLP,
     X_train,

@@ -272,6 +272,7 @@ class Surrogate:
         return self._tkl.nt
 
     # ------------------------------------------------------------------ fit
+    # fit is long by its numpydoc (every option documented); the steps are helpers of cranelib.regressors
     @classmethod
     def fit(cls, X, curves, t, p: int = 10, *, hidden=(10, 10, 10, 10), activation: str = "sigmoid",
             trainer: str = "lm", split=None, seed=2023, kl_weights="trapezoid",

@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Regressor", "ArrayReader", "standardize_fit", "one_blas_thread"]
+from .._common import as_2d_finite
+
+__all__ = ["Regressor", "ArrayReader", "standardize_fit", "standardized_pair", "one_blas_thread"]
 
 
 class Regressor:
@@ -126,3 +128,13 @@ def one_blas_thread():
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=1)
+
+
+def standardized_pair(reg, X, eta):
+    """Check ``X`` and ``eta``, store their column means and standard deviations on ``reg``
+    (``x_mean, x_std, y_mean, y_std``) and return the standardized ``(Z, Y)``."""
+    X = as_2d_finite("X", X)
+    eta = as_2d_finite("eta", eta)
+    reg.x_mean, reg.x_std = standardize_fit(X, "X")
+    reg.y_mean, reg.y_std = standardize_fit(eta, "eta")
+    return (X - reg.x_mean) / reg.x_std, (eta - reg.y_mean) / reg.y_std

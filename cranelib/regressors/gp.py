@@ -17,8 +17,8 @@ import warnings
 
 import numpy as np
 
-from .._common import as_2d_finite, as_positive_int
-from .base import Regressor, one_blas_thread, standardize_fit
+from .._common import as_positive_int
+from .base import Regressor, one_blas_thread, standardized_pair
 
 __all__ = ["GPRegressor"]
 
@@ -78,12 +78,8 @@ class GPRegressor(Regressor):
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
 
-        X = as_2d_finite("X", X)
-        eta = as_2d_finite("eta", eta)
-        self.x_mean, self.x_std = standardize_fit(X, "X")
-        self.y_mean, self.y_std = standardize_fit(eta, "eta")
-        Z = (X - self.x_mean) / self.x_std
-        Y = (eta - self.y_mean) / self.y_std
+        Z, Y = standardized_pair(self, X, eta)
+        X = np.asarray(X, dtype=np.float64)
         ss_rows, ss_opt = np.random.SeedSequence(seed).spawn(2)
         rngs = ss_opt.generate_state(eta.shape[1])
         n = X.shape[0]

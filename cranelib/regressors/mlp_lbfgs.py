@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._common import as_2d_finite, as_positive_int, as_real
+from .._common import as_positive_int, as_real
 from ..nn import MLP
-from .base import Regressor, standardize_fit
+from .base import Regressor, standardized_pair
 
 __all__ = ["MLPLBFGSRegressor"]
 
@@ -72,12 +72,8 @@ class MLPLBFGSRegressor(Regressor):
         self.fitted_ = False
 
     def fit(self, X, eta, *, seed=None) -> "MLPLBFGSRegressor":
-        X = as_2d_finite("X", X)
-        eta = as_2d_finite("eta", eta)
-        self.x_mean, self.x_std = standardize_fit(X, "X")
-        self.y_mean, self.y_std = standardize_fit(eta, "eta")
-        Z = (X - self.x_mean) / self.x_std
-        Y = (eta - self.y_mean) / self.y_std
+        Z, Y = standardized_pair(self, X, eta)
+        X = np.asarray(X, dtype=np.float64)
         self.net = MLP(n_in=X.shape[1], n_out=eta.shape[1], hidden=self.hidden, activation=self.activation)
         best = None
         for k, ss in enumerate(np.random.SeedSequence(seed).spawn(self.restarts)):
