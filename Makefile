@@ -36,6 +36,9 @@ bench: $(STAMP)
 	$(PY) -m pip install --quiet -r environment/requirements-bench.txt
 	$(PY) benchmarks/bench_simulation.py
 	$(PY) benchmarks/bench_training.py
+	$(PY) benchmarks/bench_surrogates.py
+	$(PY) benchmarks/bench_uq.py
+	$(PY) benchmarks/bench_sweep.py
 	$(PY) benchmarks/readme_table.py
 
 clean:

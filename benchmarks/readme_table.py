@@ -42,6 +42,28 @@ def _uq(rec: dict) -> list[str]:
     ]
 
 
+def _surrogates(rec: dict) -> list[str]:
+    runs = [r for r in rec["runs"] if r["n_train"] == max(x["n_train"] for x in rec["runs"])]
+    ours = next(r for r in runs if r["method"] == "cranelib lm-mlp")
+    best = max(runs, key=lambda r: r["r2_fluctuation"])
+    peers = [r for r in runs if not r["method"].startswith("cranelib")]
+    peer = ", ".join(f"{r['method']} fluctuation R² {r['r2_fluctuation']:.5f} in {_t(r['fit_s'])}" for r in peers)
+    return [
+        f"| surrogate training on {ours['n_train']} curves (the paper's network, LM) | {_t(ours['fit_s'])}, "
+        f"R² {ours['r2']:.5f}, fluctuation R² {ours['r2_fluctuation']:.5f} | {peer} | ~160 s, R² 0.9997 |",
+        f"| best fluctuation R² at {ours['n_train']} curves | {best['method']} {best['r2_fluctuation']:.5f} | | |",
+        f"| 1000 surrogate predictions | {_t(ours['predict_1000_s'])} | "
+        f"{_t(ours['predict_1000_s'] / ours['predict_ratio_to_sklearn_mlp'])} (scikit-learn MLP) | < 0.3 s |",
+    ]
+
+
+def _sweep(rec: dict) -> list[str]:
+    r = max(rec["runs"], key=lambda x: x["n_samples"])
+    return [f"| {r['n_samples']:,} configurations as a Dask sweep ({r['n_tasks']} tasks, LocalCluster) | "
+            f"{_t(r['sweep_s'])} ({r['sweep_per_s']:.0f}/s) | one process {_t(r['in_process_s'])} "
+            f"({r['in_process_per_s']:.0f}/s): sweep at {r['ratio_sweep_over_in_process']:.0%} of its throughput | |"]
+
+
 def _machine_uq(rec: dict) -> dict:
     m = rec["machine"]
     return {"date": rec["date"], "machine": {"cpu": m.get("cpu_model", "?"), "cores": m.get("cpus", "?"),
@@ -66,7 +88,9 @@ def _simulation(rec: dict) -> list[str]:
 
 #: record file (or the newest ``<prefix>_*.json``) -> (script, rows, machine normaliser)
 RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation, None),
-             "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq)}
+             "bench_surrogates_*.json": ("`benchmarks/bench_surrogates.py`", _surrogates, _machine_uq),
+             "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq),
+             "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:
