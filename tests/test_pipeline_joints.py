@@ -46,7 +46,7 @@ def test_heldout_limit_is_checked_in_one_place():
 
 @pytest.fixture(scope="module")
 def restarted():
-    X, curves, t = make_data(120, 3)
+    X, curves, t = make_data(120, 4)  # a data set whose extremes are not all in the training rows
     return X, curves, t, Surrogate.fit(X, curves, t, p=2, hidden=(5,), epochs=25, seed=11, restarts=3,
                                        input_names=INPUT_NAMES)
 
@@ -60,17 +60,17 @@ def test_scalers_are_fitted_on_exactly_the_training_rows(restarted):
     eta = sur.kl.transform(curves, sur.p)
     np.testing.assert_array_equal(sur.eta_scaler.data_min, eta[rows].min(axis=0))
     np.testing.assert_array_equal(sur.eta_scaler.data_max, eta[rows].max(axis=0))
-    # this data set is one where a scaler fitted on all rows (leakage) would differ from the right one
-    leaked = [X.min(axis=0), X.max(axis=0), eta.min(axis=0), eta.max(axis=0)]
-    right = [sur.x_scaler.data_min, sur.x_scaler.data_max, sur.eta_scaler.data_min, sur.eta_scaler.data_max]
-    assert sum(int(np.sum(a != b)) for a, b in zip(leaked, right)) >= 1
+    # this data set is one where either scaler fitted on all rows (leakage) would differ from the right one
+    for leaked, right in (((X.min(axis=0), X.max(axis=0)), (sur.x_scaler.data_min, sur.x_scaler.data_max)),
+                          ((eta.min(axis=0), eta.max(axis=0)), (sur.eta_scaler.data_min, sur.eta_scaler.data_max))):
+        assert sum(int(np.sum(a != b)) for a, b in zip(leaked, right)) >= 1
 
 
 def test_the_kept_restart_has_the_lowest_validation_error(restarted):
     X, curves, t, sur = restarted
     v = np.asarray(sur.restart_val_mse)
     assert v.shape == (3,) and np.unique(v).size == 3  # three different runs
-    assert sur.restart_index == int(np.argmin(v))
+    assert sur.restart_index == int(np.argmin(v)) != 0  # (not the first: a "keep restart 0" bug shows too)
     # recompute the kept run's validation MSE (eta units) from its weights, independently of the trainer
     val = sur.split_indices["val"]
     eta = sur.kl.transform(curves[val], sur.p)
