@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
-import platform
 import time
 import warnings
 
@@ -35,21 +34,10 @@ import numpy as np
 
 import cranelib as cl
 from cranelib import comparison, metrics
+from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic
 from cranelib.reproduce import best_time, heldout_split
 from cranelib.surrogate import Surrogate
-
-
-def machine() -> dict:
-    model = ""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            model = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-            "cpu_model": model, "load_average_start": list(os.getloadavg()),
-            "note": "shared machine: other work ran at the same time; timings vary with load"}
 
 
 class _Peer:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
-import platform
 import resource
 import threading
 import time
@@ -28,6 +27,7 @@ import numpy as np
 
 import cranelib as cl
 from cranelib import sweep as sw
+from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic
 from cranelib.covariance import _MomentAccumulator
 
@@ -114,18 +114,6 @@ def dask_costs(client, nt: int, n_tasks: int = 400) -> dict:
     client.submit(_touch, fut, workers=[b], pure=False).result()
     wire = time.perf_counter() - t0
     return {"trivial_task_s": per_task, "move_accumulator_s": wire, "accumulator_bytes": nt * nt * 8}
-
-
-def machine() -> dict:
-    model = ""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            model = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-            "cpu_model": model, "load_average_start": list(os.getloadavg()),
-            "note": "shared machine: other work ran at the same time; timings vary with load"}
 
 
 def run(n: int, chunk: int, block: int, client, peer: bool = True, one_max: int = 20_000) -> dict:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
-import platform
 import resource
 import sys
 import time
@@ -28,20 +27,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import cranelib as cl  # noqa: E402
 from cranelib import uq  # noqa: E402
+from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic  # noqa: E402
 from cranelib.uq import study  # noqa: E402
-
-
-def machine() -> dict:
-    model = ""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            model = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-            "cpu_model": model, "load_average_start": list(os.getloadavg()),
-            "note": "shared machine: other work ran at the same time; timings vary with load"}
 
 
 def paper_surrogate(path: str | None):

@@ -58,10 +58,21 @@ def _surrogates(rec: dict) -> list[str]:
 
 
 def _sweep(rec: dict) -> list[str]:
-    r = max(rec["runs"], key=lambda x: x["n_samples"])
-    return [f"| {r['n_samples']:,} configurations as a Dask sweep ({r['n_tasks']} tasks, LocalCluster) | "
-            f"{_t(r['sweep_s'])} ({r['sweep_per_s']:.0f}/s) | one process {_t(r['in_process_s'])} "
-            f"({r['in_process_per_s']:.0f}/s): sweep at {r['ratio_sweep_over_in_process']:.0%} of its throughput | |"]
+    rows = []
+    peered = [r for r in rec["runs"] if r.get("in_process_s") == r.get("in_process_s") and r.get("in_process_s")]
+    if peered:  # (NaN != NaN: runs without the in-process peer are skipped here)
+        r = max(peered, key=lambda x: x["n_samples"])
+        rows.append(f"| {r['n_samples']:,} configurations as a Dask sweep ({r['n_tasks']} tasks, LocalCluster) | "
+                    f"{_t(r['sweep_s'])} ({r['sweep_per_s']:.0f}/s) | one process {_t(r['in_process_s'])} "
+                    f"({r['in_process_per_s']:.0f}/s): sweep at {r['ratio_sweep_over_in_process']:.0%} of its "
+                    "throughput | |")
+    big = max(rec["runs"], key=lambda x: x["n_samples"])
+    if not peered or big is not r:
+        rows.append(f"| {big['n_samples']:,} configurations as a Dask sweep ({big['n_tasks']} tasks) | "
+                    f"{_t(big['sweep_s'])} ({big['sweep_per_s']:.0f}/s); peak memory driver "
+                    f"{big['driver_peak_rss_bytes'] / 2**20:.0f} MiB, workers "
+                    f"{max(big['worker_peak_rss_bytes']) / 2**20:.0f} MiB | | |")
+    return rows
 
 
 def _machine_uq(rec: dict) -> dict:
