@@ -58,20 +58,22 @@ def _surrogates(rec: dict) -> list[str]:
 
 
 def _sweep(rec: dict) -> list[str]:
+    """Rows from every sweep record (``rec["records"]``): the throughput against one process at the largest
+    size run with the in-process peer, and the time and peak memory at the largest size run at all."""
+    runs = [(r, x) for x in rec["records"] for r in x["runs"]]
     rows = []
-    peered = [r for r in rec["runs"] if r.get("in_process_s") == r.get("in_process_s") and r.get("in_process_s")]
+    peered = [(r, x) for r, x in runs if r.get("in_process_s") == r.get("in_process_s") and r.get("in_process_s")]
     if peered:  # (NaN != NaN: runs without the in-process peer are skipped here)
-        r = max(peered, key=lambda x: x["n_samples"])
+        r, _ = max(peered, key=lambda rx: rx[0]["n_samples"])
         rows.append(f"| {r['n_samples']:,} configurations as a Dask sweep ({r['n_tasks']} tasks, LocalCluster) | "
                     f"{_t(r['sweep_s'])} ({r['sweep_per_s']:.0f}/s) | one process {_t(r['in_process_s'])} "
                     f"({r['in_process_per_s']:.0f}/s): sweep at {r['ratio_sweep_over_in_process']:.0%} of its "
                     "throughput | |")
-    big = max(rec["runs"], key=lambda x: x["n_samples"])
-    if not peered or big is not r:
-        rows.append(f"| {big['n_samples']:,} configurations as a Dask sweep ({big['n_tasks']} tasks) | "
-                    f"{_t(big['sweep_s'])} ({big['sweep_per_s']:.0f}/s); peak memory driver "
-                    f"{big['driver_peak_rss_bytes'] / 2**20:.0f} MiB, workers "
-                    f"{max(big['worker_peak_rss_bytes']) / 2**20:.0f} MiB | | |")
+    big, _ = max(runs, key=lambda rx: rx[0]["n_samples"])
+    rows.append(f"| {big['n_samples']:,} configurations as a Dask sweep ({big['n_tasks']} tasks) | "
+                f"{_t(big['sweep_s'])} ({big['sweep_per_s']:.0f}/s); peak memory driver "
+                f"{big['driver_peak_rss_bytes'] / 2**20:.0f} MiB, workers "
+                f"{max(big['worker_peak_rss_bytes']) / 2**20:.0f} MiB | | |")
     return rows
 
 
@@ -117,8 +119,14 @@ def render() -> str:
         if path is None:
             continue
         rec = json.loads(path.read_text())
+        names = [path.name]
+        if fn is _sweep:  # every sweep record: sizes are run separately (the largest without a peer)
+            paths = sorted(RESULTS.glob(pattern))
+            rec = dict(rec, records=[json.loads(p.read_text()) for p in paths])
+            names = [p.name for p in paths]
         lines += fn(rec)
-        sources.append(f"{script} ({_machine(norm(rec) if norm else rec)}; `benchmarks/results/{path.name}`)")
+        where = ", ".join(f"`benchmarks/results/{n}`" for n in names)
+        sources.append(f"{script} ({_machine(norm(rec) if norm else rec)}; {where})")
     lines += ["", "Measured by " + "; ".join(sources) + ". Timings vary with the machine's load; rerun the "
               "benchmarks and `python benchmarks/readme_table.py` to refresh this table.", "", END]
     return "\n".join(lines)
