@@ -96,21 +96,14 @@ RESULTS = Path(__file__).resolve().parent / "results"
 def write_results(path, name: str, numbers: dict) -> None:
     """This benchmark's record: the numbers, the machine and the date (what README.md quotes)."""
     import datetime
-    import platform
+
+    from _machine import machine  # benchmarks/_machine.py, shared by the benchmarks
 
     from cranelib._io import write_json_atomic
 
-    cpu = platform.processor()
-    try:
-        cpu = next(ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
-                   if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     write_json_atomic(path, {"benchmark": name, "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
-        timespec="seconds"), "machine": {"cpu": cpu, "cores": os.cpu_count(), "load_1min": load,
-                                         "python": platform.python_version()}, "results": numbers}, overwrite=True)
+        timespec="seconds"), "machine": machine(), "results": numbers}, overwrite=True)
     print(f"results written to {path}")
 
 

@@ -77,7 +77,7 @@ def _sweep(rec: dict) -> list[str]:
     return rows
 
 
-def _machine_uq(rec: dict) -> dict:
+def _machine_uq(rec: dict) -> dict:  # the record of benchmarks/_machine.py
     m = rec["machine"]
     return {"date": rec["date"], "machine": {"cpu": m.get("cpu_model", "?"), "cores": m.get("cpus", "?"),
                                              "load_1min": (m.get("load_average_start") or [None])[0]}}
@@ -100,7 +100,7 @@ def _simulation(rec: dict) -> list[str]:
 
 
 #: record file (or the newest ``<prefix>_*.json``) -> (script, rows, machine normaliser)
-RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation, None),
+RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation, _machine_uq),
              "bench_surrogates_*.json": ("`benchmarks/bench_surrogates.py`", _surrogates, _machine_uq),
              "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq),
              "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq)}

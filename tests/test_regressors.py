@@ -4,6 +4,7 @@ bit-exact save/load through the safe npz format, rejection of bad files, and the
 import warnings
 
 import numpy as np
+from _npz import rewrite_npz
 import pytest
 
 from cranelib.regressors import REGRESSORS, GPRegressor, PCERegressor, make_regressor
@@ -113,12 +114,7 @@ def test_surrogate_save_load_is_bit_exact(surrogates, name, tmp_path):
         assert str(f["regressor"]) == name and "hidden" not in f.files
 
 
-def _rewrite(src, dst, drop=(), **changes):
-    with np.load(src, allow_pickle=False) as f:
-        d = {k: f[k] for k in f.files if k not in drop}
-    d.update(changes)
-    np.savez(dst, **d)
-    return dst
+_rewrite = rewrite_npz
 
 
 @pytest.mark.parametrize("name", sorted(FAST))

@@ -4,6 +4,7 @@ import os
 import zipfile
 
 import numpy as np
+from _npz import rewrite_npz
 import pytest
 
 from cranelib.kl import KLExpansion
@@ -183,12 +184,7 @@ def test_save_refuses_to_overwrite(sur, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["model"]  # no temporary files left behind
 
 
-def _rewrite(src, dst, drop=(), **changes):
-    with np.load(src, allow_pickle=False) as f:
-        d = {k: f[k] for k in f.files if k not in drop}
-    d.update(changes)
-    np.savez(dst, **d)
-    return dst
+_rewrite = rewrite_npz
 
 
 @pytest.fixture()
