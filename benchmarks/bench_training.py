@@ -184,7 +184,7 @@ def main(argv=None):
 
     # ------------------------------------------------------------------ 1. ours (LM)
     t0 = time.perf_counter()
-    ours = Surrogate.fit(X_pool, C_pool, t, p=P, trainer="lm", seed=args.seed, restarts=args.restarts,
+    ours = Surrogate.fit(X_pool, C_pool, t, p=P, regressor="lm-mlp", trainer="lm", seed=args.seed, restarts=args.restarts,
                          num_threads=args.threads, **lm_opts)
     ours_s = time.perf_counter() - t0
     n_tr = ours.split_indices["train"].size
@@ -202,7 +202,7 @@ def main(argv=None):
         adam_opts = dict(epochs=args.adam_epochs, max_fail=max(args.adam_epochs, 1))
         budget = f"{args.adam_epochs} epochs/restart"
     t0 = time.perf_counter()
-    adam = Surrogate.fit(X_pool, C_pool, t, p=P, trainer="adam", seed=args.seed, restarts=args.restarts,
+    adam = Surrogate.fit(X_pool, C_pool, t, p=P, regressor="lm-mlp", trainer="adam", seed=args.seed, restarts=args.restarts,
                          lr=args.adam_lr, num_threads=args.threads, **adam_opts)
     adam_s = time.perf_counter() - t0
     rows.append(("adam (same net)", f"{n_tr} (+{n_va} val)", r2_score(C_hold, adam.predict(X_hold)), adam_s,

@@ -38,7 +38,7 @@ def paper_surrogate(path: str | None):
     X = cl.sample_inputs(1000, seed=2023)
     R = cl.simulate_batch(X)
     t0 = time.perf_counter()
-    sur = cl.Surrogate.fit(X[:950], R.displacement[:950], R.t, p=10, restarts=3, input_names=cl.INPUT_NAMES)
+    sur = cl.Surrogate.fit(X[:950], R.displacement[:950], R.t, p=10, regressor="lm-mlp", restarts=3, input_names=cl.INPUT_NAMES)
     return sur, time.perf_counter() - t0
 
 

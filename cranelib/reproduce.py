@@ -124,7 +124,8 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     # hold out n_heldout configurations entirely; the surrogate (KL + network) sees only the rest
     train_idx, heldout_idx = heldout_split(s["n_samples"], s["n_heldout"], seed)
     t0 = time.perf_counter()
-    sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], hidden=tuple(s["hidden"]), input_names=INPUT_NAMES,
+    sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], regressor="lm-mlp", hidden=tuple(s["hidden"]),
+                        input_names=INPUT_NAMES,
                         activation=s["activation"], trainer="lm", seed=seed, epochs=s["epochs"],
                         restarts=s["restarts"], kl_weights=s["kl_weights"])
     t_train = time.perf_counter() - t0

@@ -276,9 +276,15 @@ class Surrogate:
     @classmethod
     def fit(cls, X, curves, t, p: int = 10, *, hidden=(10, 10, 10, 10), activation: str = "sigmoid",
             trainer: str = "lm", split=None, seed=2023, kl_weights="trapezoid",
-            input_names=None, restarts: int = 1, n_jobs: int = 1, regressor="lm-mlp", regressor_options=None,
+            input_names=None, restarts: int = 1, n_jobs="auto", regressor="lm-mlp-fast", regressor_options=None,
             kl=None, **trainer_options) -> "Surrogate":
-        """Fit the KL expansion and train the regressor (default: the paper's network).
+        """Fit the KL expansion and train the regressor.
+
+        The default regressor, ``"lm-mlp-fast"``, is the paper's network trained by our faster
+        Levenberg–Marquardt (:mod:`cranelib.regressors.lm_mlp_fast`); ``regressor="lm-mlp"`` is the
+        paper's network trained as the paper trains it (MATLAB ``trainlm``, :func:`cranelib.lm.train_lm`),
+        which the arguments ``hidden`` to ``n_jobs`` and ``**trainer_options`` configure. The other
+        regressors take their settings in ``regressor_options``.
 
         Parameters
         ----------
@@ -315,14 +321,15 @@ class Surrogate:
             validation set holds an input far in the tail of the distribution (the network must
             extrapolate there, and that one error dominates the validation MSE): a few restarts make
             the result robust. ``train_time_s`` is the total; ``restart_val_mse`` lists every run.
-        n_jobs : int
-            Train the restarts in this many worker processes (>= 1; default 1, in this process).
-            The weights do not depend on it (each training uses the trainer's fixed thread count);
-            the workers start with a fresh interpreter, which costs about a second.
+        n_jobs : int or "auto"
+            Train the restarts in this many threads (>= 1; default ``"auto"``: the idle cores, see
+            :func:`cranelib.lm_fast.idle_cores`). Every run computes on one torch thread, so the weights
+            do not depend on it or on the machine's load; ``num_threads`` other than 1 needs ``n_jobs = 1``.
         regressor : str or cranelib.regressors.Regressor
-            ``"lm-mlp"`` (default: the paper's network, trained as described here), ``"mlp-lbfgs"``, ``"gp"``,
-            ``"pce"``, ``"rbf"`` (:mod:`cranelib.regressors`), or an unfitted regressor object. ``hidden``,
-            ``activation``, ``trainer``, ``restarts``, ``n_jobs`` and the trainer options are the network's.
+            ``"lm-mlp-fast"`` (default), ``"lm-mlp"`` (the paper's training, described here), ``"mlp-lbfgs"``,
+            ``"gp"``, ``"pce"``, ``"rbf"`` (:mod:`cranelib.regressors`), or an unfitted regressor object.
+            ``hidden``, ``activation``, ``trainer``, ``restarts``, ``n_jobs`` and the trainer options are
+            those of ``"lm-mlp"``.
         regressor_options : dict, optional
             Constructor options of a regressor given by id (e.g. ``{"max_degree": 4}`` for ``"pce"``).
         kl : KLExpansion, optional
@@ -374,7 +381,7 @@ class Surrogate:
                 trainer_options)
             return cls(net, res.theta, x_scaler, eta_scaler, kl, input_names=input_names, train_result=res,
                        split_indices=idx, record=record)
-        idx, rows, record = _fit_on_rows(reg, X, eta, split, seed)
+        idx, rows, record = _fit_on_rows(reg, X, eta, split, seed, eigenvalues=kl.eigenvalues[:p])
         return cls.from_regressor(reg, kl, p, (X[rows].min(axis=0), X[rows].max(axis=0)), input_names=input_names,
                                   split_indices=idx, record=record)
 

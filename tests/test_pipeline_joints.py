@@ -47,7 +47,7 @@ def test_heldout_limit_is_checked_in_one_place():
 @pytest.fixture(scope="module")
 def restarted():
     X, curves, t = make_data(120, 4)  # a data set whose extremes are not all in the training rows
-    return X, curves, t, Surrogate.fit(X, curves, t, p=2, hidden=(5,), epochs=25, seed=11, restarts=3,
+    return X, curves, t, Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", hidden=(5,), epochs=25, seed=11, restarts=3,
                                        input_names=INPUT_NAMES)
 
 

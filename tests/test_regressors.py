@@ -13,10 +13,11 @@ from cranelib.surrogate import ExtrapolationWarning, Surrogate
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])
 STD = 0.1 * MEANS
 FAST = {"gp": dict(n_restarts_optimizer=0, max_iter=100), "pce": dict(dist_mean=MEANS, dist_std=STD),
-        "rbf": {}, "mlp-lbfgs": dict(hidden=(10, 10), max_iter=300)}
+        "rbf": {}, "mlp-lbfgs": dict(hidden=(10, 10), max_iter=300),
+        "lm-mlp-fast": dict(hidden=(10, 10), epochs=60)}
 #: Stated accuracy: relative RMSE (RMSE / std of the target) on 300 new inputs within 2 sigma, after
 #: training on 150 normal draws (measured values about half of these bounds).
-REL_RMSE = {"gp": 0.01, "pce": 0.04, "rbf": 0.12, "mlp-lbfgs": 0.16}
+REL_RMSE = {"gp": 0.01, "pce": 0.04, "rbf": 0.12, "mlp-lbfgs": 0.16, "lm-mlp-fast": 0.015}
 
 
 def fn(X):
@@ -67,7 +68,7 @@ def test_gp_is_seeded_and_reports_length_scales(fitted):
 
 
 def test_make_regressor_validation():
-    with pytest.raises(ValueError, match="regressor = 'svm' is invalid; allowed: 'lm-mlp'"):
+    with pytest.raises(ValueError, match="regressor = 'svm' is invalid; allowed: 'lm-mlp-fast', 'lm-mlp'"):
         make_regressor("svm")
     with pytest.raises(ValueError, match="nu = 3.0 is invalid"):
         GPRegressor(nu=3.0)
@@ -144,7 +145,7 @@ def test_fit_rejects_mixed_options():
     with pytest.raises(ValueError, match="trainer options \\['epochs'\\] apply to regressor 'lm-mlp' only"):
         Surrogate.fit(X, curves_of(X), T, p=2, regressor="rbf", epochs=3)
     with pytest.raises(ValueError, match="regressor_options are for the other regressors"):
-        Surrogate.fit(X, curves_of(X), T, p=2, regressor_options={"kernel": "cubic"})
+        Surrogate.fit(X, curves_of(X), T, p=2, regressor="lm-mlp", regressor_options={"kernel": "cubic"})
     with pytest.raises(ValueError, match="regressor = 'svm' is invalid"):
         Surrogate.fit(X, curves_of(X), T, p=2, regressor="svm")
     with pytest.raises(ValueError, match="restarts = 3: network settings of regressor 'lm-mlp'; allowed with "
@@ -165,7 +166,7 @@ def test_split_with_another_regressor_trains_on_its_training_rows():
 def test_extrapolation_warning_fires_exactly_outside_the_domain(surrogates, name):
     if name == "lm-mlp":
         X = inputs(60, 9)
-        s = Surrogate.fit(X, curves_of(X), T, p=2, hidden=(4,), epochs=3, seed=1,
+        s = Surrogate.fit(X, curves_of(X), T, p=2, regressor="lm-mlp", hidden=(4,), epochs=3, seed=1,
                           input_names=["EI", "m_b", "m_c", "m_p", "l"])
     else:
         s = surrogates[name]

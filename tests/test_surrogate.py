@@ -34,7 +34,7 @@ def data():
 @pytest.fixture(scope="module")
 def sur(data):
     X, curves, t = data
-    return Surrogate.fit(X, curves, t, p=2, hidden=(8, 8), epochs=200, seed=7, input_names=INPUT_NAMES)
+    return Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", hidden=(8, 8), epochs=200, seed=7, input_names=INPUT_NAMES)
 
 
 # ------------------------------------------------------------------------------ fit / predict
@@ -94,9 +94,9 @@ def test_predict_is_kl_reconstruction_of_predicted_eta(sur):
 
 def test_seed_reproduces_fit_exactly(data):
     X, curves, t = data
-    a = Surrogate.fit(X[:80], curves[:80], t, p=2, hidden=(4,), epochs=5, seed=1)
-    b = Surrogate.fit(X[:80], curves[:80], t, p=2, hidden=(4,), epochs=5, seed=1)
-    c = Surrogate.fit(X[:80], curves[:80], t, p=2, hidden=(4,), epochs=5, seed=2)
+    a = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", hidden=(4,), epochs=5, seed=1)
+    b = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", hidden=(4,), epochs=5, seed=1)
+    c = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", hidden=(4,), epochs=5, seed=2)
     np.testing.assert_array_equal(a.theta, b.theta)
     np.testing.assert_array_equal(a.split_indices["val"], b.split_indices["val"])
     assert not np.array_equal(a.theta, c.theta)
@@ -105,7 +105,7 @@ def test_seed_reproduces_fit_exactly(data):
 
 def test_adam_trainer_and_options(data):
     X, curves, t = data
-    s = Surrogate.fit(X, curves, t, p=2, hidden=(4,), trainer="adam", epochs=20, lr=0.01, activation="tanh")
+    s = Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", hidden=(4,), trainer="adam", epochs=20, lr=0.01, activation="tanh")
     assert s.trainer == "adam" and s.n_epochs <= 20 and s.net.activation == "tanh"
     assert "mu" not in s.history
 
@@ -123,9 +123,9 @@ def test_fit_input_validation(data):
     const = X.copy()
     const[:, 4] = 2.0
     with pytest.raises(ValueError, match="column 4 of X .* is constant"):
-        Surrogate.fit(const, curves, t, p=2, epochs=1)
+        Surrogate.fit(const, curves, t, p=2, regressor="lm-mlp", epochs=1)
     with pytest.raises(ValueError, match="trainer = 'sgd'"):
-        Surrogate.fit(X, curves, t, p=2, trainer="sgd")
+        Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", trainer="sgd")
     with pytest.raises(ValueError, match="split"):
         Surrogate.fit(X, curves, t, p=2, split=(0.9, 0.2, 0.1))
     with pytest.raises(ValueError, match="X must be 2-D"):
@@ -277,7 +277,7 @@ def test_parallel_restarts_give_the_same_surrogate():
     X = rng.uniform(0.5, 1.5, size=(80, 5))
     t = np.linspace(0.0, 1.0, 40)
     curves = np.outer(X[:, 0] ** 2, np.sin(3 * t)) + np.outer(X[:, 1] * X[:, 2], np.cos(2 * t))
-    kw = dict(p=2, hidden=(6,), restarts=3, epochs=15, seed=4)
+    kw = dict(p=2, regressor="lm-mlp", hidden=(6,), restarts=3, epochs=15, seed=4)
     a = Surrogate.fit(X, curves, t, n_jobs=1, **kw)
     b = Surrogate.fit(X, curves, t, n_jobs=2, **kw)
     assert a.restart_index == b.restart_index

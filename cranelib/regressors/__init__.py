@@ -1,14 +1,15 @@
 """Regressors of the KL coordinates for :class:`cranelib.surrogate.Surrogate`, one module each.
 
-========== ============================================================ ==============================
-id         regressor                                                    module
-========== ============================================================ ==============================
-lm-mlp     the paper's MLP, Levenberg–Marquardt, early stopping         :mod:`.lm_mlp`
+============ ========================================================== ==============================
+id           regressor                                                  module
+============ ========================================================== ==============================
+lm-mlp-fast  the paper's MLP, our faster LM, curve-weighted (default)  :mod:`.lm_mlp_fast`
+lm-mlp     the paper's MLP, MATLAB ``trainlm``, early stopping          :mod:`.lm_mlp`
 mlp-lbfgs  the same MLP, L-BFGS on standardized data                    :mod:`.mlp_lbfgs`
 gp         scikit-learn GP per coordinate, anisotropic Matérn           :mod:`.gp`
 pce        chaospy polynomial chaos on the input distribution           :mod:`.pce`
 rbf        scipy ``RBFInterpolator`` on standardized inputs             :mod:`.rbf`
-========== ============================================================ ==============================
+============ ========================================================== ==============================
 
 The protocol (``fit``, ``predict``, ``to_arrays`` / ``from_arrays``) is in :mod:`.base`.
 """
@@ -22,15 +23,16 @@ import numpy as np
 from .base import ArrayReader, Regressor
 from .gp import GPRegressor
 from .lm_mlp import LMMLPRegressor
+from .lm_mlp_fast import FastLMMLPRegressor
 from .mlp_lbfgs import MLPLBFGSRegressor
 from .pce import PCERegressor
 from .rbf import RBFRegressor
 
-__all__ = ["REGRESSORS", "Regressor", "ArrayReader", "make_regressor", "regressor_for", "fit_on_rows", "GPRegressor", "LMMLPRegressor",
+__all__ = ["REGRESSORS", "Regressor", "ArrayReader", "make_regressor", "regressor_for", "fit_on_rows", "GPRegressor", "LMMLPRegressor", "FastLMMLPRegressor",
            "MLPLBFGSRegressor", "PCERegressor", "RBFRegressor"]
 
 #: Registry: id -> class (the ids stored in surrogate files; ``lm-mlp`` is trained by ``Surrogate.fit`` itself).
-REGRESSORS = {c.name: c for c in (LMMLPRegressor, MLPLBFGSRegressor, GPRegressor, PCERegressor, RBFRegressor)}
+REGRESSORS = {c.name: c for c in (FastLMMLPRegressor, LMMLPRegressor, MLPLBFGSRegressor, GPRegressor, PCERegressor, RBFRegressor)}
 
 
 def make_regressor(regressor, options=None) -> Regressor:
@@ -53,7 +55,7 @@ def make_regressor(regressor, options=None) -> Regressor:
     return cls(**(options or {}))
 
 
-_NETWORK_DEFAULTS = {"hidden": (10, 10, 10, 10), "activation": "sigmoid", "trainer": "lm", "restarts": 1, "n_jobs": 1}
+_NETWORK_DEFAULTS = {"hidden": (10, 10, 10, 10), "activation": "sigmoid", "trainer": "lm", "restarts": 1, "n_jobs": "auto"}
 
 
 def regressor_for(regressor, options, trainer_options, **network):
@@ -79,9 +81,10 @@ def regressor_for(regressor, options, trainer_options, **network):
     return False, reg
 
 
-def fit_on_rows(reg: Regressor, X, eta, split, seed):
+def fit_on_rows(reg: Regressor, X, eta, split, seed, eigenvalues=None):
     """Fit ``reg`` on all rows, or on the training rows of a seeded ``split`` division; returns
-    ``(split_indices or None, training rows, record)``."""
+    ``(split_indices or None, training rows, record)``. ``eigenvalues`` (the KL eigenvalues of the
+    ``p`` coordinates) go to regressors with ``uses_eigenvalues``."""
     from .lm_mlp import split_sizes
 
     Ns = X.shape[0]
@@ -93,5 +96,14 @@ def fit_on_rows(reg: Regressor, X, eta, split, seed):
                "test": np.sort(perm[n_train + n_val:])}
         rows = idx["train"]
     t0 = time.perf_counter()
-    reg.fit(X[rows], eta[rows], seed=seed)
-    return idx, rows, {"train_time_s": time.perf_counter() - t0}
+    if getattr(reg, "uses_eigenvalues", False):
+        reg.fit(X[rows], eta[rows], seed=seed, eigenvalues=eigenvalues)
+    else:
+        reg.fit(X[rows], eta[rows], seed=seed)
+    record = {"train_time_s": time.perf_counter() - t0}
+    res = getattr(reg, "train_result", None)
+    if res is not None:  # a trained network: its epochs, stop reason and restarts
+        record.update(history=res.history, best_epoch=res.best_epoch, n_epochs=res.epochs,
+                      stop_reason=res.stop_reason, trainer=res.method, restart_index=reg.restart_index,
+                      restart_val_mse=reg.restart_scores)
+    return idx, rows, record

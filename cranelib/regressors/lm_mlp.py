@@ -50,6 +50,19 @@ def _train_one(trainer, net, X, Y, Xv, Yv, Xte, Yte, seed_seq, target_scale, opt
                     target_scale=target_scale, **options)
 
 
+def _restart_workers(n_jobs, n_runs, trainer_options) -> int:
+    """Threads for ``n_runs`` restarts: ``n_jobs`` (an int >= 1, or ``"auto"``: the idle cores), at most ``n_runs``."""
+    from ..lm_fast import idle_cores
+
+    n = idle_cores() if isinstance(n_jobs, str) and n_jobs == "auto" else as_positive_int("n_jobs", n_jobs)
+    n = min(n, n_runs)
+    nt = trainer_options.get("num_threads", 1)
+    if n > 1 and nt not in (1, None):
+        raise ValueError(f"num_threads = {nt!r} with n_jobs = {n_jobs!r}: parallel restarts run one torch thread "
+                         "each; allowed: num_threads = 1, or n_jobs = 1")
+    return n
+
+
 def _rows(Xn, En, rows):
     """``(Xn[rows], En[rows])``, or ``(None, None)`` for an empty set."""
     if rows.size == 0:
@@ -85,19 +98,22 @@ def fit_restarts(net: MLP, X, eta, split, seed, restarts, n_jobs, trainer, train
         args = (trainer, net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte, st_init,
                 eta_scaler.scale, trainer_options)
         jobs.append((args, idx, x_scaler, eta_scaler))
-    n_jobs = min(as_positive_int("n_jobs", n_jobs), len(jobs))
+    n_jobs = _restart_workers(n_jobs, len(jobs), trainer_options)
     t0 = time.perf_counter()
     if n_jobs == 1:
         results = [_train_one(*a) for a, *_ in jobs]
     else:
-        import concurrent.futures
-        import multiprocessing
+        from concurrent.futures import ThreadPoolExecutor
 
-        # "spawn": torch's thread pools are not fork-safe. Each worker trains with the trainer's
-        # fixed thread count, so the weights are bit-identical to n_jobs = 1.
-        with concurrent.futures.ProcessPoolExecutor(
-                max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
-            results = list(ex.map(_train_one, *zip(*(a for a, *_ in jobs))))
+        from .._training import _torch_threads
+
+        # threads: torch releases the GIL in its kernels. Every kernel runs on one thread (set once
+        # here, not per run: the setting is process-wide), so the weights are bit-identical to n_jobs = 1.
+        threaded = [(a[:-1] + ({**a[-1], "num_threads": None},)) for a, *_ in jobs]
+        with _torch_threads(1), ThreadPoolExecutor(n_jobs) as pool:
+            results = list(pool.map(lambda a: _train_one(*a), threaded))
+        for r in results:
+            r.options["num_threads"] = 1
     runs = [(res, idx, xs, es) for res, (_, idx, xs, es) in zip(results, jobs)]
 
     def score(r):
