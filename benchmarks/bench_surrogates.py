@@ -4,9 +4,10 @@ Same process, same data, same split: ``--samples`` configurations (``cl.sample_i
 simulated with ``cl.simulate_batch``; ``--heldout`` of them held out (``cranelib.reproduce.heldout_split``,
 as the reproduce pipeline does), the rest (950 by default) train every method. Compared:
 
-* ours: ``Surrogate.fit(..., p=10, regressor=...)`` for ``lm-mlp`` (the paper's network, LM, 3 restarts,
-  1000 epochs), ``mlp-lbfgs``, ``gp``, ``pce``, ``rbf`` with the paper-profile settings of
-  :func:`cranelib.comparison.regressor_options`;
+* ours: ``Surrogate.fit(..., p=10, regressor=...)`` for ``lm-mlp-fast`` (the default: the paper's network,
+  our faster LM, one run of at most 100 epochs), ``lm-mlp`` (the paper's network and training, MATLAB
+  ``trainlm`` rules, 3 restarts, 1000 epochs), ``mlp-lbfgs``, ``gp``, ``pce``, ``rbf`` with the paper-profile
+  settings of :func:`cranelib.comparison.regressor_options`;
 * peers, set up as their users would: scikit-learn ``PCA(10)`` + ``StandardScaler`` + ``MLPRegressor``
   ((10,)*4, tanh, L-BFGS, ``max_iter=2000``); scikit-learn ``PCA(10)`` + ``GaussianProcessRegressor`` (one
   anisotropic RBF kernel for all scores, ``normalize_y=True``, 2 optimizer restarts) on standardized
@@ -14,8 +15,12 @@ as the reproduce pipeline does), the rest (950 by default) train every method. C
 
 Reported per method: held-out R² (the paper's, ``cranelib.metrics.r2_score``) and fluctuation R²
 (``r2_fluctuation``), max |error| (mm), fit wall time (curves to predictor, including the KL / PCA fit),
+the regressor's own training time (``train_s``, of the last fit: without the KL / PCA and scalers),
 prediction time for 1000 fresh configurations (best of 5), and each method's time ratio to the scikit-learn
-MLP peer. BLAS runs on one thread (threadpoolctl) and torch on one thread: the machine is shared.
+MLP peer. With ``--repeats k`` every method is fitted k times (same seed, same model) and its fastest fit is
+reported (all are recorded): this machine's timings vary by a third from run to run. Fits longer than
+:data:`LONG_FIT_S` run once. BLAS runs on one thread
+(threadpoolctl); the network trainers use the usable cores for their restarts or row blocks, as by default.
 Results go to ``benchmarks/results/bench_surrogates_<UTC time>.json`` with the machine and its load.
 
 Run: ``python benchmarks/bench_surrogates.py [--samples 1000] [--heldout 50] [--sizes 100 400 950]
@@ -40,11 +45,16 @@ from cranelib.reproduce import best_time, heldout_split
 from cranelib.surrogate import Surrogate
 
 
-class _Peer:
-    """A fitted peer: ``predict(X) -> curves``."""
+#: Fits longer than this (s) are not repeated by ``--repeats``.
+LONG_FIT_S = 30.0
 
-    def __init__(self, predict):
+
+class _Peer:
+    """A fitted peer: ``predict(X) -> curves``; ``train_time_s``: its regressor's fit alone (no PCA)."""
+
+    def __init__(self, predict, train_time_s):
         self.predict = predict
+        self.train_time_s = train_time_s
 
 
 def peer_sklearn_mlp(X, C, seed):
@@ -57,8 +67,9 @@ def peer_sklearn_mlp(X, C, seed):
     net = make_pipeline(StandardScaler(), MLPRegressor(hidden_layer_sizes=(10,) * 4, activation="tanh", solver="lbfgs",
                                                        max_iter=2000, random_state=seed))
     ys = StandardScaler().fit(pca.transform(C))
+    t0 = time.perf_counter()
     net.fit(X, ys.transform(pca.transform(C)))
-    return _Peer(lambda Xn: pca.inverse_transform(ys.inverse_transform(net.predict(Xn))))
+    return _Peer(lambda Xn: pca.inverse_transform(ys.inverse_transform(net.predict(Xn))), time.perf_counter() - t0)
 
 
 def peer_sklearn_gp(X, C, seed):
@@ -71,35 +82,44 @@ def peer_sklearn_gp(X, C, seed):
     xs = StandardScaler().fit(X)
     kern = ConstantKernel() * RBF(np.ones(X.shape[1]), (1e-2, 1e3)) + WhiteKernel(1e-5, (1e-10, 1e-1))
     gp = GaussianProcessRegressor(kern, normalize_y=True, n_restarts_optimizer=2, random_state=seed)
+    t0 = time.perf_counter()
     gp.fit(xs.transform(X), pca.transform(C))
-    return _Peer(lambda Xn: pca.inverse_transform(gp.predict(xs.transform(Xn))))
+    return _Peer(lambda Xn: pca.inverse_transform(gp.predict(xs.transform(Xn))), time.perf_counter() - t0)
 
 
 def peer_scipy_rbf(X, C, seed):
     from scipy.interpolate import RBFInterpolator
 
     m, s = X.mean(axis=0), X.std(axis=0)
+    t0 = time.perf_counter()
     rbf = RBFInterpolator((X - m) / s, C, kernel="thin_plate_spline")
-    return _Peer(lambda Xn: rbf((Xn - m) / s))
+    return _Peer(lambda Xn: rbf((Xn - m) / s), time.perf_counter() - t0)
 
 
 PEERS = {"sklearn PCA+MLPRegressor (tanh, lbfgs)": peer_sklearn_mlp,
          "sklearn PCA+GaussianProcessRegressor": peer_sklearn_gp, "scipy RBFInterpolator on curves": peer_scipy_rbf}
 
 
-def run_one(label, fit, Xtr, Ctr, Xh, Ch, X1000):
+def run_one(label, fit, Xtr, Ctr, Xh, Ch, X1000, repeats=1):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        t0 = time.perf_counter()
-        model = fit(Xtr, Ctr)
-        fit_s = time.perf_counter() - t0
+        times = []
+        for _ in range(repeats):  # the same seed each time: the same model, the best time kept
+            t0 = time.perf_counter()
+            model = fit(Xtr, Ctr)
+            times.append(time.perf_counter() - t0)
+            if times[0] > LONG_FIT_S:  # long fits once: their run-to-run noise is small against their time
+                break
+        fit_s = min(times)
         pred = model.predict(Xh)
         model.predict(X1000)
         pred_s = best_time(lambda: model.predict(X1000))
     row = {"method": label, "r2": metrics.r2_score(Ch, pred), "r2_fluctuation": metrics.r2_fluctuation(Ch, pred),
-           "max_error_mm": 1e3 * metrics.max_abs_error(Ch, pred), "fit_s": fit_s, "predict_1000_s": pred_s}
+           "max_error_mm": 1e3 * metrics.max_abs_error(Ch, pred), "fit_s": fit_s, "fit_s_all": times,
+           "train_s": float(model.train_time_s),
+           "predict_1000_s": pred_s}
     print(f"{label:42s} R² {row['r2']:.7f}  R²_fl {row['r2_fluctuation']:.6f}  max {row['max_error_mm']:.4f} mm  "
-          f"fit {fit_s:8.2f} s  predict(1000) {pred_s * 1e3:8.2f} ms", flush=True)
+          f"fit {fit_s:8.2f} s (training {row['train_s']:7.2f} s)  predict(1000) {pred_s * 1e3:8.2f} ms", flush=True)
     return row
 
 
@@ -112,6 +132,7 @@ def main():
                     help="training sizes (the first n rows of the training pool; default: all of it)")
     ap.add_argument("--only", nargs="+", default=None, help="subset of method labels / regressor ids")
     ap.add_argument("--quick", action="store_true", help="quick-profile regressor settings")
+    ap.add_argument("--repeats", type=int, default=1, help="fits per method (same seed), the fastest reported")
     ap.add_argument("--no-json", action="store_true")
     a = ap.parse_args()
     from threadpoolctl import threadpool_limits
@@ -135,13 +156,15 @@ def main():
         block = []
         with threadpool_limits(limits=1):
             for label, fit in methods.items():
-                block.append(dict(run_one(label, fit, Xtr[:n], Ctr[:n], Xh, Ch, X1000), n_train=n))
+                block.append(dict(run_one(label, fit, Xtr[:n], Ctr[:n], Xh, Ch, X1000, a.repeats), n_train=n))
         ref = next((r for r in block if r["method"].startswith("sklearn PCA+MLP")), None)
         for r in block:
             if ref is not None:
                 r["fit_ratio_to_sklearn_mlp"] = r["fit_s"] / ref["fit_s"]
                 r["predict_ratio_to_sklearn_mlp"] = r["predict_1000_s"] / ref["predict_1000_s"]
+                r["train_ratio_to_sklearn_mlp"] = r["train_s"] / ref["train_s"]
                 print(f"{r['method']:42s} fit time / sklearn MLP {r['fit_ratio_to_sklearn_mlp']:7.2f}   "
+                      f"training time / sklearn MLP {r['train_ratio_to_sklearn_mlp']:7.2f}   "
                       f"predict time / sklearn MLP {r['predict_ratio_to_sklearn_mlp']:7.2f}")
         best = max(block, key=lambda r: r["r2_fluctuation"])
         print(f"best fluctuation R² at {n}: {best['method']} ({best['r2_fluctuation']:.6f})")
@@ -150,7 +173,7 @@ def main():
     now = datetime.datetime.now(datetime.timezone.utc)
     res = {"benchmark": "bench_surrogates", "date": now.isoformat(timespec="seconds"), "machine": info,
            "settings": {"samples": a.samples, "heldout": a.heldout, "seed": a.seed, "p": 10, "profile": profile,
-                        "sizes": a.sizes or [len(tr)]},
+                        "sizes": a.sizes or [len(tr)], "repeats": a.repeats},
            "runs": rows}
     if not a.no_json:
         folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")

@@ -44,17 +44,26 @@ def _uq(rec: dict) -> list[str]:
 
 def _surrogates(rec: dict) -> list[str]:
     runs = [r for r in rec["runs"] if r["n_train"] == max(x["n_train"] for x in rec["runs"])]
-    ours = next(r for r in runs if r["method"] == "cranelib lm-mlp")
+    by = {r["method"]: r for r in runs}
+    paper = by["cranelib lm-mlp"]
+    fast = by.get("cranelib lm-mlp-fast")
     best = max(runs, key=lambda r: r["r2_fluctuation"])
     peers = [r for r in runs if not r["method"].startswith("cranelib")]
     peer = ", ".join(f"{r['method']} fluctuation R² {r['r2_fluctuation']:.5f} in {_t(r['fit_s'])}" for r in peers)
-    return [
-        f"| surrogate training on {ours['n_train']} curves (the paper's network, LM) | {_t(ours['fit_s'])}, "
-        f"R² {ours['r2']:.5f}, fluctuation R² {ours['r2_fluctuation']:.5f} | {peer} | ~160 s, R² 0.9997 |",
-        f"| best fluctuation R² at {ours['n_train']} curves | {best['method']} {best['r2_fluctuation']:.5f} | | |",
-        f"| 1000 surrogate predictions | {_t(ours['predict_1000_s'])} | "
-        f"{_t(ours['predict_1000_s'] / ours['predict_ratio_to_sklearn_mlp'])} (scikit-learn MLP) | < 0.3 s |",
+    n = paper["n_train"]
+    rows = []
+    if fast is not None:
+        rows.append(f"| surrogate training on {n} curves, the default (`lm-mlp-fast`: the paper's network, our LM) | "
+                    f"{_t(fast['fit_s'])}, R² {fast['r2']:.5f}, fluctuation R² {fast['r2_fluctuation']:.5f} | {peer} | |")
+    rows += [
+        f"| surrogate training on {n} curves, the paper's training (`lm-mlp`, trainlm rules, 3 restarts) | "
+        f"{_t(paper['fit_s'])}, R² {paper['r2']:.5f}, fluctuation R² {paper['r2_fluctuation']:.5f} | "
+        f"{'' if fast is not None else peer} | ~160 s, R² 0.9997 |",
+        f"| best fluctuation R² at {n} curves | {best['method']} {best['r2_fluctuation']:.5f} | | |",
+        f"| 1000 surrogate predictions | {_t((fast or paper)['predict_1000_s'])} | "
+        f"{_t(paper['predict_1000_s'] / paper['predict_ratio_to_sklearn_mlp'])} (scikit-learn MLP) | < 0.3 s |",
     ]
+    return rows
 
 
 def _sweep(rec: dict) -> list[str]:

@@ -33,7 +33,7 @@ __all__ = ["REGRESSOR_IDS", "regressor_options", "distances", "score", "replicat
            "design_comparison", "summarize", "failing_configurations", "percentile_of"]
 
 #: The regressors compared, in the order of the tables.
-REGRESSOR_IDS = ("lm-mlp", "mlp-lbfgs", "gp", "pce", "rbf")
+REGRESSOR_IDS = ("lm-mlp-fast", "lm-mlp", "mlp-lbfgs", "gp", "pce", "rbf")
 SIGMA = 0.1
 #: Held-out inputs at least this Mahalanobis distance from the mean are "far-tail" (the 90 % quantile of
 #: the distance for 5 independent standard normals, sqrt of the chi²(5) 0.9 quantile): ``tail_max_error``.
@@ -43,8 +43,9 @@ TAIL_DISTANCE = 3.0391
 def regressor_options(name: str, profile: str = "paper", base: CraneParams | None = None) -> dict:
     """``Surrogate.fit`` keyword arguments for regressor ``name`` in a ``profile`` (``"paper"`` or ``"quick"``).
 
-    ``lm-mlp``: the paper's network, 3 restarts in this process (worker processes cost more than they
-    save on a loaded 2-core machine), 1000 epochs (quick: 1 restart, 100 epochs); ``pce``: on
+    ``lm-mlp-fast``: the defaults (1 run, at most 100 epochs; quick: 40 epochs); ``lm-mlp``: the paper's
+    network and training, 3 restarts (in threads on the usable cores), 1000 epochs (quick: 1 restart,
+    100 epochs); ``pce``: on
     the true input distribution ``N(mean_i, (0.1 mean_i)²)``; ``gp``: 2 optimizer starts, 200 iterations,
     hyper-parameters on 300 rows
     (quick: 1 start, 40); ``mlp-lbfgs``: 2000 iterations (quick: 300); ``rbf``: defaults.
@@ -54,6 +55,7 @@ def regressor_options(name: str, profile: str = "paper", base: CraneParams | Non
     quick = profile == "quick"
     mu = (base or CraneParams()).inputs()
     table = {
+        "lm-mlp-fast": dict(regressor_options=dict(epochs=40) if quick else {}),
         "lm-mlp": dict(restarts=1 if quick else 3, epochs=100 if quick else 1000),
         "mlp-lbfgs": dict(regressor_options=dict(max_iter=300 if quick else 2000)),
         "gp": dict(regressor_options=dict(n_restarts_optimizer=0 if quick else 1, max_iter=40 if quick else 200,

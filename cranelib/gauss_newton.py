@@ -95,11 +95,15 @@ class _LayerwiseGN:
                 groups.setdefault(key, []).append((l, mm))
         self.groups = list(groups.items())
 
-    def __call__(self, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, permute: bool = True):
+    def __call__(self, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, permute: bool = True,
+                 upper: bool = False):
         """Return ``(JtJ, Jte, e)`` at ``theta`` for the residual ``net(theta, X) - Y``.
 
         With ``permute=False`` ``JtJ`` and ``Jte`` are in the internal "augmented" parameter
         order (per layer and neuron: weights then bias); ``x_theta = x_aug[self.inv_perm]``.
+        With ``upper=True`` (implies the augmented order) the first item is ``U``, the upper
+        blocks with halved diagonal blocks, ``JtJ = U + U^T``: sums over row blocks can then add
+        their ``U`` and symmetrize once.
         """
         net = self.net
         layers = net.unflatten(theta)
@@ -159,6 +163,8 @@ class _LayerwiseGN:
             for j, (l, mm) in enumerate(pairs):
                 blk = blks[j] if mm != l else 0.5 * blks[j]
                 Gu[off[l]:off[l + 1], off[mm]:off[mm + 1]] = blk
+        if upper:
+            return Gu, g, e
         G = Gu + Gu.T
         if not permute:
             return G, g, e

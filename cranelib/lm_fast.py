@@ -17,10 +17,9 @@ stopping rule, and changes three things that cost epochs or seconds:
   are always near-optimal for the inner ones.
 * **The Gauss–Newton matrix in row chunks on all cores**: ``J^T J`` and ``J^T e`` are sums over the
   training rows, so they are computed on ``n_chunks`` fixed, contiguous blocks of rows and summed in
-  block order. With ``num_workers = "auto"`` the blocks run in threads (torch releases the GIL in its
-  kernels; each thread runs its kernels single-threaded) when the machine has idle cores, else one
-  after the other. The result is the same to the bit either way: the summation order is fixed by the
-  blocks, not by the threads.
+  block order. With ``num_workers = "auto"`` the blocks run in threads on the usable cores (torch
+  releases the GIL in its kernels; each thread runs its kernels single-threaded). The result is the
+  same to the bit with any number of threads: the summation order is fixed by the blocks.
 
 Training minimizes the SSE of the targets as given; :class:`cranelib.regressors.FastLMMLPRegressor`
 scales the KL coordinates so that this SSE is the squared error of the reconstructed curves (each
@@ -48,18 +47,17 @@ __all__ = ["train_lm_fast", "ChunkedGaussNewton"]
 MU_MIN, MU_MAX = 1e-20, 1e10
 
 
-def idle_cores() -> int:
-    """Cores free for this process now: the cpus available minus the 1-minute load average of the
-    *other* work (the load less one for this process, which is usually running), at least 1."""
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1.
+
+    The trainers' threads never spin while they wait (the waits are Python futures and every torch
+    kernel runs on one thread), so using all of them on a loaded machine costs nothing measurable:
+    measured here, one run with 1 or 2 threads next to a busy process took 4.3 s either way.
+    """
     try:
-        n_cpu = len(os.sched_getaffinity(0))
+        return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
-        n_cpu = os.cpu_count() or 1
-    try:
-        load = os.getloadavg()[0]
-    except (AttributeError, OSError):
-        load = 0.0
-    return max(1, min(n_cpu, int(n_cpu - max(0.0, load - 1.0) + 0.5)))
+        return max(1, os.cpu_count() or 1)
 
 
 class ChunkedGaussNewton:
@@ -75,6 +73,11 @@ class ChunkedGaussNewton:
         only), never on ``num_workers``.
     num_workers : int
         Threads computing the blocks (1: one after the other in the calling thread).
+    matrix_dtype : torch.dtype
+        Precision of the ``J^T J`` products (``torch.float64`` or ``torch.float32``; summed over the
+        blocks and returned in float64). With float32, ``J^T e`` and ``e`` do not come from the blocks
+        but from one float64 forward and backward pass over all rows (exact to float64 rounding): only
+        the curvature model is rounded to single precision, never the gradient or the error.
 
     Notes
     -----
@@ -82,24 +85,46 @@ class ChunkedGaussNewton:
     (``permute=False``); :attr:`inv_perm` maps them to the ``theta`` layout.
     """
 
-    def __init__(self, net: MLP, X: torch.Tensor, Y: torch.Tensor, n_chunks: int = 2, num_workers: int = 1):
+    def __init__(self, net: MLP, X: torch.Tensor, Y: torch.Tensor, n_chunks: int = 2, num_workers: int = 1,
+                 matrix_dtype=torch.float64):
+        if matrix_dtype not in (torch.float64, torch.float32):
+            raise ValueError(f"matrix_dtype = {matrix_dtype!r} is invalid; allowed: torch.float64, torch.float32")
+        self.net, self.X, self.Y = net, X, Y
         self.gn = _LayerwiseGN(net)
         self.inv_perm = self.gn.inv_perm
+        self.single = matrix_dtype == torch.float32
         N = X.shape[0]
         n_chunks = max(1, min(int(n_chunks), N))
         bounds = np.linspace(0, N, n_chunks + 1).round().astype(int)
-        self.blocks = [(X[a:b].contiguous(), Y[a:b].contiguous()) for a, b in zip(bounds[:-1], bounds[1:])]
+        self.blocks = [(X[a:b].to(matrix_dtype).contiguous(), Y[a:b].to(matrix_dtype).contiguous())
+                       for a, b in zip(bounds[:-1], bounds[1:])]
         self.num_workers = max(1, min(int(num_workers), n_chunks))
         self._pool = ThreadPoolExecutor(self.num_workers) if self.num_workers > 1 else None
 
+    def _gradient(self, theta: torch.Tensor):
+        """``(J^T e, e)`` in float64 from one forward and backward pass (augmented order)."""
+        with torch.enable_grad():
+            th = theta.detach().requires_grad_(True)
+            r = (self.net.forward(th, self.X) - self.Y).reshape(-1)
+            (g_theta,) = torch.autograd.grad(0.5 * (r @ r), th)
+        g = torch.empty_like(g_theta)
+        g[self.inv_perm] = g_theta
+        return g, r.detach()
+
     def __call__(self, theta: torch.Tensor):
-        f = lambda blk: self.gn(theta, blk[0], blk[1], permute=False)  # noqa: E731
+        th = theta.to(torch.float32) if self.single else theta
+        f = lambda blk: self.gn(th, blk[0], blk[1], upper=True)  # noqa: E731
         parts = list(self._pool.map(f, self.blocks)) if self._pool is not None else [f(b) for b in self.blocks]
-        G, g, e = parts[0]
-        for G2, g2, _ in parts[1:]:
-            G = G + G2
+        U, g, e = parts[0]
+        U = U.double()
+        for U2, g2, _ in parts[1:]:  # in block order: the same sums whatever the threads
+            U = U + U2.double()
             g = g + g2
-        return G, g, torch.cat([p[2] for p in parts]) if len(parts) > 1 else e
+        if self.single:
+            g, e = self._gradient(theta)
+        elif len(parts) > 1:
+            e = torch.cat([p[2] for p in parts])
+        return U + U.T, g, e
 
     def close(self):
         if self._pool is not None:
@@ -132,9 +157,10 @@ def _output_lstsq(net: MLP, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tenso
 class _FastLMStepper:
     """Nielsen-damped LM with the output layer solved by least squares (a stepper of :func:`run_epochs`)."""
 
-    def __init__(self, net: MLP, session: _Session, mu, n_chunks, num_workers, output_lstsq, output_ridge):
+    def __init__(self, net: MLP, session: _Session, mu, n_chunks, num_workers, output_lstsq, output_ridge,
+                 matrix_dtype):
         self.net, self.X, self.Y, self.n_res = net, session.X, session.Y, session.n_res
-        self.gn = ChunkedGaussNewton(net, self.X, self.Y, n_chunks, num_workers)
+        self.gn = ChunkedGaussNewton(net, self.X, self.Y, n_chunks, num_workers, matrix_dtype)
         self.inv_perm = self.gn.inv_perm
         self.output_lstsq, self.output_ridge = output_lstsq, output_ridge
         self.mu, self.nu = mu, 2.0
@@ -218,6 +244,7 @@ def train_lm_fast(
     max_time: float = math.inf,
     output_lstsq: bool = True,
     output_ridge: float = 1e-3,
+    matrix_precision: str = "double",
     n_chunks: int = 2,
     num_workers: int | str = "auto",
     record_params: bool = False,
@@ -249,11 +276,18 @@ def train_lm_fast(
         (biases not penalized). Default 1e-3. Without it the exact solve can give large output weights
         on nearly collinear hidden units, and the network then swings in the sparsely sampled corners
         of the input box (measured on the crane: fresh-sample R² down to 0.9982 without, 0.9996 with).
+    matrix_precision : {"double", "single"}
+        Precision of the products in ``J^T J`` (default ``"double"``). With ``"single"`` the gradient
+        ``J^T e``, the errors, the damped solve and the acceptance test stay in double: the matrix is
+        only LM's model of the curvature, and a step is accepted only if the double-precision SSE
+        falls. Measured on the crane surrogate (950 curves, 2 cores): the matrix costs about 30 % less,
+        a whole training was not measurably faster, and the median held-out R² over 8 seeds was
+        slightly lower (0.999937 against 0.999960), so double is the default.
     n_chunks : int
         Row blocks of the Gauss–Newton sums (>= 1). Default 2 (smaller temporaries: faster even on one
         thread). The weights depend on it (rounding), not on ``num_workers``.
     num_workers : int or "auto"
-        Threads for the row blocks (>= 1). ``"auto"`` (default): the idle cores (:func:`idle_cores`),
+        Threads for the row blocks (>= 1). ``"auto"`` (default): the usable cores (:func:`usable_cores`),
         at most ``n_chunks``. :class:`cranelib.regressors.FastLMMLPRegressor` passes 1 when it trains
         several restarts in threads at once.
     num_threads : int or None
@@ -273,15 +307,18 @@ def train_lm_fast(
     if isinstance(num_workers, str):
         if num_workers != "auto":
             raise ValueError(f"num_workers = {num_workers!r} is invalid; allowed: 'auto' or an integer >= 1")
-        workers = min(idle_cores(), n_chunks)
+        workers = min(usable_cores(), n_chunks)
     else:
         workers = min(as_positive_int("num_workers", num_workers), n_chunks)
     if not isinstance(output_lstsq, (bool, np.bool_)):
         raise ValueError(f"output_lstsq = {output_lstsq!r} is invalid; allowed: True or False")
     output_ridge = check_real("output_ridge", output_ridge, 0.0)
-    stepper = _FastLMStepper(net, session, mu, n_chunks, workers, bool(output_lstsq), output_ridge)
+    if matrix_precision not in ("single", "double"):
+        raise ValueError(f"matrix_precision = {matrix_precision!r} is invalid; allowed: 'single', 'double'")
+    dtype = torch.float32 if matrix_precision == "single" else torch.float64
+    stepper = _FastLMStepper(net, session, mu, n_chunks, workers, bool(output_lstsq), output_ridge, dtype)
     options = dict(mu=mu, **stop.options(), output_lstsq=bool(output_lstsq), output_ridge=output_ridge,
-                   n_chunks=n_chunks,
+                   matrix_precision=matrix_precision, n_chunks=n_chunks,
                    num_workers=workers, seed=seed)
     try:
         return run_epochs(session, stepper, stop, options, method="lm-fast", num_threads=num_threads,

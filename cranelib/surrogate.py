@@ -322,8 +322,8 @@ class Surrogate:
             extrapolate there, and that one error dominates the validation MSE): a few restarts make
             the result robust. ``train_time_s`` is the total; ``restart_val_mse`` lists every run.
         n_jobs : int or "auto"
-            Train the restarts in this many threads (>= 1; default ``"auto"``: the idle cores, see
-            :func:`cranelib.lm_fast.idle_cores`). Every run computes on one torch thread, so the weights
+            Train the restarts in this many threads (>= 1; default ``"auto"``: the usable cores, see
+            :func:`cranelib.lm_fast.usable_cores`). Every run computes on one torch thread, so the weights
             do not depend on it or on the machine's load; ``num_threads`` other than 1 needs ``n_jobs = 1``.
         regressor : str or cranelib.regressors.Regressor
             ``"lm-mlp-fast"`` (default), ``"lm-mlp"`` (the paper's training, described here), ``"mlp-lbfgs"``,

@@ -6,7 +6,7 @@ import torch
 
 from cranelib.gauss_newton import gauss_newton
 from cranelib.lm import train_lm
-from cranelib.lm_fast import ChunkedGaussNewton, _output_lstsq, idle_cores, train_lm_fast
+from cranelib.lm_fast import ChunkedGaussNewton, _output_lstsq, usable_cores, train_lm_fast
 from cranelib.nn import MLP
 from cranelib.regressors import FastLMMLPRegressor
 from cranelib.surrogate import Surrogate
@@ -42,6 +42,13 @@ def test_chunked_gauss_newton_equals_the_whole_sum(n_chunks):
     for a, b in zip(threaded(theta), (Gc, gc, ec)):
         np.testing.assert_array_equal(a.numpy(), b.numpy())
     threaded.close()
+    # single precision: the matrix to single rounding, the gradient and the errors exactly as in double
+    single = ChunkedGaussNewton(net, X, Y, n_chunks, num_workers=1, matrix_dtype=torch.float32)
+    Gs, gs, es = single(theta)
+    assert Gs.dtype == gs.dtype == torch.float64
+    np.testing.assert_allclose(Gs[ip][:, ip].numpy(), G.numpy(), rtol=0, atol=1e-5 * G.abs().max().item())
+    np.testing.assert_allclose(gs[ip].numpy(), g.numpy(), rtol=0, atol=1e-13 * g.abs().max().item())
+    np.testing.assert_allclose(es.numpy(), e.numpy(), rtol=0, atol=1e-14)
 
 
 def test_output_layer_least_squares_is_optimal():
@@ -105,19 +112,18 @@ def test_fast_lm_input_validation(smooth_data):
     net = MLP(2, 2, (3,), "tanh")
     bad = {"mu": (-1.0, "mu = -1.0"), "n_chunks": (0, "n_chunks"), "num_workers": ("many", "num_workers = 'many'"),
            "output_lstsq": ("yes", "output_lstsq = 'yes'"), "output_ridge": (-1.0, "output_ridge = -1.0"),
+           "matrix_precision": ("half", "matrix_precision = 'half'"),
            "max_fail": (0, "max_fail"), "epochs": (-1, "epochs")}
     for key, (value, msg) in bad.items():
         with pytest.raises(ValueError, match=msg):
             train_lm_fast(net, Xt, Yt, Xv, Yv, **{key: value})
 
 
-def test_idle_cores_rule(monkeypatch):
+def test_usable_cores_is_the_affinity(monkeypatch):
     import os
 
-    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
-    for load, want in ((0.2, 2), (1.3, 2), (1.6, 1), (5.0, 1)):
-        monkeypatch.setattr(os, "getloadavg", lambda load=load: (load, load, load))
-        assert idle_cores() == want
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 5}, raising=False)
+    assert usable_cores() == 3
 
 
 # ------------------------------------------------------------------------ the regressor

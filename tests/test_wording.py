@@ -73,3 +73,22 @@ def test_scorecard_statements_use_the_book_number_style():
     from cranelib.book.scorecard import _pretty
 
     assert _pretty("Err(15) < 1e-05; 1.5e+03; 0.001") == "Err(15) < 1 × 10⁻⁵; 1.5 × 10³; 0.001"
+
+
+@pytest.mark.parametrize("s, ref, expect", [(2.0, 8.0, "4 times faster than X"), (2.0, 2.1, "about as fast as X"),
+                                            (3.0, 2.0, "1.5 times slower than X"), (1.0, 0.95, "about as fast as X")])
+def test_speed_phrase_both_sides(s, ref, expect):
+    assert w.speed_phrase(s, ref, "X") == expect
+
+
+def test_speed_phrase_refuses_non_positive_times():
+    with pytest.raises(ValueError, match="must be positive"):
+        w.speed_phrase(0.0, 1.0, "X")
+
+
+@pytest.mark.parametrize("v, ref, expect", [(0.9999, 0.999, "a 10 times smaller error than X"),
+                                            (0.999, 0.9999, "a 10 times larger error than X"),
+                                            (0.99990, 0.999905, "about the error of X"),
+                                            (1.0, 0.999, "a smaller error than X")])
+def test_accuracy_phrase_both_sides(v, ref, expect):
+    assert w.accuracy_phrase(v, ref, "X") == expect

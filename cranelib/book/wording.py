@@ -88,3 +88,28 @@ def verdict_word(value: float, threshold: float, *, higher_is_better: bool = Tru
     """``"meets"`` or ``"falls short of"`` a threshold."""
     ok = value >= threshold if higher_is_better else value <= threshold
     return "meets" if ok else "falls short of"
+
+
+def speed_phrase(seconds: float, reference_s: float, reference: str) -> str:
+    """How ``seconds`` compares with ``reference_s`` of ``reference``: "4.2 times faster than ...",
+    "about as fast as ..." (within 10 %) or "1.3 times slower than ..."."""
+    if not (seconds > 0 and reference_s > 0):
+        raise ValueError(f"seconds = {seconds!r} and reference_s = {reference_s!r} must be positive")
+    r = reference_s / seconds
+    if 1 / 1.1 <= r <= 1.1:
+        return f"about as fast as {reference}"
+    return f"{r:.2g} times faster than {reference}" if r > 1 else f"{1 / r:.2g} times slower than {reference}"
+
+
+def accuracy_phrase(value: float, reference: float, reference_name: str) -> str:
+    """Compare two R² (higher is better) by their errors ``1 - R²``: "a 3.1 times smaller error than ...",
+    "about the error of ..." (within 10 %) or "a 2 times larger error than ..."."""
+    e, e_ref = 1.0 - value, 1.0 - reference
+    if not (e > 0 and e_ref > 0):
+        return "the same R² as " + reference_name if e == e_ref else (
+            "a smaller error than " + reference_name if e < e_ref else "a larger error than " + reference_name)
+    r = e_ref / e
+    if 1 / 1.1 <= r <= 1.1:
+        return f"about the error of {reference_name}"
+    return (f"a {r:.2g} times smaller error than {reference_name}" if r > 1
+            else f"a {1 / r:.2g} times larger error than {reference_name}")

@@ -51,10 +51,10 @@ def _train_one(trainer, net, X, Y, Xv, Yv, Xte, Yte, seed_seq, target_scale, opt
 
 
 def _restart_workers(n_jobs, n_runs, trainer_options) -> int:
-    """Threads for ``n_runs`` restarts: ``n_jobs`` (an int >= 1, or ``"auto"``: the idle cores), at most ``n_runs``."""
-    from ..lm_fast import idle_cores
+    """Threads for ``n_runs`` restarts: ``n_jobs`` (an int >= 1, or ``"auto"``: the usable cores), at most ``n_runs``."""
+    from ..lm_fast import usable_cores
 
-    n = idle_cores() if isinstance(n_jobs, str) and n_jobs == "auto" else as_positive_int("n_jobs", n_jobs)
+    n = usable_cores() if isinstance(n_jobs, str) and n_jobs == "auto" else as_positive_int("n_jobs", n_jobs)
     n = min(n, n_runs)
     nt = trainer_options.get("num_threads", 1)
     if n > 1 and nt not in (1, None):

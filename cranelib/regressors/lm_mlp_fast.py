@@ -13,7 +13,7 @@ error of the reconstructed curves:
 * a random ``val_fraction`` of the rows for early stopping and for choosing among the restarts (the
   paper's third, test, set only monitors, so it is left out and its rows train);
 * ``restarts`` independent runs (own validation rows, own initial weights; default 1), trained in
-  threads on the idle cores (``n_jobs="auto"``), the lowest validation MSE kept. Every torch kernel
+  threads on the usable cores (``n_jobs="auto"``), the lowest validation MSE kept. Every torch kernel
   runs on one thread and the Gauss–Newton sums have a fixed order, so the weights depend neither on
   ``n_jobs`` nor on the machine's load.
 """
@@ -68,7 +68,7 @@ class FastLMMLPRegressor(Regressor):
         trains, each run goes to ``epochs`` and the lowest training MSE is kept.
     n_jobs : int or "auto"
         Threads (>= 1): running the restarts side by side, or, for one restart, its Gauss–Newton row
-        blocks. ``"auto"`` (default): the idle cores. The weights never depend on it.
+        blocks. ``"auto"`` (default): the usable cores. The weights never depend on it.
     """
 
     name = "lm-mlp-fast"
@@ -92,7 +92,7 @@ class FastLMMLPRegressor(Regressor):
         """Train on all rows of ``(X, eta)``; ``eigenvalues`` (shape ``(p,)``, positive) weight the coordinates."""
         from .._common import as_2d_finite
         from .._training import _torch_threads
-        from ..lm_fast import idle_cores
+        from ..lm_fast import usable_cores
 
         X = as_2d_finite("X", X)
         eta = as_2d_finite("eta", eta)
@@ -116,9 +116,9 @@ class FastLMMLPRegressor(Regressor):
                              "at least 2 are required")
         self.net = MLP(n_in=X.shape[1], n_out=eta.shape[1], hidden=self.hidden, activation=self.activation)
         streams = np.random.SeedSequence(seed).spawn(self.restarts)
-        workers = min(idle_cores() if self.n_jobs == "auto" else int(self.n_jobs), self.restarts)
+        workers = min(usable_cores() if self.n_jobs == "auto" else int(self.n_jobs), self.restarts)
         t0 = time.perf_counter()
-        # several restarts: one per thread, each on one core; one restart: its row blocks on the idle cores
+        # several restarts: one per thread, each on one core; one restart: its row blocks on the usable cores
         chunk_workers = 1 if workers > 1 else ("auto" if self.n_jobs == "auto" else int(self.n_jobs))
         run = lambda ss: _train_run(self.net, Z, Y, val_rows, ss, self.epochs, self.max_fail,  # noqa: E731
                                     chunk_workers)
