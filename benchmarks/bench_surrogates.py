@@ -5,7 +5,7 @@ simulated with ``cl.simulate_batch``; ``--heldout`` of them held out (``cranelib
 as the reproduce pipeline does), the rest (950 by default) train every method. Compared:
 
 * ours: ``Surrogate.fit(..., p=10, regressor=...)`` for ``lm-mlp-fast`` (the default: the paper's network,
-  our faster LM, one run of at most 100 epochs), ``lm-mlp`` (the paper's network and training, MATLAB
+  our faster LM, one run of at most 80 epochs), ``lm-mlp`` (the paper's network and training, MATLAB
   ``trainlm`` rules, 3 restarts, 1000 epochs), ``mlp-lbfgs``, ``gp``, ``pce``, ``rbf`` with the paper-profile
   settings of :func:`cranelib.comparison.regressor_options`;
 * peers, set up as their users would: scikit-learn ``PCA(10)`` + ``StandardScaler`` + ``MLPRegressor``
@@ -15,12 +15,13 @@ as the reproduce pipeline does), the rest (950 by default) train every method. C
 
 Reported per method: held-out R² (the paper's, ``cranelib.metrics.r2_score``) and fluctuation R²
 (``r2_fluctuation``), max |error| (mm), fit wall time (curves to predictor, including the KL / PCA fit),
-the regressor's own training time (``train_s``, of the last fit: without the KL / PCA and scalers),
+the regressor's own training time (``train_s``, of the fastest fit: without the KL / PCA and scalers),
 prediction time for 1000 fresh configurations (best of 5), and each method's time ratio to the scikit-learn
 MLP peer. With ``--repeats k`` every method is fitted k times (same seed, same model) and its fastest fit is
 reported (all are recorded): this machine's timings vary by a third from run to run. Fits longer than
-:data:`LONG_FIT_S` run once. BLAS runs on one thread
-(threadpoolctl); the network trainers use the usable cores for their restarts or row blocks, as by default.
+:data:`LONG_FIT_S` run once. Each method runs at its best on this machine: BLAS limited to one thread
+(threadpoolctl) for all but the torch networks (:data:`OWN_THREADS`), which use their own threads as by
+default (each row records ``blas_threads``).
 Results go to ``benchmarks/results/bench_surrogates_<UTC time>.json`` with the machine and its load.
 
 Run: ``python benchmarks/bench_surrogates.py [--samples 1000] [--heldout 50] [--sizes 100 400 950]
@@ -30,6 +31,7 @@ Run: ``python benchmarks/bench_surrogates.py [--samples 1000] [--heldout 50] [--
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import os
 import time
@@ -45,6 +47,8 @@ from cranelib.reproduce import best_time, heldout_split
 from cranelib.surrogate import Surrogate
 
 
+#: Methods that manage their own threads (torch); the others run with BLAS limited to one thread.
+OWN_THREADS = ("cranelib lm-mlp-fast", "cranelib lm-mlp")
 #: Fits longer than this (s) are not repeated by ``--repeats``.
 LONG_FIT_S = 30.0
 
@@ -103,20 +107,22 @@ PEERS = {"sklearn PCA+MLPRegressor (tanh, lbfgs)": peer_sklearn_mlp,
 def run_one(label, fit, Xtr, Ctr, Xh, Ch, X1000, repeats=1):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        times = []
+        times, train = [], []
         for _ in range(repeats):  # the same seed each time: the same model, the best time kept
             t0 = time.perf_counter()
             model = fit(Xtr, Ctr)
             times.append(time.perf_counter() - t0)
+            train.append(float(model.train_time_s))
             if times[0] > LONG_FIT_S:  # long fits once: their run-to-run noise is small against their time
                 break
-        fit_s = min(times)
+        best = int(np.argmin(times))
+        fit_s = times[best]
         pred = model.predict(Xh)
         model.predict(X1000)
         pred_s = best_time(lambda: model.predict(X1000))
     row = {"method": label, "r2": metrics.r2_score(Ch, pred), "r2_fluctuation": metrics.r2_fluctuation(Ch, pred),
            "max_error_mm": 1e3 * metrics.max_abs_error(Ch, pred), "fit_s": fit_s, "fit_s_all": times,
-           "train_s": float(model.train_time_s),
+           "train_s": train[best], "train_s_all": train,
            "predict_1000_s": pred_s}
     print(f"{label:42s} R² {row['r2']:.7f}  R²_fl {row['r2_fluctuation']:.6f}  max {row['max_error_mm']:.4f} mm  "
           f"fit {fit_s:8.2f} s (training {row['train_s']:7.2f} s)  predict(1000) {pred_s * 1e3:8.2f} ms", flush=True)
@@ -154,9 +160,14 @@ def main():
     for n in a.sizes or [len(tr)]:
         print(f"--- {n} training curves, {a.heldout} held out", flush=True)
         block = []
-        with threadpool_limits(limits=1):
-            for label, fit in methods.items():
-                block.append(dict(run_one(label, fit, Xtr[:n], Ctr[:n], Xh, Ch, X1000, a.repeats), n_train=n))
+        for label, fit in methods.items():
+            # BLAS on one thread for every method but the torch networks, which run as by default (their
+            # own threads): each at its best here (scikit-learn's MLP trained in 2.3 s with one BLAS
+            # thread, 5.3 s with two; the fast LM in 2.1 s by default, 2.8 s inside a one-thread limit)
+            own = label in OWN_THREADS
+            with contextlib.nullcontext() if own else threadpool_limits(limits=1):
+                row = run_one(label, fit, Xtr[:n], Ctr[:n], Xh, Ch, X1000, a.repeats)
+            block.append(dict(row, n_train=n, blas_threads="default" if own else 1))
         ref = next((r for r in block if r["method"].startswith("sklearn PCA+MLP")), None)
         for r in block:
             if ref is not None:

@@ -53,8 +53,14 @@ def _surrogates(rec: dict) -> list[str]:
     n = paper["n_train"]
     rows = []
     if fast is not None:
+        sk = next((r for r in peers if r["method"].startswith("sklearn PCA+MLP")), None)
+        alone = ""
+        if sk is not None and "train_s" in fast:
+            alone = (f" (the network's training alone {_t(fast['train_s'])}, scikit-learn MLP's "
+                     f"{_t(sk['train_s'])})")
         rows.append(f"| surrogate training on {n} curves, the default (`lm-mlp-fast`: the paper's network, our LM) | "
-                    f"{_t(fast['fit_s'])}, R² {fast['r2']:.5f}, fluctuation R² {fast['r2_fluctuation']:.5f} | {peer} | |")
+                    f"{_t(fast['fit_s'])}{alone}, R² {fast['r2']:.5f}, fluctuation R² {fast['r2_fluctuation']:.5f} "
+                    f"| {peer} | |")
     rows += [
         f"| surrogate training on {n} curves, the paper's training (`lm-mlp`, trainlm rules, 3 restarts) | "
         f"{_t(paper['fit_s'])}, R² {paper['r2']:.5f}, fluctuation R² {paper['r2_fluctuation']:.5f} | "

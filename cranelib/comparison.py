@@ -43,7 +43,7 @@ TAIL_DISTANCE = 3.0391
 def regressor_options(name: str, profile: str = "paper", base: CraneParams | None = None) -> dict:
     """``Surrogate.fit`` keyword arguments for regressor ``name`` in a ``profile`` (``"paper"`` or ``"quick"``).
 
-    ``lm-mlp-fast``: the defaults (1 run, at most 100 epochs; quick: 40 epochs); ``lm-mlp``: the paper's
+    ``lm-mlp-fast``: the defaults (1 run, at most 80 epochs; quick: 40 epochs); ``lm-mlp``: the paper's
     network and training, 3 restarts (in threads on the usable cores), 1000 epochs (quick: 1 restart,
     100 epochs); ``pce``: on
     the true input distribution ``N(mean_i, (0.1 mean_i)²)``; ``gp``: 2 optimizer starts, 200 iterations,

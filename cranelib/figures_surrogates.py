@@ -12,7 +12,8 @@ from matplotlib.figure import Figure
 __all__ = ["fig_learning_curves", "fig_replicates", "fig_tails", "fig_designs"]
 
 MM = 1e3
-_COLORS = {"lm-mlp": "tab:blue", "mlp-lbfgs": "tab:cyan", "gp": "tab:red", "pce": "tab:green", "rbf": "tab:purple"}
+_COLORS = {"lm-mlp-fast": "tab:orange", "lm-mlp": "tab:blue", "mlp-lbfgs": "tab:cyan", "gp": "tab:red",
+           "pce": "tab:green", "rbf": "tab:purple"}
 
 
 def _fig(ncols=1, size=(6.4, 3.6)):

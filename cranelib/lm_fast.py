@@ -51,8 +51,8 @@ def usable_cores() -> int:
     """The cores this process may run on (its CPU affinity), at least 1.
 
     The trainers' threads never spin while they wait (the waits are Python futures and every torch
-    kernel runs on one thread), so using all of them on a loaded machine costs nothing measurable:
-    measured here, one run with 1 or 2 threads next to a busy process took 4.3 s either way.
+    kernel runs on one thread), so using all of them on a loaded machine costs nothing measurable
+    (one training with one or two threads beside a busy process took the same time).
     """
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -280,9 +280,9 @@ def train_lm_fast(
         Precision of the products in ``J^T J`` (default ``"double"``). With ``"single"`` the gradient
         ``J^T e``, the errors, the damped solve and the acceptance test stay in double: the matrix is
         only LM's model of the curvature, and a step is accepted only if the double-precision SSE
-        falls. Measured on the crane surrogate (950 curves, 2 cores): the matrix costs about 30 % less,
-        a whole training was not measurably faster, and the median held-out R² over 8 seeds was
-        slightly lower (0.999937 against 0.999960), so double is the default.
+        falls. On the crane surrogate (950 curves, 2 cores) the matrix cost about a third less, a whole
+        training was not measurably faster, and the median held-out R² over 8 seeds was slightly lower
+        (0.999937 against 0.999960), so double is the default.
     n_chunks : int
         Row blocks of the Gauss–Newton sums (>= 1). Default 2 (smaller temporaries: faster even on one
         thread). The weights depend on it (rounding), not on ``num_workers``.

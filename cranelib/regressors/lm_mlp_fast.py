@@ -57,7 +57,10 @@ class FastLMMLPRegressor(Regressor):
         Default ``"sigmoid"``, the paper's (on the crane data it extrapolates into the sparsely sampled
         corners of the input box more tamely than ``tanh``).
     epochs : int
-        Maximum LM epochs per run (>= 1). Default 100.
+        Maximum LM epochs per run (>= 1). Default 80: on the crane data (950 curves, 8 seeds) 50 / 70 /
+        85 / 100 epochs gave a median held-out R² of 0.999870 / 0.999938 / 0.999952 / 0.999960, the time
+        growing in proportion; 80 trains in about the time of scikit-learn's MLP
+        (``benchmarks/bench_surrogates.py``).
     max_fail : int
         Early-stopping patience in epochs (>= 1). Default 50.
     restarts : int
@@ -74,7 +77,7 @@ class FastLMMLPRegressor(Regressor):
     name = "lm-mlp-fast"
     uses_eigenvalues = True
 
-    def __init__(self, hidden=(10, 10, 10, 10), activation="sigmoid", epochs=100, max_fail=50, restarts=1,
+    def __init__(self, hidden=(10, 10, 10, 10), activation="sigmoid", epochs=80, max_fail=50, restarts=1,
                  val_fraction=0.1, n_jobs="auto"):
         self.hidden = tuple(int(h) for h in hidden)
         self.activation = activation
