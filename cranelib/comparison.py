@@ -334,12 +334,13 @@ def size_to_reach(levels, median_error, target: float):
 
 
 def verdict_text(r2_values, paper_r2: float, best: str, best_fl: float, lm_fl: float) -> str:
-    """The chapter's one-line verdict: in how many replicates the paper's network reaches the paper's R²
-    (``r2_values``, its replicates' paper-R²), and which regressor ranks first by the fluctuation R²."""
+    """The chapter's one-line verdict: in how many replicates the paper's network with the paper's training
+    (``lm-mlp``) reaches the paper's R² (``r2_values``, its replicates' paper-R²), and which regressor ranks
+    first by the fluctuation R²."""
     v = np.asarray(r2_values, dtype=float)
     k, n = int(np.sum(v >= paper_r2)), v.size
     how = "in every one" if k == n else ("in none" if k == 0 else f"in {k} of them")
-    lead = ("the paper's network ranks first" if best == "lm-mlp"
-            else f"{best} ranks first ({best_fl:.4f}) ahead of the paper's network")
-    return (f"over {n} replicates the paper's network reaches R² ≥ {paper_r2:g} {how} (median fluctuation R² "
-            f"{lm_fl:.4f}); by the fluctuation R², {lead}")
+    lead = ("the paper's training ranks first" if best == "lm-mlp"
+            else f"{best} ranks first ({best_fl:.4f}) ahead of the paper's training")
+    return (f"over {n} replicates the paper's network trained as the paper does (lm-mlp) reaches "
+            f"R² ≥ {paper_r2:g} {how} (median fluctuation R² {lm_fl:.4f}); by the fluctuation R², {lead}")

@@ -157,7 +157,7 @@ def test_velocity_study_chooses_p_by_the_error_tolerance():
 
 def test_verdict_text_on_both_sides():
     v = cmp.verdict_text([0.9998, 0.9999], 0.9997, "lm-mlp", 0.9995, 0.9995)
-    assert "reaches R² ≥ 0.9997 in every one" in v and v.endswith("the paper's network ranks first")
+    assert "reaches R² ≥ 0.9997 in every one" in v and v.endswith("the paper's training ranks first")
     v = cmp.verdict_text([0.9990, 0.9999, 0.9980], 0.9997, "gp", 0.9996, 0.9990)
-    assert "in 1 of them" in v and v.endswith("gp ranks first (0.9996) ahead of the paper's network")
+    assert "in 1 of them" in v and v.endswith("gp ranks first (0.9996) ahead of the paper's training")
     assert "in none" in cmp.verdict_text([0.99], 0.9997, "gp", 0.9, 0.8)
