@@ -22,8 +22,8 @@ stopping rule, and changes three things that cost epochs or seconds:
   same to the bit with any number of threads: the summation order is fixed by the blocks.
 
 Training minimizes the SSE of the targets as given; :class:`cranelib.regressors.FastLMMLPRegressor`
-scales the KL coordinates so that this SSE is the squared error of the reconstructed curves (each
-coordinate weighted by its eigenvalue). Early stopping and the best-validation epoch work as in
+scales the KL coordinates so that this SSE is proportional to the squared error of the reconstructed
+curves (each coordinate weighted by its eigenvalue). Early stopping and the best-validation epoch work as in
 :func:`cranelib.lm.train_lm` (shared in :mod:`cranelib._training`), with a longer default patience.
 """
 
@@ -41,7 +41,7 @@ from ._training import StopRule, TrainResult, _Session, run_epochs
 from .gauss_newton import _LayerwiseGN
 from .nn import MLP
 
-__all__ = ["train_lm_fast", "ChunkedGaussNewton"]
+__all__ = ["train_lm_fast", "ChunkedGaussNewton", "usable_cores"]
 
 #: Bounds on the damping of :func:`train_lm_fast`.
 MU_MIN, MU_MAX = 1e-20, 1e10

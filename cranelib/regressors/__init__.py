@@ -1,15 +1,15 @@
 """Regressors of the KL coordinates for :class:`cranelib.surrogate.Surrogate`, one module each.
 
-============ ========================================================== ==============================
-id           regressor                                                  module
-============ ========================================================== ==============================
-lm-mlp-fast  the paper's MLP, our faster LM, curve-weighted (default)  :mod:`.lm_mlp_fast`
-lm-mlp     the paper's MLP, MATLAB ``trainlm``, early stopping          :mod:`.lm_mlp`
-mlp-lbfgs  the same MLP, L-BFGS on standardized data                    :mod:`.mlp_lbfgs`
-gp         scikit-learn GP per coordinate, anisotropic Matérn           :mod:`.gp`
-pce        chaospy polynomial chaos on the input distribution           :mod:`.pce`
-rbf        scipy ``RBFInterpolator`` on standardized inputs             :mod:`.rbf`
-============ ========================================================== ==============================
+=========== ======================================================== ===================
+id          regressor                                                module
+=========== ======================================================== ===================
+lm-mlp-fast the paper's MLP, our faster LM, curve-weighted (default) :mod:`.lm_mlp_fast`
+lm-mlp      the paper's MLP, MATLAB ``trainlm``, early stopping      :mod:`.lm_mlp`
+mlp-lbfgs   the same MLP, L-BFGS on standardized data                :mod:`.mlp_lbfgs`
+gp          scikit-learn GP per coordinate, anisotropic Matérn       :mod:`.gp`
+pce         chaospy polynomial chaos on the input distribution       :mod:`.pce`
+rbf         scipy ``RBFInterpolator`` on standardized inputs         :mod:`.rbf`
+=========== ======================================================== ===================
 
 The protocol (``fit``, ``predict``, ``to_arrays`` / ``from_arrays``) is in :mod:`.base`.
 """

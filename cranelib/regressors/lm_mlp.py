@@ -51,7 +51,8 @@ def _train_one(trainer, net, X, Y, Xv, Yv, Xte, Yte, seed_seq, target_scale, opt
 
 
 def _restart_workers(n_jobs, n_runs, trainer_options) -> int:
-    """Threads for ``n_runs`` restarts: ``n_jobs`` (an int >= 1, or ``"auto"``: the usable cores), at most ``n_runs``."""
+    """Threads for ``n_runs`` restarts: ``n_jobs`` (an int >= 1, or ``"auto"``: the usable cores), at most
+    ``n_runs``."""
     from ..lm_fast import usable_cores
 
     n = usable_cores() if isinstance(n_jobs, str) and n_jobs == "auto" else as_positive_int("n_jobs", n_jobs)
