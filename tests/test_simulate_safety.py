@@ -81,6 +81,14 @@ def test_unwritable_output_folder_is_refused_first(tmp_path, capsys):
 # ------------------------------------------------------------------------------------------------ Ctrl-C
 def test_ctrl_c_stops_a_large_batch_within_seconds_and_writes_nothing(tmp_path):
     out = tmp_path / "big.npz"
+    # the same command on 2 configurations first, so that the compiled kernels are in numba's cache: an
+    # interrupt that lands inside LLVM's first compilation waits for it to return (seconds on a busy
+    # machine), which is not what this test measures
+    warm = _cli("simulate", "--samples", "2", "--n-modes", "300", "--dt", "0.02", "--seed", "3",
+                "--out", str(tmp_path / "warm.npz"), "--quiet")
+    warm.communicate(timeout=300)
+    assert warm.returncode == 0
+    (tmp_path / "warm.npz").unlink()
     # 10000 configurations with 300 modes: ~35 s of work on two cores, 240 MB of outputs
     p = _cli("simulate", "--samples", "10000", "--n-modes", "300", "--dt", "0.02", "--seed", "3", "--out", str(out),
              "--quiet")
