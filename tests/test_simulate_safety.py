@@ -81,17 +81,12 @@ def test_unwritable_output_folder_is_refused_first(tmp_path, capsys):
 # ------------------------------------------------------------------------------------------------ Ctrl-C
 def test_ctrl_c_stops_a_large_batch_within_seconds_and_writes_nothing(tmp_path):
     out = tmp_path / "big.npz"
-    # the same command on 2 configurations first, so that the compiled kernels are in numba's cache: an
-    # interrupt that lands inside LLVM's first compilation waits for it to return (seconds on a busy
-    # machine), which is not what this test measures
-    warm = _cli("simulate", "--samples", "2", "--n-modes", "300", "--dt", "0.02", "--seed", "3",
-                "--out", str(tmp_path / "warm.npz"), "--quiet")
-    warm.communicate(timeout=300)
-    assert warm.returncode == 0
-    (tmp_path / "warm.npz").unlink()
-    # 10000 configurations with 300 modes: ~35 s of work on two cores, 240 MB of outputs
+    # 10000 configurations with 300 modes: ~35 s of work on two cores, 240 MB of outputs. The child gets
+    # the default SIGINT disposition, as a command typed in a terminal has: when the suite itself runs as
+    # a background job, its shell has set SIGINT to "ignored", which children inherit (POSIX), and a
+    # Ctrl-C would then rightly be ignored
     p = _cli("simulate", "--samples", "10000", "--n-modes", "300", "--dt", "0.02", "--seed", "3", "--out", str(out),
-             "--quiet")
+             "--quiet", preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(2.5)  # import, sampling and the first chunks
     if p.poll() is not None:
         pytest.skip(f"the batch finished before the signal (rc {p.returncode}): a machine too fast for this test")
