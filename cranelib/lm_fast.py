@@ -39,6 +39,7 @@ import torch
 from ._common import as_positive_int, check_real
 from ._training import StopRule, TrainResult, _Session, run_epochs
 from .gauss_newton import _LayerwiseGN
+from .lm import _LMStepper
 from .nn import MLP
 
 __all__ = ["train_lm_fast", "ChunkedGaussNewton", "usable_cores"]
@@ -154,8 +155,9 @@ def _output_lstsq(net: MLP, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tenso
     return out
 
 
-class _FastLMStepper:
-    """Nielsen-damped LM with the output layer solved by least squares (a stepper of :func:`run_epochs`)."""
+class _FastLMStepper(_LMStepper):
+    """Nielsen-damped LM with the output layer solved by least squares (a stepper of :func:`run_epochs`;
+    its stop rule, verbose line and records are :class:`cranelib.lm._LMStepper`'s)."""
 
     def __init__(self, net: MLP, session: _Session, mu, n_chunks, num_workers, output_lstsq, output_ridge,
                  matrix_dtype):
@@ -163,7 +165,7 @@ class _FastLMStepper:
         self.gn = ChunkedGaussNewton(net, self.X, self.Y, n_chunks, num_workers, matrix_dtype)
         self.inv_perm = self.gn.inv_perm
         self.output_lstsq, self.output_ridge = output_lstsq, output_ridge
-        self.mu, self.nu = mu, 2.0
+        self.mu, self.nu, self.mu_max = mu, 2.0, MU_MAX
         self.mu_hist, self.rej_hist, self.acc_hist = [mu], [0], [True]
 
     def evaluate(self, theta):
@@ -171,9 +173,6 @@ class _FastLMStepper:
             self.G, self.g, e = self.gn(theta)
         self.sse = float(e @ e)
         return self.sse / self.n_res, float(torch.linalg.vector_norm(self.g))
-
-    def stop_reason(self):
-        return "mu_max" if self.mu > MU_MAX else None
 
     def _sse(self, theta):
         r = (self.net.forward(theta, self.X) - self.Y).reshape(-1)
@@ -213,16 +212,6 @@ class _FastLMStepper:
         self.rej_hist.append(rejected)
         self.acc_hist.append(accepted)
         return theta, sse / self.n_res
-
-    def describe(self, epoch, perf, gnorm, tracker):
-        v = tracker.val_mse[-1]
-        return (f"epoch {epoch:5d}  mse {perf:.4e}  val {v if v is None else f'{v:.4e}'}  "
-                f"grad {gnorm:.3e}  mu {self.mu:.1e}")
-
-    def records(self):
-        self.gn.close()
-        return dict(mu=np.asarray(self.mu_hist), n_rejected=np.asarray(self.rej_hist, dtype=np.int64),
-                    accepted=np.asarray(self.acc_hist, dtype=bool))
 
 
 def train_lm_fast(
