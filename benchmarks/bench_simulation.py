@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 import cranelib as cl
-from cranelib.model import mode_tables, modal_stiffness
-from cranelib.newmark import newmark_constants
+from cranelib.physics.model import mode_tables, modal_stiffness
+from cranelib.physics.newmark import newmark_constants
 
 
 def numpy_paper_scheme(X, p: cl.CraneParams):

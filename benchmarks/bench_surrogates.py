@@ -1,19 +1,19 @@
 """Surrogates side by side: every cranelib regressor and the peers a practitioner would pick, one run.
 
 Same process, same data, same split: ``--samples`` configurations (``cl.sample_inputs``, ``--seed``)
-simulated with ``cl.simulate_batch``; ``--heldout`` of them held out (``cranelib.reproduce.heldout_split``,
+simulated with ``cl.simulate_batch``; ``--heldout`` of them held out (``cranelib.studies.reproduce.heldout_split``,
 as the reproduce pipeline does), the rest (950 by default) train every method. Compared:
 
 * ours: ``Surrogate.fit(..., p=10, regressor=...)`` for ``lm-mlp-fast`` (the default: the paper's network,
   our faster LM, one run of at most 80 epochs), ``lm-mlp`` (the paper's network and training, MATLAB
   ``trainlm`` rules, 3 restarts, 1000 epochs), ``mlp-lbfgs``, ``gp``, ``pce``, ``rbf`` with the paper-profile
-  settings of :func:`cranelib.comparison.regressor_options`;
+  settings of :func:`cranelib.studies.comparison.regressor_options`;
 * peers, set up as their users would: scikit-learn ``PCA(10)`` + ``StandardScaler`` + ``MLPRegressor``
   ((10,)*4, tanh, L-BFGS, ``max_iter=2000``); scikit-learn ``PCA(10)`` + ``GaussianProcessRegressor`` (one
   anisotropic RBF kernel for all scores, ``normalize_y=True``, 2 optimizer restarts) on standardized
   inputs; scipy ``RBFInterpolator`` (thin-plate spline) straight from standardized inputs to the curves.
 
-Reported per method: held-out R² (the paper's, ``cranelib.metrics.r2_score``) and fluctuation R²
+Reported per method: held-out R² (the paper's, ``cranelib.kl.metrics.r2_score``) and fluctuation R²
 (``r2_fluctuation``), max |error| (mm), fit wall time (curves to predictor, including the KL / PCA fit),
 the regressor's own training time (``train_s``, of the fastest fit: without the KL / PCA and scalers),
 prediction time for 1000 fresh configurations (best of 5), and each method's time ratio to the scikit-learn
@@ -40,11 +40,12 @@ import warnings
 import numpy as np
 
 import cranelib as cl
-from cranelib import comparison, metrics
+from cranelib.studies import comparison
+from cranelib.kl import metrics
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic
-from cranelib.reproduce import best_time, heldout_split
-from cranelib.surrogate import Surrogate
+from cranelib.studies.reproduce import best_time, heldout_split
+from cranelib.surrogate.surrogate import Surrogate
 
 
 #: Methods that manage their own threads (torch); the others run with BLAS limited to one thread.

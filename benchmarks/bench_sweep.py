@@ -26,10 +26,10 @@ import time
 import numpy as np
 
 import cranelib as cl
-from cranelib import sweep as sw
+from cranelib.studies.sweep import run as sw
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic
-from cranelib.covariance import _MomentAccumulator
+from cranelib.kl.covariance import _MomentAccumulator
 
 
 def in_process(plan) -> tuple[float, float, object]:

@@ -16,7 +16,7 @@ ones (950 by default) form the pool every method is trained on. Compared:
 3. **scipy-lm** – ``scipy.optimize.least_squares(method="lm")`` (MINPACK ``lmder``) on the same
    network and the same normalized data as the restart ours kept: its 760 training rows, its
    min–max scalers, its Nguyen–Widrow initial weights, the analytic Jacobian from
-   ``cranelib.lm.jacobian`` (torch.func). MINPACK has no early stopping, so it sees the training
+   ``cranelib.nn.lm.jacobian`` (torch.func). MINPACK has no early stopping, so it sees the training
    rows only. ``max_nfev`` defaults to the number of epochs of ours' kept run (capped by
    ``--scipy-max-nfev``: each MINPACK iteration QR-factorizes the 7600 x 500 Jacobian, ~2 s).
    The result is wrapped into a ``Surrogate`` (same scalers, same KL) to predict.
@@ -29,7 +29,7 @@ ones (950 by default) form the pool every method is trained on. Compared:
    (``tol = 0`` does not change that), so a second row repeats the pipeline with
    ``activation="tanh"``, the fix a user would try first.
 
-Reported per method: R² (``cranelib.metrics.r2_score``, all 50 x 1501 held-out points pooled),
+Reported per method: R² (``cranelib.kl.metrics.r2_score``, all 50 x 1501 held-out points pooled),
 training wall time (everything from curves to a predictor, i.e. including the KL / PCA fit),
 prediction time for 1000 fresh configurations (best of 5), and the ratios of the R² gap
 (``1 - R²``) and of the times to ours; plus the R² of the 10-term KL projection of the held-out
@@ -54,10 +54,10 @@ import numpy as np
 import torch
 
 import cranelib as cl
-from cranelib import lm as cl_lm
-from cranelib.kl import KLExpansion
-from cranelib.metrics import r2_score
-from cranelib.surrogate import Surrogate
+from cranelib.nn import lm as cl_lm
+from cranelib.kl.expansion import KLExpansion
+from cranelib.kl.metrics import r2_score
+from cranelib.surrogate.surrogate import Surrogate
 
 try:
     from scipy.optimize import least_squares

@@ -2,7 +2,7 @@
 
 1. Monte Carlo of u_max and DAF: ``--surrogate-runs`` (default 10⁶) surrogate evaluations and
    ``--direct-runs`` (default 10⁵) direct simulations of the first of the same inputs, both chunked
-   (``cranelib.uq.evaluate``). When fewer direct runs than surrogate runs are made, the direct time is also
+   (``cranelib.studies.uq.evaluate``). When fewer direct runs than surrogate runs are made, the direct time is also
    scaled linearly to the surrogate's count, and the output says so.
 2. A Sobol' study of u_max (SALib Saltelli design, ``--sobol-base`` base rows, 7 x that many runs), with
    time-resolved and KL-generalized indices, total wall time both ways (design, runs and analysis).
@@ -26,10 +26,10 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import cranelib as cl  # noqa: E402
-from cranelib import uq  # noqa: E402
+from cranelib.studies import uq  # noqa: E402
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic  # noqa: E402
-from cranelib.uq import study  # noqa: E402
+from cranelib.studies.uq import study  # noqa: E402
 
 
 def paper_surrogate(path: str | None):

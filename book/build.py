@@ -6,7 +6,7 @@
     python book/build.py --profile paper --params my.yaml   # overlay your own values
 
 Parameters
-    A named profile is the pipeline sizes of ``cranelib.reproduce.PROFILES[<name>]`` (their one
+    A named profile is the pipeline sizes of ``cranelib.studies.reproduce.PROFILES[<name>]`` (their one
     source, shared with ``python -m cranelib reproduce``) overlaid with the chapter-only values of
     ``book/profiles/<name>.yaml``; a profile given as a path is that YAML file alone. A profile maps
     parameter names to values. A top-level
@@ -62,7 +62,7 @@ PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 sys.path.insert(0, str(ROOT))
 from cranelib.book.params import ParameterError, validate  # noqa: E402
 from cranelib._io import write_json_atomic  # noqa: E402
-from cranelib.reproduce import PROFILES as RUN_PROFILES  # noqa: E402
+from cranelib.studies.reproduce import PROFILES as RUN_PROFILES  # noqa: E402
 
 
 class BuildError(RuntimeError):
@@ -405,7 +405,7 @@ def write_execution_page(src_dir: Path, chapters: list[str], artifacts: Path, in
     files = []
     what = {"surrogate.npz": "the trained surrogate (chapter 5; `cranelib.Surrogate.load`)",
             "surrogate.npz.json": "the settings and timings it was trained with",
-            "results.json": "the claims of the scorecard (`cranelib.reproduce.load_results`)",
+            "results.json": "the claims of the scorecard (`cranelib.studies.reproduce.load_results`)",
             "build.json": "the parameters every chapter was executed with"}
     for f in sorted(artifacts.iterdir()) if artifacts.is_dir() else []:
         if not f.is_file() or f.name.startswith("."):
@@ -469,7 +469,7 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     layers = []
     if ppath.parent == PROFILES and ppath.stem in RUN_PROFILES:  # the pipeline sizes: one source
         declared_any = {k for d in declared.values() for k in d}
-        layers.append((f"cranelib.reproduce.PROFILES[{ppath.stem!r}]",
+        layers.append((f"cranelib.studies.reproduce.PROFILES[{ppath.stem!r}]",
                        {k: v for k, v in RUN_PROFILES[ppath.stem].items() if k in declared_any}))
     layers.append((f"profile {ppath.name}", load_yaml(ppath, "profile")))
     if params_file:

@@ -7,14 +7,12 @@ Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate
 → ``Surrogate`` (KL + MLP trained by Levenberg–Marquardt) → figures / book.
 """
 
-from .kl import KLExpansion, covariance_norm_curve
-from .metrics import error_split, max_abs_error, mse, r2_fluctuation, r2_score, relative_l2
-from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
-from .qoi import quantities
-from .sampling import sample_inputs
-from .simulate import (BatchResponse, PhysicalValidityError, PhysicalValidityWarning, Response, SimulationError,
-                       simulate, simulate_batch)
-from .trolley import AtRest, ConstantSpeed
+from . import inputs, kl, physics
+from .inputs import sample_inputs
+from .kl import KLExpansion, covariance_norm_curve, error_split, max_abs_error, mse, r2_fluctuation, r2_score, relative_l2
+from .physics import (INPUT_NAMES, INPUT_UNITS, AtRest, BatchResponse, ConstantSpeed, CraneParams,
+                      PhysicalValidityError, PhysicalValidityWarning, Response, SimulationError, quantities, simulate,
+                      simulate_batch)
 
 __version__ = "0.1.0"
 
@@ -23,7 +21,7 @@ _LAZY = {"Surrogate": ("surrogate", "Surrogate"), "ExtrapolationWarning": ("surr
 
 def __getattr__(name):
     # torch is imported only when the surrogate is used, so that simulation starts fast
-    if name in ("analytic", "verification", "errata", "reproduce", "figures", "paper"):
+    if name in ("surrogate", "nn", "studies", "paper", "figures", "book"):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)

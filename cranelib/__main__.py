@@ -13,7 +13,7 @@ import numpy as np
 
 
 def _add_model_options(ap):
-    from .params import CraneParams
+    from .physics.params import CraneParams
 
     d = CraneParams()
     ap.add_argument("--scheme", default="implicit", choices=["implicit", "paper"], help="Newmark scheme (default implicit)")
@@ -32,7 +32,7 @@ class _Parser(argparse.ArgumentParser):
 
 def load_runs(path):
     """Thin alias kept for old callers: :meth:`cranelib.BatchResponse.load` as a dict of arrays plus ``meta``."""
-    from .simulate import BatchResponse
+    from .physics.simulate import BatchResponse
 
     R = BatchResponse.load(path)
     out = {k: getattr(R, k) for k in ("X", "t", "displacement", "velocity", "acceleration", "theta")}
@@ -43,17 +43,17 @@ def load_runs(path):
 
 def _checked_common(a):
     """Check the options every command shares, before any work."""
-    from ._common import as_seed
+    from ._validation import as_seed
 
     a.seed = as_seed("--seed", a.seed)
 
 
 def cmd_simulate(a) -> int:
-    from ._common import as_positive_int
+    from ._validation import as_positive_int
     from ._io import check_output_path
-    from .params import CraneParams
-    from .sampling import sample_inputs
-    from .simulate import _memory_guard, simulate_batch
+    from .physics.params import CraneParams
+    from .inputs.sampling import sample_inputs
+    from .physics.simulate import _memory_guard, simulate_batch
 
     _checked_common(a)
     samples = as_positive_int("--samples", a.samples)
@@ -72,7 +72,7 @@ def cmd_simulate(a) -> int:
 
 def cmd_reproduce(a) -> int:
     from ._io import check_output_path, write_json_atomic
-    from .reproduce import format_table, reproduce
+    from .studies.reproduce import format_table, reproduce
 
     _checked_common(a)
     if a.json:
@@ -105,13 +105,13 @@ def main(argv=None) -> int:
     r.add_argument("--json", help="write the results to this JSON file")
     r.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     r.add_argument("--quiet", action="store_true")
-    from .sweep import add_cli_arguments, run_cli
+    from .studies.sweep.run import add_cli_arguments, run_cli
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep on a Dask cluster into a resumable Zarr store")
     add_cli_arguments(w)
     _add_model_options(w)
     a = ap.parse_args(argv)
-    from .simulate import SimulationError
+    from .physics.simulate import SimulationError
 
     try:
         return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "sweep": run_cli}[a.cmd](a)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.analytic import moving_force_deflection, static_deflection_exact, static_deflection_series
+from cranelib.physics.analytic import moving_force_deflection, static_deflection_exact, static_deflection_series
 
 
 @pytest.mark.parametrize("x_load,x", [(3.0, 3.0), (1.2, 4.5), (4.5, 1.2), (2.0, 2.0)])

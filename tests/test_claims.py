@@ -1,11 +1,11 @@
-"""The claims table: one source of thresholds and statements (cranelib.paper), judged on synthetic values."""
+"""The claims table: one source of thresholds and statements (cranelib.paper.numbers), judged on synthetic values."""
 
 import math
 
 import pytest
 
-from cranelib.paper import CLAIMS, PAPER, claim_spec, judge
-from cranelib.reproduce import claims_table
+from cranelib.paper.numbers import CLAIMS, PAPER, claim_spec, judge
+from cranelib.studies.reproduce import claims_table
 
 CONTEXT = dict(t_half=7.5, n_samples=1000, n_last=1000, n_step=24, epochs=1000, n_heldout=50, n_points=75050, p=10)
 JUDGED = [c for c in CLAIMS if c.op is not None]

@@ -9,7 +9,7 @@ import pytest
 
 import cranelib as cl
 from cranelib.__main__ import load_runs, main
-from cranelib.reproduce import load_results
+from cranelib.studies.reproduce import load_results
 
 REQUIRED = {"kl_err_p10", "kl_err_p12", "kl_err_p15", "nn_mse_train", "nn_mse_val", "nn_mse_test", "nn_best_epoch",
             "r2_heldout", "sim_time_1000_s", "nn_train_time_s", "nn_predict_time_1000_s"}

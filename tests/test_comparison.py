@@ -1,12 +1,12 @@
-"""Tests of cranelib.designs and cranelib.comparison: seeded designs, reproducible studies, wording."""
+"""Tests of cranelib.inputs.designs and cranelib.studies.comparison: seeded designs, reproducible studies, wording."""
 
 import numpy as np
 import pytest
 from scipy.stats import norm
 
 import cranelib as cl
-from cranelib import comparison as cmp
-from cranelib.designs import DESIGNS, design_inputs
+from cranelib.studies import comparison as cmp
+from cranelib.inputs.designs import DESIGNS, design_inputs
 
 MU = cl.CraneParams().inputs()
 
@@ -140,7 +140,7 @@ def test_sample_inputs_design_keyword():
 
 @pytest.mark.slow
 def test_velocity_study_chooses_p_by_the_error_tolerance():
-    from cranelib.kl import KLExpansion
+    from cranelib.kl.expansion import KLExpansion
 
     rec, p = cmp.velocity_study(regressors=("rbf",), n_samples=40, n_heldout=10, seed=5, tol=1e-2, profile="quick")
     rep = cmp.replicate_study(regressors=("rbf",), n_replicates=1, n_samples=40, n_heldout=10, seed=5, p=2,

@@ -1,4 +1,4 @@
-"""The chapter-1 errata checks (cranelib.errata): which printed terms of Eqs. (4), (5), (8) are misprinted."""
+"""The chapter-1 errata checks (cranelib.paper.errata): which printed terms of Eqs. (4), (5), (8) are misprinted."""
 
 import dataclasses
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib import errata
+from cranelib.paper import errata
 
 P0 = cl.CraneParams()
 

@@ -9,7 +9,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from cranelib import book as bu
-from cranelib import figures as F
+from cranelib.figures import paper as F
 
 rng = np.random.default_rng(0)
 t = np.linspace(0, 15, 151)

@@ -1,9 +1,9 @@
-"""Smoke tests of cranelib.figures_surrogates: arrays in, a Figure with the expected axes out."""
+"""Smoke tests of cranelib.figures.surrogates: arrays in, a Figure with the expected axes out."""
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from cranelib import figures_surrogates as figs
+from cranelib.figures import surrogates as figs
 
 NAMES = ("lm-mlp", "gp")
 

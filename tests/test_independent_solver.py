@@ -4,7 +4,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import cranelib as cl
-from cranelib.derivation import derive
+from cranelib.paper.derivation import derive
 
 
 def test_newmark_matches_dop853_on_derived_equations():

@@ -1,9 +1,9 @@
-"""Tests for cranelib.kl: KL expansion of a discretized process (Trinh 2023, Eqs. 9–15)."""
+"""Tests for cranelib.kl.expansion: KL expansion of a discretized process (Trinh 2023, Eqs. 9–15)."""
 
 import numpy as np
 import pytest
 
-from cranelib.kl import KLExpansion, NotFittedError, covariance_norm_curve, quadrature_weights
+from cranelib.kl.expansion import KLExpansion, NotFittedError, covariance_norm_curve, quadrature_weights
 
 # --------------------------------------------------------------------------- Brownian motion
 # W(t) on [0, 1] has C(s, t) = min(s, t) and the KL pairs

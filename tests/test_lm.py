@@ -1,4 +1,4 @@
-"""Tests of cranelib.lm: Jacobian, Gauss-Newton matrices, Levenberg-Marquardt and Adam trainers."""
+"""Tests of cranelib.nn.lm: Jacobian, Gauss-Newton matrices, Levenberg-Marquardt and Adam trainers."""
 
 import inspect
 import math
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 import torch
 
-import cranelib.gauss_newton
-import cranelib.lm
-from cranelib.gauss_newton import gauss_newton, jacobian
-from cranelib.lm import MU_MIN, STOP_REASONS, _resolve_threads, train_adam, train_lm
-from cranelib.nn import MLP, MinMaxScaler
+import cranelib.nn.gauss_newton
+import cranelib.nn.lm
+from cranelib.nn.gauss_newton import gauss_newton, jacobian
+from cranelib.nn.lm import MU_MIN, STOP_REASONS, _resolve_threads, train_adam, train_lm
+from cranelib.nn.network import MLP, MinMaxScaler
 
 
 # ----------------------------------------------------------------------------- fixtures
@@ -279,8 +279,8 @@ def test_default_training_does_not_depend_on_the_process_thread_setting():
     """Same seed, same weights, whatever torch's global thread count (BLAS sums differ across counts)."""
     import torch
 
-    from cranelib.lm import train_lm
-    from cranelib.nn import MLP
+    from cranelib.nn.lm import train_lm
+    from cranelib.nn.network import MLP
 
     net = MLP(5, 4, (8, 8))
     rng = np.random.default_rng(3)
@@ -347,8 +347,8 @@ def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
 
 
 def test_gauss_newton_names_still_importable_from_lm():
-    assert cranelib.lm.jacobian is cranelib.gauss_newton.jacobian
-    assert cranelib.lm.gauss_newton is cranelib.gauss_newton.gauss_newton
+    assert cranelib.nn.lm.jacobian is cranelib.nn.gauss_newton.jacobian
+    assert cranelib.nn.lm.gauss_newton is cranelib.nn.gauss_newton.gauss_newton
 
 
 def test_auto_threads_rule_is_deterministic_given_load(monkeypatch):

@@ -1,15 +1,15 @@
-"""Tests of cranelib.lm_fast (the faster Levenberg–Marquardt) and of the "lm-mlp-fast" regressor."""
+"""Tests of cranelib.nn.lm_fast (the faster Levenberg–Marquardt) and of the "lm-mlp-fast" regressor."""
 
 import numpy as np
 import pytest
 import torch
 
-from cranelib.gauss_newton import gauss_newton
-from cranelib.lm import train_lm
-from cranelib.lm_fast import ChunkedGaussNewton, _output_lstsq, usable_cores, train_lm_fast
-from cranelib.nn import MLP
-from cranelib.regressors import FastLMMLPRegressor
-from cranelib.surrogate import Surrogate
+from cranelib.nn.gauss_newton import gauss_newton
+from cranelib.nn.lm import train_lm
+from cranelib.nn.lm_fast import ChunkedGaussNewton, _output_lstsq, usable_cores, train_lm_fast
+from cranelib.nn.network import MLP
+from cranelib.surrogate.regressors import FastLMMLPRegressor
+from cranelib.surrogate.surrogate import Surrogate
 
 
 @pytest.fixture(scope="module")

@@ -1,17 +1,11 @@
-"""Tests for cranelib.metrics."""
+"""Tests for cranelib.kl.metrics."""
 
 import numpy as np
 import pytest
 
-from cranelib.kl import KLExpansion
-from cranelib.metrics import (
-    RegressionLine,
-    error_split,
-    max_abs_error,
-    mse,
-    r2_score,
-    regression_line,
-    relative_l2,
+from cranelib.kl.expansion import KLExpansion
+from cranelib.kl.metrics import (
+    RegressionLine, error_split, max_abs_error, mse, r2_score, regression_line, relative_l2
 )
 
 
@@ -108,7 +102,7 @@ def test_bad_input():
 
 # ----------------------------------------------------------------------------- fluctuation R² (issue 13)
 def test_fluctuation_r2_of_the_own_mean_curve_is_zero_and_of_a_perfect_predictor_one():
-    from cranelib.metrics import r2_fluctuation
+    from cranelib.kl.metrics import r2_fluctuation
 
     rng = np.random.default_rng(5)
     t = np.linspace(0, 1, 40)
@@ -120,7 +114,7 @@ def test_fluctuation_r2_of_the_own_mean_curve_is_zero_and_of_a_perfect_predictor
 
 
 def test_both_r2_agree_with_a_direct_numpy_computation():
-    from cranelib.metrics import r2_fluctuation
+    from cranelib.kl.metrics import r2_fluctuation
 
     rng = np.random.default_rng(9)
     Y = rng.standard_normal((7, 11)) + np.linspace(0, 3, 11)

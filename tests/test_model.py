@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.derivation import derive
-from cranelib.model import mode_tables, modal_stiffness, residual, solve_structured, system_matrices
+from cranelib.paper.derivation import derive
+from cranelib.physics.model import mode_tables, modal_stiffness, residual, solve_structured, system_matrices
 
 
 def _random_state(rng, N, L):

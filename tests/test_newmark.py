@@ -1,6 +1,6 @@
 """Physics of the solver against closed forms: static limit, Frýba's moving force, convergence, energy, pendulum.
 
-The studies themselves are :mod:`cranelib.verification` (chapter 7 runs the same code); these tests
+The studies themselves are :mod:`cranelib.paper.verification` (chapter 7 runs the same code); these tests
 assert on their records.
 """
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib import verification as ver
-from cranelib.analytic import static_deflection_exact
+from cranelib.paper import verification as ver
+from cranelib.physics.analytic import static_deflection_exact
 
 P0 = cl.CraneParams()
 

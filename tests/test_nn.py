@@ -1,10 +1,10 @@
-"""Tests of cranelib.nn: MLP layout, forward passes, initialization, min–max scaler."""
+"""Tests of cranelib.nn.network: MLP layout, forward passes, initialization, min–max scaler."""
 
 import numpy as np
 import pytest
 import torch
 
-from cranelib.nn import MLP, MinMaxScaler, nguyen_widrow_layer
+from cranelib.nn.network import MLP, MinMaxScaler, nguyen_widrow_layer
 
 
 def test_paper_architecture_has_500_parameters():

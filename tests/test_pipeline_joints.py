@@ -7,9 +7,9 @@ hold-out, scalers fitted on all rows (leakage), keeping the worst restart, a res
 import numpy as np
 import pytest
 
-from cranelib.params import INPUT_NAMES
-from cranelib.reproduce import check_heldout, heldout_split
-from cranelib.surrogate import Surrogate
+from cranelib.physics.params import INPUT_NAMES
+from cranelib.studies.reproduce import check_heldout, heldout_split
+from cranelib.surrogate.surrogate import Surrogate
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])
 

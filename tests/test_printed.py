@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.printed import MISPRINTS, integrate_printed
+from cranelib.paper.printed import MISPRINTS, integrate_printed
 
 
 def test_with_no_misprint_it_is_the_paper_scheme_of_the_solver():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.qoi import quantities, static_midspan_deflection
+from cranelib.physics.qoi import quantities, static_midspan_deflection
 
 
 def test_static_deflection_is_F_L3_over_48_EI():
@@ -13,7 +13,7 @@ def test_static_deflection_is_F_L3_over_48_EI():
     F = (p.m_c + p.m_p) * p.g
     np.testing.assert_allclose(static_midspan_deflection(X), [F * p.L**3 / (48 * p.EI), F * p.L**3 / (96 * p.EI)],
                                rtol=1e-15)
-    assert static_midspan_deflection(X)[0] == pytest.approx(cl.analytic.static_deflection_exact(p, p.L / 2, p.L / 2))
+    assert static_midspan_deflection(X)[0] == pytest.approx(cl.physics.analytic.static_deflection_exact(p, p.L / 2, p.L / 2))
 
 
 def test_peak_time_and_daf_of_known_curves():

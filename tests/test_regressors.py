@@ -1,4 +1,4 @@
-"""Tests of cranelib.regressors and of Surrogate.fit(regressor=...): accuracy on a known smooth function,
+"""Tests of cranelib.surrogate.regressors and of Surrogate.fit(regressor=...): accuracy on a known smooth function,
 bit-exact save/load through the safe npz format, rejection of bad files, and the extrapolation warning."""
 
 import warnings
@@ -7,8 +7,8 @@ import numpy as np
 from _npz import rewrite_npz
 import pytest
 
-from cranelib.regressors import REGRESSORS, GPRegressor, PCERegressor, make_regressor
-from cranelib.surrogate import ExtrapolationWarning, Surrogate
+from cranelib.surrogate.regressors import REGRESSORS, GPRegressor, PCERegressor, make_regressor
+from cranelib.surrogate.surrogate import ExtrapolationWarning, Surrogate
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])
 STD = 0.1 * MEANS
@@ -195,7 +195,7 @@ def test_gp_hyper_parameters_on_a_subset_condition_on_every_row():
     g = GPRegressor(n_restarts_optimizer=0, max_iter=40, hyper_rows=30).fit(X, fn(X), seed=2)
     assert g.alpha.shape == (80, 2) and g.Z_train.shape == (80, 5)
     # conditioned on all 80 rows: (K + noise I) alpha = standardized targets of every row
-    from cranelib.regressors.gp import _kernel
+    from cranelib.surrogate.regressors.gp import _kernel
     Y = (fn(X) - g.y_mean) / g.y_std
     for j in range(2):
         K = _kernel(5, g.nu, g.length_scale_bounds, g.noise_bounds).clone_with_theta(g.thetas[j])(g.Z_train)
@@ -215,7 +215,7 @@ def test_surrogate_sobol_indices_of_the_curves(surrogates):
 
 
 def test_regressor_given_as_an_object_and_a_custom_one(tmp_path):
-    from cranelib.regressors import RBFRegressor, Regressor
+    from cranelib.surrogate.regressors import RBFRegressor, Regressor
 
     X = inputs(60, 12)
     s = Surrogate.fit(X, curves_of(X), T, p=2, regressor=RBFRegressor(kernel="cubic"))

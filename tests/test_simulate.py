@@ -6,7 +6,7 @@ import pytest
 import cranelib as cl
 import importlib
 
-simmod = importlib.import_module("cranelib.simulate")
+simmod = importlib.import_module("cranelib.physics.simulate")
 
 P0 = cl.CraneParams()
 
@@ -103,7 +103,7 @@ def test_divergence_raises_not_nan(monkeypatch):
 
 def test_new_parameter_values_do_not_recompile():
     """The wrappers coerce every argument, so the kernels keep a single compiled signature."""
-    from cranelib import newmark
+    from cranelib.physics import newmark
 
     cl.simulate(cl.CraneParams(EI=45000, n_modes=3))  # an int EI, another mode count
     cl.simulate(cl.CraneParams(m_b=150, dt=0.005), scheme="paper")
@@ -121,7 +121,7 @@ def test_prepare_returns_a_named_record():
 
 
 def test_failure_diagnosis_and_validity_keep_one_kernel_signature():
-    from cranelib import newmark
+    from cranelib.physics import newmark
 
     with pytest.raises(cl.SimulationError):
         cl.simulate(P0.replace(dt=7.5), check_dt=False)

@@ -16,7 +16,7 @@ import pytest
 import cranelib as cl
 from cranelib.__main__ import main
 
-simmod = importlib.import_module("cranelib.simulate")
+simmod = importlib.import_module("cranelib.physics.simulate")
 P0 = cl.CraneParams()
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -57,7 +57,7 @@ def test_output_path_checked_before_any_work(tmp_path, monkeypatch, capsys):
     assert "does not exist" in capsys.readouterr().err
     assert main(["simulate", "--samples", "3", "--out", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
-    rep = importlib.import_module("cranelib.reproduce")
+    rep = importlib.import_module("cranelib.studies.reproduce")
     monkeypatch.setattr(rep, "reproduce", boom)
     (tmp_path / "res.json").write_text("{}")
     assert main(["reproduce", "--profile", "quick", "--json", str(tmp_path / "res.json"), "--quiet"]) == 2
@@ -138,7 +138,7 @@ def test_allocation_guard_batch_and_sampling(monkeypatch):
         cl.simulate_batch(X)
     with pytest.raises(MemoryError, match=r"sample_inputs would need about .* TiB"):
         cl.sample_inputs(10**11, seed=1)
-    common = importlib.import_module("cranelib._common")
+    common = importlib.import_module("cranelib._validation")
     monkeypatch.setattr(common, "available_memory_bytes", lambda: 2_000_000)
     monkeypatch.setattr(simmod, "MEMORY_CHECK_ABOVE", 0)
     with pytest.raises(MemoryError, match=r"simulate_batch would need about 4.\d+ MiB .* chunks of at most \d+ rows"):
@@ -152,7 +152,7 @@ def test_paper_monte_carlo_is_within_the_model_range():
     with warnings.catch_warnings():
         warnings.simplefilter("error", cl.PhysicalValidityWarning)
         R = cl.simulate_batch(X)
-    # the measured margins that the bounds are chosen against (module constants of cranelib.simulate)
+    # the measured margins that the bounds are chosen against (module constants of cranelib.physics.simulate)
     assert np.abs(R.displacement).max() / P0.L < 0.06 < simmod.MAX_DEFLECTION_PER_SPAN
     assert np.abs(R.theta).max() < 0.02 < simmod.MAX_SWING_ANGLE
 

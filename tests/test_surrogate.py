@@ -1,4 +1,4 @@
-"""Tests of cranelib.surrogate: fit / predict / evaluate, persistence and its validation."""
+"""Tests of cranelib.surrogate.surrogate: fit / predict / evaluate, persistence and its validation."""
 
 import os
 import zipfile
@@ -7,9 +7,9 @@ import numpy as np
 from _npz import rewrite_npz
 import pytest
 
-from cranelib.kl import KLExpansion
-from cranelib.params import INPUT_NAMES
-from cranelib.surrogate import FORMAT_ID, FORMAT_VERSION, Surrogate, TruncatedKL, _split_sizes
+from cranelib.kl.expansion import KLExpansion
+from cranelib.physics.params import INPUT_NAMES
+from cranelib.surrogate.surrogate import FORMAT_ID, FORMAT_VERSION, Surrogate, TruncatedKL, _split_sizes
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])  # the paper's mean crane configuration
 

@@ -1,4 +1,4 @@
-"""Dask sweeps (cranelib.sweep): seeded blocks, streaming KL, Zarr store, resume, faults.
+"""Dask sweeps (cranelib.studies.sweep.run): seeded blocks, streaming KL, Zarr store, resume, faults.
 
 The tests start their own LocalCluster (2 worker processes, one thread each) and need nothing else.
 """
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib import sweep as sw
-from cranelib.covariance import _MomentAccumulator
+from cranelib.studies.sweep import run as sw
+from cranelib.kl.covariance import _MomentAccumulator
 
 distributed = pytest.importorskip("distributed")
 cloudpickle = pytest.importorskip("cloudpickle")
@@ -100,8 +100,9 @@ def test_simulation_error_pickles_with_index_and_inputs():
 
 
 def test_compare_kl_and_the_words_chosen_from_it():
-    from cranelib.sweep_study import (compare_kl, comparison_wording, distance_slope, phi_wording, scatter_wording,
-                                      slope_wording, summarize)
+    from cranelib.studies.sweep.kl_study import (
+        compare_kl, comparison_wording, distance_slope, phi_wording, scatter_wording, slope_wording, summarize
+    )
 
     rng = np.random.default_rng(1)
     t = np.linspace(0, 1, 30)
@@ -130,7 +131,7 @@ def test_compare_kl_and_the_words_chosen_from_it():
 
 
 def test_sweep_figures():
-    from cranelib import figures_sweep
+    from cranelib.figures import sweep as figures_sweep
 
     ns = np.array([100, 200, 400, 1000])
     f = figures_sweep.fig_covariance_convergence(ns, [1.1, 0.95, 1.02, 1.0], n_mark=200)
@@ -198,7 +199,7 @@ def test_store_of_other_settings_is_refused(client, tmp_path):
 
 def _inject_failure(target_ei):
     """On a worker: make simulate_batch fail for the configuration whose EI is ``target_ei`` (fault injection)."""
-    sm = sys.modules["cranelib.simulate"]  # (the attribute cranelib.simulate is the function)
+    sm = sys.modules["cranelib.physics.simulate"]  # (the attribute cranelib.physics.simulate is the function)
 
     orig = getattr(sm, "_test_original", sm.simulate_batch)
     sm._test_original = orig
@@ -213,7 +214,7 @@ def _inject_failure(target_ei):
 
 
 def _remove_failure():
-    sm = sys.modules["cranelib.simulate"]  # (the attribute cranelib.simulate is the function)
+    sm = sys.modules["cranelib.physics.simulate"]  # (the attribute cranelib.physics.simulate is the function)
 
     if hasattr(sm, "_test_original"):
         sm.simulate_batch = sm._test_original
@@ -240,7 +241,7 @@ def test_failing_chunk_reports_configuration_keeps_completed_chunks_and_resumes(
 @pytest.mark.slow
 def test_killed_driver_then_resume_equals_uninterrupted_run(client, reference, tmp_path):
     path = tmp_path / "s.zarr"
-    code = (f"import cranelib.sweep as s; s.sweep(200, 11, store={str(path)!r}, chunk=40, block=20)")
+    code = (f"import cranelib.studies.sweep.run as s; s.sweep(200, 11, store={str(path)!r}, chunk=40, block=20)")
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
     try:
         deadline = time.monotonic() + 120

@@ -1,4 +1,4 @@
-"""cranelib.uq: distributions, exceedance, Sobol indices (SALib), rare events (OpenTURNS), the speed sweep."""
+"""cranelib.studies.uq: distributions, exceedance, Sobol indices (SALib), rare events (OpenTURNS), the speed sweep."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from scipy import stats
 
 import cranelib as cl
-from cranelib import uq
-from cranelib.uq.study import compare_monte_carlo, outside_box, tail_limits
+from cranelib.studies import uq
+from cranelib.studies.uq.study import compare_monte_carlo, outside_box, tail_limits
 
 P0 = cl.CraneParams()
 T = P0.t
@@ -28,7 +28,7 @@ def test_sample_qoi_is_seeded_and_independent_of_the_chunk():
     assert np.array_equal(a.X, b.X) and np.array_equal(a.u_max, b.u_max)
     assert not np.array_equal(a.X, c.X)
     assert np.allclose(a.u_max, 0.2 * a.X[:, 2] / P0.m_c)
-    assert np.allclose(a.daf, a.u_max / cl.qoi.static_midspan_deflection(a.X))
+    assert np.allclose(a.daf, a.u_max / cl.physics.qoi.static_midspan_deflection(a.X))
 
 
 def test_evaluate_keeps_requested_time_points_and_rejects_bad_models():

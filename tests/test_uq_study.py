@@ -1,4 +1,4 @@
-"""cranelib.uq.study (the chapter's wording choices, both sides of each threshold) and cranelib.figures_uq."""
+"""cranelib.studies.uq.study (the chapter's wording choices, both sides of each threshold) and cranelib.figures.uq."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from cranelib import figures_uq
-from cranelib.uq import study
+from cranelib.figures import uq as figures_uq
+from cranelib.studies.uq import study
 
 
 def test_interval_verdict_both_sides():
@@ -44,7 +44,7 @@ def test_rare_and_estimate_wording_every_branch():
 
 
 def test_quantile_rows_scale():
-    from cranelib.uq import quantiles
+    from cranelib.studies.uq import quantiles
 
     rows = study.quantile_rows(quantiles(np.arange(1000.0), [0.5]), 1e3)
     assert rows[0][0] == 0.5 and rows[0][1] == pytest.approx(499.5e3) and rows[0][2] <= rows[0][1] <= rows[0][3]

@@ -1,4 +1,4 @@
-"""The chapter-7 verification studies (cranelib.verification): their records, at the chapter's settings.
+"""The chapter-7 verification studies (cranelib.paper.verification): their records, at the chapter's settings.
 
 tests/test_newmark.py asserts the physics on the same functions at its own settings; here the values
 the chapter reports are checked, with bounds set from the measured values (noted) with a stated margin.
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib import verification as ver
-from cranelib.analytic import static_deflection_exact, static_deflection_series
+from cranelib.paper import verification as ver
+from cranelib.physics.analytic import static_deflection_exact, static_deflection_series
 
 P0 = cl.CraneParams()
 DT_VALUES = [0.04, 0.02, 0.01, 0.005, 0.0025]  # book/07_verification.ipynb defaults

@@ -1,7 +1,7 @@
 """Helpers for the book's chapters, imported by every chapter as ``from cranelib import book as bu``.
 
-The package knows nothing of the physics: computations live in the library (:mod:`cranelib.verification`,
-:mod:`cranelib.errata`, :mod:`cranelib.reproduce`, ...), figures in :mod:`cranelib.figures`. Here:
+The package knows nothing of the physics: computations live in the library (:mod:`cranelib.paper.verification`,
+:mod:`cranelib.paper.errata`, :mod:`cranelib.studies.reproduce`, ...), figures in :mod:`cranelib.figures.paper`. Here:
 
 - :mod:`.params`: the chapter parameters (:data:`SPECS`) and the three-cell protocol (``start``,
   ``declare``, ``check``);
@@ -11,8 +11,10 @@ The package knows nothing of the physics: computations live in the library (:mod
 - :mod:`.scorecard`: the claims table of the scorecard chapter.
 """
 
-from ..paper import PAPER
-from ..reproduce import best_time, check_heldout, heldout_split, results_from_pipeline, run_pipeline, settings_from
+from ..paper.numbers import PAPER
+from ..studies.reproduce import (
+    best_time, check_heldout, heldout_split, results_from_pipeline, run_pipeline, settings_from
+)
 from .artifacts import (artifact_path, build_info, build_table, load_surrogate, monte_carlo, read_json,
                         save_surrogate, surrogate_key, update_json, write_json)
 from .glue import (Stopwatch, aligned_sum, crane_table, derivation_latex, figure_png, fmt_sci, fmt_time, glue, glue_all,

@@ -59,8 +59,8 @@ def monte_carlo(n_samples: int, seed: int, base, *, scheme: str = "implicit", si
     simply recomputes it; ``force`` recomputes (and re-saves) even when the cache exists. Returns
     ``(BatchResponse, seconds, loaded)``; ``seconds`` is the wall time of the simulation (0 when loaded).
     """
-    from ..sampling import sample_inputs
-    from ..simulate import BatchResponse, simulate_batch
+    from ..inputs.sampling import sample_inputs
+    from ..physics.simulate import BatchResponse, simulate_batch
 
     key = dict(n_samples=int(n_samples), seed=int(seed), scheme=scheme, sigma=float(sigma), model=model,
                base=base.to_dict())
@@ -108,7 +108,7 @@ def save_surrogate(sur, path, key: dict, timings: dict) -> None:
 def load_surrogate(path, key: dict):
     """``(Surrogate, timings)`` from ``path`` if it exists and was trained with the same settings, else
     ``(None, None)``."""
-    from ..surrogate import Surrogate
+    from ..surrogate.surrogate import Surrogate
 
     meta = read_json(str(path) + ".json") if path else None
     if not meta or not Path(path).is_file() or meta.get("key") != key:

@@ -133,7 +133,7 @@ class Stopwatch:
 
 def glue_paper(prefix: str = "paper_") -> None:
     """Glue the scalar entries of :data:`cranelib.paper.PAPER` as ``paper_<name>`` (``paper_p_tol_1e-03`` ...)."""
-    from ..paper import PAPER
+    from ..paper.numbers import PAPER
 
     for k, v in PAPER.items():
         if isinstance(v, dict):
@@ -170,7 +170,7 @@ def crane_table(p) -> str:
 
 
 def derivation_latex(d, expr) -> str:
-    """LaTeX of an expression of a :class:`~cranelib.derivation.Derivation` with dotted plain symbols
+    """LaTeX of an expression of a :class:`~cranelib.paper.derivation.Derivation` with dotted plain symbols
     (``\\ddot{q}_1`` instead of ``Derivative(q1(t), (t, 2))``)."""
     import sympy as sp
 

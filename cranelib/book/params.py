@@ -127,7 +127,7 @@ SPECS: dict[str, Spec] = {
     "dt_energy": _S("float", "time step of the energy check, s", 0, 0.01, lo_open=True),
     # chapter 8
     "results_path": _S("path", "reproduce() results JSON (computed and saved there when absent)"),
-    "reproduce_profile": _S("str", "profile passed to cranelib.reproduce when results_path is absent",
+    "reproduce_profile": _S("str", "profile passed to cranelib.studies.reproduce when results_path is absent",
                             choices=("paper", "quick")),
     # chapter 10 (surrogates side by side): specs added by the surrogate-comparison work go here
     "cmp_replicates": _S("int", "replicates of the paper's pipeline per regressor (new sample, hold-out, division, weights)", 1, 1000),
@@ -136,7 +136,7 @@ SPECS: dict[str, Spec] = {
     "cmp_design_n": _S("int", "training simulations of each design in the design comparison", 20, 100_000),
     "cmp_design_heldout": _S("int", "random held-out configurations shared by the designs", 10, 100_000),
     "cmp_design_replicates": _S("int", "replicates of the design comparison", 1, 100),
-    "cmp_settings": _S("str", "regressor settings of the comparison (cranelib.comparison.regressor_options)",
+    "cmp_settings": _S("str", "regressor settings of the comparison (cranelib.studies.comparison.regressor_options)",
                        choices=("paper", "quick")),
     # chapter 11 (uncertainty and sensitivity): specs added by the UQ work go here
     "n_uq_direct": _S("int", "direct simulations of the UQ Monte Carlo (the first of the surrogate's inputs)", 100, 10_000_000),
@@ -281,7 +281,7 @@ def check(ns: dict, show: bool = True) -> dict:
 
 def check_crane(**kw):
     """Build the chapter's base :class:`~cranelib.CraneParams`; a bad value becomes a :class:`ParameterError`."""
-    from ..params import CraneParams
+    from ..physics.params import CraneParams
 
     try:
         return CraneParams(**kw)

@@ -1,11 +1,11 @@
-"""The scorecard chapter: the claims table of :func:`cranelib.reproduce.reproduce` as Markdown, and why a
+"""The scorecard chapter: the claims table of :func:`cranelib.studies.reproduce.reproduce` as Markdown, and why a
 claim does not hold here."""
 
 from __future__ import annotations
 
 import re
 
-from ..paper import PAPER
+from ..paper.numbers import PAPER
 from .glue import fmt_sci, table
 
 __all__ = ["scorecard_table", "scorecard_notes", "CLAIM_NOTES"]

@@ -1,0 +1,82 @@
+"""Monte Carlo sampling of the five random inputs (paper Sec. 4.1).
+
+``mu_i = mean_i (1 + gamma_i)`` with independent ``gamma_i ~ N(0, sigma^2)``, ``sigma = 0.1``, for the
+inputs ``[EI, m_b, m_c, m_p, l]``. Random numbers are drawn here, outside jitted code, with
+``numpy.random.default_rng(seed)``: the same seed gives the same samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import as_positive_int, as_real, as_seed, check_memory
+from ..physics.params import INPUT_NAMES, CraneParams
+
+
+def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None, sigma: float = 0.1,
+                  on_nonpositive: str = "raise", design: str = "random") -> np.ndarray:
+    """Draw ``n_samples`` input vectors ``[EI, m_b, m_c, m_p, l]``.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of configurations (>= 1; not a bool).
+    seed : int, sequence of int, numpy.random.Generator or None
+        Seed of ``numpy.random.default_rng`` (an integer >= 0, not a bool); required for reproducibility
+        (``None`` draws fresh entropy).
+    mean : CraneParams, optional
+        Supplies the mean values; default the paper's mean configuration.
+    sigma : float
+        Standard deviation of the relative perturbations ``gamma_i`` (> 0, < 1). Paper: 0.1.
+    on_nonpositive : {"raise", "redraw"}
+        A Gaussian can produce a non-positive mass or stiffness (for sigma = 0.1 that needs a 10-sigma
+        draw, probability ~1e-23). ``"raise"`` (default) raises ``ValueError``; ``"redraw"`` redraws
+        those rows from the same generator (documented truncation of the distribution).
+    design : {"random", "lhs", "sobol", "wide"}
+        ``"random"`` (default): the i.i.d. normal draws described here. The others are training designs of
+        :func:`cranelib.inputs.designs.design_inputs` (Latin hypercube or scrambled Sobol' mapped through the normal
+        quantile; a Latin hypercube uniform on the ±4 sigma box), seeded by ``seed``.
+
+    Returns
+    -------
+    ndarray, shape (n_samples, 5)
+
+    Raises
+    ------
+    ValueError
+        A bad argument (one line naming it, its value and the allowed values), or a draw that would not
+        fit in the available memory (:class:`cranelib._validation.InsufficientMemoryError`).
+    """
+    n_samples = as_positive_int("n_samples", n_samples)
+    seed = as_seed("seed", seed)
+    sigma = as_real("sigma", sigma, 0, 1, lo_open=True, hi_open=True)
+    if on_nonpositive not in ("raise", "redraw"):
+        raise ValueError(f"on_nonpositive = {on_nonpositive!r} is invalid; allowed: 'raise', 'redraw'")
+    if mean is not None and not isinstance(mean, CraneParams):
+        raise ValueError(f"mean = {mean!r} is invalid; allowed: a CraneParams or None")
+    if design != "random":
+        from .designs import design_inputs
+
+        return design_inputs(n_samples, seed, design, mean=mean, sigma=sigma)
+    k = len(INPUT_NAMES)
+    check_memory("sample_inputs", 4.0 * n_samples * k * 8, f"{n_samples} samples x {k} inputs x 8 bytes x 4 arrays",
+                 "draw the samples in chunks (one Generator passed as seed to successive calls continues the "
+                 "same stream) or use fewer samples")
+    mean = CraneParams() if mean is None else mean
+    mu = mean.inputs()
+    rng = np.random.default_rng(seed)
+    gamma = rng.normal(0.0, float(sigma), size=(int(n_samples), len(INPUT_NAMES)))
+    X = mu * (1.0 + gamma)
+    bad = np.any(X <= 0, axis=1)
+    if bad.any():
+        if on_nonpositive == "raise":
+            i = int(np.flatnonzero(bad)[0])
+            j = int(np.flatnonzero(X[i] <= 0)[0])
+            raise ValueError(
+                f"sample {i} has {INPUT_NAMES[j]} = {X[i, j]!r} <= 0 (allowed range: > 0); "
+                f"use on_nonpositive='redraw' or a smaller sigma"
+            )
+        while bad.any():
+            X[bad] = mu * (1.0 + rng.normal(0.0, float(sigma), size=(int(bad.sum()), len(INPUT_NAMES))))
+            bad = np.any(X <= 0, axis=1)
+    return X

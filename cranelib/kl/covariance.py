@@ -1,0 +1,289 @@
+"""Sample moments of a discretized random process: the grid and quadrature weights, the streaming
+mean and covariance (Chan's pairwise update), and the convergence curve ``Cov(Ns)`` of Eq. 14
+(Trinh 2023, Sec. 3.1). :mod:`cranelib.kl.expansion` builds the KL expansion on these.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+import scipy.linalg
+
+from .._validation import as_real_array
+
+__all__ = ["covariance_norm_curve", "quadrature_weights"]
+
+
+def _check_grid(t) -> np.ndarray:
+    t = np.asarray(t)
+    if np.iscomplexobj(t):
+        raise ValueError(f"t must be real, got dtype {t.dtype}")
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"t must be 1-D, shape (nt,), got shape {t.shape}")
+    if t.size < 2:
+        raise ValueError(f"t must have at least 2 points, got shape {t.shape}")
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"t must be finite, got {int(np.sum(~np.isfinite(t)))} NaN/inf entries")
+    dt = np.diff(t)
+    if not np.all(dt > 0):
+        k = int(np.argmin(dt > 0))
+        raise ValueError(
+            f"t must be strictly increasing, but t[{k}] = {t[k]!r} >= t[{k + 1}] = {t[k + 1]!r}"
+        )
+    return t
+
+
+def quadrature_weights(t, weights="trapezoid") -> np.ndarray:
+    """Quadrature weights ``w`` (shape ``(nt,)``) on the grid ``t`` for the discrete inner product.
+
+    Parameters
+    ----------
+    t : array_like, shape (nt,)
+        Strictly increasing grid (nt >= 2), e.g. times in s.
+    weights : {"trapezoid", "none", None} or array_like, shape (nt,)
+        ``"trapezoid"``: trapezoid rule, ``w_0 = (t_1 - t_0)/2``,
+        ``w_k = (t_{k+1} - t_{k-1})/2``, ``w_{nt-1} = (t_{nt-1} - t_{nt-2})/2`` (unit of ``t``).
+        ``None`` or ``"none"``: all ones (plain Euclidean inner product, dimensionless).
+        An array: user-supplied weights, finite and > 0.
+
+    Returns
+    -------
+    w : ndarray, shape (nt,)
+        The weights, all > 0.
+    """
+    t = _check_grid(t)
+    nt = t.size
+    if weights is None or (isinstance(weights, str) and weights.lower() == "none"):
+        return np.ones(nt)
+    if isinstance(weights, str):
+        if weights.lower() != "trapezoid":
+            raise ValueError(
+                f"weights = {weights!r} is invalid; allowed: 'trapezoid', 'none', None or an array of shape ({nt},)"
+            )
+        dt = np.diff(t)
+        w = np.empty(nt)
+        w[0] = 0.5 * dt[0]
+        w[-1] = 0.5 * dt[-1]
+        w[1:-1] = 0.5 * (dt[:-1] + dt[1:])
+        return w
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != (nt,):
+        raise ValueError(f"weights must have shape ({nt},) matching t, got shape {w.shape}")
+    if not np.all(np.isfinite(w)) or not np.all(w > 0):
+        raise ValueError(f"weights must be finite and > 0, got min(weights) = {np.min(w)!r}")
+    return w.copy()
+
+
+def _check_curves(curves, nt: int | None, name: str = "curves", *, allow_1d: bool = False) -> np.ndarray:
+    """Validate a block of curves, return a float64 array of shape (n, nt) (or (nt,) if 1-D allowed)."""
+    x = as_real_array(name, curves)
+    want = "(n, nt)" if nt is None else f"(n, {nt})"
+    if x.ndim == 1 and allow_1d:
+        if nt is not None and x.shape[0] != nt:
+            raise ValueError(f"{name} must have shape {want} or ({nt},), got shape {x.shape}")
+    elif x.ndim != 2:
+        extra = f" or ({nt},)" if allow_1d else ""
+        raise ValueError(f"{name} must be 2-D with shape {want}{extra}, got shape {x.shape}")
+    elif nt is not None and x.shape[1] != nt:
+        raise ValueError(f"{name} must have shape {want} matching t (nt = {nt}), got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name} contains {int(np.sum(~np.isfinite(x)))} NaN/inf entries; all must be finite")
+    return x
+
+
+class _MomentAccumulator:
+    """Running sample count, mean and centred cross-product matrix ``M2 = sum (x - mean)(x - mean)^T``.
+
+    Chunks are merged with the pairwise update of Chan, Golub & LeVeque (1979):
+    with chunk statistics ``(n_b, mean_b, M2_b)`` computed by two passes over the chunk,
+
+        ``n = n_a + n_b``, ``delta = mean_b - mean_a``, ``mean = mean_a + delta n_b / n``,
+        ``M2 = M2_a + M2_b + delta delta^T n_a n_b / n``.
+
+    Memory is O(nt²) independent of the number of samples.
+    """
+
+    def __init__(self, nt: int):
+        self.nt = nt
+        self.n = 0
+        self.mean = np.zeros(nt)
+        self.m2 = np.zeros((nt, nt))
+
+    def update(self, x: np.ndarray) -> None:
+        nb = x.shape[0]
+        if nb == 0:
+            return
+        mean_b = x.mean(axis=0)
+        xc = x - mean_b
+        self._add(nb, mean_b, xc.T @ xc)  # the chunk's own arrays: no copy needed
+
+    def _add(self, nb: int, mean_b: np.ndarray, m2_b: np.ndarray) -> None:
+        """Chan's pairwise update with the moments ``(nb, mean_b, m2_b)`` of another set; ``m2_b`` is consumed."""
+        if self.n == 0:
+            self.n, self.mean, self.m2 = nb, mean_b, m2_b
+            return
+        na = self.n
+        n = na + nb
+        delta = mean_b - self.mean
+        m2_b += np.multiply.outer(delta, delta * (na * nb / n))
+        self.m2 += m2_b
+        self.mean = self.mean + delta * (nb / n)  # new array: views handed out earlier stay valid
+        self.n = n
+
+    @classmethod
+    def from_moments(cls, n: int, mean, m2) -> "_MomentAccumulator":
+        """An accumulator holding given moments: count ``n``, ``mean`` (nt,), ``m2`` (nt, nt) (copied)."""
+        mean = np.array(mean, dtype=np.float64)
+        m2 = np.array(m2, dtype=np.float64)
+        if mean.ndim != 1 or m2.shape != (mean.size, mean.size):
+            raise ValueError(f"m2 must have shape ({mean.size}, {mean.size}) matching mean, got {m2.shape}")
+        if int(n) < 0:
+            raise ValueError(f"n = {n!r} is invalid; allowed range: n >= 0")
+        acc = cls(mean.size)
+        acc.n, acc.mean, acc.m2 = int(n), mean, m2
+        return acc
+
+    def merge(self, other: "_MomentAccumulator") -> "_MomentAccumulator":
+        """Merge the moments of ``other`` (another chunk of samples) into ``self``; return ``self``.
+
+        The same pairwise update (Chan et al.) as :meth:`update`, with ``other`` in the role of the
+        chunk, so ``a.merge(B)`` equals ``a.update(x)`` when ``B`` holds the moments of ``x``.
+        ``other`` is left unchanged.
+        """
+        if other.nt != self.nt:
+            raise ValueError(f"cannot merge moments of nt = {other.nt} points into nt = {self.nt}")
+        if other.n:
+            self._add(other.n, other.mean.copy(), other.m2.copy())  # copies: other is left unchanged
+        return self
+
+    def covariance(self) -> np.ndarray:
+        """Unbiased sample covariance ``M2 / (n - 1)``, exactly symmetric."""
+        c = self.m2 / (self.n - 1)
+        return 0.5 * (c + c.T)
+
+
+def _iter_chunks(curves):
+    """Yield (name, block) from an array, a list of rows, a list of 2-D chunks, or any iterable of chunks."""
+    if isinstance(curves, np.ndarray) or hasattr(curves, "__array__"):
+        yield "curves", curves
+        return
+    if isinstance(curves, (list, tuple)):
+        ndims = {np.ndim(c) for c in curves}
+        if not curves:
+            return
+        if ndims == {1}:  # a list of rows is one block
+            yield "curves", curves
+            return
+        if ndims != {2}:
+            raise ValueError(
+                f"curves given as a list/tuple must hold 1-D rows (nt,) or 2-D chunks (n, nt), "
+                f"got elements with ndim {sorted(ndims)}"
+            )
+    if not isinstance(curves, Iterable):
+        raise ValueError(f"curves must be an array of shape (Ns, nt) or an iterable of chunks, got {type(curves).__name__}")
+    for k, chunk in enumerate(curves):
+        yield f"curves chunk {k}", chunk
+
+
+# --------------------------------------------------------------------------- Eq. 14
+def covariance_norm_curve(curves, ns_values, *, norm="fro", t=None, weights=None, return_relative=False):
+    """Norm of the sample covariance of the first ``Ns`` curves, ``Cov(Ns) = ||C~(Ns)||`` (Eq. 14).
+
+    Used to choose the number of realizations (the paper's Fig. 4a): ``Cov(Ns)`` levels off once
+    the covariance has converged.
+
+    Parameters
+    ----------
+    curves : array_like, shape (N, nt)
+        Realizations, one per row, in the order they are used (first ``Ns`` rows for ``Cov(Ns)``).
+    ns_values : int or array_like of int, shape (m,)
+        Sample sizes, each ``2 <= Ns <= N``; any order, repeats allowed. Integer-valued floats
+        (e.g. from ``numpy.linspace``) are accepted.
+    norm : {"fro", 2, "2"}, optional
+        ``"fro"`` (default): Frobenius norm; ``2``: spectral norm (largest eigenvalue, since the
+        matrix is positive semi-definite).
+    t : array_like, shape (nt,), optional
+        Grid, needed only for ``weights="trapezoid"``.
+    weights : {None, "none", "trapezoid"} or array_like, shape (nt,), optional
+        ``None`` (default): the plain covariance matrix ``C`` of the discretized process, as in
+        Eq. 14. Otherwise the norm of ``W^{1/2} C W^{1/2}`` (the discretized covariance operator,
+        grid-independent); with the trapezoid rule its 2-norm is the leading KL eigenvalue.
+    return_relative : bool, optional
+        If True also return ``|Cov(Ns) - Cov(Ns_max)| / Cov(Ns_max)``, the relative deviation from
+        the value at the largest requested ``Ns``.
+
+    Returns
+    -------
+    cov_norm : ndarray, shape like ``ns_values``
+        ``Cov(Ns)``, in curve unit² (x time unit with trapezoid weights).
+    relative : ndarray, shape like ``ns_values``
+        Only if ``return_relative``.
+
+    Notes
+    -----
+    One pass over the data: the curves between consecutive (sorted) sample sizes are merged into
+    running moments with the Chan et al. pairwise update (see :class:`KLExpansion`), so the cost is
+    that of a single covariance plus one norm per distinct ``Ns`` (O(nt²) for Frobenius, O(nt³)
+    for the 2-norm).
+    """
+    x = _check_curves(curves, None, "curves")
+    n_total, nt = x.shape
+    if n_total < 2:
+        raise ValueError(f"curves must contain at least 2 curves, got shape {x.shape}")
+    ns = _check_ns_values(ns_values, n_total)
+    if norm not in ("fro", 2, "2"):
+        raise ValueError(f"norm = {norm!r} is invalid; allowed: 'fro', 2")
+    if weights is None or (isinstance(weights, str) and weights.lower() == "none"):
+        s = None
+    else:
+        if t is None:
+            if isinstance(weights, str):
+                raise ValueError(f"t is required for weights = {weights!r}; got t = None")
+            t = np.arange(nt, dtype=float)  # only used for shape checks of explicit weights
+        tt = _check_grid(t)
+        if tt.size != nt:
+            raise ValueError(f"t must have shape ({nt},) matching curves (nt = {nt}), got shape {tt.shape}")
+        s = np.sqrt(quadrature_weights(tt, weights))
+
+    uniq = np.unique(ns)
+    values = np.empty(uniq.size)
+    acc = _MomentAccumulator(nt)
+    start = 0
+    for j, n in enumerate(uniq):
+        acc.update(x[start:n])
+        start = n
+        c = acc.covariance()
+        if s is not None:
+            c = s[:, None] * c * s[None, :]
+        if norm == "fro":
+            values[j] = np.linalg.norm(c, "fro")
+        else:
+            top = scipy.linalg.eigh(c, eigvals_only=True, subset_by_index=[nt - 1, nt - 1])
+            values[j] = max(float(top[0]), 0.0)
+    out = values[np.searchsorted(uniq, ns)].reshape(np.shape(ns))
+    if not return_relative:
+        return out
+    ref = values[-1]
+    rel = np.abs(out - ref) / ref if ref > 0 else np.zeros_like(out)
+    return out, rel
+
+
+def _check_ns_values(ns_values, n_total: int) -> np.ndarray:
+    arr = np.asarray(ns_values)
+    if arr.ndim > 1:
+        raise ValueError(f"ns_values must be an int or 1-D, got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError("ns_values is empty; give at least one sample size 2 <= Ns <= len(curves)")
+    if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf":
+        raise ValueError(f"ns_values must be integers, got dtype {arr.dtype}")
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+            bad = arr[~(np.isfinite(arr) & (arr == np.round(arr)))].flat[0]
+            raise ValueError(f"ns_values must be integers, got {float(bad)!r}")
+    arr = arr.astype(np.int64)
+    if arr.min() < 2 or arr.max() > n_total:
+        bad = arr.min() if arr.min() < 2 else arr.max()
+        raise ValueError(f"ns_values contains {int(bad)}, out of range; allowed range: 2 <= Ns <= len(curves) = {n_total}")
+    return arr

@@ -1,0 +1,16 @@
+"""Neural networks and their training; knows nothing of the crane.
+
+- :mod:`.network`: :class:`MLP` (torch), :class:`MinMaxScaler`, Nguyen–Widrow initialization;
+- :mod:`.gauss_newton`: the layer-wise Jacobian and Gauss–Newton matrix;
+- :mod:`.training`: the training record, the stopping rule, the epoch loop;
+- :mod:`.lm`: MATLAB ``trainlm`` (Levenberg–Marquardt with early stopping) and Adam;
+- :mod:`.lm_fast`: the faster LM (Nielsen damping, least-squares output layer, row-block sums).
+"""
+
+from .network import ACTIVATIONS, MLP, MinMaxScaler, nguyen_widrow_layer
+from .training import StopRule, TrainResult
+from .lm import STOP_REASONS, train_adam, train_lm
+from .lm_fast import train_lm_fast, usable_cores
+
+__all__ = ["ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer", "StopRule", "TrainResult", "STOP_REASONS",
+           "train_adam", "train_lm", "train_lm_fast", "usable_cores"]

@@ -1,0 +1,25 @@
+"""The crane itself: parameters, trolley motion, the model's matrices, the Newmark-β solver and the response.
+
+- :mod:`.params`: :class:`CraneParams` (one configuration; SI units) and the five random inputs;
+- :mod:`.trolley`: trolley motion laws (:class:`ConstantSpeed`, :class:`AtRest`);
+- :mod:`.model`: mass, gyroscopic and stiffness matrices and the load vector derived from the energies;
+- :mod:`.newmark`: the jitted Newmark-β kernels (the paper's scheme and the implicit one);
+- :mod:`.simulate`: :func:`simulate` (one configuration) and :func:`simulate_batch` (many, in parallel);
+- :mod:`.response`: the :class:`Response` / :class:`BatchResponse` records and the batch file format;
+- :mod:`.checks`: the solver's failure and physical-validity checks;
+- :mod:`.analytic`: closed-form static and moving-force deflections;
+- :mod:`.qoi`: quantities of interest of a curve (peak deflection, DAF, ...).
+
+This layer imports nothing above it (tested).
+"""
+
+from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
+from .trolley import AtRest, ConstantSpeed
+from .checks import PhysicalValidityError, PhysicalValidityWarning, SimulationError
+from .response import BatchResponse, Response
+from .simulate import simulate, simulate_batch
+from .qoi import QOI_NAMES, Quantities, quantities, static_midspan_deflection
+
+__all__ = ["INPUT_NAMES", "INPUT_UNITS", "CraneParams", "AtRest", "ConstantSpeed", "SimulationError",
+           "PhysicalValidityWarning", "PhysicalValidityError", "Response", "BatchResponse", "simulate",
+           "simulate_batch", "QOI_NAMES", "Quantities", "quantities", "static_midspan_deflection"]

@@ -1,0 +1,7 @@
+"""Studies built on the surrogate and the solver; each imports its heavy dependencies itself.
+
+- :mod:`.reproduce`: the paper's pipeline and its claims;
+- :mod:`.comparison`: the regressors side by side (chapter 10);
+- :mod:`.uq`: uncertainty quantification with the solver or a surrogate (chapter 11);
+- :mod:`.sweep`: the Dask Monte Carlo sweep, its Zarr store and KL study (chapter 12).
+"""

@@ -1,0 +1,517 @@
+"""Monte Carlo sweeps on a Dask cluster: seeded chunks, a streaming KL, resumable Zarr storage.
+
+:func:`sweep` splits ``n_samples`` configurations into *blocks* of ``block`` rows (default 1000), the unit
+of randomness, computation and storage, and *chunks* of whole blocks (``chunk`` rows, default 20000), the
+unit of scheduling. Block ``b`` draws its inputs with :func:`cranelib.sample_inputs` from its own generator,
+``numpy.random.SeedSequence(seed).spawn(...)[b]``, so the sample depends only on ``(seed, n_samples,
+block)`` and not on the chunk size or the number of workers. Note that this is a different stream from
+``sample_inputs(n_samples, seed)`` (one generator for all rows): the two samples differ.
+
+Each chunk runs :func:`cranelib.simulate_batch` block by block on one Dask worker (worker memory is a few
+blocks plus one ``nt x nt`` accumulator), accumulates the count, mean and centred cross-products of the
+curves (:class:`cranelib.kl.covariance._MomentAccumulator`, Chan's pairwise update) and computes the
+quantities of interest (:func:`cranelib.physics.qoi.quantities`). The accumulators are merged by a fixed binary
+tree over the chunk indices, on the workers; the driver receives only the root. The tree does not depend
+on the completion order, so a sweep gives the same numbers on 1 or 100 workers, after a worker died, and
+after an interruption and resume. Chunk sizes change only the order of the floating-point sums (results
+agree to rounding).
+
+Store layout (a Zarr v3 group, a folder): ``X`` (n, 5) inputs, ``qoi`` (n, 4) with columns
+:data:`cranelib.physics.qoi.QOI_NAMES`, ``t`` (nt,), ``curves`` (n, nt) on request (float64, or float32 with
+``float32=True``), all chunked by ``block`` rows and compressed with Zarr's default codec; the settings
+in the group attributes; and ``moments/``, the accumulators of the finished tree nodes, one small group
+per node named by its chunk range (see :mod:`cranelib.studies.sweep.store`): the record of completed chunks.
+
+Example (on a running cluster; without ``client`` a ``LocalCluster`` is started here)::
+
+    from distributed import Client
+    from cranelib.studies.sweep.run import sweep, open_sweep
+
+    r = sweep(1_000_000, 2023, client=Client("tcp://10.0.0.1:8786"), store="/shared/sweep.zarr")
+    r.kl.err(10), r.qoi[:5]                 # the KL of all curves; QoIs read lazily from the store
+    r = open_sweep("/shared/sweep.zarr")    # later, from the store alone
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import uuid
+
+import numpy as np
+
+from . import store as _st
+from ..._validation import as_positive_int, as_real, check_memory
+from .store import FORMAT, completed_chunks
+from ...kl.covariance import _MomentAccumulator
+from ...physics.params import INPUT_NAMES, CraneParams
+from ...physics.qoi import QOI_NAMES
+from ...physics.simulate import SimulationError
+
+__all__ = ["sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
+           "SweepSimulationError", "QUANTITIES"]
+
+#: Response fields a sweep can expand (attributes of :class:`cranelib.BatchResponse`).
+QUANTITIES = ("displacement", "velocity", "acceleration", "theta")
+
+
+class SweepSimulationError(SimulationError):
+    """A configuration of a sweep failed to simulate; ``index`` (global row) and ``inputs`` name it."""
+
+    def __init__(self, message: str, index: int, inputs: dict):
+        super().__init__(message)
+        self.index = int(index)
+        self.inputs = dict(inputs)
+
+    def __reduce__(self):  # keep index and inputs across the wire
+        return (type(self), (str(self), self.index, self.inputs))
+
+
+@dataclasses.dataclass(frozen=True)
+class _Plan:
+    """Everything that determines a sweep's numbers (recorded in the store and compared on resume)."""
+
+    n_samples: int
+    seed: int
+    chunk: int
+    block: int
+    quantity: str
+    store_curves: bool
+    float32: bool
+    sigma: float
+    scheme: str
+    base: CraneParams
+
+    @property
+    def n_blocks(self) -> int:
+        return -(-self.n_samples // self.block)
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.n_samples // self.chunk)
+
+    def rows(self, k: int) -> tuple[int, int]:
+        return k * self.chunk, min(self.n_samples, (k + 1) * self.chunk)
+
+    def settings(self) -> dict:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "base"}
+        d["base"] = self.base.to_dict()
+        d["format"] = FORMAT
+        return d
+
+
+def block_seed(seed: int, b: int) -> np.random.SeedSequence:
+    """The seed of block ``b``: ``SeedSequence(seed).spawn(b + 1)[b]``, built without spawning ``b`` others."""
+    return np.random.SeedSequence(seed, spawn_key=(int(b),))
+
+
+def block_inputs(plan: _Plan, b: int) -> np.ndarray:
+    """Inputs ``(rows, 5)`` of block ``b`` of a sweep (its own generator, see the module docstring)."""
+    from ...inputs.sampling import sample_inputs
+
+    r0 = b * plan.block
+    n = min(plan.block, plan.n_samples - r0)
+    rng = np.random.default_rng(block_seed(plan.seed, b))
+    return sample_inputs(n, rng, mean=plan.base, sigma=plan.sigma)
+
+
+# --------------------------------------------------------------------------- tasks (run on the workers)
+def _simulate_block(plan: _Plan, b: int, X: np.ndarray):
+    from ...physics.simulate import simulate_batch
+
+    try:
+        return simulate_batch(X, base=plan.base, scheme=plan.scheme)
+    except SimulationError as exc:
+        first = exc
+    for i in range(X.shape[0]):  # locate the first failing configuration of the block
+        try:
+            simulate_batch(X[i:i + 1], base=plan.base, scheme=plan.scheme)
+        except SimulationError as exc:
+            gi = b * plan.block + i
+            inputs = dict(zip(INPUT_NAMES, X[i].tolist()))
+            raise SweepSimulationError(f"configuration {gi} of the sweep (inputs {inputs}) failed: {exc}",
+                                       gi, inputs) from None
+    r0 = b * plan.block
+    raise SweepSimulationError(f"block {b} (configurations {r0}..{r0 + X.shape[0] - 1}) failed: {first}",
+                               r0, dict(zip(INPUT_NAMES, X[0].tolist())))
+
+
+def _run_chunk(plan: _Plan, k: int, store: str | None, threads: int, plan_norms: bool = False):
+    """Simulate chunk ``k``; write its rows (and node) to ``store``; return its accumulator (chunk 0 with
+    ``plan_norms``: also ``acc.prefix_norms``, ``||C(Ns)||_F`` after each of its blocks)."""
+    import numba
+
+    from ...physics.qoi import quantities
+
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    r0, r1 = plan.rows(k)
+    acc = _MomentAccumulator(plan.base.n_steps + 1)
+    group = None if store is None else _st.open_group(store, "r+")
+    parts, norms = [], []
+    for b in range(r0 // plan.block, -(-r1 // plan.block)):
+        X = block_inputs(plan, b)
+        R = _simulate_block(plan, b, X)
+        curves = getattr(R, plan.quantity)
+        acc.update(curves)
+        if k == 0 and plan_norms and acc.n >= 2:
+            norms.append((acc.n, float(np.linalg.norm(acc.covariance(), "fro"))))
+        Q = quantities(X, R.displacement, R.t, base=plan.base).as_array()
+        if group is None:
+            parts.append((X, Q))
+            continue
+        s = slice(b * plan.block, b * plan.block + X.shape[0])
+        group["X"][s] = X
+        group["qoi"][s] = Q
+        if plan.store_curves:
+            group["curves"][s] = curves.astype(np.float32 if plan.float32 else np.float64)
+    if norms:
+        acc.prefix_norms = norms[:-1]  # the last one is the node's own, computed by _prefix_norm
+    if group is None:
+        return acc, np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    _st.write_node(store, k, k + 1, acc)
+    return acc
+
+
+def _acc_of(x) -> _MomentAccumulator:
+    return x[0] if isinstance(x, tuple) else x
+
+
+def _merge(left, right, a: int, b: int, store: str | None) -> _MomentAccumulator:
+    """Chan merge of two tree nodes covering chunks ``[a, m)`` and ``[m, b)``."""
+    la, ra = _acc_of(left), _acc_of(right)
+    acc = _MomentAccumulator.from_moments(la.n, la.mean, la.m2).merge(ra)
+    if store is not None:
+        _st.write_node(store, a, b, acc)
+        _st.drop_covered(store, a, b)
+    return acc
+
+
+def _load(store: str, a: int, b: int) -> _MomentAccumulator:  # a task, so the driver never holds it
+    return _st.read_node(store, a, b)
+
+
+def _xq(leaf):
+    return leaf[1], leaf[2]
+
+
+def _prefix_norm(node, ns: int) -> list:
+    """``[(Ns, ||C(Ns)||_F), ...]`` of a node covering the first ``ns`` curves (and its chunk-0 prefixes)."""
+    acc = _acc_of(node)
+    own = [(int(ns), float(np.linalg.norm(acc.covariance(), "fro")))] if acc.n >= 2 else []
+    return list(getattr(acc, "prefix_norms", [])) + own
+
+
+def _done(leaf) -> bool:  # a tiny marker, so the driver can wait for every chunk without holding its moments
+    return True
+
+
+# --------------------------------------------------------------------------- the reduction tree
+def _build_tree(plan: _Plan, store: str | None, threads: int, token: str, norms: bool = False):
+    """The delayed root of the fixed binary tree over the chunks, the chunks to compute, per chunk to
+    compute a small delayed (its inputs and QoIs without a store, a marker with one), and with ``norms``
+    the delayed ``||C(Ns)||_F`` of the nodes ``[0, 2^L)`` (the first ``chunk x 2^L`` curves)."""
+    import dask
+
+    stored = set(_st.stored_nodes(store)) if store is not None else set()
+    n = plan.n_chunks
+    leaves, parts, spine = [], [], {}
+
+    def node(a: int, size: int):
+        d = _node(a, size)
+        b = min(a + size, n)
+        if a == 0 and norms and b not in spine:
+            spine[b] = dask.delayed(_prefix_norm, pure=False)(d, plan.rows(b - 1)[1],
+                                                              dask_key_name=f"sweep-norm-{b}-{token}")
+        return d
+
+    def _node(a: int, size: int):
+        b = min(a + size, n)
+        if (a, b) in stored:
+            return dask.delayed(_load, pure=False)(store, a, b, dask_key_name=f"sweep-load-{a}-{b}-{token}")
+        if b - a == 1:
+            leaf = dask.delayed(_run_chunk, pure=False)(plan, a, store, threads, norms,
+                                                       dask_key_name=f"sweep-chunk-{a}-{token}")
+            leaves.append(a)
+            tail = (_xq, "qoi") if store is None else (_done, "done")
+            parts.append(dask.delayed(tail[0], pure=False)(leaf, dask_key_name=f"sweep-{tail[1]}-{a}-{token}"))
+            return leaf
+        half = size // 2
+        if a + half >= b:
+            return node(a, half)
+        return dask.delayed(_merge, pure=False)(node(a, half), node(a + half, half), a, b, store,
+                                                dask_key_name=f"sweep-merge-{a}-{b}-{token}")
+
+    size = 1
+    while size < n:
+        size *= 2
+    root = node(0, size)
+    return root, leaves, parts, [spine[b] for b in sorted(spine)]
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """Outcome of :func:`sweep` (or :func:`open_sweep`).
+
+    Attributes
+    ----------
+    kl : KLExpansion
+        Finalized expansion of all ``n_samples`` curves of ``quantity``.
+    X : ndarray or zarr.Array, shape (n_samples, 5)
+        Inputs ``[EI, m_b, m_c, m_p, l]`` (N·m², kg/m, kg, kg, m); a Zarr array when stored.
+    qoi : ndarray or zarr.Array, shape (n_samples, 4)
+        Columns :data:`cranelib.physics.qoi.QOI_NAMES`: u_max (m), t_max (s), u_static (m), DAF.
+    curves : zarr.Array or None
+        Stored curves (n_samples, nt) of ``quantity``, when ``store_curves``.
+    t : ndarray, shape (nt,)
+        Time grid, s.
+    settings : dict
+        What determines the numbers (seed, n_samples, chunk, block, quantity, ...).
+    store : str or None
+    n_computed : int
+        Chunks simulated by this call (the others were read from the store).
+    cov_norms : (ndarray, ndarray) or None
+        With ``cov_norms=True``: sample sizes ``Ns`` and ``||C(Ns)||_F`` (curve unit², Eq. 14) of the
+        first ``Ns`` curves, at every ``block`` inside chunk 0 (when computed by this call) and at
+        ``chunk x 2^L`` and ``n_samples`` (the tree's left spine).
+    timings : dict or None
+        Wall times of this call, s: ``compute_s`` (simulation and reduction on the cluster, until the
+        root's moments are in) and ``kl_s`` (the eigenproblem on the driver).
+    """
+
+    kl: object
+    X: object
+    qoi: object
+    curves: object
+    t: np.ndarray
+    settings: dict
+    store: str | None
+    n_computed: int
+    cov_norms: tuple | None = None
+    timings: dict | None = None
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.settings["n_samples"])
+
+
+def _kl_from(acc: _MomentAccumulator, t, weights):
+    from ...kl.expansion import KLExpansion
+
+    kl = KLExpansion(t, weights=weights)
+    kl._acc = acc  # the accumulator is KLExpansion's own state type: finalize() solves the eigenproblem
+    return kl.finalize()
+
+
+def _from_store(store: str, root: _MomentAccumulator, weights, n_computed: int) -> SweepResult:
+    g = _st.open_group(store, "r")
+    settings = _st.settings_of(store)
+    t = np.asarray(g["t"][:])
+    curves = g["curves"] if settings["store_curves"] else None
+    return SweepResult(kl=_kl_from(root, t, weights), X=g["X"], qoi=g["qoi"], curves=curves, t=t,
+                       settings=settings, store=store, n_computed=n_computed)
+
+
+def open_sweep(store, *, weights="trapezoid") -> SweepResult:
+    """Read a finished sweep store: its KL from the stored moments, its arrays as (lazy) Zarr arrays."""
+    store = os.fspath(store)
+    if not _st.is_sweep_store(store):
+        raise ValueError(f"store = {store!r} is not a cranelib sweep store")
+    settings = _st.settings_of(store)
+    n = -(-settings["n_samples"] // settings["chunk"])
+    if (0, n) not in set(_st.stored_nodes(store)):
+        done = completed_chunks(store).size
+        raise ValueError(f"store = {store!r} is incomplete ({done} of {n} chunks done); run the sweep again to resume")
+    return _from_store(store, _st.read_node(store, 0, n), weights, 0)
+
+
+# --------------------------------------------------------------------------- the driver
+def _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base) -> _Plan:
+    n_samples = as_positive_int("n_samples", n_samples)
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r} is invalid; allowed: an integer >= 0")
+    block = as_positive_int("block", block)
+    chunk = as_positive_int("chunk", chunk)
+    if chunk % block:
+        raise ValueError(f"chunk = {chunk!r} is invalid; allowed: a multiple of block = {block}")
+    if quantity not in QUANTITIES:
+        raise ValueError(f"quantity = {quantity!r} is invalid; allowed: {', '.join(QUANTITIES)}")
+    if scheme not in ("implicit", "paper"):
+        raise ValueError(f"scheme = {scheme!r} is invalid; allowed: 'implicit', 'paper'")
+    if base is not None and not isinstance(base, CraneParams):
+        raise ValueError(f"base = {base!r} is invalid; allowed: a CraneParams or None")
+    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
+    return _Plan(n_samples, int(seed), chunk, block, quantity, bool(store_curves), bool(float32), float(sigma),
+                 scheme, CraneParams() if base is None else base)
+
+
+def _local_client():
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, store_curves=False,
+          quantity="displacement", float32=False, base=None, sigma=0.1, scheme="implicit", weights="trapezoid",
+          overwrite=False, progress=False, threads_per_task=1, cov_norms=False) -> SweepResult:
+    """Monte Carlo sweep of ``n_samples`` configurations on a Dask cluster, with a streaming KL expansion.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of configurations (>= 1).
+    seed : int
+        Root seed (>= 0); block ``b`` uses ``SeedSequence(seed).spawn(...)[b]`` (see :func:`block_seed`).
+    chunk : int
+        Configurations per task (a multiple of ``block``). Larger chunks: fewer tasks and accumulators
+        (each ``nt² x 8`` bytes on the wire), coarser load balance and resume granularity.
+    block : int
+        Configurations per generator, per ``simulate_batch`` call and per Zarr chunk (bounds the worker
+        memory). The sample depends on it; it is recorded in the store.
+    client : dask.distributed.Client, optional
+        Where to run. Default: a ``LocalCluster`` on this machine (one worker process per core, one
+        thread each), closed at the end.
+    store : str or os.PathLike, optional
+        Zarr folder for inputs, QoIs, curves (if ``store_curves``) and the record of completed chunks,
+        written by the workers: on a cluster of several machines it must be on a file system they share.
+        An existing store of the same settings is resumed (only missing chunks are computed); one of other
+        settings is refused unless ``overwrite``. Without a store the inputs and QoIs come back to the driver.
+    store_curves : bool
+        Also store the curves (n_samples x nt values; needs ``store``).
+    quantity : {"displacement", "velocity", "acceleration", "theta"}
+        The curves expanded (midspan deflection m, velocity m/s, acceleration m/s², swing angle rad). The
+        QoIs always come from the displacement.
+    float32 : bool
+        Store the curves as float32 (the moments are always accumulated in float64).
+    base, sigma, scheme
+        As in :func:`cranelib.sample_inputs` (``mean=base``) and :func:`cranelib.simulate_batch`.
+    weights : {"trapezoid", "none", None} or array_like
+        Quadrature weights of the KL expansion (:class:`cranelib.KLExpansion`).
+    overwrite : bool
+        Replace an existing sweep store of other settings (or restart one of the same settings).
+    progress : bool
+        Show Dask's progress bar.
+    threads_per_task : int
+        numba threads of each task's ``simulate_batch`` (1: one per worker thread).
+    cov_norms : bool
+        Also return ``||C(Ns)||_F`` along the way (see :class:`SweepResult`), computed on the workers.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    SweepSimulationError
+        A configuration failed (its global ``index`` and ``inputs`` are attributes); completed chunks stay
+        in the store, and running the same sweep again resumes after fixing nothing else.
+    """
+    plan = _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base)
+    threads = as_positive_int("threads_per_task", threads_per_task)
+    if store_curves and store is None:
+        raise ValueError("store_curves = True needs a store (store=None keeps nothing but inputs and QoIs)")
+    if store is None:
+        check_memory("sweep", plan.n_samples * (len(INPUT_NAMES) + len(QOI_NAMES)) * 8 * 2,
+                     f"{plan.n_samples} x {len(INPUT_NAMES) + len(QOI_NAMES)} inputs and QoIs x 8 bytes x 2",
+                     "give a store so that inputs and QoIs go to disk")
+    else:
+        store = os.path.abspath(os.fspath(store))  # the workers' working folder may differ
+        _st.prepare_store(store, plan.settings(), plan.base.n_steps + 1, plan.base.t, overwrite)
+    own = client is None
+    if own:
+        client, cluster = _local_client()
+    try:
+        return _execute(plan, client, store, weights, progress, threads, bool(cov_norms))
+    finally:
+        if own:
+            client.close()
+            cluster.close()
+
+
+def _execute(plan, client, store, weights, show_progress, threads, norms) -> SweepResult:
+    from distributed import wait
+
+    import time
+
+    t0 = time.perf_counter()
+    root, leaves, parts, spine = _build_tree(plan, store, threads, uuid.uuid4().hex[:12], norms)
+    futures = client.compute([root] + parts + spine)
+    if show_progress:
+        from distributed import progress
+
+        progress(futures, notebook=False)
+    wait(futures)  # every chunk that can finish does, also when another one failed
+    try:
+        acc = _acc_of(futures[0].result())
+    except SweepSimulationError as exc:
+        done = completed_chunks(store).size if store is not None else 0
+        where = f"; {done} of {plan.n_chunks} chunks are complete in {store!r} (run again to resume)" if store else ""
+        raise SweepSimulationError(f"{exc}{where}", exc.index, exc.inputs) from None
+    compute_s = time.perf_counter() - t0
+    cov = None
+    if norms:
+        pairs = sorted({p for part in client.gather(futures[len(futures) - len(spine):]) for p in part})
+        cov = (np.array([p[0] for p in pairs], dtype=np.int64), np.array([p[1] for p in pairs]))
+    if store is None:
+        xq = client.gather(futures[1:len(futures) - len(spine)])
+        X = np.concatenate([p[0] for p in xq])
+        Q = np.concatenate([p[1] for p in xq])
+        t1 = time.perf_counter()
+        res = SweepResult(kl=_kl_from(acc, plan.base.t, weights), X=X, qoi=Q, curves=None, t=plan.base.t,
+                          settings=plan.settings(), store=None, n_computed=len(leaves))
+    else:
+        _st.write_node(store, 0, plan.n_chunks, acc)  # already there unless nothing was left to compute
+        _st.drop_covered(store, 0, plan.n_chunks, strays=True)
+        t1 = time.perf_counter()
+        res = _from_store(store, acc, weights, len(leaves))
+    res.cov_norms = cov
+    res.timings = {"compute_s": compute_s, "kl_s": time.perf_counter() - t1}
+    return res
+
+
+# --------------------------------------------------------------------------- command line
+def add_cli_arguments(ap) -> None:
+    """The options of ``python -m cranelib sweep`` (the model options are added by the caller)."""
+    ap.add_argument("--samples", type=int, required=True, help="number of configurations")
+    ap.add_argument("--seed", type=int, default=2023, help="root seed (default 2023)")
+    ap.add_argument("--out", required=True, help="Zarr store (a folder); an existing one of the same settings is resumed")
+    ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster here)")
+    ap.add_argument("--chunk", type=int, default=20000, help="configurations per task (default 20000)")
+    ap.add_argument("--block", type=int, default=1000, help="configurations per generator and Zarr chunk (default 1000)")
+    ap.add_argument("--store-curves", action="store_true", help="store the curves too")
+    ap.add_argument("--float32", action="store_true", help="store the curves as float32")
+    ap.add_argument("--quantity", default="displacement", choices=QUANTITIES, help="curves expanded (default displacement)")
+    ap.add_argument("--force", action="store_true", help="replace an existing store of other settings")
+    ap.add_argument("--quiet", action="store_true")
+
+
+def run_cli(a) -> int:
+    """Run ``python -m cranelib sweep`` from parsed options; print a one-line summary."""
+    import time
+
+    base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v)
+    client = None
+    if a.scheduler:
+        from distributed import Client
+
+        client = Client(a.scheduler)
+    try:
+        t0 = time.perf_counter()
+        r = sweep(a.samples, a.seed, chunk=a.chunk, block=a.block, client=client, store=a.out,
+                  store_curves=a.store_curves, quantity=a.quantity, float32=a.float32, base=base, sigma=a.sigma,
+                  scheme=a.scheme, overwrite=a.force, progress=not a.quiet)
+        el = time.perf_counter() - t0
+    except KeyboardInterrupt:
+        import sys
+
+        print(f"interrupted; the completed chunks are kept in {a.out!r}: run the same command to resume", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+    if not a.quiet:
+        n_chunks, p = -(-r.n_samples // a.chunk), min(10, r.kl.rank)
+        print(f"swept {r.n_samples} configurations ({r.n_computed} of {n_chunks} chunks computed now) in {el:.1f} s; "
+              f"lambda_1 = {r.kl.eigenvalues[0]:.4g}, Err({p}) = {r.kl.err(p):.3g} -> {a.out}")
+    return 0

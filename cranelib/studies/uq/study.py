@@ -1,0 +1,273 @@
+"""The direct-against-surrogate Monte Carlo comparison (used by chapter 11 and ``benchmarks/bench_uq.py``).
+
+The surrogate is evaluated on ``n_surrogate`` inputs, the direct solver on the first ``n_direct`` of
+them (the same inputs), so that both the distributions and the paired, row-by-row errors can be compared.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..._validation import as_positive_int, as_real, as_seed
+from ...physics.params import CraneParams
+from .distribution import DEFAULT_LEVELS, Exceedance, QuantileTable, exceedance, ks_distance, quantiles
+from .models import DEFAULT_CHUNK, evaluate
+
+__all__ = ["outside_box", "MCComparison", "compare_monte_carlo", "tail_limits", "quantile_rows", "quiet",
+           "interval_verdict", "sobol_agreement", "interaction_wording", "peak_wording",
+           "rare_wording", "estimate_wording",
+           "first_departure", "departure_wording", "max_index_difference", "RareCheck", "rare_check",
+           "same_ranking", "summary_wording", "KS_AGREE", "RANK_FLOOR", "speed_regime_wording", "faster_wording"]
+
+
+def outside_box(X, X_train) -> np.ndarray:
+    """Rows of ``X`` (n, 5) outside the per-column range of the training inputs ``X_train`` (bool, (n,))."""
+    X, Xt = np.asarray(X, dtype=float), np.asarray(X_train, dtype=float)
+    return np.any((X < Xt.min(axis=0)) | (X > Xt.max(axis=0)), axis=1)
+
+
+def tail_limits(y, n_limits: int = 8, p_min: float = 1e-4) -> np.ndarray:
+    """Limits at the sample quantiles ``1 - p`` of ``y``, ``p`` log-spaced from 0.5 down to ``p_min``."""
+    n_limits = as_positive_int("n_limits", n_limits, 2)
+    p_min = as_real("p_min", p_min, 0.0, 0.5, lo_open=True, hi_open=True)
+    return np.quantile(np.asarray(y, dtype=float), 1.0 - np.geomspace(0.5, p_min, n_limits))
+
+
+@dataclass(frozen=True)
+class MCComparison:
+    """Direct and surrogate Monte Carlo of ``u_max`` (m) and DAF on the same inputs.
+
+    ``u_direct``, ``daf_direct`` (n_direct,) and ``u_surrogate``, ``daf_surrogate`` (n_surrogate,) are the
+    samples; ``quantiles`` maps ``"u_max"``/``"daf"`` to ``{"direct", "surrogate"}`` quantile tables;
+    ``ks`` maps them to the Kolmogorov–Smirnov ``(statistic, p-value)``; ``exc_direct``/``exc_surrogate`` the
+    exceedance of ``u_max`` over ``limits`` (m); ``paired_rel_err`` the ``|u_sur - u_dir| / u_dir`` of the
+    first ``n_direct`` rows; ``outside`` (n_direct,) the rows outside the training box (None without
+    training inputs); ``seconds`` the wall times of both evaluations.
+    """
+
+    u_direct: np.ndarray
+    daf_direct: np.ndarray
+    u_surrogate: np.ndarray
+    daf_surrogate: np.ndarray
+    quantiles: dict
+    ks: dict
+    limits: np.ndarray
+    exc_direct: Exceedance
+    exc_surrogate: Exceedance
+    paired_rel_err: np.ndarray
+    outside: np.ndarray | None
+    seconds: dict
+
+
+def _timed(model, X, t, base, chunk):
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():  # the surrogate's extrapolation is measured (``outside``), not warned
+        warnings.filterwarnings("ignore", message=".*outside the training domain.*")
+        q = evaluate(model, X, t, base=base, chunk=chunk)
+    return q, time.perf_counter() - t0
+
+
+def compare_monte_carlo(direct, surrogate, t, n_direct: int, n_surrogate: int, seed, *,
+                        base: CraneParams | None = None, sigma: float = 0.1, levels=DEFAULT_LEVELS,
+                        conf: float = 0.95, limits=None, p_min: float = 1e-4, X_train=None,
+                        chunk: int = DEFAULT_CHUNK) -> MCComparison:
+    """Monte Carlo of ``u_max`` and DAF by ``surrogate`` (``n_surrogate`` inputs) and ``direct`` (the first
+    ``n_direct`` of the same inputs, ``n_direct <= n_surrogate``), both ``X -> curves`` (m) on ``t`` (s).
+
+    ``limits`` (m) default to :func:`tail_limits` of the direct sample down to ``p_min``.
+    """
+    from ...inputs.sampling import sample_inputs
+
+    n_direct, n_surrogate = as_positive_int("n_direct", n_direct, 2), as_positive_int("n_surrogate", n_surrogate, 2)
+    if n_direct > n_surrogate:
+        raise ValueError(f"n_direct = {n_direct} is invalid; allowed range: 2 <= n_direct <= n_surrogate = "
+                         f"{n_surrogate}")
+    rng = np.random.default_rng(as_seed("seed", seed))
+    X = np.vstack([sample_inputs(min(chunk, n_surrogate - a), seed=rng, mean=base, sigma=sigma)
+                   for a in range(0, n_surrogate, chunk)])
+    qs, ts = _timed(surrogate, X, t, base, chunk)
+    qd, td = _timed(direct, X[:n_direct], t, base, chunk)
+    lim = tail_limits(qd.u_max, p_min=p_min) if limits is None else np.asarray(limits, dtype=float)
+    Q = {k: {"direct": quantiles(getattr(qd, k), levels, conf), "surrogate": quantiles(getattr(qs, k), levels, conf)}
+         for k in ("u_max", "daf")}
+    return MCComparison(
+        u_direct=qd.u_max, daf_direct=qd.daf, u_surrogate=qs.u_max, daf_surrogate=qs.daf, quantiles=Q,
+        ks={k: ks_distance(getattr(qd, k), getattr(qs, k)) for k in ("u_max", "daf")}, limits=lim,
+        exc_direct=exceedance(qd.u_max, lim, conf), exc_surrogate=exceedance(qs.u_max, lim, conf),
+        paired_rel_err=np.abs(qs.u_max[:n_direct] - qd.u_max) / np.abs(qd.u_max),
+        outside=None if X_train is None else outside_box(X[:n_direct], X_train),
+        seconds={"direct": td, "surrogate": ts})
+
+
+def quantile_rows(Q: QuantileTable, scale: float = 1.0) -> list:
+    """``[(level, value, lo, hi)]`` of a quantile table, values multiplied by ``scale`` (e.g. 1e3 for mm)."""
+    return [(float(q), float(v) * scale, float(a) * scale, float(b) * scale)
+            for q, v, a, b in zip(Q.levels, Q.value, Q.lo, Q.hi)]
+
+
+def quiet(model):
+    """``model`` with its extrapolation warnings silenced (the extrapolated rows are measured instead)."""
+
+    def run(X):
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*outside the training domain.*")
+            return model(X)
+
+    return run
+
+
+def interval_verdict(value: float, lo: float, hi: float) -> str:
+    """``"inside"`` if ``lo <= value <= hi``, else ``"outside"`` (the wording of a chapter sentence)."""
+    return "inside" if lo <= value <= hi else "outside"
+
+
+def sobol_agreement(a, b, names) -> list:
+    """Names of the inputs whose first-order or total indices of ``a`` and ``b`` (objects with ``S1, S1_conf,
+    ST, ST_conf``) differ by more than the sum of their interval half-widths; empty when all agree."""
+    bad = (np.abs(a.S1 - b.S1) > a.S1_conf + b.S1_conf) | (np.abs(a.ST - b.ST) > a.ST_conf + b.ST_conf)
+    return [n for n, x in zip(names, bad) if x]
+
+
+def interaction_wording(sum_first_order: float, threshold: float = 0.95) -> str:
+    """Wording for the sum of the first-order indices: at or above ``threshold`` the inputs act additively."""
+    return ("the inputs barely interact" if sum_first_order >= threshold
+            else "the inputs interact noticeably")
+
+
+def peak_wording(y) -> str:
+    """How a curve ``y`` behaves after its maximum: ``"falls beyond it"`` or ``"keeps growing to the end of
+    the range"`` (when the maximum is the last point)."""
+    y = np.asarray(y, dtype=float)
+    return "keeps growing to the end of the range" if int(np.argmax(y)) == y.size - 1 else "falls beyond it"
+
+
+def rare_wording(p_direct_lo: float, p_direct_hi: float, p_surrogate: float, u_surrogate_dp: float,
+                 u_lim: float) -> str:
+    """The verdict on the surrogate's rare-event estimate against the direct interval, and why."""
+    if p_direct_lo <= p_surrogate <= p_direct_hi:
+        return "inside the direct interval, so the surrogate holds up as far as the design point"
+    if p_surrogate < p_direct_lo and u_surrogate_dp < u_lim:
+        return ("far below the direct interval, because the surrogate's peak deflection at the design point falls "
+                "short of the limit and it misses most of the failure domain")
+    side = "below" if p_surrogate < p_direct_lo else "above"
+    return f"{side} the direct interval"
+
+
+def estimate_wording(p: float, lo: float, hi: float, n_runs: int, fmt=str) -> str:
+    """``"P = p (95 %: lo to hi)"`` with the numbers written by ``fmt``, or, when no run exceeded the limit
+    (``p = 0``: the estimator has no interval), ``"no exceedance in its n runs"``."""
+    if p <= 0:
+        return f"no exceedance in its {int(n_runs):,} runs"
+    return f"P = {fmt(p)} (95 %: {fmt(lo)} to {fmt(hi)})"
+
+
+def first_departure(x, y_ref, y, rel: float = 0.05) -> float:
+    """The first ``x`` at which ``|y - y_ref| > rel |y_ref|`` (NaN if never): where a surrogate leaves the truth."""
+    x, y_ref, y = (np.asarray(a, dtype=float) for a in (x, y_ref, y))
+    off = np.flatnonzero(np.abs(y - y_ref) > rel * np.abs(y_ref))
+    return float(x[off[0]]) if off.size else float("nan")
+
+
+def departure_wording(beta_departure: float, beta_edge: float) -> str:
+    """Where the surrogate departs from the direct solver relative to where the inputs leave the training range."""
+    if not np.isfinite(beta_departure):
+        return "never departs from the direct solver by more than 5 % along this line"
+    if not np.isfinite(beta_edge) or beta_departure < beta_edge:
+        return ("departs from the direct solver by more than 5 % while the inputs are still inside the range of "
+                "the training inputs, in its sparsely sampled corner")
+    return "departs from the direct solver by more than 5 % only after the inputs leave the range of the training inputs"
+
+
+def max_index_difference(a, b) -> float:
+    """The largest ``|S_a - S_b|`` over the first-order and total indices of two results (``S1``, ``ST``)."""
+    return float(max(np.max(np.abs(a.S1 - b.S1)), np.max(np.abs(a.ST - b.ST))))
+
+
+@dataclass(frozen=True)
+class RareCheck:
+    """A rare limit found by FORM on the direct solver, importance sampling with both models around its design
+    point, and ``u_max`` (m) of both along the line from the mean inputs to the design point (reliability
+    indices ``beta_line``); ``beta_edge`` where that line leaves the training inputs' range, ``beta_departure``
+    where the surrogate first departs from the direct solver by more than 5 % (NaN if never)."""
+
+    design: object
+    direct: object
+    surrogate: object
+    beta_line: np.ndarray
+    u_direct: np.ndarray
+    u_surrogate: np.ndarray
+    beta_edge: float
+    beta_departure: float
+
+
+def rare_check(direct, surrogate, t, p_target: float, seed, *, base: CraneParams | None = None, sigma: float = 0.1,
+               n_direct: int = 4000, n_surrogate: int = 20_000, X_train=None) -> RareCheck:
+    """FORM limit of probability ``p_target`` on ``direct``, then importance sampling of ``direct`` (``n_direct``
+    runs at most, blocks of 500) and ``surrogate`` (``n_surrogate`` at most) around its design point."""
+    from .rare import along_ray, importance_sampling, limit_for_probability
+
+    dp = limit_for_probability(direct, t, p_target, base=base, sigma=sigma)
+    kw = dict(base=base, sigma=sigma)
+    is_d = importance_sampling(direct, t, dp, seed, n_max=n_direct, block=min(500, n_direct), **kw)
+    is_s = importance_sampling(surrogate, t, dp, seed, n_max=n_surrogate, **kw)
+    beta, X_line, u_d = along_ray(direct, t, dp, np.linspace(0.0, 1.2, 49), **kw)
+    u_s = evaluate(surrogate, X_line, t, base=base).u_max
+    edge = np.zeros(beta.size, dtype=bool) if X_train is None else outside_box(X_line, X_train)
+    return RareCheck(design=dp, direct=is_d, surrogate=is_s, beta_line=beta, u_direct=u_d, u_surrogate=u_s,
+                     beta_edge=float(beta[edge][0]) if edge.any() else float("nan"),
+                     beta_departure=first_departure(beta, u_d, u_s))
+
+
+#: Kolmogorov–Smirnov distance below which two distributions are said to agree (CDFs within 1 point).
+KS_AGREE = 0.01
+#: First-order indices above this count in the ranking of the inputs.
+RANK_FLOOR = 0.05
+
+
+def same_ranking(a, b, floor: float = RANK_FLOOR) -> bool:
+    """Whether two sets of first-order indices (``.S1`` with half-widths ``.S1_conf``) rank the inputs alike.
+
+    A pair of inputs (one of them above ``floor``) is ranked differently only if one set orders it beyond its
+    intervals (difference larger than the sum of the two half-widths) and the other orders it the other way;
+    pairs that neither set separates count as tied.
+    """
+    A, B = np.asarray(a.S1), np.asarray(b.S1)
+    cA, cB = np.asarray(a.S1_conf), np.asarray(b.S1_conf)
+    for i in range(A.size):
+        for j in range(i + 1, A.size):
+            if max(A[i], A[j], B[i], B[j]) <= floor:
+                continue
+            dA, dB = A[i] - A[j], B[i] - B[j]
+            if (abs(dA) > cA[i] + cA[j] and dA * dB < 0) or (abs(dB) > cB[i] + cB[j] and dA * dB < 0):
+                return False
+    return True
+
+
+def summary_wording(ks_u: float, ranking_same: bool, rare_inside: bool, p_direct: float, p_surrogate: float,
+                    fmt=str) -> str:
+    """The chapter's one-sentence verdict on the surrogate: bulk distribution, input ranking, rare tail."""
+    bulk = ("reproduces the distribution of the peak deflection" if ks_u < KS_AGREE
+            else "does not reproduce the distribution of the peak deflection")
+    rank = "the ranking of the inputs" if ranking_same else "not the ranking of the inputs"
+    joint = "and" if (ks_u < KS_AGREE) == ranking_same else "but"
+    head = f"The surrogate {bulk} (Kolmogorov–Smirnov distance {fmt(ks_u)}) {joint} {rank}"
+    if rare_inside:
+        return head + "; at the rare limit it agrees with the direct solver."
+    est = "finds no exceedance" if p_surrogate <= 0 else f"estimates {fmt(p_surrogate)}"
+    return head + f"; at the rare limit it {est} where the direct solver finds {fmt(p_direct)}."
+
+
+def speed_regime_wording(alpha: float) -> str:
+    """The regime of a speed parameter ``alpha = v / (2 f_1 L)``: quasi-static below 0.1, resonant near 1."""
+    if alpha < 0.1:
+        return "quasi-static"
+    return "near the first critical speed" if 0.5 <= alpha <= 1.5 else "dynamic"
+
+
+def faster_wording(seconds_a_per_run: float, seconds_b_per_run: float) -> str:
+    """``"faster"`` when ``b`` takes less time per run than ``a``, else ``"not faster"``."""
+    return "faster" if seconds_b_per_run < seconds_a_per_run else "not faster"

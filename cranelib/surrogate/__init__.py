@@ -1,0 +1,12 @@
+"""The surrogate: a truncated KL basis plus one regressor of its coordinates.
+
+- :mod:`.surrogate`: :class:`Surrogate` (fit, predict, save, load) and :class:`ExtrapolationWarning`;
+- :mod:`.fileformat`: the safe ``.npz`` file format of a surrogate;
+- :mod:`.regressors`: the interchangeable regressors (``lm-mlp-fast``, ``lm-mlp``, ``mlp-lbfgs``, ``gp``,
+  ``pce``, ``rbf``) behind one protocol.
+"""
+
+from .surrogate import ExtrapolationWarning, Surrogate
+from .regressors import REGRESSORS, Regressor, make_regressor
+
+__all__ = ["Surrogate", "ExtrapolationWarning", "REGRESSORS", "Regressor", "make_regressor"]

@@ -1,0 +1,492 @@
+"""KL reduction + regressor surrogate of the girder response (Trinh 2023, Sec. 3 and 4.2).
+
+:class:`Surrogate` ties the truncated Karhunen–Loève expansion (:mod:`cranelib.kl.expansion`) to a regressor of the
+KL coordinates from the inputs (:mod:`cranelib.surrogate.regressors`). The default, ``regressor="lm-mlp"``, is the
+paper's feed-forward network (:mod:`cranelib.nn.network`) trained by Levenberg–Marquardt (:mod:`cranelib.nn.lm`):
+
+1. fit the KL expansion on the curves and compute the reduced coordinates ``eta`` (Eq. 11),
+2. split the rows at random into training / validation / test sets (MATLAB ``dividerand``:
+   950 curves -> 760 / 95 / 95),
+3. min–max normalize the inputs and ``eta`` with the training rows (Eq. 19),
+4. train the 5 → (10, 10, 10, 10) → p network with early stopping on the validation set,
+5. predict: de-normalize the network output and reconstruct the curves (Eq. 13).
+
+The other regressors (``"mlp-lbfgs"``, ``"gp"``, ``"pce"``, ``"rbf"``) replace steps 2–4 by their own
+fit on the training rows. Predictions outside the training domain (the per-column range of the training
+inputs) raise an :class:`ExtrapolationWarning` naming the columns; :meth:`Surrogate.outside_domain`
+gives the flags.
+
+A fitted surrogate is saved to a plain ``.npz`` file that holds only numeric and string arrays
+(no pickle); see :meth:`Surrogate.save` for the format.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ..kl.expansion import KLExpansion, TruncatedKL
+from ..nn.lm import TrainResult
+from .._validation import as_2d_finite, as_positive_int
+from .fileformat import FORMAT_ID, FORMAT_VERSION  # noqa: F401  (re-exported)
+from .fileformat import load as _load
+from .fileformat import save as _save
+from ..nn.network import MLP, MinMaxScaler
+from .regressors import LMMLPRegressor, Regressor
+from .regressors import fit_on_rows as _fit_on_rows
+from .regressors import regressor_for as _regressor_for
+from .regressors.lm_mlp import TRAINERS as _TRAINERS
+from .regressors.lm_mlp import fit_restarts as _fit_restarts
+from .regressors.lm_mlp import split_sizes as _split_sizes
+
+__all__ = ["Surrogate", "TruncatedKL", "ExtrapolationWarning"]
+
+
+class ExtrapolationWarning(UserWarning):
+    """:meth:`Surrogate.predict` was asked for inputs outside the training domain (it extrapolates)."""
+
+
+# ------------------------------------------------------------------------------ helpers
+def _kl_for(kl, curves, t, kl_weights):
+    """``kl`` checked against ``curves`` (its sample count, grid and mean), or a new fit."""
+    if kl is None:
+        return KLExpansion.fit(curves, t, weights=kl_weights)
+    if (not isinstance(kl, KLExpansion) or kl.n_samples != curves.shape[0] or kl.nt != curves.shape[1]
+            or not np.array_equal(kl.t, np.asarray(t, dtype=np.float64))
+            or not np.allclose(kl.mean, curves.mean(axis=0), rtol=1e-10, atol=0.0)):
+        raise ValueError("kl = a KLExpansion that was not fitted on these curves; allowed: None or "
+                         "KLExpansion.fit(curves, t)")
+    return kl
+
+
+def _mode_shares(eta_err, lam):
+    """Share of each KL mode in the (weighted) squared curve error ``sum_i lambda_i sum_n e_ni²``."""
+    per = lam * np.sum(eta_err ** 2, axis=0)
+    tot = per.sum()
+    return per / tot if tot > 0 else np.zeros_like(per)
+
+
+# ---------------------------------------------------------------------------- surrogate
+class Surrogate:
+    """KL expansion + regressor mapping crane inputs to response curves.
+
+    Create one with :meth:`fit` or :meth:`load`; the constructor takes the fitted parts of the paper's
+    network (``regressor="lm-mlp"``), :meth:`from_regressor` those of any other regressor.
+
+    Parameters
+    ----------
+    net : MLP
+        Architecture (``n_out = p``).
+    theta : ndarray, shape (net.n_params,)
+        Trained parameters.
+    x_scaler, eta_scaler : MinMaxScaler
+        Normalization of the inputs and of ``eta`` (fitted on the training rows).
+    kl : KLExpansion or TruncatedKL
+        The expansion; only its mean, first ``p`` eigenpairs, weights and grid are used to predict.
+    input_names : sequence of str, optional
+        Names of the input columns (for the crane: :data:`cranelib.INPUT_NAMES`). Default
+        ``x0, x1, ...``: the surrogate knows nothing of what its inputs mean.
+    train_result : TrainResult, optional
+        Training record.
+    split_indices : dict, optional
+        ``{"train", "val", "test"}`` row indices into the data given to :meth:`fit`.
+
+    Attributes
+    ----------
+    p : int
+        KL truncation order = number of regressor outputs.
+    regressor : cranelib.surrogate.regressors.Regressor
+        The fitted regressor (``regressor.name`` its id); for ``"lm-mlp"`` also :attr:`net`, :attr:`theta`,
+        :attr:`x_scaler`, :attr:`eta_scaler` (``None`` for the other regressors).
+    domain : (ndarray, ndarray)
+        Per-column ``(min, max)`` of the training inputs; outside it :meth:`predict` warns.
+    kl : KLExpansion or TruncatedKL
+    history : dict of ndarray
+        Per-epoch training record (see :attr:`cranelib.nn.lm.TrainResult.history`): MSE of the
+        min–max normalized ``eta`` for train / val / test, ``mu``, gradient norm, and the MSE in
+        ``eta`` units (``*_mse_orig``).
+    best_epoch, n_epochs : int
+        Epoch of the returned weights, and number of epochs run.
+    stop_reason : str
+    split_indices : dict of ndarray
+    train_time_s : float
+        Wall time of the network training (not of the KL fit).
+    """
+
+    def __init__(self, net: MLP, theta, x_scaler: MinMaxScaler, eta_scaler: MinMaxScaler, kl,
+                 input_names=None, train_result: TrainResult | None = None, split_indices=None,
+                 record: dict | None = None):
+        reg = LMMLPRegressor(net, theta, x_scaler, eta_scaler)
+        self.net, self.theta, self.x_scaler, self.eta_scaler = net, reg.theta, x_scaler, eta_scaler
+        self._setup(reg, kl, net.n_out, net.n_in, input_names, reg.domain, split_indices, record, train_result)
+
+    @classmethod
+    def from_regressor(cls, regressor: Regressor, kl, p: int, domain, input_names=None, split_indices=None,
+                       record: dict | None = None) -> "Surrogate":
+        """A surrogate from a fitted regressor of ``p`` KL coordinates and its training ``domain`` ``(min, max)``."""
+        self = cls.__new__(cls)
+        self.net = self.theta = self.x_scaler = self.eta_scaler = None
+        lo, hi = (np.array(d, dtype=np.float64).reshape(-1) for d in domain)
+        self._setup(regressor, kl, int(p), lo.size, input_names, (lo, hi), split_indices, record, None)
+        return self
+
+    def _setup(self, reg, kl, p, n_in, input_names, domain, split_indices, record, train_result):
+        self.regressor = reg
+        self.p = p
+        self.n_in = n_in
+        self.domain = (np.array(domain[0], dtype=np.float64), np.array(domain[1], dtype=np.float64))
+        if isinstance(kl, KLExpansion):
+            self.kl = kl
+            self._tkl = kl.truncate(self.p)
+        else:
+            self.kl = kl
+            self._tkl = kl
+        if input_names is None:
+            input_names = tuple(f"x{k}" for k in range(n_in))
+        input_names = tuple(str(s) for s in input_names)
+        if len(input_names) != n_in:
+            raise ValueError(f"input_names has {len(input_names)} entries, expected n_in = {n_in}")
+        self.input_names = input_names
+        self.train_result = train_result
+        rec = dict(record or {})
+        if train_result is not None:
+            rec.setdefault("history", train_result.history)
+            rec.setdefault("best_epoch", train_result.best_epoch)
+            rec.setdefault("n_epochs", train_result.epochs)
+            rec.setdefault("stop_reason", train_result.stop_reason)
+            rec.setdefault("trainer", train_result.method)
+        self.history: dict = rec.get("history", {})
+        self.best_epoch: int | None = rec.get("best_epoch")
+        self.n_epochs: int | None = rec.get("n_epochs")
+        self.stop_reason: str | None = rec.get("stop_reason")
+        self.trainer: str | None = rec.get("trainer")
+        self.train_time_s: float | None = rec.get("train_time_s")
+        ri = rec.get("restart_index")
+        self.restart_index: int | None = None if ri is None else int(ri)
+        self.restart_val_mse = rec.get("restart_val_mse")
+        self.split_indices = split_indices
+        tk = self._tkl
+        # curves = [eta, 1] @ B with B = [sqrt(lambda_i) phi_i^T ; mean]: one GEMM, no extra pass
+        B = np.empty((self.p + 1, tk.nt))
+        B[: self.p] = np.sqrt(tk.eigenvalues[: self.p])[:, None] * tk.eigenfunctions[:, : self.p].T
+        B[self.p] = tk.mean
+        self._recon = B
+
+    def _check_X(self, X, name="X"):
+        Xa = np.asarray(X, dtype=np.float64)
+        single = Xa.ndim == 1
+        if single:
+            Xa = Xa[None, :]
+        if Xa.ndim != 2 or Xa.shape[1] != self.n_in:
+            raise ValueError(
+                f"{name} must have shape (n, {self.n_in}) (columns {', '.join(self.input_names)}) "
+                f"or ({self.n_in},), got shape {np.shape(X)}"
+            )
+        if not np.all(np.isfinite(Xa)):
+            bad = np.argwhere(~np.isfinite(Xa))[0]
+            raise ValueError(f"{name} contains a non-finite value at row {bad[0]}, column {bad[1]}")
+        return Xa, single
+
+    def outside_domain(self, X) -> np.ndarray:
+        """Flags ``X < min`` or ``X > max`` of the training inputs, per entry: bool, shape ``(n, n_in)`` or ``(n_in,)``."""
+        Xa, single = self._check_X(X)
+        out = (Xa < self.domain[0]) | (Xa > self.domain[1])
+        return out[0] if single else out
+
+    def _warn_outside(self, Xa):
+        out = (Xa < self.domain[0]) | (Xa > self.domain[1])
+        if out.any():
+            cols = np.flatnonzero(out.any(axis=0))
+            names = ", ".join(f"{self.input_names[j]} ({int(out[:, j].sum())} rows)" for j in cols)
+            warnings.warn(f"{int(out.any(axis=1).sum())} of {Xa.shape[0]} input rows lie outside the training "
+                          f"domain in columns {names}; the surrogate extrapolates there",
+                          ExtrapolationWarning, stacklevel=3)
+
+    def _eta(self, Xa, out=None):
+        if self.net is not None:
+            return self.regressor.predict(Xa, out=out)
+        eta = np.asarray(self.regressor.predict(Xa), dtype=np.float64)
+        if out is None:
+            return eta
+        out[...] = eta
+        return out
+
+    def predict_eta(self, X, *, warn: bool = True) -> np.ndarray:
+        """Reduced coordinates predicted by the regressor (de-normalized).
+
+        Parameters
+        ----------
+        X : array_like, shape (n, n_in) or (n_in,)
+            Inputs in physical units, columns :attr:`input_names`.
+        warn : bool
+            Warn (:class:`ExtrapolationWarning`, naming the columns) when a row lies outside the training
+            domain. Default True.
+
+        Returns
+        -------
+        ndarray, shape (n, p) or (p,)
+        """
+        Xa, single = self._check_X(X)
+        if warn:
+            self._warn_outside(Xa)
+        eta = self._eta(Xa)
+        return eta[0] if single else eta
+
+    def predict(self, X, *, warn: bool = True) -> np.ndarray:
+        """Response curves ``mean + sum_i sqrt(lambda_i) eta_i(X) phi_i`` (Eq. 13) for inputs ``X`` (as in
+        :meth:`predict_eta`), shape ``(n, nt)`` or ``(nt,)`` on the grid :attr:`t`.
+
+        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))``; for ``"lm-mlp"`` numpy only, no torch call.
+        Inputs outside the training domain give an :class:`ExtrapolationWarning` unless ``warn=False``.
+        """
+        Xa, single = self._check_X(X)
+        if warn:
+            self._warn_outside(Xa)
+        eta1 = np.empty((Xa.shape[0], self.p + 1))
+        eta1[:, self.p] = 1.0
+        self._eta(Xa, out=eta1[:, : self.p])
+        out = eta1 @ self._recon
+        return out[0] if single else out
+
+    def sobol_indices(self):
+        """Pointwise first-order and total Sobol indices of the predicted curve (``"pce"`` only).
+
+        Returns
+        -------
+        first, total : ndarray, shape (nt, n_in)
+            From the chaos coefficients of the KL coordinates on the chaos's input distribution
+            (:meth:`cranelib.surrogate.regressors.PCERegressor.sobol_indices`); NaN where the curve has no variance.
+        """
+        if not hasattr(self.regressor, "sobol_indices"):
+            raise ValueError(f"regressor = {self.regressor.name!r} has no Sobol indices; allowed: 'pce'")
+        return self.regressor.sobol_indices(self._recon[: self.p])
+
+    @property
+    def t(self) -> np.ndarray:
+        """Time grid of the curves."""
+        return self._tkl.t
+
+    @property
+    def nt(self) -> int:
+        return self._tkl.nt
+
+    # ------------------------------------------------------------------ fit
+    # fit is long by its numpydoc (every option documented); the steps are helpers of cranelib.surrogate.regressors
+    @classmethod
+    def fit(cls, X, curves, t, p: int = 10, *, hidden=(10, 10, 10, 10), activation: str = "sigmoid",
+            trainer: str = "lm", split=None, seed=2023, kl_weights="trapezoid",
+            input_names=None, restarts: int = 1, n_jobs="auto", regressor="lm-mlp-fast", regressor_options=None,
+            kl=None, **trainer_options) -> "Surrogate":
+        """Fit the KL expansion and train the regressor.
+
+        The default regressor, ``"lm-mlp-fast"``, is the paper's network trained by our faster
+        Levenberg–Marquardt (:mod:`cranelib.surrogate.regressors.lm_mlp_fast`); ``regressor="lm-mlp"`` is the
+        paper's network trained as the paper trains it (MATLAB ``trainlm``, :func:`cranelib.nn.lm.train_lm`),
+        which the arguments ``hidden`` to ``n_jobs`` and ``**trainer_options`` configure. The other
+        regressors take their settings in ``regressor_options``.
+
+        Parameters
+        ----------
+        X : array_like, shape (Ns, n_in)
+            Inputs (physical units), one configuration per row; finite, no constant column.
+        curves : array_like, shape (Ns, nt)
+            Response curves of the same configurations; finite.
+        t : array_like, shape (nt,)
+            Time grid of the curves.
+        p : int
+            KL truncation order = number of network outputs, ``1 <= p <= kl.rank``. Paper: 10.
+        hidden : tuple of int
+            Hidden-layer widths. Paper: ``(10, 10, 10, 10)``.
+        activation : {"sigmoid", "tanh"}
+        trainer : {"lm", "adam"}
+            :func:`cranelib.nn.lm.train_lm` (paper, MATLAB ``trainlm``) or :func:`cranelib.nn.lm.train_adam`.
+        split : (float, float, float), optional
+            Train / validation / test fractions (>= 0, sum 1). Row counts: ``n_val = round(f_val Ns)``,
+            ``n_test = round(f_test Ns)``, the rest for training (950 -> 760 / 95 / 95). Default
+            ``(0.8, 0.1, 0.1)`` for ``"lm-mlp"``; for the other regressors all rows train (with a
+            ``split``, they train on its training rows only).
+        seed : int
+            Seeds the random split and the network initialization (two independent streams of
+            ``numpy.random.SeedSequence(seed)``). The same seed reproduces the fit exactly.
+        kl_weights : {"trapezoid", "none", None} or array_like
+            Quadrature weights of the KL inner product, see :class:`cranelib.kl.KLExpansion`.
+        input_names : sequence of str, optional
+            Column names of ``X`` (the crane's: :data:`cranelib.INPUT_NAMES`); default ``x0, x1, ...``.
+        restarts : int
+            Number of independent trainings (>= 1), each with its own random train / validation /
+            test division and initial weights, as MATLAB's ``train`` re-divides the data on every
+            call. The run with the lowest validation MSE (in eta units) at its best epoch is kept.
+            Early stopping with ``max_fail = 6`` can end a run within its first epochs when the
+            validation set holds an input far in the tail of the distribution (the network must
+            extrapolate there, and that one error dominates the validation MSE): a few restarts make
+            the result robust. ``train_time_s`` is the total; ``restart_val_mse`` lists every run.
+        n_jobs : int or "auto"
+            Train the restarts in this many threads (>= 1; default ``"auto"``: the usable cores, see
+            :func:`cranelib.nn.lm_fast.usable_cores`). Every run computes on one torch thread, so the weights
+            do not depend on it or on the machine's load; ``num_threads`` other than 1 needs ``n_jobs = 1``.
+        regressor : str or cranelib.surrogate.regressors.Regressor
+            ``"lm-mlp-fast"`` (default), ``"lm-mlp"`` (the paper's training, described here), ``"mlp-lbfgs"``,
+            ``"gp"``, ``"pce"``, ``"rbf"`` (:mod:`cranelib.surrogate.regressors`), or an unfitted regressor object.
+            ``hidden``, ``activation``, ``trainer``, ``restarts``, ``n_jobs`` and the trainer options are
+            those of ``"lm-mlp"``.
+        regressor_options : dict, optional
+            Constructor options of a regressor given by id (e.g. ``{"max_degree": 4}`` for ``"pce"``).
+        kl : KLExpansion, optional
+            The expansion already fitted on exactly these ``curves`` (with these ``kl_weights``), to share one
+            fit between several regressors; checked by its sample count, grid and mean curve.
+        **trainer_options
+            Passed to the trainer (e.g. ``epochs``, ``mu``, ``max_fail``, ``lr``).
+
+        Returns
+        -------
+        Surrogate
+
+        Notes
+        -----
+        The KL expansion is fitted on all ``Ns`` curves (as in the paper); only the network sees
+        the split. The min–max scalers use the training rows only.
+        """
+        if trainer not in _TRAINERS:
+            raise ValueError(f"trainer = {trainer!r} is invalid; allowed: {', '.join(map(repr, _TRAINERS))}")
+        for key in ("X_val", "Y_val", "X_test", "Y_test", "seed", "target_scale"):
+            if key in trainer_options:
+                raise ValueError(f"trainer option {key!r} is set by Surrogate.fit and cannot be passed")
+        is_lm, reg = _regressor_for(regressor, regressor_options, trainer_options, hidden=hidden,
+                                    activation=activation, trainer=trainer, restarts=restarts, n_jobs=n_jobs)
+        X = as_2d_finite("X", X)
+        curves = as_2d_finite("curves", curves)
+        if curves.shape[0] != X.shape[0]:
+            raise ValueError(
+                f"curves has {curves.shape[0]} rows but X has {X.shape[0]}; they must match (one curve per row of X)"
+            )
+        Ns = X.shape[0]
+        p = as_positive_int("p", p)
+        if is_lm:
+            net = MLP(n_in=X.shape[1], n_out=p, hidden=hidden, activation=activation)
+            _split_sizes(Ns, (0.8, 0.1, 0.1) if split is None else split)
+        elif split is not None:
+            _split_sizes(Ns, split)
+
+        kl = _kl_for(kl, curves, t, kl_weights)
+        if p > kl.rank:
+            raise ValueError(
+                f"p = {p} is out of range; allowed range: 1 <= p <= KL rank = {kl.rank} "
+                f"({Ns} curves give rank <= {Ns - 1})"
+            )
+        eta = kl.transform(curves, p)
+        if is_lm:
+            res, idx, x_scaler, eta_scaler, record = _fit_restarts(
+                net, X, eta, (0.8, 0.1, 0.1) if split is None else split, seed, restarts, n_jobs, trainer,
+                trainer_options)
+            return cls(net, res.theta, x_scaler, eta_scaler, kl, input_names=input_names, train_result=res,
+                       split_indices=idx, record=record)
+        idx, rows, record = _fit_on_rows(reg, X, eta, split, seed, eigenvalues=kl.eigenvalues[:p])
+        return cls.from_regressor(reg, kl, p, (X[rows].min(axis=0), X[rows].max(axis=0)), input_names=input_names,
+                                  split_indices=idx, record=record)
+
+    def best_mse(self, units: str = "eta") -> dict:
+        """MSE at the best epoch for the train / val / test rows (NaN for an empty set).
+
+        Parameters
+        ----------
+        units : {"eta", "normalized"}
+            ``"eta"``: in units of the KL coordinates (unit variance), as MATLAB reports the
+            performance after reversing ``mapminmax``; ``"normalized"``: of the min–max
+            normalized coordinates, the quantity minimized by the trainer.
+        """
+        if units not in ("eta", "normalized"):
+            raise ValueError(f"units = {units!r} is invalid; allowed: 'eta', 'normalized'")
+        if self.best_epoch is None or not self.history:
+            raise ValueError("this surrogate has no training record")
+        suffix = "_mse_orig" if units == "eta" else "_mse"
+        out = {}
+        for name in ("train", "val", "test"):
+            h = self.history.get(name + suffix)
+            out[name] = float(h[self.best_epoch]) if h is not None else float("nan")
+        return out
+
+    # ------------------------------------------------------------------ evaluation
+    def evaluate(self, X, curves) -> dict:
+        """Accuracy of the surrogate on reference data.
+
+        Parameters
+        ----------
+        X : array_like, shape (n, n_in)
+        curves : array_like, shape (n, nt)
+            Reference curves on the grid :attr:`t`.
+
+        Returns
+        -------
+        dict
+            ``r2`` (the paper's, against the pooled mean), ``r2_fluctuation`` (against the pointwise
+            mean curve of ``curves``: the stricter one), ``mse``, ``relative_l2``, ``max_abs_error``
+            (curve units) of the predicted curves (all points pooled, :mod:`cranelib.kl.metrics`); ``split``: :func:`cranelib.kl.metrics.error_split`
+            into KL truncation (reference vs its p-term projection) and network regression
+            (projection vs prediction); ``eta_mse`` and ``eta_r2``: of the predicted vs the
+            projected reduced coordinates; ``eta_mse_per_mode`` (shape ``(p,)``) and
+            ``mode_error_share`` (shape ``(p,)``, sums to 1): each KL coordinate's part of the network error.
+        """
+        from ..kl import metrics
+
+        Xa, _ = self._check_X(X)
+        if Xa.ndim != 2 or np.ndim(X) != 2:
+            raise ValueError(f"X must be 2-D (n, {self.n_in}), got shape {np.shape(X)}")
+        C = as_2d_finite("curves", curves, self.nt)
+        if C.shape[0] != Xa.shape[0]:
+            raise ValueError(f"curves has {C.shape[0]} rows but X has {Xa.shape[0]}; they must match")
+        pred = self.predict(Xa, warn=False)
+        eta_ref = self._tkl.transform(C, self.p)
+        proj = self._tkl.reconstruct(eta_ref)
+        eta_pred = self.predict_eta(Xa, warn=False)
+        return {
+            "r2": metrics.r2_score(C, pred),
+            "r2_fluctuation": metrics.r2_fluctuation(C, pred) if C.shape[0] > 1 else float("nan"),
+            "mse": metrics.mse(C, pred),
+            "relative_l2": metrics.relative_l2(C, pred),
+            "max_abs_error": metrics.max_abs_error(C, pred),
+            "split": metrics.error_split(C, proj, pred),
+            "eta_mse": metrics.mse(eta_ref, eta_pred),
+            "eta_r2": metrics.r2_score(eta_ref, eta_pred) if C.shape[0] > 1 else float("nan"),
+            # which reduced coordinate carries the residual: per-mode MSE of eta and its share of the
+            # network's curve error (modes are orthonormal, so curve error = sum_i lambda_i (eta error)²)
+            "eta_mse_per_mode": np.mean((eta_ref - eta_pred) ** 2, axis=0),
+            "mode_error_share": _mode_shares(eta_ref - eta_pred, self._tkl.eigenvalues[: self.p]),
+        }
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path, overwrite: bool = False) -> None:
+        """Write the surrogate to a ``.npz`` file (arrays only, no pickle; format in :mod:`cranelib.surrogate.fileformat`).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            File name, used exactly as given (no suffix is appended; ``.npz`` is conventional).
+        overwrite : bool
+            Replace an existing file. Default False: an existing ``path`` raises
+            :class:`FileExistsError`. The file is written atomically (:func:`cranelib._io.atomic_write`):
+            an interrupted save never leaves a partial file at ``path`` or a temporary file beside it.
+        """
+        _save(self, path, overwrite=overwrite)
+
+    @classmethod
+    def load(cls, path) -> "Surrogate":
+        """Read a surrogate written by :meth:`save`; predicts bit-identically to the saved one.
+
+        Raises
+        ------
+        FileNotFoundError
+            If ``path`` does not exist.
+        ValueError
+            ``"not a cranelib surrogate file: ..."`` for anything else that is wrong: not an npz
+            archive, truncated or corrupted, pickled content, members that are not arrays, wrong
+            format id or version, missing keys, inconsistent shapes, non-finite values.
+        """
+        return _load(path, cls)
+
+    def __repr__(self):
+        tr = f", best_epoch={self.best_epoch}" if self.best_epoch is not None else ""
+        if self.net is None:
+            return f"Surrogate({self.regressor.name}, n_in={self.n_in}, p={self.p}, nt={self.nt})"
+        layers = "-".join(str(s) for s in self.net.layer_sizes)
+        return f"Surrogate({layers} {self.net.activation}, p={self.p}, nt={self.nt}{tr})"
