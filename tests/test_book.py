@@ -209,7 +209,8 @@ document.querySelectorAll('article span.math > .MathJax_CHTML').forEach(m => {
   const fs = parseFloat(cs.fontSize), lh = parseFloat(cs.lineHeight) || 1.2 * fs;  // 'normal' in tables
   let best = null;
   for (const ref of [host, host.nextSibling]) {  // beside it on either side: one is on its line
-    const x = document.createElement('span'); x.textContent = 'x';
+    // out of the flow (absolute, at its static place), so that the probe cannot rewrap the line it measures
+    const x = document.createElement('span'); x.textContent = 'x'; x.style.position = 'absolute';
     host.parentNode.insertBefore(x, ref);
     const q = x.getBoundingClientRect(); x.remove();
     const qc = (q.top + q.bottom) / 2, c = (r.top + r.bottom) / 2 - qc;
