@@ -30,17 +30,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def load_runs(path):
-    """Thin alias kept for old callers: :meth:`cranelib.BatchResponse.load` as a dict of arrays plus ``meta``."""
-    from .physics.simulate import BatchResponse
-
-    R = BatchResponse.load(path)
-    out = {k: getattr(R, k) for k in ("X", "t", "displacement", "velocity", "acceleration", "theta")}
-    out["input_names"] = np.array(R.input_names)
-    out["meta"] = R.meta
-    return out
-
-
 def _checked_common(a):
     """Check the options every command shares, before any work."""
     from ._validation import as_seed

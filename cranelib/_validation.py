@@ -6,9 +6,27 @@ parameter, its value and the allowed range. Booleans are never accepted where nu
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import numpy as np
+
+
+class MissingExtraError(ImportError):
+    """A part of cranelib needs an optional dependency (an *extra*) that is not installed."""
+
+
+def require(module: str, extra: str, feature: str):
+    """Import and return ``module``, or raise a one-line :class:`MissingExtraError` naming the extra to install.
+
+    ``extra`` is the pyproject extra that provides it (``surrogates``, ``uq``, ``sweep``, ``figures``, ``book``,
+    ``progress``); ``feature`` says what needs it (e.g. ``"cranelib.surrogate"``).
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtraError(f"{feature} needs {module.split('.')[0]!r}, which is not installed; install the "
+                                f"extra: pip install 'cranelib[{extra}]' (or 'cranelib[all]')") from None
 
 
 def as_positive_int(name: str, value, minimum: int = 1) -> int:

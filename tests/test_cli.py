@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.__main__ import load_runs, main
+from cranelib.__main__ import main
 from cranelib.studies.reproduce import load_results
 
 REQUIRED = {"kl_err_p10", "kl_err_p12", "kl_err_p15", "nn_mse_train", "nn_mse_val", "nn_mse_test", "nn_best_epoch",
@@ -18,18 +18,18 @@ REQUIRED = {"kl_err_p10", "kl_err_p12", "kl_err_p15", "nn_mse_train", "nn_mse_va
 def test_simulate_writes_runs_and_refuses_overwrite(tmp_path, capsys):
     out = tmp_path / "runs.npz"
     assert main(["simulate", "--samples", "6", "--seed", "7", "--out", str(out), "--quiet"]) == 0
-    d = load_runs(out)
+    d = cl.BatchResponse.load(out)
     X = cl.sample_inputs(6, seed=7)
-    assert np.array_equal(d["X"], X) and d["t"].shape == (1501,)
-    assert np.array_equal(d["displacement"], cl.simulate_batch(X).displacement)
-    assert d["meta"]["seed"] == 7 and d["meta"]["cranelib_version"] == cl.__version__
-    assert d["meta"]["base_params"]["EI"] == 4.5e4
+    assert np.array_equal(d.X, X) and d.t.shape == (1501,)
+    assert np.array_equal(d.displacement, cl.simulate_batch(X).displacement)
+    assert d.meta["seed"] == 7 and d.meta["cranelib_version"] == cl.__version__
+    assert d.meta["base_params"]["EI"] == 4.5e4
     before = out.read_bytes()
     assert main(["simulate", "--samples", "3", "--out", str(out), "--quiet"]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err
     assert out.read_bytes() == before
     assert main(["simulate", "--samples", "3", "--out", str(out), "--quiet", "--force"]) == 0
-    assert load_runs(out)["X"].shape == (3, 5)
+    assert cl.BatchResponse.load(out).X.shape == (3, 5)
 
 
 def test_simulate_bad_value_is_a_clear_error(tmp_path, capsys):

@@ -5,3 +5,8 @@
 - :mod:`.uq`: uncertainty quantification (chapter 11);
 - :mod:`.sweep`: the sweep at scale (chapter 12).
 """
+
+from .._validation import require
+
+require("matplotlib", "figures", "cranelib.figures")
+

@@ -474,11 +474,6 @@ class TruncatedKL(_KLBasis):
         for a in (self.t, self.weights, self.mean, self.eigenvalues, self.eigenfunctions):
             a.flags.writeable = False
 
-    @classmethod
-    def from_kl(cls, kl: KLExpansion, p: int) -> "TruncatedKL":
-        """``kl.truncate(p)``."""
-        return kl.truncate(p)
-
     @property
     def p(self) -> int:
         """Number of stored eigenfunctions."""

@@ -7,6 +7,10 @@
 - :mod:`.lm_fast`: the faster LM (Nielsen damping, least-squares output layer, row-block sums).
 """
 
+from .._validation import require
+
+require("torch", "surrogates", "cranelib.nn")
+
 from .network import ACTIVATIONS, MLP, MinMaxScaler, nguyen_widrow_layer
 from .training import StopRule, TrainResult
 from .lm import STOP_REASONS, train_adam, train_lm

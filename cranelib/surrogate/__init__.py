@@ -6,6 +6,10 @@
   ``pce``, ``rbf``) behind one protocol.
 """
 
+from .._validation import require
+
+require("torch", "surrogates", "cranelib.surrogate")
+
 from .surrogate import ExtrapolationWarning, Surrogate
 from .regressors import REGRESSORS, Regressor, make_regressor
 

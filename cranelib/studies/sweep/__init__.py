@@ -5,6 +5,11 @@
 - :mod:`.kl_study`: the KL of a sweep against the thousand-curve KL.
 """
 
+from ..._validation import require
+
+for _module in ("dask", "distributed", "zarr"):
+    require(_module, "sweep", "cranelib.studies.sweep")
+
 from .run import QUANTITIES, SweepResult, SweepSimulationError, block_inputs, block_seed, completed_chunks, open_sweep, sweep
 
 __all__ = ["sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",

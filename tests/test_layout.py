@@ -1,0 +1,241 @@
+"""The floor plan, held by walking the imports (ast): layers, circles, private names, sizes, extras, the README map."""
+
+from __future__ import annotations
+
+import ast
+import os
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PKG = ROOT / "cranelib"
+
+# Layers, lowest first: a module may import its own layer and those below it. kl and nn stand side by side
+# (neither knows the crane nor the other); figures stands alone.
+LAYERS = [
+    {"_validation", "_io"},
+    {"physics"},
+    {"inputs"},
+    {"kl", "nn"},
+    {"surrogate"},
+    {"paper"},
+    {"studies"},
+    {"book"},
+    {"__main__", "__init__"},
+]
+RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
+#: extra rules beyond the ranks: (importer, imported) pairs that are refused even though the rank allows them
+FORBIDDEN = {("kl", "nn"), ("nn", "kl"), ("kl", "physics"), ("nn", "physics"), ("kl", "inputs"), ("nn", "inputs")}
+HEAVY_THIRD_PARTY = {"torch", "sklearn", "chaospy", "SALib", "openturns", "dask", "distributed", "zarr",
+                     "matplotlib", "sympy", "tqdm", "yaml", "IPython", "myst_nb", "threadpoolctl", "scipy", "numba",
+                     "numcodecs", "pandas", "papermill", "nbformat"}
+
+
+def _modules():
+    for path in sorted(PKG.rglob("*.py")):
+        parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        is_pkg = parts[-1] == "__init__"
+        if is_pkg:
+            parts = parts[:-1]
+        yield ".".join(parts), is_pkg, path
+
+
+def _imports(name, is_pkg, path):
+    """Every import of a cranelib module in ``path``: (target dotted name, imported names, node, top-level?)."""
+    tree = ast.parse(path.read_text())
+    top = {id(n) for n in tree.body}
+    pkg = name if is_pkg else name.rpartition(".")[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod == "cranelib" or mod.startswith("cranelib."):
+                for a in node.names:
+                    sub = f"{mod}.{a.name}"
+                    is_mod = (ROOT / (sub.replace(".", "/") + ".py")).is_file() or (ROOT / sub.replace(".", "/")).is_dir()
+                    yield (sub if is_mod else mod), (None if is_mod else a.name), node, id(node) in top
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("cranelib"):
+                    yield a.name, None, node, id(node) in top
+
+
+def _area(dotted):
+    """The folder (concept) a module belongs to: the first component below cranelib."""
+    parts = dotted.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def _area_of_file(name):
+    parts = name.split(".")
+    if len(parts) == 1:
+        return "__init__"
+    return parts[1]
+
+
+MODULES = list(_modules())
+EDGES = [(name, tgt, attr, node, top) for name, is_pkg, path in MODULES for tgt, attr, node, top in _imports(name, is_pkg, path)]
+
+
+def test_every_module_is_in_a_layer():
+    unknown = sorted({_area_of_file(n) for n, _, _ in MODULES} - set(RANK) - {"figures"})
+    assert not unknown, f"cranelib folders in no layer of this test: {unknown} (add them to LAYERS)"
+
+
+def test_layers_point_one_way():
+    bad = []
+    for name, tgt, attr, node, _ in EDGES:
+        src, dst = _area_of_file(name), _area(tgt)
+        if src == dst or dst == "__init__" and attr == "__version__":
+            continue
+        if src == "figures" or dst == "figures" and src not in ("book", "__init__", "__main__"):
+            bad.append(f"{name} imports {tgt} (figures import nothing of cranelib; only the book uses them)")
+        elif (src, dst) in FORBIDDEN:
+            bad.append(f"{name} imports {tgt} ({dst} is not {src}'s to know)")
+        elif RANK.get(dst, 99) > RANK.get(src, -1):
+            bad.append(f"{name} (layer {src}) imports {tgt} (layer {dst}, above it)")
+    assert not bad, "imports against the layers:\n" + "\n".join(bad)
+
+
+def test_no_import_circles():
+    graph = {}
+    for name, tgt, _, _, _ in EDGES:
+        if tgt != name:
+            graph.setdefault(name, set()).add(tgt)
+    known = {n for n, _, _ in MODULES}
+    seen, stack, cycles = set(), [], []
+
+    def visit(n):
+        if n in stack:
+            cycles.append(stack[stack.index(n):] + [n])
+            return
+        if n in seen:
+            return
+        seen.add(n)
+        stack.append(n)
+        for m in sorted(graph.get(n, ())):
+            # a package's __init__ importing its own submodules is not a circle of modules
+            if m in known and not (n.startswith(m + ".") and m != n):
+                visit(m)
+        stack.pop()
+
+    for n in sorted(graph):
+        visit(n)
+    assert not cycles, "import circles: " + "; ".join(" -> ".join(c) for c in cycles[:5])
+
+
+def test_no_private_name_crosses_a_folder():
+    bad = []
+    for name, tgt, attr, _, _ in EDGES:
+        if _area_of_file(name) == _area(tgt):
+            continue
+        private_mod = any(p.startswith("_") and p not in ("_io", "_validation", "__init__", "__main__")
+                          for p in tgt.split(".")[1:])
+        if private_mod or (attr and attr.startswith("_") and attr != "__version__"):
+            bad.append(f"{name} imports {tgt}{'.' + attr if attr else ''}")
+    assert not bad, "private names imported across a folder:\n" + "\n".join(bad)
+
+
+#: folders whose import pulls a heavy third-party library (torch, dask, zarr, matplotlib, sympy): the only cranelib
+#: imports that may wait inside a function, so that e.g. the simulate command starts without torch
+DEFERRABLE = ("cranelib.surrogate", "cranelib.nn", "cranelib.studies.sweep", "cranelib.figures",
+              "cranelib.paper.derivation")
+
+
+def test_intra_package_imports_are_at_the_top():
+    lazy = [f"{name}:{node.lineno} imports {tgt}" for name, tgt, _, node, top in EDGES
+            if not top and not tgt.startswith(DEFERRABLE) and _area_of_file(name) not in ("__init__",)]
+    assert not lazy, "cranelib imports inside functions (lazy imports are for heavy third-party libraries):\n" + \
+        "\n".join(lazy)
+
+
+def test_no_module_over_550_lines():
+    long = [f"{p.relative_to(ROOT)} ({n} lines)" for _, _, p in MODULES if (n := len(p.read_text().splitlines())) > 550]
+    assert not long, f"modules over 550 lines: {long}"
+
+
+def _is_jitted(fn):
+    return any("njit" in ast.unparse(d) or "jit" == ast.unparse(d).split("(")[0].split(".")[-1] for d in fn.decorator_list)
+
+
+def test_no_function_with_more_than_12_parameters_outside_jitted_kernels():
+    bad = []
+    for name, _, path in MODULES:
+        for fn in ast.walk(ast.parse(path.read_text())):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) and not _is_jitted(fn):
+                a = fn.args
+                n = len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs) - (1 if a.args and a.args[0].arg in ("self", "cls") else 0)
+                if n > 12:
+                    bad.append(f"{name}.{fn.name} ({n} parameters, line {fn.lineno})")
+    assert not bad, "functions with more than 12 parameters:\n" + "\n".join(bad)
+
+
+def test_readme_map_has_one_line_per_folder():
+    text = (ROOT / "README.md").read_text()
+    rows = re.findall(r"^\| `(cranelib/[^`]*)` \|", text, flags=re.M)
+    folders = sorted("cranelib/" if d == PKG else f"{d.relative_to(ROOT).as_posix()}/"
+                     for d in [PKG, *PKG.rglob("*")] if d.is_dir() and (d / "__init__.py").is_file())
+    assert len(rows) == len(set(rows)), f"README map rows repeated: {rows}"
+    assert sorted(rows) == folders, (f"README's map is out of date: folders without a row "
+                                     f"{sorted(set(folders) - set(rows))}, rows without a folder {sorted(set(rows) - set(folders))}")
+
+
+# ----------------------------------------------------------------------------------------------- extras
+_BLOCKER = textwrap.dedent("""
+    import importlib.abc, sys
+    BLOCKED = set(sys.argv[1].split(","))
+    class Block(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] in BLOCKED:
+                raise ModuleNotFoundError(f"No module named {name!r} (blocked by the test)")
+    sys.meta_path.insert(0, Block())
+    sys.argv = sys.argv[1:]
+""")
+NOT_CORE = sorted(HEAVY_THIRD_PARTY - {"scipy", "numba"})
+
+
+def _run_without(blocked, code):
+    script = _BLOCKER + textwrap.dedent(code)
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, "-c", script, ",".join(blocked)], capture_output=True, text=True,
+                          timeout=300, env=env, cwd=ROOT)
+
+
+@pytest.mark.slow
+def test_core_runs_with_numpy_scipy_numba_only():
+    r = _run_without(NOT_CORE, """
+        import numpy as np
+        import cranelib as cl
+        X = cl.sample_inputs(4, seed=1)
+        R = cl.simulate_batch(X)
+        kl = cl.KLExpansion.fit(R.displacement, R.t)
+        assert np.isfinite(kl.eigenvalues).all()
+        print("core ok", R.displacement.shape)
+    """)
+    assert r.returncode == 0 and "core ok" in r.stdout, r.stderr[-2000:]
+
+
+@pytest.mark.parametrize("module, extra", [("cranelib.surrogate", "surrogates"), ("cranelib.nn", "surrogates"),
+                                           ("cranelib.studies.sweep", "sweep"), ("cranelib.figures.paper", "figures")])
+def test_a_missing_extra_is_a_one_line_error_naming_it(module, extra):
+    r = _run_without(NOT_CORE, f"""
+        import importlib
+        try:
+            importlib.import_module({module!r})
+        except ImportError as e:
+            print(type(e).__name__ + ": " + str(e))
+        else:
+            print("imported")
+    """)
+    out = r.stdout.strip()
+    assert r.returncode == 0 and out.startswith("MissingExtraError: "), (out, r.stderr[-1500:])
+    assert f"cranelib[{extra}]" in out and "\n" not in out, out
