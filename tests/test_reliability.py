@@ -1,0 +1,92 @@
+"""Reliability estimates against closed forms and against each other (cranelib.studies.reliability)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+import cranelib as cl
+from cranelib.studies.reliability import METHODS, ReliabilityEstimate, reliability
+
+MU = cl.CraneParams().inputs()
+SIGMA = 0.1
+K = 0.2 * MU[0] / (MU[2] + MU[3])  # u = K (m_c + m_p) / EI: 0.2 m at the mean inputs
+
+
+def static_like(X):
+    """A closed-form limit state: ``u_max > lim`` iff ``K (m_c + m_p) - lim EI > 0``, a normal variable."""
+    return K * (X[:, 2] + X[:, 3]) / X[:, 0]
+
+
+def exact(lim):
+    m = K * (MU[2] + MU[3]) - lim * MU[0]
+    sd = SIGMA * math.sqrt(K**2 * (MU[2] ** 2 + MU[3] ** 2) + lim**2 * MU[0] ** 2)
+    return float(norm.cdf(m / sd))
+
+
+@pytest.mark.parametrize("lim", [0.30, 0.41])
+def test_active_learning_finds_a_closed_form_probability_with_few_runs(lim):
+    r = reliability(lim, method="active", model=static_like, seed=3)
+    p = exact(lim)
+    assert r.lo <= p <= r.hi, (r.prob, r.lo, r.hi, p)
+    assert abs(r.prob / p - 1) < 0.10 and r.hi / r.lo < 1.3
+    assert r.n_direct < 250 and r.check_agreement >= 0.9 and r.n_check > 0
+    assert r.beta == pytest.approx(-norm.ppf(p), abs=0.05)  # a linear limit state: FORM is exact
+    # direct runs are counted, training and checks included: at least the start design and the check points
+    assert r.n_direct >= 24 + r.n_check and r.history[-1][0] <= r.n_direct
+
+
+def test_crude_monte_carlo_interval_covers_the_exact_value():
+    lim = 0.25
+    r = reliability(lim, method="direct", model=static_like, seed=5, max_direct=20_000, rel_halfwidth=0.1)
+    p = exact(lim)
+    assert r.lo <= p <= r.hi and r.n_direct <= 20_001
+    assert (r.hi - r.lo) / 2 <= 0.1 * r.prob * 1.05  # stopped at the asked precision (Clopper-Pearson)
+
+
+def test_importance_sampling_on_the_closed_form():
+    lim = 0.35
+    r = reliability(lim, method="is", model=static_like, seed=7, max_direct=6000, rel_halfwidth=0.1)
+    # OpenTURNS' 95 % interval misses at this seed (1 of 8 seeds tried); its estimate lies within 3.29
+    # standard errors (a 99.9 % band) of the exact value, and it stopped at the asked precision
+    assert abs(r.prob - exact(lim)) <= 3.29 * r.cov * r.prob
+    assert r.lo < r.prob < r.hi and 1.96 * r.cov <= 0.1 * 1.02 and r.n_direct <= 6000 + 1000
+
+
+def test_same_seed_same_numbers_and_the_record_is_complete():
+    a = reliability(0.3, method="active", model=static_like, seed=11)
+    b = reliability(0.3, method="active", model=static_like, seed=11)
+    assert (a.prob, a.lo, a.hi, a.n_direct) == (b.prob, b.lo, b.hi, b.n_direct)
+    d = a.to_dict()
+    assert isinstance(a, ReliabilityEstimate) and d["method"] == "active" and d["limit"] == 0.3
+    # crude MC would need far more runs for the same interval than active learning used
+    assert d["crude_runs_for_same_interval"] > 10 * a.n_direct
+
+
+@pytest.mark.parametrize("limit, match", [(-0.1, "limit = -0.1"), (float("nan"), "limit = nan"), (0.0, "limit = 0.0"),
+                                          (50.0, "limit = 50.0 m")])
+def test_bad_limits_are_one_line_errors(limit, match):
+    with pytest.raises(ValueError, match=match) as e:
+        reliability(limit, method="active", model=static_like, seed=0)
+    assert "\n" not in str(e.value)
+
+
+def test_bad_options_are_one_line_errors():
+    with pytest.raises(ValueError, match="method = 'mc' is invalid; allowed: 'direct', 'is', 'active'"):
+        reliability(0.3, method="mc", model=static_like)
+    with pytest.raises(ValueError, match="sigma"):
+        reliability(0.3, sigma=1.5, model=static_like)
+    with pytest.raises(ValueError, match="returned a non-finite value at row 0"):
+        reliability(0.3, model=lambda X: np.full(len(X), np.nan))
+    assert METHODS == ("direct", "is", "active")
+
+
+@pytest.mark.slow
+def test_active_learning_on_the_solver_agrees_with_direct_importance_sampling():
+    lim = 0.30  # about 1.3e-3 for the paper's crane
+    act = reliability(lim, method="active", seed=1)
+    ref = reliability(lim, method="is", seed=2, rel_halfwidth=0.05, max_direct=20_000)
+    assert act.n_direct <= 1000
+    assert abs(act.prob / ref.prob - 1) < 0.10, (act.prob, ref.prob)
+    assert act.lo <= ref.hi and ref.lo <= act.hi  # the intervals overlap
