@@ -74,6 +74,40 @@ def cmd_reproduce(a) -> int:
     return 0
 
 
+def _limit(text, base):
+    """``--limit``: metres (``0.35``) or a fraction of the span (``L/600``)."""
+    t = str(text).strip()
+    try:
+        if t.upper().startswith("L/"):
+            return base.L / float(t[2:])
+        return float(t)
+    except ValueError:
+        raise ValueError(f"--limit = {text!r} is invalid; allowed: a deflection in m (e.g. 0.35) or L/n "
+                         "(e.g. L/600)") from None
+
+
+def cmd_reliability(a) -> int:
+    from ._io import check_output_path, write_json_atomic
+    from .physics.params import CraneParams
+    from .studies.reliability import reliability
+
+    _checked_common(a)
+    if a.json:
+        check_output_path(a.json, overwrite=a.force, flag="--force")  # before any work
+    means = {k: getattr(a, k) for k in ("EI", "m_b", "m_c", "m_p", "l") if getattr(a, k) is not None}
+    base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v, **means)
+    limit = _limit(a.limit, base)
+    r = reliability(limit, method=a.method, base=base, sigma=a.sigma, seed=a.seed, conf=a.conf,
+                    rel_halfwidth=a.rel_halfwidth, max_direct=a.max_direct, progress=not a.quiet)
+    print(f"P(u_max > {limit:.6g} m) = {r.prob:.4g}, {100 * r.conf:g} % interval [{r.lo:.4g}, {r.hi:.4g}] "
+          f"({r.method}; {r.n_direct} direct simulations, {r.seconds:.1f} s; crude Monte Carlo would need about "
+          f"{r.crude_runs_for_same_interval} for the same interval)")
+    if a.json:
+        write_json_atomic(a.json, r.to_dict(), overwrite=a.force, flag="--force")
+        print(f"wrote {a.json}")
+    return 0
+
+
 def main(argv=None) -> int:
     from . import __version__
 
@@ -94,6 +128,20 @@ def main(argv=None) -> int:
     r.add_argument("--json", help="write the results to this JSON file")
     r.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     r.add_argument("--quiet", action="store_true")
+    q = sub.add_parser("reliability", help="P(u_max > limit): direct Monte Carlo, importance sampling or active "
+                                           "learning, with its interval and the direct runs used")
+    q.add_argument("--limit", required=True, help="deflection limit: metres (0.35) or a fraction of the span (L/600)")
+    q.add_argument("--method", default="active", choices=["direct", "is", "active"], help="default active")
+    q.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    q.add_argument("--conf", type=float, default=0.95, help="confidence of the interval (default 0.95)")
+    q.add_argument("--rel-halfwidth", type=float, default=0.1, help="target relative half-width (default 0.1)")
+    q.add_argument("--max-direct", type=int, default=1000, help="budget of direct simulations (default 1000)")
+    for name, unit in (("EI", "N m^2"), ("m_b", "kg/m"), ("m_c", "kg"), ("m_p", "kg"), ("l", "m")):
+        q.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float, help=f"mean {name}, {unit} (default the paper's)")
+    q.add_argument("--json", help="write the estimate to this JSON file")
+    q.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
+    q.add_argument("--quiet", action="store_true")
+    _add_model_options(q)
     from .studies.sweep.run import add_cli_arguments, run_cli
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep on a Dask cluster into a resumable Zarr store")
@@ -103,7 +151,8 @@ def main(argv=None) -> int:
     from .physics.simulate import SimulationError
 
     try:
-        return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "sweep": run_cli}[a.cmd](a)
+        return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "reliability": cmd_reliability,
+                "sweep": run_cli}[a.cmd](a)
     except (ValueError, OSError) as e:  # bad values, memory refused, existing/missing/unwritable output
         print(f"error: {e}", file=sys.stderr)
         return 2

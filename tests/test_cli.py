@@ -97,3 +97,24 @@ def test_bad_seed_and_samples_are_clean_one_line_errors(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "invalid int value: 'x'" in err and err.count("\n") == 1
     assert not (tmp_path / "r.npz").exists()
+
+
+@pytest.mark.parametrize("limit, message", [("-0.2", "limit = -0.2 is invalid"), ("nan", "limit = nan m is invalid"),
+                                            ("L/x", "--limit = 'L/x' is invalid"), ("100", "limit = 100.0 m is beyond")])
+def test_reliability_bad_limits_are_one_line_errors(limit, message, capsys):
+    assert main(["reliability", "--limit", limit, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err
+
+
+@pytest.mark.slow
+def test_reliability_command_writes_its_estimate(tmp_path, capsys):
+    out = tmp_path / "rel.json"
+    assert main(["reliability", "--limit", "L/20", "--json", str(out), "--quiet", "--seed", "4"]) == 0
+    d = json.loads(out.read_text())
+    assert d["limit"] == pytest.approx(6.0 / 20) and d["method"] == "active"
+    assert d["lo"] <= d["prob"] <= d["hi"] and 0 < d["n_direct"] <= 1000
+    assert "direct simulations" in capsys.readouterr().out
+    before = out.read_bytes()  # a second run refuses to overwrite it
+    assert main(["reliability", "--limit", "L/20", "--json", str(out), "--quiet"]) == 2
+    assert out.read_bytes() == before

@@ -15,7 +15,8 @@ Three methods, one result record (:class:`ReliabilityEstimate`: probability, int
     design point (FORM on the GP mean, scipy SLSQP) centres an importance-sampling population; the solver
     is run where the GP is least sure on which side of the limit a population point falls (the U learning
     function, ``U = |mean - log u_lim| / std``), a few points at a time, until the expected share of
-    misclassified population weight makes the probability's error small. The last step checks the
+    misclassified population weight is below a quarter of the asked relative half-width (and the population's
+    sampling error below another quarter; the population grows, at the cost of GP predictions only). The last step checks the
     classification with the solver on fresh population points (counted in the direct runs).
 
 Every estimate states its direct simulations (all of them: training, FORM, checks) and the crude Monte Carlo
@@ -358,29 +359,22 @@ def _active(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, pr
                          f"{MIN_PROBABILITY:.1e} (reliability index {beta:.2f} > 8)")
     _say(progress, f"active: design point beta = {beta:.3f} after {f.n} runs")
     # 3. the population, grown until its sampling error is small; learning where U is smallest
-    n_pop = 20_000
-    P, w = _is_population(rng, u_star, n_pop, sigma)
+    P, w = _is_population(rng, u_star, 20_000, sigma)  # the learning population
     history = []
     stopped = False
     while True:
         m, s = gp.predict(P)
-        fail = m > log_lim
-        p, sd = _estimate(w, fail)
+        p, _ = _estimate(w, m > log_lim)
         Uf = np.abs(m - log_lim) / s
         mis = float(np.sum(w * norm.sf(Uf)) / w.size / p) if p > 0 else math.inf
         history.append((f.n, float(p), mis))
-        _say(progress, f"active: {f.n} runs, P = {p:.4g}, sampling cov {sd / p if p else math.inf:.3g}, "
-                       f"expected misclassified {mis:.3g}")
-        if p > 0 and z * sd / p > rel_halfwidth / 2 and n_pop < 1_000_000:
-            n_pop *= 4
-            P, w = _is_population(rng, u_star, n_pop, sigma)
-            continue
-        if p > 0 and mis <= rel_halfwidth / 2 or stopped:
+        _say(progress, f"active: {f.n} runs, P = {p:.4g}, expected misclassified {mis:.3g}")
+        if p > 0 and mis <= rel_halfwidth / 4 or stopped:
             break
         if f.n + batch + n_check > max_direct:
             stopped = True  # budget spent: this is the last estimate
             continue
-        # the `batch` population points of smallest U, weighted by their share of the probability
+        # the `batch` population points of smallest U (a little apart from each other)
         cand = np.argsort(np.where(w > 0, Uf, np.inf))[: 50 * batch]
         pick = []
         for i in cand:
@@ -391,6 +385,16 @@ def _active(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, pr
         U = np.vstack([U, P[pick]])
         Y = np.append(Y, np.log(f(_to_physical(P[pick], mu, sigma))))
         gp.fit(U, Y)
+    # the estimate: a fresh population, grown (GP predictions only) until its sampling error is small
+    n_pop = 50_000
+    while True:
+        E, we = _is_population(rng, u_star, n_pop, sigma)
+        me, se = gp.predict(E)
+        p, sd = _estimate(we, me > log_lim)
+        if p == 0 or z * sd / p <= rel_halfwidth / 4 or n_pop >= 2_000_000:
+            break
+        n_pop = min(2_000_000, int(n_pop * min(8.0, max(2.0, (4 * z * sd / p / rel_halfwidth) ** 2 * 1.2))))
+    mis = float(np.sum(we * norm.sf(np.abs(me - log_lim) / se)) / we.size / p) if p > 0 else math.inf
     # 4. the solver's check: fresh population points, half among the predicted exceedances
     fresh, fw = _is_population(rng, u_star, 20 * n_check, sigma)
     fm, _ = gp.predict(fresh)
