@@ -1,4 +1,5 @@
-"""Tests of cranelib.inputs.designs and cranelib.studies.comparison: seeded designs, reproducible studies, wording."""
+"""Tests of cranelib.inputs.designs and cranelib.studies.comparison: seeded designs, reproducible studies (the
+chapter's wording: tests/test_wording.py)."""
 
 import numpy as np
 import pytest
@@ -86,13 +87,7 @@ def test_failing_configurations_name_the_extreme_input():
     assert cmp.failing_configurations(X, err, domain=(lo, hi))[0]["outside"] == ["m_c"]
 
 
-def test_wording_follows_the_numbers_on_both_sides():
-    assert cmp.paper_position_phrase(0.0) == "below every replicate"
-    assert cmp.paper_position_phrase(1.0) == "above every replicate"
-    assert cmp.paper_position_phrase(0.25) == "above 25% of the replicates"
-    assert cmp.design_phrase(1.0, 0.5) == "lowers"
-    assert cmp.design_phrase(1.0, 0.95) == "does not lower"
-    assert cmp.design_phrase(1.0, float("nan")) == "cannot be compared on"
+def test_percentile_of():
     assert cmp.percentile_of(0.5, [0.1, 0.2, 0.9, 1.0]) == 0.5
 
 
@@ -115,15 +110,7 @@ def test_regressor_options_validation():
         cmp.regressor_options("svm")
 
 
-def test_failure_sentence_and_size_to_reach_on_both_sides():
-    assert cmp.failure_sentence([]) == "no held-out curve has a largest error above 5 times the median curve's"
-    one = [{"row": 4, "max_error": 2e-4, "distance": 3.5, "z": {"m_c": 3.5}, "extreme_input": "m_c", "outside": []}]
-    assert cmp.failure_sentence(one).startswith("1 held-out curve has a largest error above 5 times")
-    assert "0.2 mm" in cmp.failure_sentence(one) and "m_c lies +3.50 σ" in cmp.failure_sentence(one)
-    assert cmp.failure_sentence(one).endswith("inside the training domain")
-    one[0]["outside"] = ["m_c", "l"]
-    assert cmp.failure_sentence(one).endswith("outside the training domain in m_c, l")
-    assert cmp.failure_sentence(one * 2).startswith("2 held-out curves have")
+def test_size_to_reach_on_both_sides():
     assert cmp.size_to_reach([50, 100, 200], [1e-2, 1e-3, 1e-4], 1e-3) == 100
     assert cmp.size_to_reach([50, 100, 200], [1e-2, 1e-3, 1e-4], 1e-5) is None
 
@@ -154,10 +141,3 @@ def test_velocity_study_chooses_p_by_the_error_tolerance():
     kl = KLExpansion.fit(R.velocity[train], R.t)
     assert kl.err(p) < 1e-2 <= kl.err(p - 1)
 
-
-def test_verdict_text_on_both_sides():
-    v = cmp.verdict_text([0.9998, 0.9999], 0.9997, "lm-mlp", 0.9995, 0.9995)
-    assert "reaches R² ≥ 0.9997 in every one" in v and v.endswith("the paper's training ranks first")
-    v = cmp.verdict_text([0.9990, 0.9999, 0.9980], 0.9997, "gp", 0.9996, 0.9990)
-    assert "in 1 of them" in v and v.endswith("gp ranks first (0.9996) ahead of the paper's training")
-    assert "in none" in cmp.verdict_text([0.99], 0.9997, "gp", 0.9, 0.8)

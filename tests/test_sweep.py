@@ -99,32 +99,28 @@ def test_simulation_error_pickles_with_index_and_inputs():
     assert isinstance(e, cl.SimulationError) and e.index == 12 and e.inputs == {"EI": 1.0} and str(e) == "boom"
 
 
-def test_compare_kl_and_the_words_chosen_from_it():
-    from cranelib.studies.sweep.kl_study import (
-        compare_kl, comparison_wording, distance_slope, phi_wording, scatter_wording, slope_wording, summarize
-    )
-
+def _small_and_big():
     rng = np.random.default_rng(1)
     t = np.linspace(0, 1, 30)
     base = np.vstack([np.sin(np.pi * t), np.sin(2 * np.pi * t), np.sin(3 * np.pi * t)])
     big = cl.KLExpansion.fit(rng.normal(size=(4000, 3)) * [3, 2, 1] @ base, t)
     small = cl.KLExpansion.fit(rng.normal(size=(100, 3)) * [3, 2, 1] @ base, t)
+    return small, big
+
+
+def test_compare_kl_and_the_numbers_of_chapter_12():
+    from cranelib.studies.sweep.kl_study import compare_kl, distance_slope, summarize
+
+    small, big = _small_and_big()
     same = compare_kl(big, big, k=3)
     assert np.all(same["eig_rel"] == 0) and np.all(same["phi_dist"] == 0)
     d = compare_kl(small, big, k=2)
     assert d["scatter"] == pytest.approx(np.sqrt(2 / 100)) and np.all(d["eig_rel"] > 0) and np.all(d["phi_dist"] < 0.5)
     with pytest.raises(ValueError, match="k = 5"):
         compare_kl(small, big, k=5)
-    assert scatter_wording(0.099, 0.05) == "within" and scatter_wording(0.101, 0.05) == "beyond"
-    assert slope_wording(-0.3) == "consistent with" and slope_wording(-0.2) == "unlike"
-    assert slope_wording(-0.8) == "unlike" and slope_wording(float("nan")) == "so not comparable with"
-    assert phi_wording(0.09) == "agree closely with" and phi_wording(0.11) == "differ visibly from"
-    assert comparison_wording(0.5, 1.0) == "smaller than" and comparison_wording(0.95, 1.0) == "close to"
-    assert comparison_wording(1.2, 1.0) == "larger than"
-    numbers, texts = summarize(small, big, [50, 100, 1000, 4000], [1.2, 1.1, 1.01, 1.0], k=2, p=2)
+    numbers = summarize(small, big, [50, 100, 1000, 4000], [1.2, 1.1, 1.01, 1.0], k=2, p=2)
     assert numbers["ns_near"] == 100 and numbers["cov_dev"] == pytest.approx(0.1)
-    assert numbers["eig_rel_max"] == d["eig_rel"].max() and texts["scatter_words"] == scatter_wording(d["eig_rel"].max(), d["scatter"])
-    assert texts["err_words"] in texts["verdict_box"] and "from 100 curves" in texts["verdict_box"]
+    assert numbers["eig_rel_max"] == d["eig_rel"].max() and numbers["scatter"] == d["scatter"]
     ns = np.array([100, 200, 400, 800, 1600, 10**7])
     assert distance_slope(ns, 1 + 1 / np.sqrt(ns)) == pytest.approx(-0.5, abs=0.01)
     assert np.isnan(distance_slope(ns[-3:], 1 + 1 / np.sqrt(ns[-3:])))

@@ -1,4 +1,4 @@
-"""cranelib.studies.uq.study (the chapter's wording choices, both sides of each threshold) and cranelib.figures.uq."""
+"""cranelib.studies.uq.study and cranelib.figures.uq (the chapter's wording: tests/test_wording.py)."""
 
 from __future__ import annotations
 
@@ -12,12 +12,6 @@ from cranelib.figures import uq as figures_uq
 from cranelib.studies.uq import study
 
 
-def test_interval_verdict_both_sides():
-    assert study.interval_verdict(1.0, 0.5, 1.5) == "inside"
-    assert study.interval_verdict(1.6, 0.5, 1.5) == "outside"
-    assert study.interval_verdict(0.4, 0.5, 1.5) == "outside"
-
-
 def test_sobol_agreement_names_only_the_inputs_that_differ():
     a = SimpleNamespace(S1=np.array([0.7, 0.1]), S1_conf=np.array([0.05, 0.01]), ST=np.array([0.7, 0.1]),
                         ST_conf=np.array([0.05, 0.01]))
@@ -25,22 +19,6 @@ def test_sobol_agreement_names_only_the_inputs_that_differ():
                         ST_conf=np.array([0.05, 0.01]))
     assert study.sobol_agreement(a, b, ["EI", "m_b"]) == ["m_b"]
     assert study.sobol_agreement(a, a, ["EI", "m_b"]) == []
-
-
-def test_interaction_and_peak_wording_both_sides():
-    assert study.interaction_wording(0.96) == "the inputs barely interact"
-    assert study.interaction_wording(0.90) == "the inputs interact noticeably"
-    assert study.peak_wording([1.0, 1.5, 1.2]) == "falls beyond it"
-    assert study.peak_wording([1.0, 1.2, 1.5]) == "keeps growing to the end of the range"
-
-
-def test_rare_and_estimate_wording_every_branch():
-    assert study.rare_wording(1e-6, 2e-6, 1.5e-6, 0.3, 0.4).startswith("inside the direct interval, so")
-    assert study.rare_wording(1e-6, 2e-6, 1e-9, 0.3, 0.4).startswith("far below the direct interval, because")
-    assert study.rare_wording(1e-6, 2e-6, 1e-9, 0.5, 0.4) == "below the direct interval"
-    assert study.rare_wording(1e-6, 2e-6, 1e-5, 0.5, 0.4) == "above the direct interval"
-    assert study.estimate_wording(0.0, 0.0, 0.0, 4000) == "no exceedance in its 4,000 runs"
-    assert study.estimate_wording(1e-6, 8e-7, 1.2e-6, 10, lambda x: f"{x:.1e}") == "P = 1.0e-06 (95 %: 8.0e-07 to 1.2e-06)"
 
 
 def test_quantile_rows_scale():
@@ -75,14 +53,10 @@ def test_figures_return_figures_with_their_panels():
         assert isinstance(fig, Figure) and len(fig.axes) == n_axes, name
 
 
-def test_first_departure_and_its_wording_every_branch():
+def test_first_departure():
     x = np.arange(5.0)
     assert study.first_departure(x, np.ones(5), np.array([1, 1.01, 1.06, 1.2, 1.0])) == 2.0
     assert np.isnan(study.first_departure(x, np.ones(5), np.ones(5)))
-    assert study.departure_wording(np.nan, 3.0).startswith("never departs")
-    assert "still inside" in study.departure_wording(2.0, 3.0)
-    assert "still inside" in study.departure_wording(2.0, np.nan)
-    assert "only after" in study.departure_wording(4.0, 3.0)
 
 
 def test_max_index_difference():
@@ -101,7 +75,7 @@ def test_rare_check_of_a_model_against_itself():
     assert rc.beta_line[0] == 0 and rc.u_direct[-1] > rc.design.u_lim  # the line runs past the design point
 
 
-def test_same_ranking_and_summary_wording_both_sides():
+def test_same_ranking_both_sides():
     conf = np.array([0.04, 0.001, 0.005, 0.005])
     a = SimpleNamespace(S1=np.array([0.7, 0.001, 0.15, 0.14]), S1_conf=conf)
     b = SimpleNamespace(S1=np.array([0.7, 0.004, 0.15, 0.14]), S1_conf=conf)   # differs only below the floor
@@ -110,19 +84,4 @@ def test_same_ranking_and_summary_wording_both_sides():
     e = SimpleNamespace(S1=np.array([0.1, 0.001, 0.15, 0.14]), S1_conf=conf)   # EI no longer first
     assert study.same_ranking(a, b) and study.same_ranking(a, d)
     assert not study.same_ranking(a, c) and not study.same_ranking(a, e)
-    good = study.summary_wording(0.003, True, True, 1e-6, 1.1e-6)
-    assert good.startswith("The surrogate reproduces") and " and the ranking" in good and "agrees" in good
-    bad = study.summary_wording(0.05, True, False, 1e-6, 0.0)
-    assert "does not reproduce" in bad and " but the ranking" in bad and "finds no exceedance" in bad
-    mixed = study.summary_wording(0.003, False, False, 1e-6, 1e-9)
-    assert " but not the ranking" in mixed and "estimates 1e-09" in mixed
-    assert "does not reproduce" in study.summary_wording(study.KS_AGREE, True, True, 1, 1)
 
-
-def test_speed_regime_and_faster_wording_both_sides():
-    assert study.speed_regime_wording(0.046) == "quasi-static"
-    assert study.speed_regime_wording(0.3) == "dynamic"
-    assert study.speed_regime_wording(0.9) == "near the first critical speed"
-    assert study.speed_regime_wording(2.0) == "dynamic"
-    assert study.faster_wording(1e-4, 1e-5) == "faster"
-    assert study.faster_wording(1e-5, 1e-4) == "not faster"

@@ -92,3 +92,305 @@ def test_speed_phrase_refuses_non_positive_times():
                                             (1.0, 0.999, "a smaller error than X")])
 def test_accuracy_phrase_both_sides(v, ref, expect):
     assert w.accuracy_phrase(v, ref, "X") == expect
+
+
+# ------------------------------------------------------------------ chapter 10 (cranelib.book.chapters.ch10_surrogates)
+def test_ch10_wording_follows_the_numbers_on_both_sides():
+    from cranelib.book.chapters import ch10_surrogates as ch10
+
+    assert ch10.paper_position_phrase(0.0) == "below every replicate"
+    assert ch10.paper_position_phrase(1.0) == "above every replicate"
+    assert ch10.paper_position_phrase(0.25) == "above 25% of the replicates"
+    assert ch10.design_phrase(1.0, 0.5) == "lowers"
+    assert ch10.design_phrase(1.0, 0.95) == "does not lower"
+    assert ch10.design_phrase(1.0, float("nan")) == "cannot be compared on"
+
+
+def test_ch10_failure_sentence_on_both_sides():
+    from cranelib.book.chapters import ch10_surrogates as ch10
+
+    assert ch10.failure_sentence([]) == "no held-out curve has a largest error above 5 times the median curve's"
+    one = [{"row": 4, "max_error": 2e-4, "distance": 3.5, "z": {"m_c": 3.5}, "extreme_input": "m_c", "outside": []}]
+    assert ch10.failure_sentence(one).startswith("1 held-out curve has a largest error above 5 times")
+    assert "0.2 mm" in ch10.failure_sentence(one) and "m_c lies +3.50 σ" in ch10.failure_sentence(one)
+    assert ch10.failure_sentence(one).endswith("inside the training domain")
+    one[0]["outside"] = ["m_c", "l"]
+    assert ch10.failure_sentence(one).endswith("outside the training domain in m_c, l")
+    assert ch10.failure_sentence(one * 2).startswith("2 held-out curves have")
+
+
+def test_ch10_verdict_text_on_both_sides():
+    from cranelib.book.chapters import ch10_surrogates as ch10
+
+    v = ch10.verdict_text([0.9998, 0.9999], 0.9997, "lm-mlp", 0.9995, 0.9995)
+    assert "reaches R² ≥ 0.9997 in every one" in v and v.endswith("the paper's training ranks first")
+    v = ch10.verdict_text([0.9990, 0.9999, 0.9980], 0.9997, "gp", 0.9996, 0.9990)
+    assert "in 1 of them" in v and v.endswith("gp ranks first (0.9996) ahead of the paper's training")
+    assert "in none" in ch10.verdict_text([0.99], 0.9997, "gp", 0.9, 0.8)
+
+
+def _records():
+    recs = []
+    for rep in range(3):
+        for n, base in (("gp", 0.9), ("rbf", 0.8)):
+            recs.append({"regressor": n, "replicate": rep, "r2": base + rep / 100, "fit_s": 1.0 + rep,
+                         "max_error": 1e-3 * (rep + 1) * (2 if n == "rbf" else 1), "distance": np.array([1.0, 4.0]) + rep,
+                         "mode_error_share": np.array([0.5, 0.3, 0.2])})
+    return recs
+
+
+def test_ch10_record_selections():
+    from cranelib.book.chapters import ch10_surrogates as ch10
+
+    rep = _records()
+    assert ch10.values(rep, "r2", "gp") == [r["r2"] for r in rep if r["regressor"] == "gp"]
+    assert ch10.values(rep, "r2", replicate=1) == [0.91, 0.81]
+    assert ch10.per_regressor(rep, "fit_s", ["rbf", "gp"]) == {"rbf": [1.0, 2.0, 3.0], "gp": [1.0, 2.0, 3.0]}
+    np.testing.assert_array_equal(ch10.pooled(rep, "distance", ["gp"])["gp"], [1, 4, 2, 5, 3, 6])
+    assert ch10.medians(rep, "fit_s", ["gp"]) == {"gp": 2.0}
+    assert ch10.one_per_regressor(rep, "r2", replicate=0) == {"gp": 0.9, "rbf": 0.8}
+    assert ch10.worst_record(rep, "rbf")["replicate"] == 2
+
+
+def test_ch10_tables_have_a_row_per_regressor():
+    from cranelib.book.chapters import ch10_surrogates as ch10
+
+    rep = _records()
+    s = {n: {"median": 0.99, "q05": 0.98, "q95": 0.995, "worst": 0.97} for n in ("gp", "rbf")}
+    for t in (ch10.summary_table(["gp", "rbf"], s, s, s), ch10.mode_share_table(rep, ["gp", "rbf"], p=3, k=2),
+              ch10.learning_table([30, 60], {"gp": [0.1, 0.01], "rbf": [0.2, 0.1]}, {"gp": 60, "rbf": None}, ["gp", "rbf"]),
+              ch10.velocity_table([{"regressor": "gp", "r2_fluctuation": 0.9, "r2": 0.99, "max_error": 1e-3},
+                                   {"regressor": "rbf", "r2_fluctuation": 0.95, "r2": 0.99, "max_error": 1e-3}],
+                                  {"gp": 0.99, "rbf": 0.98}),
+              ch10.timing_table(["gp", "rbf"], {"gp": 1.0, "rbf": 0.5}, {"gp": 0.01, "rbf": 0.02}, 60, 3)):
+        lines = t.splitlines()
+        assert len(lines) == 4 and lines[2].startswith("| `") and lines[3].startswith("| `"), t
+    assert "| 50% | 50% |" in ch10.mode_share_table(rep, ["gp"], p=3, k=1)   # mode 1, then modes 2–3 together
+    assert "more than 60" in ch10.learning_table([30, 60], {"rbf": [0.2, 0.1]}, {"rbf": None}, ["rbf"])
+    lines = ch10.velocity_table([{"regressor": "gp", "r2_fluctuation": 0.9, "r2": 0.99, "max_error": 1e-3},
+                                 {"regressor": "rbf", "r2_fluctuation": 0.95, "r2": 0.99, "max_error": 1e-3}],
+                                {"gp": 0.99, "rbf": 0.98}).splitlines()
+    assert lines[2].startswith("| `rbf`")   # best velocity R² first
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(p=10, n_samples=80, n_heldout=70, sizes=[30], design_n=40), "n_heldout = 70 is invalid"),
+    (dict(p=30, n_samples=80, n_heldout=20, sizes=[30, 60], design_n=40), "p = 30 is invalid"),
+])
+def test_ch10_check_parameters_is_a_parameter_error(kw, message):
+    from cranelib.book import ParameterError
+    from cranelib.book.chapters import ch10_surrogates as ch10
+
+    with pytest.raises(ParameterError, match=message):
+        ch10.check_parameters(**kw)
+    ch10.check_parameters(**{**kw, "p": 4, "n_heldout": 20})
+
+
+# ------------------------------------------------------------------ chapter 11 (cranelib.book.chapters.ch11_uq)
+def test_ch11_interval_verdict_both_sides():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    assert ch11.interval_verdict(1.0, 0.5, 1.5) == "inside"
+    assert ch11.interval_verdict(1.6, 0.5, 1.5) == "outside"
+    assert ch11.interval_verdict(0.4, 0.5, 1.5) == "outside"
+
+
+def test_ch11_interaction_and_peak_wording_both_sides():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    assert ch11.interaction_wording(0.96) == "the inputs barely interact"
+    assert ch11.interaction_wording(0.90) == "the inputs interact noticeably"
+    assert ch11.peak_wording([1.0, 1.5, 1.2]) == "falls beyond it"
+    assert ch11.peak_wording([1.0, 1.2, 1.5]) == "keeps growing to the end of the range"
+
+
+def test_ch11_rare_and_estimate_wording_every_branch():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    assert ch11.rare_wording(1e-6, 2e-6, 1.5e-6, 0.3, 0.4).startswith("inside the direct interval, so")
+    assert ch11.rare_wording(1e-6, 2e-6, 1e-9, 0.3, 0.4).startswith("far below the direct interval, because")
+    assert ch11.rare_wording(1e-6, 2e-6, 1e-9, 0.5, 0.4) == "below the direct interval"
+    assert ch11.rare_wording(1e-6, 2e-6, 1e-5, 0.5, 0.4) == "above the direct interval"
+    assert ch11.estimate_wording(0.0, 0.0, 0.0, 4000) == "no exceedance in its 4,000 runs"
+    assert ch11.estimate_wording(1e-6, 8e-7, 1.2e-6, 10, lambda x: f"{x:.1e}") == "P = 1.0e-06 (95 %: 8.0e-07 to 1.2e-06)"
+
+
+def test_ch11_departure_wording_every_branch():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    assert ch11.departure_wording(np.nan, 3.0).startswith("never departs")
+    assert "still inside" in ch11.departure_wording(2.0, 3.0)
+    assert "still inside" in ch11.departure_wording(2.0, np.nan)
+    assert "only after" in ch11.departure_wording(4.0, 3.0)
+
+
+def test_ch11_summary_wording_both_sides():
+    from cranelib.book.chapters import ch11_uq as ch11
+    from cranelib.studies.uq import study
+
+    good = ch11.summary_wording(0.003, True, True, 1e-6, 1.1e-6)
+    assert good.startswith("The surrogate reproduces") and " and the ranking" in good and "agrees" in good
+    bad = ch11.summary_wording(0.05, True, False, 1e-6, 0.0)
+    assert "does not reproduce" in bad and " but the ranking" in bad and "finds no exceedance" in bad
+    mixed = ch11.summary_wording(0.003, False, False, 1e-6, 1e-9)
+    assert " but not the ranking" in mixed and "estimates 1e-09" in mixed
+    assert "does not reproduce" in ch11.summary_wording(study.KS_AGREE, True, True, 1, 1)
+
+
+def test_ch11_speed_regime_and_faster_wording_both_sides():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    assert ch11.speed_regime_wording(0.046) == "quasi-static"
+    assert ch11.speed_regime_wording(0.3) == "dynamic"
+    assert ch11.speed_regime_wording(0.9) == "near the first critical speed"
+    assert ch11.speed_regime_wording(2.0) == "dynamic"
+    assert ch11.faster_wording(1e-4, 1e-5) == "faster"
+    assert ch11.faster_wording(1e-5, 1e-4) == "not faster"
+
+
+def test_ch11_sobol_and_tail_wording_both_sides():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    assert ch11.sobol_wording([]) == "agree within their intervals for every input"
+    assert ch11.sobol_wording(["m_b", "l"]) == "differ beyond their intervals for m_b, l"
+    assert ch11.tail_summary(True) == "in the rare tail it held up here, and only the check shows that"
+    assert ch11.tail_summary(False) == "in the rare tail it is wrong, and only the check shows it"
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(n_heldout=990), "n_heldout = 990 is invalid"),
+    (dict(n_uq_direct=200), "n_uq_direct = 200 is invalid"),
+    (dict(sobol_n_base=100), "100"),
+])
+def test_ch11_check_parameters_is_a_parameter_error(kw, message):
+    import cranelib as cl
+    from cranelib.book import ParameterError
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    good = dict(n_samples=1000, n_heldout=50, n_uq_direct=100, n_uq_surrogate=100, sobol_n_base=64, uq_seed=1)
+    ch11.check_parameters(cl.CraneParams(), **good)
+    with pytest.raises(ParameterError, match=message):
+        ch11.check_parameters(cl.CraneParams(), **{**good, **kw})
+
+
+# ------------------------------------------------------------------ chapter 12 (cranelib.book.chapters.ch12_scale)
+def test_ch12_words_on_both_sides():
+    from cranelib.book.chapters.ch12_scale import comparison_wording, phi_wording, scatter_wording, slope_wording
+
+    assert scatter_wording(0.099, 0.05) == "within" and scatter_wording(0.101, 0.05) == "beyond"
+    assert slope_wording(-0.3) == "consistent with" and slope_wording(-0.2) == "unlike"
+    assert slope_wording(-0.8) == "unlike" and slope_wording(float("nan")) == "so not comparable with"
+    assert phi_wording(0.09) == "agree closely with" and phi_wording(0.11) == "differ visibly from"
+    assert comparison_wording(0.5, 1.0) == "smaller than" and comparison_wording(0.95, 1.0) == "close to"
+    assert comparison_wording(1.2, 1.0) == "larger than"
+
+
+def test_ch12_texts_and_verdict_follow_summarize():
+    from test_sweep import _small_and_big
+
+    from cranelib.book.chapters import ch12_scale as ch12
+    from cranelib.studies.sweep.kl_study import compare_kl, summarize
+
+    small, big = _small_and_big()
+    d = compare_kl(small, big, k=2)
+    numbers = summarize(small, big, [50, 100, 1000, 4000], [1.2, 1.1, 1.01, 1.0], k=2, p=2)
+    texts, verdict = ch12.texts(numbers), ch12.verdict(numbers, small.n_samples)
+    assert texts["scatter_words"] == ch12.scatter_wording(d["eig_rel"].max(), d["scatter"])
+    assert texts["err_words"] in verdict and "from 100 curves" in verdict
+    assert texts["err_small"] == w.fmt_sci(numbers["err_small"]) and texts["slope"] == "not measurable (too few sizes)"
+    assert texts["err_note"] == ("holds" if texts["err_words"] == "close to" else "is best checked on more curves")
+
+
+# ------------------------------------------------------------------ chapter 5 (cranelib.book.chapters.ch05_training)
+def test_ch05_defaults_labels_and_verdict():
+    import inspect
+
+    from cranelib.book.chapters import ch05_training as ch05
+    from cranelib.nn.lm import train_lm
+    from cranelib.paper.numbers import PAPER
+
+    sig = inspect.signature(train_lm).parameters
+    assert ch05.lm_defaults() == {k: sig[k].default for k in ("mu", "mu_inc", "max_fail")}
+    assert ch05.row_labels({"index": [412], "z_max": [3.61], "z_input": ["m_c"]}) == [
+        "configuration 412 (3.6 σ from the mean in m_c)"]
+    bound = PAPER["mse_max"]
+    mse = {"train": bound / 2, "val": bound * 2, "test": bound}   # the bound is strict: equal does not meet it
+    assert ch05.n_meeting(mse) == 1
+    v = ch05.verdict(mse, {k: bound / 10 for k in mse}, 7)
+    assert "holds on 1 of the 3 sets" in v and "on 3 of 3 on the normalized scale" in v and "best epoch 7" in v
+
+
+# ------------------------------------------------------------------ the verdict box and the chapter plumbing
+def test_verdict_box_glues_one_line_under_its_key(monkeypatch):
+    import importlib
+
+    g = importlib.import_module("cranelib.book.glue")   # the module (cranelib.book.glue the name is the function)
+
+    seen = {}
+    monkeypatch.setattr(g, "glue_text", lambda name, text: seen.update({name: text}))
+    assert g.verdict_box("three of four hold.") == "three of four hold."
+    assert seen == {g.VERDICT_KEY: "three of four hold."} and g.VERDICT_KEY == "verdict_box"
+    for bad in ("", "  ", "two\nlines"):
+        with pytest.raises(ValueError, match="verdict = .* is invalid"):
+            g.verdict_box(bad)
+
+
+def test_every_chapter_box_places_the_one_verdict_and_builds_it_once():
+    import json
+    from pathlib import Path
+
+    from cranelib.book import VERDICT_KEY
+
+    for path in sorted((Path(__file__).resolve().parent.parent / "book").glob("[01][0-9]_*.ipynb")):
+        if path.stem == "00_intro":
+            continue
+        cells = json.loads(path.read_text())["cells"]
+        md = "".join("".join(c["source"]) for c in cells if c["cell_type"] == "markdown")
+        code = "".join("".join(c["source"]) for c in cells if c["cell_type"] == "code")
+        assert ":::{admonition} In short\n:class: tip\n" in md and f"**Verdict** {{glue:text}}`{VERDICT_KEY}`" in md, path.name
+        assert code.count("bu.verdict_box(") == 1 and '"verdict_box"' not in code, path.name
+
+
+def test_parameter_errors_and_check_split():
+    from cranelib.book import ParameterError, check_split, parameter_errors
+
+    with pytest.raises(ParameterError, match="n_heldout = 1 is invalid"):
+        check_split(100, 1)
+    check_split(100, 50)
+    with pytest.raises(ParameterError, match="^boom$"):
+        with parameter_errors():
+            raise ValueError("boom")
+    with pytest.raises(TypeError):   # only a ValueError is the reader's
+        with parameter_errors():
+            raise TypeError("not a parameter")
+
+
+def test_results_for_reads_the_build_file_or_says_where_it_came_from(tmp_path, monkeypatch):
+    from cranelib.book import artifacts
+
+    path = tmp_path / "results.json"
+    fake = {"profile": "quick", "claims": [], "timings": {}, "settings": {}}
+    monkeypatch.setattr(artifacts, "reproduce", lambda profile, seed, progress: dict(fake, seed=seed))
+    res, origin = artifacts.results_for(str(path), "quick", 5)
+    assert res["seed"] == 5 and origin == "computed here by `cranelib.studies.reproduce(profile='quick')`"
+    assert path.is_file()   # written for the chapters after
+    res, origin = artifacts.results_for(str(path), "quick", 5)
+    assert origin == "read from the results file of this build (chapter 5's run)" and res["seed"] == 5
+    res, origin = artifacts.results_for("", "quick", 6)
+    assert res["seed"] == 6 and origin.startswith("computed here")
+
+
+def test_surrogate_for_loads_a_matching_file_or_trains(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from cranelib.book import artifacts
+
+    calls = []
+    monkeypatch.setattr(artifacts, "run_pipeline", lambda seed, progress, **s: calls.append((seed, progress, s))
+                        or SimpleNamespace(surrogate="trained", timings={"train_s": 1.0}))
+    monkeypatch.setattr(artifacts, "load_surrogate", lambda path, key: ("loaded", {"train_s": 2.0}) if path else (None, None))
+    got = artifacts.surrogate_for({"p": 4}, 3, "", progress=True)
+    assert (got.surrogate, got.timings, got.trained_here) == ("trained", {"train_s": 1.0}, True)
+    assert calls == [(3, True, {"p": 4})] and got.origin == "trained in this chapter: no matching file from chapter 5"
+    got = artifacts.surrogate_for({"p": 4}, 3, str(tmp_path / "s.npz"))
+    assert (got.surrogate, got.trained_here, got.origin) == ("loaded", False, "loaded from the file chapter 5 saved")

@@ -8,18 +8,24 @@ The package knows nothing of the physics: computations live in the library (:mod
 - :mod:`.glue`: glue and number formatting (numbers, text, figures into the prose; tables);
 - :mod:`.artifacts`: files the chapters of one build pass each other (the Monte Carlo data, the trained
   surrogate, timings, results);
-- :mod:`.scorecard`: the claims table of the scorecard chapter.
+- :mod:`.scorecard`: the claims table of the scorecard chapter;
+- :mod:`.wording`: sentences shared by several chapters, chosen from their numbers;
+- :mod:`.chapters`: one module per chapter that needs its own sentences, selections or tables
+  (``ch05_training``, ``ch10_surrogates``, ``ch11_uq``, ``ch12_scale``, ...).
+
+Every chapter's "In short" box places its verdict with :func:`verdict_box`.
 """
 
 from ..paper.numbers import PAPER
 from ..studies.reproduce import (
     best_time, check_heldout, heldout_split, results_from_pipeline, run_pipeline, settings_from
 )
-from .artifacts import (artifact_path, build_info, build_table, load_surrogate, monte_carlo, read_json,
-                        save_surrogate, surrogate_key, update_json, write_json)
-from .glue import (Stopwatch, aligned_sum, crane_table, derivation_latex, figure_png, fmt_sci, fmt_time, glue, glue_all,
-                   glue_figure, glue_markdown, glue_paper, glue_text, markdown, plain, table)
-from .params import SPECS, ParameterError, Spec, check, check_crane, declare, start, validate
+from .artifacts import (ChapterSurrogate, artifact_path, build_info, build_table, load_surrogate, monte_carlo, read_json,
+                        results_for, save_surrogate, surrogate_for, surrogate_key, update_json, write_json)
+from .glue import (VERDICT_KEY, Stopwatch, aligned_sum, crane_table, derivation_latex, figure_png, fmt_sci, fmt_time, glue,
+                   glue_all, glue_figure, glue_markdown, glue_paper, glue_text, markdown, plain, table, verdict_box)
+from .params import (SPECS, ParameterError, Spec, check, check_crane, check_split, declare, parameter_errors, start,
+                     validate)
 from .scorecard import CLAIM_NOTES, scorecard_notes, scorecard_table
 
 __all__ = [
@@ -28,5 +34,6 @@ __all__ = [
     "fmt_sci", "fmt_time", "Stopwatch", "aligned_sum", "crane_table", "derivation_latex", "artifact_path", "read_json",
     "write_json", "update_json", "monte_carlo", "build_info", "build_table", "surrogate_key", "save_surrogate",
     "load_surrogate", "scorecard_table", "scorecard_notes", "CLAIM_NOTES", "heldout_split", "check_heldout",
-    "results_from_pipeline", "run_pipeline", "settings_from", "best_time",
+    "results_from_pipeline", "run_pipeline", "settings_from", "best_time", "verdict_box", "VERDICT_KEY",
+    "parameter_errors", "check_split", "ChapterSurrogate", "surrogate_for", "results_for",
 ]

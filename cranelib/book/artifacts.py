@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 from .._io import write_json_atomic
+from ..studies.reproduce import load_results, reproduce, run_pipeline
 from .glue import Stopwatch, plain, table
 
 __all__ = ["artifact_path", "read_json", "write_json", "update_json", "monte_carlo", "build_info",
-           "build_table", "surrogate_key", "save_surrogate", "load_surrogate"]
+           "build_table", "surrogate_key", "save_surrogate", "load_surrogate", "ChapterSurrogate",
+           "surrogate_for", "results_for"]
 
 
 def artifact_path(artifacts_dir: str, name: str) -> Path | None:
@@ -114,3 +117,41 @@ def load_surrogate(path, key: dict):
     if not meta or not Path(path).is_file() or meta.get("key") != key:
         return None, None
     return Surrogate.load(path), meta.get("timings", {})
+
+
+@dataclass(frozen=True)
+class ChapterSurrogate:
+    """The surrogate a chapter uses (:func:`surrogate_for`), the timings of its training and where it came from."""
+
+    surrogate: object
+    timings: dict
+    trained_here: bool
+
+    @property
+    def origin(self) -> str:
+        """Where the surrogate came from, in words."""
+        return ("trained in this chapter: no matching file from chapter 5" if self.trained_here
+                else "loaded from the file chapter 5 saved")
+
+
+def surrogate_for(settings: dict, seed: int, path, *, progress: bool = False) -> ChapterSurrogate:
+    """The surrogate chapter 5 trained with these pipeline ``settings`` and ``seed``, loaded from ``path``
+    (:func:`load_surrogate`), or, on its own or with other settings, trained here as chapter 5 does
+    (:func:`~cranelib.studies.reproduce.run_pipeline`)."""
+    sur, timings = load_surrogate(path, surrogate_key(seed=seed, **settings))
+    if sur is not None:
+        return ChapterSurrogate(sur, timings, False)
+    res = run_pipeline(seed=seed, progress=progress, **settings)
+    return ChapterSurrogate(res.surrogate, res.timings, True)
+
+
+def results_for(results_path, profile: str, seed: int, *, progress: bool = True) -> tuple[dict, str]:
+    """``(results, origin)``: the reproduce results this build wrote to ``results_path`` (chapter 5's run), or,
+    when absent, :func:`~cranelib.studies.reproduce.reproduce` run here with ``profile`` and ``seed`` (and
+    written to ``results_path`` if one is given); ``origin`` says which, in words."""
+    if results_path and Path(results_path).is_file():
+        return load_results(results_path), "read from the results file of this build (chapter 5's run)"
+    results = reproduce(profile=profile, seed=seed, progress=progress)
+    if results_path:
+        write_json(results_path, results)
+    return results, f"computed here by `cranelib.studies.reproduce(profile={profile!r})`"

@@ -14,7 +14,12 @@ import time
 import numpy as np
 
 __all__ = ["glue", "glue_text", "glue_markdown", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table",
-           "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain", "aligned_sum"]
+           "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain", "aligned_sum",
+           "VERDICT_KEY", "verdict_box"]
+
+#: The glue name the "In short" box of every chapter places on its **Verdict** line
+#: (``**Verdict** {glue:text}`verdict_box```).
+VERDICT_KEY = "verdict_box"
 
 
 def plain(value):
@@ -44,6 +49,17 @@ def glue_text(name: str, text: str):
     from myst_nb import glue as _glue
 
     _glue(name, str(text), display=False)
+
+
+def verdict_box(sentence: str) -> str:
+    """The verdict of the chapter's "In short" box: glue ``sentence`` under :data:`VERDICT_KEY`, which the box's
+    **Verdict** line places; returns the sentence. Every chapter builds its box this way, with the sentence
+    chosen from its numbers (a chapter module of :mod:`cranelib.book.chapters`, or the chapter's own f-string)."""
+    sentence = str(sentence)
+    if not sentence.strip() or "\n" in sentence:
+        raise ValueError(f"verdict = {sentence!r} is invalid; allowed: one non-empty line")
+    glue_text(VERDICT_KEY, sentence)
+    return sentence
 
 
 def glue_markdown(name: str, text: str):

@@ -27,11 +27,15 @@ from __future__ import annotations
 
 import difflib
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SPECS", "Spec", "ParameterError", "validate", "start", "declare", "check", "check_crane"]
+from ..studies.reproduce import check_heldout
+
+__all__ = ["SPECS", "Spec", "ParameterError", "validate", "start", "declare", "check", "check_crane",
+           "parameter_errors", "check_split"]
 
 
 # ----------------------------------------------------------------------------- parameter specs
@@ -287,3 +291,22 @@ def check_crane(**kw):
         return CraneParams(**kw)
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"invalid crane parameters: {exc}") from None
+
+
+@contextmanager
+def parameter_errors():
+    """``with parameter_errors(): ...``: a ``ValueError`` raised inside (a library check's one-line message)
+    becomes a :class:`ParameterError`, shown to the reader as that one line."""
+    try:
+        yield
+    except ParameterError:
+        raise
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
+
+
+def check_split(n_samples: int, n_heldout: int) -> None:
+    """:func:`cranelib.studies.reproduce.check_heldout` for a chapter: a bad hold-out size is a
+    :class:`ParameterError`."""
+    with parameter_errors():
+        check_heldout(n_samples, n_heldout)

@@ -294,37 +294,6 @@ def bands(records, key="r2_fluctuation", by="n_train", regressors=None, q=(0.05,
     return levels, med, lo, hi
 
 
-# ------------------------------------------------------------------------ wording of the chapter's claims
-def paper_position_phrase(share_below: float) -> str:
-    """Where the paper's R² falls in a replicate distribution, from the share of replicates below it."""
-    if share_below <= 0.0:
-        return "below every replicate"
-    if share_below >= 1.0:
-        return "above every replicate"
-    return f"above {share_below:.0%} of the replicates"
-
-
-def design_phrase(tail_random: float, tail_design: float) -> str:
-    """Whether a design lowers the far-tail error of the random design (by more than 10 %)."""
-    if not (np.isfinite(tail_random) and np.isfinite(tail_design)):
-        return "cannot be compared on"
-    return "lowers" if tail_design < 0.9 * tail_random else "does not lower"
-
-
-def failure_sentence(fails: list, factor: float = 5.0) -> str:
-    """A sentence on :func:`failing_configurations` (its ``factor``): how many, and the worst one."""
-    if not fails:
-        return f"no held-out curve has a largest error above {factor:g} times the median curve's"
-    f = fails[0]
-    n = len(fails)
-    head = f"{n} held-out curve{'s' if n > 1 else ''} ha{'ve' if n > 1 else 's'} a largest error above {factor:g} times"
-    where = (f"outside the training domain in {', '.join(f['outside'])}" if f.get("outside")
-             else "inside the training domain")
-    return (f"{head} the median curve's; the worst, {f['max_error'] * 1e3:.3g} mm, is a configuration at Mahalanobis "
-            f"distance {f['distance']:.3g} whose {f['extreme_input']} lies {f['z'][f['extreme_input']]:+.2f} σ from its "
-            f"mean, {where}")
-
-
 def size_to_reach(levels, median_error, target: float):
     """Smallest level (training size) whose median error is at most ``target``; None if none reaches it."""
     for lev, e in zip(levels, median_error):
@@ -333,14 +302,3 @@ def size_to_reach(levels, median_error, target: float):
     return None
 
 
-def verdict_text(r2_values, paper_r2: float, best: str, best_fl: float, lm_fl: float) -> str:
-    """The chapter's one-line verdict: in how many replicates the paper's network with the paper's training
-    (``lm-mlp``) reaches the paper's R² (``r2_values``, its replicates' paper-R²), and which regressor ranks
-    first by the fluctuation R²."""
-    v = np.asarray(r2_values, dtype=float)
-    k, n = int(np.sum(v >= paper_r2)), v.size
-    how = "in every one" if k == n else ("in none" if k == 0 else f"in {k} of them")
-    lead = ("the paper's training ranks first" if best == "lm-mlp"
-            else f"{best} ranks first ({best_fl:.4f}) ahead of the paper's training")
-    return (f"over {n} replicates the paper's network trained as the paper does (lm-mlp) reaches "
-            f"R² ≥ {paper_r2:g} {how} (median fluctuation R² {lm_fl:.4f}); by the fluctuation R², {lead}")

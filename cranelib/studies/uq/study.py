@@ -18,10 +18,8 @@ from .distribution import DEFAULT_LEVELS, Exceedance, QuantileTable, exceedance,
 from .models import DEFAULT_CHUNK, evaluate
 
 __all__ = ["outside_box", "MCComparison", "compare_monte_carlo", "tail_limits", "quantile_rows", "quiet",
-           "interval_verdict", "sobol_agreement", "interaction_wording", "peak_wording",
-           "rare_wording", "estimate_wording",
-           "first_departure", "departure_wording", "max_index_difference", "RareCheck", "rare_check",
-           "same_ranking", "summary_wording", "KS_AGREE", "RANK_FLOOR", "speed_regime_wording", "faster_wording"]
+           "sobol_agreement", "first_departure", "max_index_difference", "RareCheck", "rare_check",
+           "same_ranking", "KS_AGREE", "RANK_FLOOR"]
 
 
 def outside_box(X, X_train) -> np.ndarray:
@@ -120,11 +118,6 @@ def quiet(model):
     return run
 
 
-def interval_verdict(value: float, lo: float, hi: float) -> str:
-    """``"inside"`` if ``lo <= value <= hi``, else ``"outside"`` (the wording of a chapter sentence)."""
-    return "inside" if lo <= value <= hi else "outside"
-
-
 def sobol_agreement(a, b, names) -> list:
     """Names of the inputs whose first-order or total indices of ``a`` and ``b`` (objects with ``S1, S1_conf,
     ST, ST_conf``) differ by more than the sum of their interval half-widths; empty when all agree."""
@@ -132,54 +125,11 @@ def sobol_agreement(a, b, names) -> list:
     return [n for n, x in zip(names, bad) if x]
 
 
-def interaction_wording(sum_first_order: float, threshold: float = 0.95) -> str:
-    """Wording for the sum of the first-order indices: at or above ``threshold`` the inputs act additively."""
-    return ("the inputs barely interact" if sum_first_order >= threshold
-            else "the inputs interact noticeably")
-
-
-def peak_wording(y) -> str:
-    """How a curve ``y`` behaves after its maximum: ``"falls beyond it"`` or ``"keeps growing to the end of
-    the range"`` (when the maximum is the last point)."""
-    y = np.asarray(y, dtype=float)
-    return "keeps growing to the end of the range" if int(np.argmax(y)) == y.size - 1 else "falls beyond it"
-
-
-def rare_wording(p_direct_lo: float, p_direct_hi: float, p_surrogate: float, u_surrogate_dp: float,
-                 u_lim: float) -> str:
-    """The verdict on the surrogate's rare-event estimate against the direct interval, and why."""
-    if p_direct_lo <= p_surrogate <= p_direct_hi:
-        return "inside the direct interval, so the surrogate holds up as far as the design point"
-    if p_surrogate < p_direct_lo and u_surrogate_dp < u_lim:
-        return ("far below the direct interval, because the surrogate's peak deflection at the design point falls "
-                "short of the limit and it misses most of the failure domain")
-    side = "below" if p_surrogate < p_direct_lo else "above"
-    return f"{side} the direct interval"
-
-
-def estimate_wording(p: float, lo: float, hi: float, n_runs: int, fmt=str) -> str:
-    """``"P = p (95 %: lo to hi)"`` with the numbers written by ``fmt``, or, when no run exceeded the limit
-    (``p = 0``: the estimator has no interval), ``"no exceedance in its n runs"``."""
-    if p <= 0:
-        return f"no exceedance in its {int(n_runs):,} runs"
-    return f"P = {fmt(p)} (95 %: {fmt(lo)} to {fmt(hi)})"
-
-
 def first_departure(x, y_ref, y, rel: float = 0.05) -> float:
     """The first ``x`` at which ``|y - y_ref| > rel |y_ref|`` (NaN if never): where a surrogate leaves the truth."""
     x, y_ref, y = (np.asarray(a, dtype=float) for a in (x, y_ref, y))
     off = np.flatnonzero(np.abs(y - y_ref) > rel * np.abs(y_ref))
     return float(x[off[0]]) if off.size else float("nan")
-
-
-def departure_wording(beta_departure: float, beta_edge: float) -> str:
-    """Where the surrogate departs from the direct solver relative to where the inputs leave the training range."""
-    if not np.isfinite(beta_departure):
-        return "never departs from the direct solver by more than 5 % along this line"
-    if not np.isfinite(beta_edge) or beta_departure < beta_edge:
-        return ("departs from the direct solver by more than 5 % while the inputs are still inside the range of "
-                "the training inputs, in its sparsely sampled corner")
-    return "departs from the direct solver by more than 5 % only after the inputs leave the range of the training inputs"
 
 
 def max_index_difference(a, b) -> float:
@@ -247,27 +197,3 @@ def same_ranking(a, b, floor: float = RANK_FLOOR) -> bool:
     return True
 
 
-def summary_wording(ks_u: float, ranking_same: bool, rare_inside: bool, p_direct: float, p_surrogate: float,
-                    fmt=str) -> str:
-    """The chapter's one-sentence verdict on the surrogate: bulk distribution, input ranking, rare tail."""
-    bulk = ("reproduces the distribution of the peak deflection" if ks_u < KS_AGREE
-            else "does not reproduce the distribution of the peak deflection")
-    rank = "the ranking of the inputs" if ranking_same else "not the ranking of the inputs"
-    joint = "and" if (ks_u < KS_AGREE) == ranking_same else "but"
-    head = f"The surrogate {bulk} (Kolmogorov–Smirnov distance {fmt(ks_u)}) {joint} {rank}"
-    if rare_inside:
-        return head + "; at the rare limit it agrees with the direct solver."
-    est = "finds no exceedance" if p_surrogate <= 0 else f"estimates {fmt(p_surrogate)}"
-    return head + f"; at the rare limit it {est} where the direct solver finds {fmt(p_direct)}."
-
-
-def speed_regime_wording(alpha: float) -> str:
-    """The regime of a speed parameter ``alpha = v / (2 f_1 L)``: quasi-static below 0.1, resonant near 1."""
-    if alpha < 0.1:
-        return "quasi-static"
-    return "near the first critical speed" if 0.5 <= alpha <= 1.5 else "dynamic"
-
-
-def faster_wording(seconds_a_per_run: float, seconds_b_per_run: float) -> str:
-    """``"faster"`` when ``b`` takes less time per run than ``a``, else ``"not faster"``."""
-    return "faster" if seconds_b_per_run < seconds_a_per_run else "not faster"

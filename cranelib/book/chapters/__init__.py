@@ -1,0 +1,10 @@
+"""One module per chapter that needs its own sentences, record selections or tables; each sentence chooses its
+wording from the numbers it states (tested on both sides of each threshold in ``tests/test_wording.py``).
+
+- :mod:`.ch05_training`: the trainer's stated defaults, the testing rows' labels, the verdict;
+- :mod:`.ch10_surrogates`: the comparison's sentences, selections of its records and its tables;
+- :mod:`.ch11_uq`: the UQ chapter's sentences and parameter checks;
+- :mod:`.ch12_scale`: the words of the sweep-against-small-sample comparison.
+
+Sentences several chapters share are in :mod:`cranelib.book.wording`.
+"""

@@ -1,0 +1,113 @@
+"""Chapter 11 (uncertainty quantification): the sentences chosen from the numbers of
+:mod:`cranelib.studies.uq.study`, each with its threshold (tested on both sides in ``tests/test_wording.py``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...studies.reproduce import check_heldout
+from ...studies.uq.sobol import crane_problem, sobol_design
+from ...studies.uq.study import KS_AGREE
+from ..params import parameter_errors
+
+__all__ = ["interval_verdict", "interaction_wording", "peak_wording", "rare_wording", "estimate_wording",
+           "departure_wording", "summary_wording", "speed_regime_wording", "faster_wording", "check_parameters",
+           "sobol_wording", "tail_summary"]
+
+
+def interval_verdict(value: float, lo: float, hi: float) -> str:
+    """``"inside"`` if ``lo <= value <= hi``, else ``"outside"`` (the wording of a chapter sentence)."""
+    return "inside" if lo <= value <= hi else "outside"
+
+
+def interaction_wording(sum_first_order: float, threshold: float = 0.95) -> str:
+    """Wording for the sum of the first-order indices: at or above ``threshold`` the inputs act additively."""
+    return ("the inputs barely interact" if sum_first_order >= threshold
+            else "the inputs interact noticeably")
+
+
+def peak_wording(y) -> str:
+    """How a curve ``y`` behaves after its maximum: ``"falls beyond it"`` or ``"keeps growing to the end of
+    the range"`` (when the maximum is the last point)."""
+    y = np.asarray(y, dtype=float)
+    return "keeps growing to the end of the range" if int(np.argmax(y)) == y.size - 1 else "falls beyond it"
+
+
+def rare_wording(p_direct_lo: float, p_direct_hi: float, p_surrogate: float, u_surrogate_dp: float,
+                 u_lim: float) -> str:
+    """The verdict on the surrogate's rare-event estimate against the direct interval, and why."""
+    if p_direct_lo <= p_surrogate <= p_direct_hi:
+        return "inside the direct interval, so the surrogate holds up as far as the design point"
+    if p_surrogate < p_direct_lo and u_surrogate_dp < u_lim:
+        return ("far below the direct interval, because the surrogate's peak deflection at the design point falls "
+                "short of the limit and it misses most of the failure domain")
+    side = "below" if p_surrogate < p_direct_lo else "above"
+    return f"{side} the direct interval"
+
+
+def estimate_wording(p: float, lo: float, hi: float, n_runs: int, fmt=str) -> str:
+    """``"P = p (95 %: lo to hi)"`` with the numbers written by ``fmt``, or, when no run exceeded the limit
+    (``p = 0``: the estimator has no interval), ``"no exceedance in its n runs"``."""
+    if p <= 0:
+        return f"no exceedance in its {int(n_runs):,} runs"
+    return f"P = {fmt(p)} (95 %: {fmt(lo)} to {fmt(hi)})"
+
+
+def departure_wording(beta_departure: float, beta_edge: float) -> str:
+    """Where the surrogate departs from the direct solver relative to where the inputs leave the training range."""
+    if not np.isfinite(beta_departure):
+        return "never departs from the direct solver by more than 5 % along this line"
+    if not np.isfinite(beta_edge) or beta_departure < beta_edge:
+        return ("departs from the direct solver by more than 5 % while the inputs are still inside the range of "
+                "the training inputs, in its sparsely sampled corner")
+    return "departs from the direct solver by more than 5 % only after the inputs leave the range of the training inputs"
+
+
+def summary_wording(ks_u: float, ranking_same: bool, rare_inside: bool, p_direct: float, p_surrogate: float,
+                    fmt=str) -> str:
+    """The chapter's one-sentence verdict on the surrogate: bulk distribution, input ranking, rare tail."""
+    bulk = ("reproduces the distribution of the peak deflection" if ks_u < KS_AGREE
+            else "does not reproduce the distribution of the peak deflection")
+    rank = "the ranking of the inputs" if ranking_same else "not the ranking of the inputs"
+    joint = "and" if (ks_u < KS_AGREE) == ranking_same else "but"
+    head = f"The surrogate {bulk} (Kolmogorov–Smirnov distance {fmt(ks_u)}) {joint} {rank}"
+    if rare_inside:
+        return head + "; at the rare limit it agrees with the direct solver."
+    est = "finds no exceedance" if p_surrogate <= 0 else f"estimates {fmt(p_surrogate)}"
+    return head + f"; at the rare limit it {est} where the direct solver finds {fmt(p_direct)}."
+
+
+def speed_regime_wording(alpha: float) -> str:
+    """The regime of a speed parameter ``alpha = v / (2 f_1 L)``: quasi-static below 0.1, resonant near 1."""
+    if alpha < 0.1:
+        return "quasi-static"
+    return "near the first critical speed" if 0.5 <= alpha <= 1.5 else "dynamic"
+
+
+def faster_wording(seconds_a_per_run: float, seconds_b_per_run: float) -> str:
+    """``"faster"`` when ``b`` takes less time per run than ``a``, else ``"not faster"``."""
+    return "faster" if seconds_b_per_run < seconds_a_per_run else "not faster"
+
+
+def check_parameters(base, n_samples: int, n_heldout: int, n_uq_direct: int, n_uq_surrogate: int, sobol_n_base: int,
+                     uq_seed: int) -> None:
+    """The chapter's size checks (a :class:`~cranelib.book.ParameterError` naming the bad value): the hold-out,
+    ``n_uq_direct <= n_uq_surrogate`` and the Sobol' base sample (:func:`cranelib.studies.uq.sobol_design`)."""
+    with parameter_errors():
+        check_heldout(n_samples, n_heldout)
+        if n_uq_direct > n_uq_surrogate:
+            raise ValueError(f"n_uq_direct = {n_uq_direct} is invalid; allowed range: n_uq_direct <= n_uq_surrogate = {n_uq_surrogate}")
+        sobol_design(crane_problem(base), sobol_n_base, uq_seed)
+
+
+def sobol_wording(differ: list) -> str:
+    """Whether direct and surrogate Sobol' indices agree (``differ``: the inputs of
+    :func:`~cranelib.studies.uq.study.sobol_agreement`)."""
+    return ("agree within their intervals for every input" if not differ
+            else "differ beyond their intervals for " + ", ".join(differ))
+
+
+def tail_summary(tail_ok: bool) -> str:
+    """The closing clause on the rare tail: whether the surrogate held up there."""
+    return ("in the rare tail it held up here, and only the check shows that" if tail_ok
+            else "in the rare tail it is wrong, and only the check shows it")
