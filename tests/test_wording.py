@@ -328,7 +328,7 @@ def test_verdict_box_glues_one_line_under_its_key(monkeypatch):
 
     seen = {}
     monkeypatch.setattr(g, "glue_text", lambda name, text: seen.update({name: text}))
-    assert g.verdict_box("three of four hold.") == "three of four hold."
+    assert g.verdict_box("three of four hold.") is None   # a cell ending with it displays nothing
     assert seen == {g.VERDICT_KEY: "three of four hold."} and g.VERDICT_KEY == "verdict_box"
     for bad in ("", "  ", "two\nlines"):
         with pytest.raises(ValueError, match="verdict = .* is invalid"):
@@ -394,3 +394,28 @@ def test_surrogate_for_loads_a_matching_file_or_trains(tmp_path, monkeypatch):
     assert calls == [(3, True, {"p": 4})] and got.origin == "trained in this chapter: no matching file from chapter 5"
     got = artifacts.surrogate_for({"p": 4}, 3, str(tmp_path / "s.npz"))
     assert (got.surrogate, got.trained_here, got.origin) == ("loaded", False, "loaded from the file chapter 5 saved")
+
+
+# ------------------------------------------------------------------ chapter 3 (cranelib.book.chapters.ch03_kl_convergence)
+def test_ch03_sentences_on_both_sides():
+    from types import SimpleNamespace
+
+    from cranelib.book.chapters import ch03_kl_convergence as ch03
+
+    assert ch03.orders_text([3, None, 7]) == "3, unreachable, 7"
+    assert ch03.printed_verdict([3, 5], [3, 5]).startswith("reproduce the paper's orders")
+    assert ch03.printed_verdict([3, 6], [3, 5]).startswith("do not reproduce the paper's orders either")
+    same = {"plain": [2, 3], "the paper scheme's curves": [2, 3], "the printed Eq. 5's curves": [9, 9]}
+    assert ch03.variants_note(same, [2, 3]).endswith("they are a property of the response itself")
+    assert ch03.variants_note({**same, "plain": [2, 4]}, [2, 3]).startswith("show how much")
+    assert ch03.orders_verdict([3, 5], [3, 5]) == "agree with the paper's"
+    assert ch03.orders_verdict([2, 4], [3, 5]) == "are smaller than the paper's"
+    assert ch03.orders_verdict([2, 6], [3, 5]) == "differ from the paper's"
+    assert ch03.orders_verdict([None, 4], [3, 5]) == "differ from the paper's"
+    kl = SimpleNamespace(rank=8, err=lambda q: {3: 1e-3, 5: 1e-5}[q])
+    v = ch03.verdict(kl, [1e-2, 1e-4], [2, None], [3, 5])
+    assert v == ("Err(p) < tolerance at the paper's orders: p = 3: holds, p = 5: holds; the smallest orders that "
+                 "suffice here are 2, – (the paper names 3, 5).")
+    v = ch03.verdict(kl, [1e-4, 1e-6], [4, 9], [3, 5])
+    assert "p = 3: does not hold, p = 5: does not hold" in v
+    assert "p = 9: does not hold" in ch03.verdict(kl, [1e-2], [2], [9])   # beyond the rank

@@ -51,15 +51,15 @@ def glue_text(name: str, text: str):
     _glue(name, str(text), display=False)
 
 
-def verdict_box(sentence: str) -> str:
+def verdict_box(sentence: str) -> None:
     """The verdict of the chapter's "In short" box: glue ``sentence`` under :data:`VERDICT_KEY`, which the box's
-    **Verdict** line places; returns the sentence. Every chapter builds its box this way, with the sentence
-    chosen from its numbers (a chapter module of :mod:`cranelib.book.chapters`, or the chapter's own f-string)."""
+    **Verdict** line places (nothing is returned, so a cell ending with the call displays nothing). Every chapter
+    builds its box this way, with the sentence chosen from its numbers (a chapter module of
+    :mod:`cranelib.book.chapters`, or the chapter's own f-string)."""
     sentence = str(sentence)
     if not sentence.strip() or "\n" in sentence:
         raise ValueError(f"verdict = {sentence!r} is invalid; allowed: one non-empty line")
     glue_text(VERDICT_KEY, sentence)
-    return sentence
 
 
 def glue_markdown(name: str, text: str):
