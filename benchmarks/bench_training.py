@@ -4,11 +4,11 @@ Same process, same data: ``--samples`` configurations sampled with ``--seed`` an
 ``cranelib.simulate_batch``; 50 of them (a seeded permutation) are held out entirely, the other
 ones (950 by default) form the pool every method is trained on. Compared:
 
-1. **ours** – ``Surrogate.fit(pool, p=10, trainer="lm", restarts=R)``: MATLAB ``trainlm``
+1. **ours** – ``Surrogate.fit(pool, p=10, regressor=LMMLPRegressor(restarts=R))``: MATLAB ``trainlm``
    behaviour (Levenberg–Marquardt with ``mu`` adaptation, layer-wise ``J^T J``), the pool split
    760 / 95 / 95 (train / validation / test) per restart, early stopping on validation, the
    restart with the lowest validation MSE kept.
-2. **adam** – ``Surrogate.fit(..., trainer="adam")`` on the same network, splits and initial
+2. **adam** – ``LMMLPRegressor(trainer="adam")`` on the same network, splits and initial
    weights (same seed, same restarts). By default its budget is matched to ours in wall time
    (each restart may run as long as one of ours took on average, epochs unlimited, no
    early-stopping cut-off; the best-validation weights are kept); ``--adam-epochs`` fixes an
@@ -57,6 +57,7 @@ import cranelib as cl
 from cranelib.nn import lm as cl_lm
 from cranelib.kl.expansion import KLExpansion
 from cranelib.kl.metrics import r2_score
+from cranelib.surrogate.regressors import LMMLPRegressor
 from cranelib.surrogate.surrogate import Surrogate
 
 try:
@@ -100,9 +101,10 @@ def fit_scipy(ours: Surrogate, X_pool, C_pool, t, seed, restarts, max_nfev):
     kl = KLExpansion.fit(C_pool, t)  # refit (timed), identical to ours' KL
     eta = kl.transform(C_pool, P)
     tr = ours.split_indices["train"]
-    Xn = ours.x_scaler.transform(X_pool[tr])
-    En = ours.eta_scaler.transform(eta[tr])
-    net = ours.net
+    reg = ours.regressor
+    Xn = reg.x_scaler.transform(X_pool[tr])
+    En = reg.eta_scaler.transform(eta[tr])
+    net = reg.net
     theta0 = net.init_params(init_rng_of_restart(seed, restarts, ours.restart_index))
     Xt = torch.from_numpy(np.ascontiguousarray(Xn))
 
@@ -113,7 +115,7 @@ def fit_scipy(ours: Surrogate, X_pool, C_pool, t, seed, restarts, max_nfev):
         return cl_lm.jacobian(net, theta, Xt).numpy()
 
     res = least_squares(fun, theta0, jac=jac, method="lm", max_nfev=max_nfev)
-    sur = Surrogate(net, res.x, ours.x_scaler, ours.eta_scaler, kl)
+    sur = Surrogate(LMMLPRegressor.from_parts(net, res.x, reg.x_scaler, reg.eta_scaler), kl, P, reg.domain)
     wall = time.perf_counter() - t0
     init_mse = float(np.mean(fun(theta0) ** 2))
     return sur, wall, res, init_mse
@@ -184,8 +186,8 @@ def main(argv=None):
 
     # ------------------------------------------------------------------ 1. ours (LM)
     t0 = time.perf_counter()
-    ours = Surrogate.fit(X_pool, C_pool, t, p=P, regressor="lm-mlp", trainer="lm", seed=args.seed, restarts=args.restarts,
-                         num_threads=args.threads, **lm_opts)
+    ours = Surrogate.fit(X_pool, C_pool, t, p=P, seed=args.seed, regressor=LMMLPRegressor(
+        trainer="lm", restarts=args.restarts, num_threads=args.threads, **lm_opts))
     ours_s = time.perf_counter() - t0
     n_tr = ours.split_indices["train"].size
     n_va = ours.split_indices["val"].size
@@ -202,8 +204,8 @@ def main(argv=None):
         adam_opts = dict(epochs=args.adam_epochs, max_fail=max(args.adam_epochs, 1))
         budget = f"{args.adam_epochs} epochs/restart"
     t0 = time.perf_counter()
-    adam = Surrogate.fit(X_pool, C_pool, t, p=P, regressor="lm-mlp", trainer="adam", seed=args.seed, restarts=args.restarts,
-                         lr=args.adam_lr, num_threads=args.threads, **adam_opts)
+    adam = Surrogate.fit(X_pool, C_pool, t, p=P, seed=args.seed, regressor=LMMLPRegressor(
+        trainer="adam", restarts=args.restarts, lr=args.adam_lr, num_threads=args.threads, **adam_opts))
     adam_s = time.perf_counter() - t0
     rows.append(("adam (same net)", f"{n_tr} (+{n_va} val)", r2_score(C_hold, adam.predict(X_hold)), adam_s,
                  best_time(adam.predict, X_fresh),

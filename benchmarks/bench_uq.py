@@ -7,7 +7,7 @@
 2. A Sobol' study of u_max (SALib Saltelli design, ``--sobol-base`` base rows, 7 x that many runs), with
    time-resolved and KL-generalized indices, total wall time both ways (design, runs and analysis).
 
-The surrogate is the paper's: ``Surrogate.fit(X[:950], curves[:950], t, p=10, restarts=3)`` on
+The surrogate is the paper's: ``Surrogate.fit(X[:950], curves[:950], t, p=10, regressor="lm-mlp", regressor_options={"restarts": 3})`` on
 ``sample_inputs(1000, seed=2023)`` (or ``--surrogate FILE``, a saved one). Results go to
 ``benchmarks/results/bench_uq_<UTC time>.json`` with the machine, its load and the date.
 
@@ -38,7 +38,8 @@ def paper_surrogate(path: str | None):
     X = cl.sample_inputs(1000, seed=2023)
     R = cl.simulate_batch(X)
     t0 = time.perf_counter()
-    sur = cl.Surrogate.fit(X[:950], R.displacement[:950], R.t, p=10, regressor="lm-mlp", restarts=3, input_names=cl.INPUT_NAMES)
+    sur = cl.Surrogate.fit(X[:950], R.displacement[:950], R.t, p=10, regressor="lm-mlp", regressor_options={"restarts": 3},
+                          input_names=cl.INPUT_NAMES)
     return sur, time.perf_counter() - t0
 
 

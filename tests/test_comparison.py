@@ -107,8 +107,7 @@ def test_study_size_validation():
 
 def test_regressor_options_validation():
     paper = cmp.regressor_options("lm-mlp", "paper")
-    assert {k: paper[k] for k in ("regressor", "restarts", "epochs")} == {"regressor": "lm-mlp", "restarts": 3,
-                                                                          "epochs": 1000}
+    assert paper == {"regressor": "lm-mlp", "regressor_options": {"restarts": 3, "epochs": 1000}}
     with pytest.raises(ValueError, match="profile = 'fast' is invalid"):
         cmp.regressor_options("gp", "fast")
     with pytest.raises(ValueError, match="regressor = 'svm' is invalid"):

@@ -171,5 +171,5 @@ def test_default_regressor_of_surrogate_fit_is_the_fast_network():
     lam = s.kl.eigenvalues[:3]
     np.testing.assert_allclose(s.regressor.y_scale, s.kl.transform(curves, 3).std(0) / np.sqrt(lam / lam[0]),
                                rtol=1e-10)
-    with pytest.raises(ValueError, match="trainer options \\['epochs'\\] apply to regressor 'lm-mlp' only"):
-        Surrogate.fit(X, curves, t, p=3, epochs=5)
+    with pytest.raises(ValueError, match="regressor_options key 'trainer' is invalid for regressor 'lm-mlp-fast'"):
+        Surrogate.fit(X, curves, t, p=3, regressor_options=dict(trainer="lm"))

@@ -47,7 +47,7 @@ def test_heldout_limit_is_checked_in_one_place():
 @pytest.fixture(scope="module")
 def restarted():
     X, curves, t = make_data(120, 4)  # a data set whose extremes are not all in the training rows
-    return X, curves, t, Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", hidden=(5,), epochs=25, seed=11, restarts=3,
+    return X, curves, t, Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", regressor_options=dict(hidden=(5,), epochs=25, restarts=3), seed=11,
                                        input_names=INPUT_NAMES)
 
 
@@ -55,14 +55,14 @@ def test_scalers_are_fitted_on_exactly_the_training_rows(restarted):
     X, curves, t, sur = restarted
     rows = sur.split_indices["train"]
     assert 0 < len(rows) < len(X)
-    np.testing.assert_array_equal(sur.x_scaler.data_min, X[rows].min(axis=0))
-    np.testing.assert_array_equal(sur.x_scaler.data_max, X[rows].max(axis=0))
+    np.testing.assert_array_equal(sur.regressor.x_scaler.data_min, X[rows].min(axis=0))
+    np.testing.assert_array_equal(sur.regressor.x_scaler.data_max, X[rows].max(axis=0))
     eta = sur.kl.transform(curves, sur.p)
-    np.testing.assert_array_equal(sur.eta_scaler.data_min, eta[rows].min(axis=0))
-    np.testing.assert_array_equal(sur.eta_scaler.data_max, eta[rows].max(axis=0))
+    np.testing.assert_array_equal(sur.regressor.eta_scaler.data_min, eta[rows].min(axis=0))
+    np.testing.assert_array_equal(sur.regressor.eta_scaler.data_max, eta[rows].max(axis=0))
     # this data set is one where either scaler fitted on all rows (leakage) would differ from the right one
-    for leaked, right in (((X.min(axis=0), X.max(axis=0)), (sur.x_scaler.data_min, sur.x_scaler.data_max)),
-                          ((eta.min(axis=0), eta.max(axis=0)), (sur.eta_scaler.data_min, sur.eta_scaler.data_max))):
+    for leaked, right in (((X.min(axis=0), X.max(axis=0)), (sur.regressor.x_scaler.data_min, sur.regressor.x_scaler.data_max)),
+                          ((eta.min(axis=0), eta.max(axis=0)), (sur.regressor.eta_scaler.data_min, sur.regressor.eta_scaler.data_max))):
         assert sum(int(np.sum(a != b)) for a, b in zip(leaked, right)) >= 1
 
 

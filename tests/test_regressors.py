@@ -7,7 +7,7 @@ import numpy as np
 from _npz import rewrite_npz
 import pytest
 
-from cranelib.surrogate.regressors import REGRESSORS, GPRegressor, PCERegressor, make_regressor
+from cranelib.surrogate.regressors import REGRESSORS, GPRegressor, LMMLPRegressor, PCERegressor, make_regressor
 from cranelib.surrogate.surrogate import ExtrapolationWarning, Surrogate
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])
@@ -101,7 +101,7 @@ def surrogates():
 @pytest.mark.parametrize("name", sorted(FAST))
 def test_surrogate_save_load_is_bit_exact(surrogates, name, tmp_path):
     s = surrogates[name]
-    assert s.regressor.name == name and s.net is None and name in repr(s)
+    assert s.regressor.name == name and not hasattr(s, "net") and name in repr(s)
     path = tmp_path / "s.npz"
     s.save(path)
     s2 = Surrogate.load(path)
@@ -129,7 +129,7 @@ def test_load_rejects_bad_regressor_arrays(surrogates, name, tmp_path):
              "missing": ({}, (reg_keys[0],), f"missing key '{reg_keys[0]}'"),
              "nan": ({floats[0]: np.full_like(np.load(good)[floats[0]], np.nan)}, (), "NaN or inf"),
              "domain": ({}, ("domain_min",), "missing key 'domain_min'"),
-             "version": (dict(format_version=np.array(2)), (), "format_version 2")}
+             "version": (dict(format_version=np.array(3)), (), "format_version 3")}
     for case, (changes, drop, msg) in cases.items():
         bad = _rewrite(good, tmp_path / f"{case}.npz", drop=drop, **changes)
         with pytest.raises(ValueError, match="not a cranelib surrogate file: .*" + msg):
@@ -140,17 +140,26 @@ def test_load_rejects_bad_regressor_arrays(surrogates, name, tmp_path):
         Surrogate.load(tmp_path / "trunc.npz")
 
 
-def test_fit_rejects_mixed_options():
+def test_fit_rejects_options_of_another_regressor():
     X = inputs(40, 2)
-    with pytest.raises(ValueError, match="trainer options \\['epochs'\\] apply to regressor 'lm-mlp' only"):
-        Surrogate.fit(X, curves_of(X), T, p=2, regressor="rbf", epochs=3)
-    with pytest.raises(ValueError, match="regressor_options are for the other regressors"):
+    with pytest.raises(ValueError, match="regressor_options key 'epochs' is invalid for regressor 'rbf'; allowed: "):
+        Surrogate.fit(X, curves_of(X), T, p=2, regressor="rbf", regressor_options={"epochs": 3})
+    with pytest.raises(ValueError, match="trainer option 'kernel' is invalid for trainer 'lm'; allowed: theta0, "):
         Surrogate.fit(X, curves_of(X), T, p=2, regressor="lm-mlp", regressor_options={"kernel": "cubic"})
+    with pytest.raises(ValueError, match="trainer option 'seed' is set by the regressor's fit"):
+        Surrogate.fit(X, curves_of(X), T, p=2, regressor="lm-mlp", regressor_options={"seed": 3})
     with pytest.raises(ValueError, match="regressor = 'svm' is invalid"):
         Surrogate.fit(X, curves_of(X), T, p=2, regressor="svm")
-    with pytest.raises(ValueError, match="restarts = 3: network settings of regressor 'lm-mlp'; allowed with "
-                                         "regressor 'gp': the defaults"):
-        Surrogate.fit(X, curves_of(X), T, p=2, regressor="gp", restarts=3)
+    with pytest.raises(ValueError, match="regressor_options key 'restarts' is invalid for regressor 'gp'"):
+        Surrogate.fit(X, curves_of(X), T, p=2, regressor="gp", regressor_options={"restarts": 3})
+    with pytest.raises(ValueError, match="regressor options cannot be given with a regressor object"):
+        Surrogate.fit(X, curves_of(X), T, p=2, regressor=LMMLPRegressor(), regressor_options={"epochs": 3})
+
+
+def test_make_regressor_accepts_every_registered_id():
+    for name, cls in REGRESSORS.items():
+        reg = make_regressor(name)
+        assert type(reg) is cls and reg.name == name and not reg.fitted_
 
 
 def test_split_with_another_regressor_trains_on_its_training_rows():
@@ -166,7 +175,7 @@ def test_split_with_another_regressor_trains_on_its_training_rows():
 def test_extrapolation_warning_fires_exactly_outside_the_domain(surrogates, name):
     if name == "lm-mlp":
         X = inputs(60, 9)
-        s = Surrogate.fit(X, curves_of(X), T, p=2, regressor="lm-mlp", hidden=(4,), epochs=3, seed=1,
+        s = Surrogate.fit(X, curves_of(X), T, p=2, regressor=LMMLPRegressor(hidden=(4,), epochs=3), seed=1,
                           input_names=["EI", "m_b", "m_c", "m_p", "l"])
     else:
         s = surrogates[name]

@@ -9,7 +9,9 @@ import pytest
 
 from cranelib.kl.expansion import KLExpansion
 from cranelib.physics.params import INPUT_NAMES
-from cranelib.surrogate.surrogate import FORMAT_ID, FORMAT_VERSION, Surrogate, TruncatedKL, _split_sizes
+from cranelib.nn.training import split_sizes as _split_sizes
+from cranelib.surrogate.regressors import LMMLPRegressor
+from cranelib.surrogate.surrogate import FORMAT_ID, FORMAT_VERSION, Surrogate, TruncatedKL
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])  # the paper's mean crane configuration
 
@@ -34,12 +36,12 @@ def data():
 @pytest.fixture(scope="module")
 def sur(data):
     X, curves, t = data
-    return Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", hidden=(8, 8), epochs=200, seed=7, input_names=INPUT_NAMES)
+    return Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", regressor_options=dict(hidden=(8, 8), epochs=200), seed=7, input_names=INPUT_NAMES)
 
 
 # ------------------------------------------------------------------------------ fit / predict
 def test_fit_records_training_and_split(sur):
-    assert sur.p == 2 and sur.net.layer_sizes == (5, 8, 8, 2)
+    assert sur.p == 2 and sur.regressor.net.layer_sizes == (5, 8, 8, 2)
     assert sur.input_names == ("EI", "m_b", "m_c", "m_p", "l")
     idx = sur.split_indices
     assert [len(idx[k]) for k in ("train", "val", "test")] == [160, 20, 20]
@@ -87,26 +89,28 @@ def test_predict_is_kl_reconstruction_of_predicted_eta(sur):
     np.testing.assert_array_equal(sur.predict(Xn[3]), sur.predict(Xn[3:4])[0])
     assert sur.predict_eta(Xn[3]).shape == (2,)
     # the cached numpy path equals the torch network
-    xn = sur.x_scaler.transform(Xn)
-    ref = sur.eta_scaler.inverse_transform(sur.net.forward_numpy(sur.theta, xn))
+    reg = sur.regressor
+    xn = reg.x_scaler.transform(Xn)
+    ref = reg.eta_scaler.inverse_transform(reg.net.forward_numpy(reg.theta, xn))
     np.testing.assert_allclose(eta, ref, rtol=1e-12, atol=1e-12)
 
 
 def test_seed_reproduces_fit_exactly(data):
     X, curves, t = data
-    a = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", hidden=(4,), epochs=5, seed=1)
-    b = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", hidden=(4,), epochs=5, seed=1)
-    c = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", hidden=(4,), epochs=5, seed=2)
-    np.testing.assert_array_equal(a.theta, b.theta)
+    a = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", regressor_options=dict(hidden=(4,), epochs=5), seed=1)
+    b = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", regressor_options=dict(hidden=(4,), epochs=5), seed=1)
+    c = Surrogate.fit(X[:80], curves[:80], t, p=2, regressor="lm-mlp", regressor_options=dict(hidden=(4,), epochs=5), seed=2)
+    np.testing.assert_array_equal(a.regressor.theta, b.regressor.theta)
     np.testing.assert_array_equal(a.split_indices["val"], b.split_indices["val"])
-    assert not np.array_equal(a.theta, c.theta)
+    assert not np.array_equal(a.regressor.theta, c.regressor.theta)
     assert not np.array_equal(a.split_indices["val"], c.split_indices["val"])
 
 
 def test_adam_trainer_and_options(data):
     X, curves, t = data
-    s = Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", hidden=(4,), trainer="adam", epochs=20, lr=0.01, activation="tanh")
-    assert s.trainer == "adam" and s.n_epochs <= 20 and s.net.activation == "tanh"
+    s = Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp",
+                      regressor_options=dict(hidden=(4,), trainer="adam", epochs=20, lr=0.01, activation="tanh"))
+    assert s.trainer == "adam" and s.n_epochs <= 20 and s.regressor.net.activation == "tanh"
     assert "mu" not in s.history
 
 
@@ -123,9 +127,9 @@ def test_fit_input_validation(data):
     const = X.copy()
     const[:, 4] = 2.0
     with pytest.raises(ValueError, match="column 4 of X .* is constant"):
-        Surrogate.fit(const, curves, t, p=2, regressor="lm-mlp", epochs=1)
+        Surrogate.fit(const, curves, t, p=2, regressor="lm-mlp", regressor_options=dict(epochs=1))
     with pytest.raises(ValueError, match="trainer = 'sgd'"):
-        Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", trainer="sgd")
+        Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", regressor_options=dict(trainer="sgd"))
     with pytest.raises(ValueError, match="split"):
         Surrogate.fit(X, curves, t, p=2, split=(0.9, 0.2, 0.1))
     with pytest.raises(ValueError, match="X must be 2-D"):
@@ -151,8 +155,8 @@ def test_save_load_round_trip_is_bit_exact(sur, tmp_path):
     Xn, Cn, _ = make_data(40, 3)
     np.testing.assert_array_equal(s2.predict(Xn), sur.predict(Xn))
     np.testing.assert_array_equal(s2.predict_eta(Xn), sur.predict_eta(Xn))
-    np.testing.assert_array_equal(s2.theta, sur.theta)
-    assert s2.net == sur.net and s2.input_names == sur.input_names
+    np.testing.assert_array_equal(s2.regressor.theta, sur.regressor.theta)
+    assert s2.regressor.net == sur.regressor.net and s2.input_names == sur.input_names
     assert s2.best_epoch == sur.best_epoch and s2.n_epochs == sur.n_epochs and s2.stop_reason == sur.stop_reason
     for k in sur.history:
         np.testing.assert_array_equal(s2.history[k], sur.history[k])
@@ -206,7 +210,7 @@ def test_load_rejects_truncated_file(saved, tmp_path):
 def test_load_rejects_corrupted_member(saved, tmp_path):
     raw = bytearray(saved.read_bytes())
     with zipfile.ZipFile(saved) as z:
-        info = z.getinfo("weight_0.npy")
+        info = z.getinfo("reg_theta.npy")
     start = info.header_offset + 30 + len(info.filename) + 200  # inside the member's data
     raw[start:start + 16] = b"\xff" * 16
     bad = tmp_path / "corrupt.npz"
@@ -241,17 +245,18 @@ def test_load_rejects_nonexistent(tmp_path):
 
 def test_load_rejects_wrong_version_id_and_missing_keys(saved, tmp_path):
     cases = {
-        "version": (dict(format_version=np.array(FORMAT_VERSION + 1)), (), "format_version 2"),
+        "version": (dict(format_version=np.array(FORMAT_VERSION + 1)), (), f"format_version {FORMAT_VERSION + 1}"),
         "id": (dict(format=np.array("something-else")), (), "format id 'something-else'"),
         "missing": ({}, ("kl_mean",), "missing key 'kl_mean'"),
-        "missing_layer": ({}, ("bias_1",), "missing key 'bias_1'"),
-        "nan": (dict(weight_1=np.full((8, 8), np.nan)), (), "'weight_1' contains NaN"),
-        "shape": (dict(weight_0=np.zeros((8, 4))), (), r"'weight_0' has shape \(8, 4\), expected \(8, 5\)"),
+        "missing_weights": ({}, ("reg_theta",), "missing key 'reg_theta'"),
+        "nan": (dict(reg_theta=np.full(138, np.nan)), (), "'reg_theta' contains NaN"),
+        "shape": (dict(reg_theta=np.zeros(5)), (), r"'reg_theta' has shape \(5,\), expected \(138,\)"),
         "eigfun": (dict(kl_eigenfunctions=np.zeros((101, 3))), (), "'kl_eigenfunctions' has shape"),
-        "hidden": (dict(hidden=np.array([8, 8, 8])), (), r"'weight_2' has shape \(2, 8\), expected \(8, 8\)"),
-        "activation": (dict(activation=np.array(7)), (), "activation code 7"),
-        "ranges": (dict(x_max=np.zeros(5)), (), "invalid normalization ranges"),
-        "dtype": (dict(bias_0=np.zeros(8, dtype=np.float32)), (), "'bias_0' must be float64"),
+        "hidden": (dict(reg_hidden=np.array([8, 8, 8])), (), r"'reg_theta' has shape \(138,\), expected \(210,\)"),
+        "activation": (dict(reg_activation=np.array("relu")), (), "'reg_activation' = 'relu', allowed"),
+        "ranges": (dict(reg_x_max=np.zeros(5)), (), "invalid normalization ranges"),
+        "dtype": (dict(reg_x_min=np.zeros(5, dtype=np.float32)), (), "'reg_x_min' must be float64"),
+        "restart": (dict(restart_index=np.array(5)), (), "restart_index 5 out of range 0..0"),
         "names": (dict(input_names=np.array(["a", "b"])), (), "'input_names' must be 5 strings"),
         "t": (dict(t=np.zeros(101)), (), "not strictly increasing"),
     }
@@ -264,9 +269,10 @@ def test_load_rejects_wrong_version_id_and_missing_keys(saved, tmp_path):
 def test_loaded_file_size_and_keys(saved):
     with np.load(saved, allow_pickle=False) as f:
         keys = set(f.files)
-    required = {"format", "format_version", "n_in", "p", "hidden", "activation", "input_names", "x_min",
-                "x_max", "eta_min", "eta_max", "t", "kl_weights", "kl_mean", "kl_eigenvalues",
-                "kl_eigenfunctions", "kl_rank", "weight_0", "bias_0", "weight_2", "bias_2"}
+    required = {"format", "format_version", "regressor", "n_in", "p", "input_names", "domain_min", "domain_max",
+                "reg_hidden", "reg_activation", "reg_theta", "reg_x_min", "reg_x_max", "reg_eta_min", "reg_eta_max",
+                "t", "kl_weights", "kl_mean", "kl_eigenvalues", "kl_eigenfunctions", "kl_rank", "best_epoch",
+                "n_epochs", "history_val_mse_orig", "split_train", "restart_index"}
     assert required <= keys
     assert os.path.getsize(saved) < 200_000
 
@@ -277,11 +283,11 @@ def test_parallel_restarts_give_the_same_surrogate():
     X = rng.uniform(0.5, 1.5, size=(80, 5))
     t = np.linspace(0.0, 1.0, 40)
     curves = np.outer(X[:, 0] ** 2, np.sin(3 * t)) + np.outer(X[:, 1] * X[:, 2], np.cos(2 * t))
-    kw = dict(p=2, regressor="lm-mlp", hidden=(6,), restarts=3, epochs=15, seed=4)
-    a = Surrogate.fit(X, curves, t, n_jobs=1, **kw)
-    b = Surrogate.fit(X, curves, t, n_jobs=2, **kw)
+    kw = dict(hidden=(6,), restarts=3, epochs=15)
+    a = Surrogate.fit(X, curves, t, p=2, regressor=LMMLPRegressor(n_jobs=1, **kw), seed=4)
+    b = Surrogate.fit(X, curves, t, p=2, regressor=LMMLPRegressor(n_jobs=2, **kw), seed=4)
     assert a.restart_index == b.restart_index
     assert np.array_equal(a.restart_val_mse, b.restart_val_mse)
-    assert np.array_equal(a.theta, b.theta)
+    assert np.array_equal(a.regressor.theta, b.regressor.theta)
     with pytest.raises(ValueError, match="n_jobs"):
-        Surrogate.fit(X, curves, t, n_jobs=0, **kw)
+        Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", regressor_options=dict(n_jobs=0, **kw))

@@ -30,14 +30,13 @@ curves (each coordinate weighted by its eigenvalue). Early stopping and the best
 from __future__ import annotations
 
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import torch
 
 from .._validation import as_positive_int, check_real
-from .training import StopRule, TrainResult, _Session, run_epochs
+from .training import StopRule, TrainResult, _Session, run_epochs, usable_cores
 from .gauss_newton import _LayerwiseGN
 from .lm import _LMStepper
 from .network import MLP
@@ -46,19 +45,6 @@ __all__ = ["train_lm_fast", "ChunkedGaussNewton", "usable_cores"]
 
 #: Bounds on the damping of :func:`train_lm_fast`.
 MU_MIN, MU_MAX = 1e-20, 1e10
-
-
-def usable_cores() -> int:
-    """The cores this process may run on (its CPU affinity), at least 1.
-
-    The trainers' threads never spin while they wait (the waits are Python futures and every torch
-    kernel runs on one thread), so using all of them on a loaded machine costs nothing measurable
-    (one training with one or two threads beside a busy process took the same time).
-    """
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
 
 
 class ChunkedGaussNewton:

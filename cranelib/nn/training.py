@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -126,6 +127,85 @@ class TrainResult:
         )
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1.
+
+    The trainers' threads never spin while they wait (the waits are Python futures and every torch
+    kernel runs on one thread), so using all of them on a loaded machine costs nothing measurable.
+    """
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def split_sizes(n: int, split) -> tuple[int, int, int]:
+    """Row counts ``(n_train, n_val, n_test)`` of MATLAB ``dividerand`` for ``n`` rows and fractions ``split``.
+
+    ``n_val = round(f_val n)``, ``n_test = round(f_test n)``, the rest train (950 -> 760 / 95 / 95).
+    """
+    try:
+        r = tuple(float(x) for x in split)
+    except (TypeError, ValueError):
+        raise ValueError(f"split = {split!r} is invalid; allowed: three fractions (train, val, test)") from None
+    if len(r) != 3 or not all(np.isfinite(r)) or min(r) < 0 or abs(sum(r) - 1.0) > 1e-9 or r[0] <= 0:
+        raise ValueError(
+            f"split = {split!r} is invalid; allowed: (train, val, test) fractions >= 0 summing to 1 with train > 0"
+        )
+    n_val = int(round(r[1] * n))
+    n_test = int(round(r[2] * n))
+    n_train = n - n_val - n_test
+    if n_train < 2:
+        raise ValueError(
+            f"split = {split!r} leaves {n_train} training rows out of {n}; at least 2 are required"
+        )
+    return n_train, n_val, n_test
+
+
+def divide_rows(n: int, split, seed) -> dict[str, np.ndarray]:
+    """MATLAB ``dividerand``: ``{"train", "val", "test"}`` sorted row indices of a random division of ``n`` rows.
+
+    ``split`` are the fractions (:func:`split_sizes`); ``seed`` an int, a ``numpy.random.SeedSequence`` or a
+    generator seed: the rows are ``default_rng(seed).permutation(n)`` cut in this order.
+    """
+    n_train, n_val, _ = split_sizes(n, split)
+    perm = np.random.default_rng(seed).permutation(n)
+    return {"train": np.sort(perm[:n_train]), "val": np.sort(perm[n_train:n_train + n_val]),
+            "test": np.sort(perm[n_train + n_val:])}
+
+
+def run_restarts(jobs, n_workers: int, score):
+    """Run independent trainings and pick the best: the restart runner of both surrogate MLPs.
+
+    Parameters
+    ----------
+    jobs : sequence of callable
+        One zero-argument callable per restart, returning its :class:`TrainResult`.
+    n_workers : int
+        Threads (>= 1). With more than one, the jobs run side by side with every torch kernel on one thread
+        (torch releases the GIL in its kernels), set once here for the process: the jobs must not set the
+        thread count themselves (``num_threads=None``). With one, they run in order in the calling thread.
+    score : callable
+        ``score(result) -> float``; the lowest wins (the first of equal ones).
+
+    Returns
+    -------
+    results : list of TrainResult
+    scores : ndarray, shape (len(jobs),)
+    best : int
+        Index of the kept run.
+    """
+    n_workers = as_positive_int("n_workers", n_workers)
+    if n_workers > 1 and len(jobs) > 1:
+        with torch_threads(1), ThreadPoolExecutor(min(n_workers, len(jobs))) as pool:
+            results = list(pool.map(lambda job: job(), jobs))
+    else:
+        results = [job() for job in jobs]
+    scores = np.array([score(r) for r in results])
+    best = min(range(len(results)), key=lambda i: scores[i])
+    return results, scores, best
+
+
 #: With ``num_threads="auto"``, problems with fewer Jacobian entries (N * n_out * n_params) than
 #: this train on one thread: their BLAS calls are too small to gain from a second thread.
 AUTO_THREADS_MIN_SIZE = 1_000_000
@@ -161,7 +241,8 @@ def _resolve_threads(num_threads, net: MLP, n_rows: int):
 
 
 @contextmanager
-def _torch_threads(n):
+def torch_threads(n):
+    """Context manager: torch intra-op threads set to ``n`` inside (restored after); ``None`` leaves them alone."""
     if n is None:
         yield
         return
@@ -301,7 +382,7 @@ def run_epochs(session: _Session, stepper, stop: StopRule, options: dict, *, met
     """Train with ``stepper`` from ``session.theta0`` until ``stop`` says so; the shared loop."""
     n_threads = _resolve_threads(num_threads, session.net, session.X.shape[0])
     options["num_threads"] = n_threads if n_threads is not None else torch.get_num_threads()
-    with _torch_threads(n_threads):
+    with torch_threads(n_threads):
         tracker = _Tracker(session.net, session.theta0, session.train, session.val, session.test, record_params,
                            session.scale)
         theta = session.theta0

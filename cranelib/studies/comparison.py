@@ -56,7 +56,7 @@ def regressor_options(name: str, profile: str = "paper", base: CraneParams | Non
     mu = (base or CraneParams()).inputs()
     table = {
         "lm-mlp-fast": dict(regressor_options=dict(epochs=40) if quick else {}),
-        "lm-mlp": dict(restarts=1 if quick else 3, epochs=100 if quick else 1000),
+        "lm-mlp": dict(regressor_options=dict(restarts=1 if quick else 3, epochs=100 if quick else 1000)),
         "mlp-lbfgs": dict(regressor_options=dict(max_iter=300 if quick else 2000)),
         "gp": dict(regressor_options=dict(n_restarts_optimizer=0 if quick else 1, max_iter=40 if quick else 200,
                                           hyper_rows=None if quick else 300)),

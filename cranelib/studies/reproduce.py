@@ -97,6 +97,7 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     from ..inputs.sampling import sample_inputs
     from ..physics.qoi import quantities
     from ..physics.simulate import simulate, simulate_batch
+    from ..surrogate.regressors import LMMLPRegressor
     from ..surrogate.surrogate import Surrogate
 
     if profile not in PROFILES:
@@ -124,10 +125,10 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = F
     # hold out n_heldout configurations entirely; the surrogate (KL + network) sees only the rest
     train_idx, heldout_idx = heldout_split(s["n_samples"], s["n_heldout"], seed)
     t0 = time.perf_counter()
-    sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], regressor="lm-mlp", hidden=tuple(s["hidden"]),
-                        input_names=INPUT_NAMES,
-                        activation=s["activation"], trainer="lm", seed=seed, epochs=s["epochs"],
-                        restarts=s["restarts"], kl_weights=s["kl_weights"])
+    net = LMMLPRegressor(hidden=tuple(s["hidden"]), activation=s["activation"], trainer="lm", epochs=s["epochs"],
+                         restarts=s["restarts"])
+    sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], regressor=net, input_names=INPUT_NAMES,
+                        seed=seed, kl_weights=s["kl_weights"])
     t_train = time.perf_counter() - t0
     X1000 = sample_inputs(1000, seed=seed + 2, mean=base)
     sur.predict(X1000, warn=False)  # timing only: the extrapolation warning is for the held-out check

@@ -7,6 +7,6 @@
 """
 
 from .surrogate import ExtrapolationWarning, Surrogate
-from .regressors import REGRESSORS, Regressor, make_regressor
+from .regressors import REGRESSORS, FormatError, Regressor, make_regressor
 
-__all__ = ["Surrogate", "ExtrapolationWarning", "REGRESSORS", "Regressor", "make_regressor"]
+__all__ = ["Surrogate", "ExtrapolationWarning", "FormatError", "REGRESSORS", "Regressor", "make_regressor"]

@@ -1,8 +1,9 @@
 """KL reduction + regressor surrogate of the girder response (Trinh 2023, Sec. 3 and 4.2).
 
 :class:`Surrogate` ties the truncated Karhunen–Loève expansion (:mod:`cranelib.kl.expansion`) to a regressor of the
-KL coordinates from the inputs (:mod:`cranelib.surrogate.regressors`). The default, ``regressor="lm-mlp"``, is the
-paper's feed-forward network (:mod:`cranelib.nn.network`) trained by Levenberg–Marquardt (:mod:`cranelib.nn.lm`):
+KL coordinates from the inputs (:mod:`cranelib.surrogate.regressors`, one protocol for all). The paper's,
+``regressor="lm-mlp"``, is a feed-forward network (:mod:`cranelib.nn.network`) trained by Levenberg–Marquardt
+(:mod:`cranelib.nn.lm`):
 
 1. fit the KL expansion on the curves and compute the reduced coordinates ``eta`` (Eq. 11),
 2. split the rows at random into training / validation / test sets (MATLAB ``dividerand``:
@@ -11,8 +12,8 @@ paper's feed-forward network (:mod:`cranelib.nn.network`) trained by Levenberg�
 4. train the 5 → (10, 10, 10, 10) → p network with early stopping on the validation set,
 5. predict: de-normalize the network output and reconstruct the curves (Eq. 13).
 
-The other regressors (``"mlp-lbfgs"``, ``"gp"``, ``"pce"``, ``"rbf"``) replace steps 2–4 by their own
-fit on the training rows. Predictions outside the training domain (the per-column range of the training
+The default, ``"lm-mlp-fast"``, trains the same network by a faster LM on curve-weighted coordinates; the
+others (``"mlp-lbfgs"``, ``"gp"``, ``"pce"``, ``"rbf"``) replace steps 2–4 by their own fit on the training rows. Predictions outside the training domain (the per-column range of the training
 inputs) raise an :class:`ExtrapolationWarning` naming the columns; :meth:`Surrogate.outside_domain`
 gives the flags.
 
@@ -27,18 +28,11 @@ import warnings
 import numpy as np
 
 from ..kl.expansion import KLExpansion, TruncatedKL
-from ..nn.lm import TrainResult
 from .._validation import as_2d_finite, as_positive_int
 from .fileformat import FORMAT_ID, FORMAT_VERSION  # noqa: F401  (re-exported)
 from .fileformat import load as _load
 from .fileformat import save as _save
-from ..nn.network import MLP, MinMaxScaler
-from .regressors import LMMLPRegressor, Regressor
-from .regressors import fit_on_rows as _fit_on_rows
-from .regressors import regressor_for as _regressor_for
-from .regressors.lm_mlp import TRAINERS as _TRAINERS
-from .regressors.lm_mlp import fit_restarts as _fit_restarts
-from .regressors.lm_mlp import split_sizes as _split_sizes
+from .regressors import Regressor, check_split, fit_on_rows, make_regressor
 
 __all__ = ["Surrogate", "TruncatedKL", "ExtrapolationWarning"]
 
@@ -71,91 +65,67 @@ def _mode_shares(eta_err, lam):
 class Surrogate:
     """KL expansion + regressor mapping crane inputs to response curves.
 
-    Create one with :meth:`fit` or :meth:`load`; the constructor takes the fitted parts of the paper's
-    network (``regressor="lm-mlp"``), :meth:`from_regressor` those of any other regressor.
+    Create one with :meth:`fit` or :meth:`load`; the constructor takes the fitted parts.
 
     Parameters
     ----------
-    net : MLP
-        Architecture (``n_out = p``).
-    theta : ndarray, shape (net.n_params,)
-        Trained parameters.
-    x_scaler, eta_scaler : MinMaxScaler
-        Normalization of the inputs and of ``eta`` (fitted on the training rows).
+    regressor : cranelib.surrogate.regressors.Regressor
+        A fitted regressor of the ``p`` KL coordinates.
     kl : KLExpansion or TruncatedKL
         The expansion; only its mean, first ``p`` eigenpairs, weights and grid are used to predict.
+    p : int
+        KL truncation order = number of regressor outputs.
+    domain : (array_like, array_like)
+        Per-column ``(min, max)`` of the training inputs; outside it :meth:`predict` warns.
     input_names : sequence of str, optional
         Names of the input columns (for the crane: :data:`cranelib.INPUT_NAMES`). Default
         ``x0, x1, ...``: the surrogate knows nothing of what its inputs mean.
-    train_result : TrainResult, optional
-        Training record.
     split_indices : dict, optional
         ``{"train", "val", "test"}`` row indices into the data given to :meth:`fit`.
+    record : dict, optional
+        Training record: ``train_time_s``, and for a network ``history``, ``best_epoch``, ``n_epochs``,
+        ``stop_reason``, ``trainer``, ``restart_index``, ``restart_val_mse``.
 
     Attributes
     ----------
-    p : int
-        KL truncation order = number of regressor outputs.
+    p, n_in : int
     regressor : cranelib.surrogate.regressors.Regressor
-        The fitted regressor (``regressor.name`` its id); for ``"lm-mlp"`` also :attr:`net`, :attr:`theta`,
-        :attr:`x_scaler`, :attr:`eta_scaler` (``None`` for the other regressors).
+        The fitted regressor (``regressor.name`` its id; for the networks ``regressor.net``, ``regressor.theta``).
     domain : (ndarray, ndarray)
-        Per-column ``(min, max)`` of the training inputs; outside it :meth:`predict` warns.
     kl : KLExpansion or TruncatedKL
+    train_result : TrainResult or None
+        The kept training run of a network fitted in this session (``None`` after :meth:`load`).
     history : dict of ndarray
-        Per-epoch training record (see :attr:`cranelib.nn.lm.TrainResult.history`): MSE of the
-        min–max normalized ``eta`` for train / val / test, ``mu``, gradient norm, and the MSE in
-        ``eta`` units (``*_mse_orig``).
-    best_epoch, n_epochs : int
+        Per-epoch training record (see :attr:`cranelib.nn.training.TrainResult.history`): MSE of the
+        trainer's targets for train / val / test, ``mu``, gradient norm, and for ``"lm-mlp"`` the MSE in
+        ``eta`` units (``*_mse_orig``); empty for the regressors that are not trained by epochs.
+    best_epoch, n_epochs : int or None
         Epoch of the returned weights, and number of epochs run.
-    stop_reason : str
-    split_indices : dict of ndarray
-    train_time_s : float
-        Wall time of the network training (not of the KL fit).
+    stop_reason, trainer : str or None
+    restart_index : int or None
+    restart_val_mse : ndarray or None
+    split_indices : dict of ndarray or None
+    train_time_s : float or None
+        Wall time of the regressor's fit (not of the KL fit).
     """
 
-    def __init__(self, net: MLP, theta, x_scaler: MinMaxScaler, eta_scaler: MinMaxScaler, kl,
-                 input_names=None, train_result: TrainResult | None = None, split_indices=None,
+    def __init__(self, regressor: Regressor, kl, p: int, domain, input_names=None, split_indices=None,
                  record: dict | None = None):
-        reg = LMMLPRegressor(net, theta, x_scaler, eta_scaler)
-        self.net, self.theta, self.x_scaler, self.eta_scaler = net, reg.theta, x_scaler, eta_scaler
-        self._setup(reg, kl, net.n_out, net.n_in, input_names, reg.domain, split_indices, record, train_result)
-
-    @classmethod
-    def from_regressor(cls, regressor: Regressor, kl, p: int, domain, input_names=None, split_indices=None,
-                       record: dict | None = None) -> "Surrogate":
-        """A surrogate from a fitted regressor of ``p`` KL coordinates and its training ``domain`` ``(min, max)``."""
-        self = cls.__new__(cls)
-        self.net = self.theta = self.x_scaler = self.eta_scaler = None
+        self.regressor = regressor
+        self.p = int(p)
         lo, hi = (np.array(d, dtype=np.float64).reshape(-1) for d in domain)
-        self._setup(regressor, kl, int(p), lo.size, input_names, (lo, hi), split_indices, record, None)
-        return self
-
-    def _setup(self, reg, kl, p, n_in, input_names, domain, split_indices, record, train_result):
-        self.regressor = reg
-        self.p = p
-        self.n_in = n_in
-        self.domain = (np.array(domain[0], dtype=np.float64), np.array(domain[1], dtype=np.float64))
-        if isinstance(kl, KLExpansion):
-            self.kl = kl
-            self._tkl = kl.truncate(self.p)
-        else:
-            self.kl = kl
-            self._tkl = kl
+        self.n_in = lo.size
+        self.domain = (lo, hi)
+        self.kl = kl
+        self._tkl = kl.truncate(self.p) if isinstance(kl, KLExpansion) else kl
         if input_names is None:
-            input_names = tuple(f"x{k}" for k in range(n_in))
+            input_names = tuple(f"x{k}" for k in range(self.n_in))
         input_names = tuple(str(s) for s in input_names)
-        if len(input_names) != n_in:
-            raise ValueError(f"input_names has {len(input_names)} entries, expected n_in = {n_in}")
+        if len(input_names) != self.n_in:
+            raise ValueError(f"input_names has {len(input_names)} entries, expected n_in = {self.n_in}")
         self.input_names = input_names
-        self.train_result = train_result
+        self.train_result = getattr(regressor, "train_result", None)
         rec = dict(record or {})
-        if train_result is not None:
-            rec.setdefault("history", train_result.history)
-            rec.setdefault("best_epoch", train_result.best_epoch)
-            rec.setdefault("n_epochs", train_result.epochs)
-            rec.setdefault("stop_reason", train_result.stop_reason)
-            rec.setdefault("trainer", train_result.method)
         self.history: dict = rec.get("history", {})
         self.best_epoch: int | None = rec.get("best_epoch")
         self.n_epochs: int | None = rec.get("n_epochs")
@@ -204,13 +174,9 @@ class Surrogate:
                           ExtrapolationWarning, stacklevel=3)
 
     def _eta(self, Xa, out=None):
-        if self.net is not None:
-            return self.regressor.predict(Xa, out=out)
-        eta = np.asarray(self.regressor.predict(Xa), dtype=np.float64)
         if out is None:
-            return eta
-        out[...] = eta
-        return out
+            out = np.empty((Xa.shape[0], self.p))
+        return self.regressor.predict_into(Xa, out)
 
     def predict_eta(self, X, *, warn: bool = True) -> np.ndarray:
         """Reduced coordinates predicted by the regressor (de-normalized).
@@ -237,7 +203,7 @@ class Surrogate:
         """Response curves ``mean + sum_i sqrt(lambda_i) eta_i(X) phi_i`` (Eq. 13) for inputs ``X`` (as in
         :meth:`predict_eta`), shape ``(n, nt)`` or ``(nt,)`` on the grid :attr:`t`.
 
-        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))``; for ``"lm-mlp"`` numpy only, no torch call.
+        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))``; for the networks numpy only, no torch call.
         Inputs outside the training domain give an :class:`ExtrapolationWarning` unless ``warn=False``.
         """
         Xa, single = self._check_X(X)
@@ -272,19 +238,10 @@ class Surrogate:
         return self._tkl.nt
 
     # ------------------------------------------------------------------ fit
-    # fit is long by its numpydoc (every option documented); the steps are helpers of cranelib.surrogate.regressors
     @classmethod
-    def fit(cls, X, curves, t, p: int = 10, *, hidden=(10, 10, 10, 10), activation: str = "sigmoid",
-            trainer: str = "lm", split=None, seed=2023, kl_weights="trapezoid",
-            input_names=None, restarts: int = 1, n_jobs="auto", regressor="lm-mlp-fast", regressor_options=None,
-            kl=None, **trainer_options) -> "Surrogate":
-        """Fit the KL expansion and train the regressor.
-
-        The default regressor, ``"lm-mlp-fast"``, is the paper's network trained by our faster
-        Levenberg–Marquardt (:mod:`cranelib.surrogate.regressors.lm_mlp_fast`); ``regressor="lm-mlp"`` is the
-        paper's network trained as the paper trains it (MATLAB ``trainlm``, :func:`cranelib.nn.lm.train_lm`),
-        which the arguments ``hidden`` to ``n_jobs`` and ``**trainer_options`` configure. The other
-        regressors take their settings in ``regressor_options``.
+    def fit(cls, X, curves, t, p: int = 10, *, regressor="lm-mlp-fast", regressor_options=None, split=None,
+            seed=2023, kl_weights="trapezoid", input_names=None, kl=None) -> "Surrogate":
+        """Fit the KL expansion and train the regressor of its coordinates.
 
         Parameters
         ----------
@@ -295,48 +252,30 @@ class Surrogate:
         t : array_like, shape (nt,)
             Time grid of the curves.
         p : int
-            KL truncation order = number of network outputs, ``1 <= p <= kl.rank``. Paper: 10.
-        hidden : tuple of int
-            Hidden-layer widths. Paper: ``(10, 10, 10, 10)``.
-        activation : {"sigmoid", "tanh"}
-        trainer : {"lm", "adam"}
-            :func:`cranelib.nn.lm.train_lm` (paper, MATLAB ``trainlm``) or :func:`cranelib.nn.lm.train_adam`.
+            KL truncation order = number of regressor outputs, ``1 <= p <= kl.rank``. Paper: 10.
+        regressor : str or cranelib.surrogate.regressors.Regressor
+            ``"lm-mlp-fast"`` (default: the paper's network trained by our faster Levenberg–Marquardt),
+            ``"lm-mlp"`` (the paper's network trained as the paper trains it, MATLAB ``trainlm``), ``"mlp-lbfgs"``,
+            ``"gp"``, ``"pce"``, ``"rbf"`` (:mod:`cranelib.surrogate.regressors`), or an unfitted regressor
+            object (its settings set on it, e.g. ``LMMLPRegressor(hidden=(10,) * 4, restarts=3, epochs=1000)``).
+        regressor_options : dict, optional
+            Constructor options of a regressor given by id (e.g. ``{"max_degree": 4}`` for ``"pce"``,
+            ``{"restarts": 3, "epochs": 1000}`` for ``"lm-mlp"``).
         split : (float, float, float), optional
             Train / validation / test fractions (>= 0, sum 1). Row counts: ``n_val = round(f_val Ns)``,
-            ``n_test = round(f_test Ns)``, the rest for training (950 -> 760 / 95 / 95). Default
-            ``(0.8, 0.1, 0.1)`` for ``"lm-mlp"``; for the other regressors all rows train (with a
-            ``split``, they train on its training rows only).
+            ``n_test = round(f_test Ns)``, the rest for training (950 -> 760 / 95 / 95). ``"lm-mlp"``
+            divides the rows itself (early stopping on the validation rows), by default ``(0.8, 0.1, 0.1)``;
+            the other regressors train on all rows, or with a ``split`` on its training rows only.
         seed : int
-            Seeds the random split and the network initialization (two independent streams of
-            ``numpy.random.SeedSequence(seed)``). The same seed reproduces the fit exactly.
+            Seeds the random split and the regressor's own draws (network initialization). The same seed
+            reproduces the fit exactly.
         kl_weights : {"trapezoid", "none", None} or array_like
             Quadrature weights of the KL inner product, see :class:`cranelib.kl.KLExpansion`.
         input_names : sequence of str, optional
             Column names of ``X`` (the crane's: :data:`cranelib.INPUT_NAMES`); default ``x0, x1, ...``.
-        restarts : int
-            Number of independent trainings (>= 1), each with its own random train / validation /
-            test division and initial weights, as MATLAB's ``train`` re-divides the data on every
-            call. The run with the lowest validation MSE (in eta units) at its best epoch is kept.
-            Early stopping with ``max_fail = 6`` can end a run within its first epochs when the
-            validation set holds an input far in the tail of the distribution (the network must
-            extrapolate there, and that one error dominates the validation MSE): a few restarts make
-            the result robust. ``train_time_s`` is the total; ``restart_val_mse`` lists every run.
-        n_jobs : int or "auto"
-            Train the restarts in this many threads (>= 1; default ``"auto"``: the usable cores, see
-            :func:`cranelib.nn.lm_fast.usable_cores`). Every run computes on one torch thread, so the weights
-            do not depend on it or on the machine's load; ``num_threads`` other than 1 needs ``n_jobs = 1``.
-        regressor : str or cranelib.surrogate.regressors.Regressor
-            ``"lm-mlp-fast"`` (default), ``"lm-mlp"`` (the paper's training, described here), ``"mlp-lbfgs"``,
-            ``"gp"``, ``"pce"``, ``"rbf"`` (:mod:`cranelib.surrogate.regressors`), or an unfitted regressor object.
-            ``hidden``, ``activation``, ``trainer``, ``restarts``, ``n_jobs`` and the trainer options are
-            those of ``"lm-mlp"``.
-        regressor_options : dict, optional
-            Constructor options of a regressor given by id (e.g. ``{"max_degree": 4}`` for ``"pce"``).
         kl : KLExpansion, optional
             The expansion already fitted on exactly these ``curves`` (with these ``kl_weights``), to share one
             fit between several regressors; checked by its sample count, grid and mean curve.
-        **trainer_options
-            Passed to the trainer (e.g. ``epochs``, ``mu``, ``max_fail``, ``lr``).
 
         Returns
         -------
@@ -344,16 +283,10 @@ class Surrogate:
 
         Notes
         -----
-        The KL expansion is fitted on all ``Ns`` curves (as in the paper); only the network sees
-        the split. The min–max scalers use the training rows only.
+        The KL expansion is fitted on all ``Ns`` curves (as in the paper); only the regressor sees
+        the split. Normalizations use the training rows only.
         """
-        if trainer not in _TRAINERS:
-            raise ValueError(f"trainer = {trainer!r} is invalid; allowed: {', '.join(map(repr, _TRAINERS))}")
-        for key in ("X_val", "Y_val", "X_test", "Y_test", "seed", "target_scale"):
-            if key in trainer_options:
-                raise ValueError(f"trainer option {key!r} is set by Surrogate.fit and cannot be passed")
-        is_lm, reg = _regressor_for(regressor, regressor_options, trainer_options, hidden=hidden,
-                                    activation=activation, trainer=trainer, restarts=restarts, n_jobs=n_jobs)
+        reg = make_regressor(regressor, regressor_options)
         X = as_2d_finite("X", X)
         curves = as_2d_finite("curves", curves)
         if curves.shape[0] != X.shape[0]:
@@ -362,12 +295,7 @@ class Surrogate:
             )
         Ns = X.shape[0]
         p = as_positive_int("p", p)
-        if is_lm:
-            net = MLP(n_in=X.shape[1], n_out=p, hidden=hidden, activation=activation)
-            _split_sizes(Ns, (0.8, 0.1, 0.1) if split is None else split)
-        elif split is not None:
-            _split_sizes(Ns, split)
-
+        check_split(reg, Ns, split)
         kl = _kl_for(kl, curves, t, kl_weights)
         if p > kl.rank:
             raise ValueError(
@@ -375,15 +303,9 @@ class Surrogate:
                 f"({Ns} curves give rank <= {Ns - 1})"
             )
         eta = kl.transform(curves, p)
-        if is_lm:
-            res, idx, x_scaler, eta_scaler, record = _fit_restarts(
-                net, X, eta, (0.8, 0.1, 0.1) if split is None else split, seed, restarts, n_jobs, trainer,
-                trainer_options)
-            return cls(net, res.theta, x_scaler, eta_scaler, kl, input_names=input_names, train_result=res,
-                       split_indices=idx, record=record)
-        idx, rows, record = _fit_on_rows(reg, X, eta, split, seed, eigenvalues=kl.eigenvalues[:p])
-        return cls.from_regressor(reg, kl, p, (X[rows].min(axis=0), X[rows].max(axis=0)), input_names=input_names,
-                                  split_indices=idx, record=record)
+        idx, rows, record = fit_on_rows(reg, X, eta, split, seed, eigenvalues=kl.eigenvalues[:p])
+        return cls(reg, kl, p, (X[rows].min(axis=0), X[rows].max(axis=0)), input_names=input_names,
+                   split_indices=idx, record=record)
 
     def best_mse(self, units: str = "eta") -> dict:
         """MSE at the best epoch for the train / val / test rows (NaN for an empty set).
@@ -477,16 +399,14 @@ class Surrogate:
         ------
         FileNotFoundError
             If ``path`` does not exist.
-        ValueError
-            ``"not a cranelib surrogate file: ..."`` for anything else that is wrong: not an npz
-            archive, truncated or corrupted, pickled content, members that are not arrays, wrong
-            format id or version, missing keys, inconsistent shapes, non-finite values.
+        cranelib.surrogate.FormatError
+            (a ``ValueError``) ``"not a cranelib surrogate file: ..."`` for anything else that is wrong: not an
+            npz archive, truncated or corrupted, pickled content, members that are not arrays, wrong format id
+            or version, missing keys, inconsistent shapes, non-finite values. Files of format versions 1 and 2
+            are read.
         """
         return _load(path, cls)
 
     def __repr__(self):
         tr = f", best_epoch={self.best_epoch}" if self.best_epoch is not None else ""
-        if self.net is None:
-            return f"Surrogate({self.regressor.name}, n_in={self.n_in}, p={self.p}, nt={self.nt})"
-        layers = "-".join(str(s) for s in self.net.layer_sizes)
-        return f"Surrogate({layers} {self.net.activation}, p={self.p}, nt={self.nt}{tr})"
+        return f"Surrogate({self.regressor.name}, n_in={self.n_in}, p={self.p}, nt={self.nt}{tr})"

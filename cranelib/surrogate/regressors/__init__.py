@@ -16,22 +16,24 @@ The protocol (``fit``, ``predict``, ``to_arrays`` / ``from_arrays``) is in :mod:
 
 from __future__ import annotations
 
+import inspect
 import time
 
 import numpy as np
 
-from .base import ArrayReader, Regressor
+from .base import ArrayReader, FormatError, Regressor
 from .gp import GPRegressor
-from .lm_mlp import LMMLPRegressor
+from .lm_mlp import DEFAULT_SPLIT, LMMLPRegressor
 from .lm_mlp_fast import FastLMMLPRegressor
 from .mlp_lbfgs import MLPLBFGSRegressor
 from .pce import PCERegressor
 from .rbf import RBFRegressor
+from ...nn.training import divide_rows, split_sizes
 
-__all__ = ["REGRESSORS", "Regressor", "ArrayReader", "make_regressor", "regressor_for", "fit_on_rows", "GPRegressor", "LMMLPRegressor", "FastLMMLPRegressor",
-           "MLPLBFGSRegressor", "PCERegressor", "RBFRegressor"]
+__all__ = ["REGRESSORS", "Regressor", "ArrayReader", "FormatError", "make_regressor", "fit_on_rows", "check_split", "DEFAULT_SPLIT",
+           "GPRegressor", "LMMLPRegressor", "FastLMMLPRegressor", "MLPLBFGSRegressor", "PCERegressor", "RBFRegressor"]
 
-#: Registry: id -> class (the ids stored in surrogate files; ``lm-mlp`` is trained by ``Surrogate.fit`` itself).
+#: Registry: id -> class (the ids stored in surrogate files).
 REGRESSORS = {c.name: c for c in (FastLMMLPRegressor, LMMLPRegressor, MLPLBFGSRegressor, GPRegressor, PCERegressor, RBFRegressor)}
 
 
@@ -41,65 +43,42 @@ def make_regressor(regressor, options=None) -> Regressor:
         if options:
             raise ValueError("regressor options cannot be given with a regressor object; set them on the object")
         return regressor
-    if regressor not in REGRESSORS or regressor == "lm-mlp":
+    if not isinstance(regressor, str) or regressor not in REGRESSORS:
         raise ValueError(f"regressor = {regressor!r} is invalid; allowed: {', '.join(map(repr, REGRESSORS))} "
                          "or a cranelib.surrogate.regressors.Regressor object")
     cls = REGRESSORS[regressor]
-    import inspect
-
-    allowed = [k for k in inspect.signature(cls.__init__).parameters if k != "self"]
+    params = inspect.signature(cls.__init__).parameters
+    allowed = [k for k, v in params.items() if k != "self" and v.kind is not inspect.Parameter.VAR_KEYWORD]
+    open_kw = any(v.kind is inspect.Parameter.VAR_KEYWORD for v in params.values())
     bad = [k for k in (options or {}) if k not in allowed]
-    if bad:
+    if bad and not open_kw:
         raise ValueError(f"regressor_options key {bad[0]!r} is invalid for regressor {regressor!r}; allowed: "
                          f"{', '.join(allowed)}")
     return cls(**(options or {}))
 
 
-_NETWORK_DEFAULTS = {"hidden": (10, 10, 10, 10), "activation": "sigmoid", "trainer": "lm", "restarts": 1, "n_jobs": "auto"}
-
-
-def regressor_for(regressor, options, trainer_options, **network):
-    """``(is_lm, regressor)`` for :meth:`cranelib.surrogate.Surrogate.fit`: ``(True, None)`` for the paper's
-    network, else an unfitted regressor; refuses settings that belong to the other kind."""
-    is_lm = isinstance(regressor, str) and regressor == "lm-mlp"
-    if is_lm:
-        if options:
-            raise ValueError("regressor_options are for the other regressors; the network takes hidden, "
-                             "activation, trainer and trainer options")
-        return True, None
-    reg = make_regressor(regressor, options)
-    if trainer_options:
-        raise ValueError(f"trainer options {sorted(trainer_options)} apply to regressor 'lm-mlp' only; "
-                         "use regressor_options")
-    if isinstance(network.get("hidden"), list):
-        network["hidden"] = tuple(network["hidden"])
-    given = {k: v for k, v in network.items() if v != _NETWORK_DEFAULTS[k]}
-    if given:
-        raise ValueError(f"{', '.join(f'{k} = {v!r}' for k, v in given.items())}: network settings of regressor "
-                         f"'lm-mlp'; allowed with regressor {reg.name!r}: the defaults (set the regressor's own in "
-                         "regressor_options)")
-    return False, reg
-
-
 def fit_on_rows(reg: Regressor, X, eta, split, seed, eigenvalues=None):
-    """Fit ``reg`` on all rows, or on the training rows of a seeded ``split`` division; returns
-    ``(split_indices or None, training rows, record)``. ``eigenvalues`` (the KL eigenvalues of the
-    ``p`` coordinates) go to regressors with ``uses_eigenvalues``."""
-    from .lm_mlp import split_sizes
+    """Fit ``reg`` and return ``(split_indices or None, training rows, record)``.
 
+    A regressor with ``uses_split`` gets all rows and the ``split`` fractions (default :data:`DEFAULT_SPLIT`)
+    and divides them itself; any other trains on all rows, or on the training rows of a seeded ``split``
+    division. ``eigenvalues`` (the KL eigenvalues of the ``p`` coordinates) go to regressors with
+    ``uses_eigenvalues``. The record holds ``train_time_s`` and, for a trained network, its epochs, stop
+    reason and restarts.
+    """
     Ns = X.shape[0]
-    idx, rows = None, np.arange(Ns)
-    if split is not None:
-        n_train, n_val, _ = split_sizes(Ns, split)
-        perm = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[0]).permutation(Ns)
-        idx = {"train": np.sort(perm[:n_train]), "val": np.sort(perm[n_train:n_train + n_val]),
-               "test": np.sort(perm[n_train + n_val:])}
-        rows = idx["train"]
+    kw = {"seed": seed, "eigenvalues": eigenvalues} if reg.uses_eigenvalues else {"seed": seed}
     t0 = time.perf_counter()
-    if getattr(reg, "uses_eigenvalues", False):
-        reg.fit(X[rows], eta[rows], seed=seed, eigenvalues=eigenvalues)
+    if reg.uses_split:
+        reg.fit(X, eta, split=DEFAULT_SPLIT if split is None else split, **kw)
+        idx = reg.split_indices
+        rows = idx["train"]
     else:
-        reg.fit(X[rows], eta[rows], seed=seed)
+        idx, rows = None, np.arange(Ns)
+        if split is not None:
+            idx = divide_rows(Ns, split, np.random.SeedSequence(seed).spawn(2)[0])
+            rows = idx["train"]
+        reg.fit(X[rows], eta[rows], **kw)
     record = {"train_time_s": time.perf_counter() - t0}
     res = getattr(reg, "train_result", None)
     if res is not None:  # a trained network: its epochs, stop reason and restarts
@@ -107,3 +86,9 @@ def fit_on_rows(reg: Regressor, X, eta, split, seed, eigenvalues=None):
                       stop_reason=res.stop_reason, trainer=res.method, restart_index=reg.restart_index,
                       restart_val_mse=reg.restart_scores)
     return idx, rows, record
+
+
+def check_split(regressor: Regressor, n_rows: int, split) -> None:
+    """Refuse a ``split`` that ``regressor`` cannot use on ``n_rows`` rows (before any fitting)."""
+    if split is not None or regressor.uses_split:
+        split_sizes(n_rows, DEFAULT_SPLIT if split is None else split)

@@ -8,32 +8,54 @@ coordinates ``eta`` (unit variance each, :meth:`cranelib.kl.KLExpansion.transfor
 * ``predict(X)``: ``(n, p)`` coordinates, a pure function of the fitted arrays;
 * ``to_arrays()``: every fitted quantity as plain numeric/string arrays (no object arrays);
 * ``from_arrays(reader)`` (class method): rebuild it from those arrays, checking each through the
-  :class:`ArrayReader` (a bad array raises the file format's one-line error). A regressor rebuilt
-  from its arrays predicts bit-identically to the fitted one.
+  :class:`ArrayReader` (a bad array raises the file format's one-line :class:`FormatError`). A regressor
+  rebuilt from its arrays predicts bit-identically to the fitted one.
+
+Optional: ``uses_split`` (it divides all rows itself and has ``split_indices``), ``uses_eigenvalues``
+(``fit`` takes the KL eigenvalues), ``predict_into(X, out)``; a trained network also has ``train_result``,
+``restart_index`` and ``restart_scores``.
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
 from ..._validation import as_2d_finite
 
-__all__ = ["Regressor", "ArrayReader", "standardize_fit", "standardized_pair", "one_blas_thread"]
+__all__ = ["Regressor", "ArrayReader", "FormatError", "standardize_fit", "standardized_pair", "one_blas_thread"]
+
+
+class FormatError(ValueError):
+    """A file is not a readable cranelib surrogate file: ``"not a cranelib surrogate file: <path>: <why>"``."""
+
+    def __init__(self, path, why: str):
+        super().__init__(f"not a cranelib surrogate file: {os.fspath(path)!r}: {why}")
+        self.path, self.why = os.fspath(path), why
 
 
 class Regressor:
     """Base class of the surrogate regressors (see the module docstring for the protocol)."""
 
     name: str = ""
-    #: Whether :meth:`cranelib.surrogate.Surrogate.fit` hands this regressor the paper's
-    #: train/validation/test division (early stopping) instead of all rows.
+    #: Whether :meth:`cranelib.surrogate.Surrogate.fit` hands this regressor all rows and the ``split``
+    #: fractions (it divides them itself: the paper's train/validation/test division with early stopping)
+    #: instead of the training rows only; it then has ``split_indices`` after ``fit``.
     uses_split: bool = False
+    #: Whether ``fit`` takes ``eigenvalues=`` (the KL eigenvalues of the ``p`` coordinates).
+    uses_eigenvalues: bool = False
 
     def fit(self, X, eta, *, seed=None) -> "Regressor":  # pragma: no cover - interface
         raise NotImplementedError
 
     def predict(self, X) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def predict_into(self, X, out) -> np.ndarray:
+        """:meth:`predict` written into ``out`` (shape ``(n, p)``); regressors may do it without a copy."""
+        out[...] = np.asarray(self.predict(X), dtype=np.float64)
+        return out
 
     def to_arrays(self) -> dict:  # pragma: no cover - interface
         raise NotImplementedError
@@ -48,67 +70,101 @@ class Regressor:
 
 
 class ArrayReader:
-    """Checked access to the ``reg_*`` arrays of a surrogate file.
+    """Checked access to the arrays of a surrogate file: every check failure is one :class:`FormatError`.
 
     Parameters
     ----------
     arrays : dict of ndarray
-        The regressor's arrays, keys without the ``reg_`` prefix.
-    fail : callable
-        ``fail(why)`` returns the file format's ``ValueError`` (``"not a cranelib surrogate file: ..."``).
+        The arrays, keys without ``prefix``.
+    path : str or os.PathLike
+        The file (named in the errors).
+    prefix : str
+        Prefix of the keys in the file (``"reg_"`` for a regressor's arrays), used in the messages.
     """
 
-    def __init__(self, arrays: dict, fail):
+    def __init__(self, arrays: dict, path, prefix: str = ""):
         self.arrays = arrays
-        self.fail = fail
+        self.path = path
+        self.prefix = prefix
 
-    def _need(self, key):
+    def fail(self, why: str) -> FormatError:
+        """The :class:`FormatError` of this file for reason ``why`` (to raise)."""
+        return FormatError(self.path, why)
+
+    def reraise(self, exc: ValueError, what: str):
+        """Raise ``exc`` if it is a :class:`FormatError`, else a :class:`FormatError` ``"<what> (<exc>)"``."""
+        if isinstance(exc, FormatError):
+            raise exc
+        raise self.fail(f"{what} ({exc})") from None
+
+    def sub(self, prefix: str) -> "ArrayReader":
+        """A reader of the arrays whose keys start with ``prefix`` (the prefix stripped)."""
+        n = len(prefix)
+        return ArrayReader({k[n:]: v for k, v in self.arrays.items() if k.startswith(prefix)}, self.path,
+                           self.prefix + prefix)
+
+    def has(self, key) -> bool:
+        return key in self.arrays
+
+    def _q(self, key) -> str:
+        return repr(self.prefix + key)
+
+    def need(self, key) -> np.ndarray:
+        """The array ``key``, whatever its dtype and shape."""
         if key not in self.arrays:
-            raise self.fail(f"missing key 'reg_{key}'")
+            raise self.fail(f"missing key {self._q(key)}")
         return self.arrays[key]
 
     def floats(self, key, shape=None, ndim=None) -> np.ndarray:
         """A finite float64 array of the given ``shape`` (``None`` entries: any length) or ``ndim``."""
-        v = self._need(key)
+        v = self.need(key)
         if v.dtype != np.float64:
-            raise self.fail(f"'reg_{key}' must be float64, got {v.dtype}")
+            raise self.fail(f"{self._q(key)} must be float64, got {v.dtype}")
         if ndim is not None and v.ndim != ndim:
-            raise self.fail(f"'reg_{key}' must be {ndim}-D, got shape {v.shape}")
+            raise self.fail(f"{self._q(key)} must be {ndim}-D, got shape {v.shape}")
         if shape is not None and (len(shape) != v.ndim or any(s is not None and s != n for s, n in zip(shape, v.shape))):
-            raise self.fail(f"'reg_{key}' has shape {v.shape}, expected {tuple(shape)}")
+            raise self.fail(f"{self._q(key)} has shape {v.shape}, expected {tuple(shape)}")
         if not np.all(np.isfinite(v)):
-            raise self.fail(f"'reg_{key}' contains NaN or inf")
+            raise self.fail(f"{self._q(key)} contains NaN or inf")
         return v
 
     def positive(self, key, shape=None, ndim=None) -> np.ndarray:
         v = self.floats(key, shape, ndim)
         if not np.all(v > 0):
-            raise self.fail(f"'reg_{key}' must be positive")
+            raise self.fail(f"{self._q(key)} must be positive")
         return v
 
     def integer(self, key, lo=None, hi=None) -> int:
-        v = self._need(key)
+        v = self.need(key)
         if v.shape != () or v.dtype.kind not in "iu":
-            raise self.fail(f"'reg_{key}' must be an integer scalar, got dtype {v.dtype} shape {v.shape}")
+            raise self.fail(f"{self._q(key)} must be an integer scalar, got dtype {v.dtype} shape {v.shape}")
         i = int(v)
         if (lo is not None and i < lo) or (hi is not None and i > hi):
-            raise self.fail(f"'reg_{key}' = {i} out of range {lo}..{hi}")
+            raise self.fail(f"{self._q(key)} = {i} out of range {lo}..{hi}")
         return i
 
     def ints(self, key, ndim=1) -> np.ndarray:
-        v = self._need(key)
+        v = self.need(key)
         if v.ndim != ndim or (v.size and v.dtype.kind not in "iu"):
-            raise self.fail(f"'reg_{key}' must be a {ndim}-D integer array, got dtype {v.dtype} shape {v.shape}")
+            raise self.fail(f"{self._q(key)} must be a {ndim}-D integer array, got dtype {v.dtype} shape {v.shape}")
         return v.astype(np.int64)
 
     def text(self, key, allowed=None) -> str:
-        v = self._need(key)
+        v = self.need(key)
         if v.shape != () or v.dtype.kind != "U":
-            raise self.fail(f"'reg_{key}' must be a string scalar, got dtype {v.dtype} shape {v.shape}")
+            raise self.fail(f"{self._q(key)} must be a string scalar, got dtype {v.dtype} shape {v.shape}")
         s = str(v)
         if allowed is not None and s not in allowed:
-            raise self.fail(f"'reg_{key}' = {s!r}, allowed {sorted(allowed)}")
+            raise self.fail(f"{self._q(key)} = {s!r}, allowed {sorted(allowed)}")
         return s
+
+    def names(self, key, n: int) -> list:
+        """``n`` strings (a 1-D string array of length ``n``)."""
+        v = self.arrays.get(key)
+        if v is None or v.shape != (n,) or v.dtype.kind != "U":
+            raise self.fail(f"{self._q(key)} must be {n} strings"
+                            + ("" if v is None else f", got dtype {v.dtype} shape {v.shape}"))
+        return [str(s) for s in v]
 
 
 def standardize_fit(A: np.ndarray, name: str):

@@ -153,9 +153,7 @@ class GPRegressor(Regressor):
                        noise_bounds=tuple(r.positive("noise_bounds", (2,))), max_iter=r.integer("max_iter", 1),
                        hyper_rows=r.integer("hyper_rows", 0) or None)
         except ValueError as exc:
-            if str(exc).startswith("not a cranelib"):
-                raise
-            raise r.fail(f"invalid GP settings ({exc})") from None
+            r.reraise(exc, "invalid GP settings")
         Z = r.floats("Z_train", ndim=2)
         n, d = Z.shape
         self.x_mean = r.floats("x_mean", (d,))

@@ -3,65 +3,35 @@
 Min–max normalized inputs and targets fitted on the training rows (Eq. 19), the paper's
 train / validation / test division with early stopping, MATLAB ``trainlm`` rules
 (:func:`cranelib.nn.lm.train_lm`) or Adam, optional restarts with a new division and new initial weights,
-the one with the lowest validation MSE kept. :meth:`cranelib.surrogate.Surrogate.fit` calls
-:func:`fit_restarts` with exactly the arguments it always had, so its numbers are unchanged.
+the one with the lowest validation MSE (in eta units) kept (:func:`cranelib.nn.training.run_restarts`).
 """
 
 from __future__ import annotations
 
-import time
+import inspect
+from functools import partial
 
 import numpy as np
 
 from ...nn.lm import train_adam, train_lm
-from ...nn.network import MLP, MinMaxScaler
-from ..._validation import as_positive_int
+from ...nn.network import ACTIVATIONS, MLP, MinMaxScaler
+from ...nn.training import divide_rows, run_restarts, split_sizes, usable_cores
+from ..._validation import as_2d_finite, as_positive_int
 from .base import Regressor
 
-__all__ = ["LMMLPRegressor", "fit_restarts", "split_sizes"]
+__all__ = ["LMMLPRegressor", "DEFAULT_SPLIT", "TRAINERS"]
 
-TRAINERS = ("lm", "adam")
-
-
-def split_sizes(n: int, split) -> tuple[int, int, int]:
-    """Row counts ``(n_train, n_val, n_test)`` of MATLAB ``dividerand`` for ``n`` rows and fractions ``split``."""
-    try:
-        r = tuple(float(x) for x in split)
-    except (TypeError, ValueError):
-        raise ValueError(f"split = {split!r} is invalid; allowed: three fractions (train, val, test)") from None
-    if len(r) != 3 or not all(np.isfinite(r)) or min(r) < 0 or abs(sum(r) - 1.0) > 1e-9 or r[0] <= 0:
-        raise ValueError(
-            f"split = {split!r} is invalid; allowed: (train, val, test) fractions >= 0 summing to 1 with train > 0"
-        )
-    n_val = int(round(r[1] * n))
-    n_test = int(round(r[2] * n))
-    n_train = n - n_val - n_test
-    if n_train < 2:
-        raise ValueError(
-            f"split = {split!r} leaves {n_train} training rows out of {n}; at least 2 are required"
-        )
-    return n_train, n_val, n_test
+#: The trainers of the network, by id.
+TRAINERS = {"lm": train_lm, "adam": train_adam}
+#: The paper's train / validation / test fractions (MATLAB ``dividerand``: 950 curves -> 760 / 95 / 95).
+DEFAULT_SPLIT = (0.8, 0.1, 0.1)
+#: Trainer arguments the regressor sets itself.
+_SET_BY_FIT = ("X_val", "Y_val", "X_test", "Y_test", "seed", "target_scale")
 
 
-def _train_one(trainer, net, X, Y, Xv, Yv, Xte, Yte, seed_seq, target_scale, options):
-    """One training run (module level, so that worker processes can run it)."""
-    train_fn = train_lm if trainer == "lm" else train_adam
-    return train_fn(net, X, Y, Xv, Yv, Xte, Yte, seed=np.random.default_rng(seed_seq),
-                    target_scale=target_scale, **options)
-
-
-def _restart_workers(n_jobs, n_runs, trainer_options) -> int:
-    """Threads for ``n_runs`` restarts: ``n_jobs`` (an int >= 1, or ``"auto"``: the usable cores), at most
-    ``n_runs``."""
-    from ...nn.lm_fast import usable_cores
-
-    n = usable_cores() if isinstance(n_jobs, str) and n_jobs == "auto" else as_positive_int("n_jobs", n_jobs)
-    n = min(n, n_runs)
-    nt = trainer_options.get("num_threads", 1)
-    if n > 1 and nt not in (1, None):
-        raise ValueError(f"num_threads = {nt!r} with n_jobs = {n_jobs!r}: parallel restarts run one torch thread "
-                         "each; allowed: num_threads = 1, or n_jobs = 1")
-    return n
+def _trainer_option_names(trainer) -> list:
+    sig = inspect.signature(TRAINERS[trainer]).parameters
+    return [k for k, v in sig.items() if v.kind is inspect.Parameter.KEYWORD_ONLY and k not in _SET_BY_FIT]
 
 
 def _rows(Xn, En, rows):
@@ -71,78 +41,83 @@ def _rows(Xn, En, rows):
     return Xn[rows], En[rows]
 
 
-def fit_restarts(net: MLP, X, eta, split, seed, restarts, n_jobs, trainer, trainer_options):
-    """Train ``restarts`` runs (each its own division and initial weights) and keep the best.
-
-    Returns ``(train_result, split_indices, x_scaler, eta_scaler, record)``; see
-    :meth:`cranelib.surrogate.Surrogate.fit` for the meaning of every argument.
-    """
-    Ns = X.shape[0]
-    n_train, n_val, n_test = split_sizes(Ns, split)
-    ss_split, ss_init = np.random.SeedSequence(seed).spawn(2)
-    restarts = as_positive_int("restarts", restarts)
-    streams = [(ss_split, ss_init)] if restarts == 1 else [tuple(c.spawn(2)) for c in ss_init.spawn(restarts)]
-    jobs = []
-    for st_split, st_init in streams:
-        perm = np.random.default_rng(st_split).permutation(Ns)
-        idx = {
-            "train": np.sort(perm[:n_train]),
-            "val": np.sort(perm[n_train:n_train + n_val]),
-            "test": np.sort(perm[n_train + n_val:]),
-        }
-        x_scaler = MinMaxScaler().fit(X[idx["train"]], "X (training rows)")
-        eta_scaler = MinMaxScaler().fit(eta[idx["train"]], "eta (training rows)")
-        Xn = x_scaler.transform(X)
-        En = eta_scaler.transform(eta)
-        Xv, Yv = _rows(Xn, En, idx["val"])
-        Xte, Yte = _rows(Xn, En, idx["test"])
-        args = (trainer, net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte, st_init,
-                eta_scaler.scale, trainer_options)
-        jobs.append((args, idx, x_scaler, eta_scaler))
-    n_jobs = _restart_workers(n_jobs, len(jobs), trainer_options)
-    t0 = time.perf_counter()
-    if n_jobs == 1:
-        results = [_train_one(*a) for a, *_ in jobs]
-    else:
-        from concurrent.futures import ThreadPoolExecutor
-
-        from ...nn.training import _torch_threads
-
-        # threads: torch releases the GIL in its kernels. Every kernel runs on one thread (set once
-        # here, not per run: the setting is process-wide), so the weights are bit-identical to n_jobs = 1.
-        threaded = [(a[:-1] + ({**a[-1], "num_threads": None},)) for a, *_ in jobs]
-        with _torch_threads(1), ThreadPoolExecutor(n_jobs) as pool:
-            results = list(pool.map(lambda a: _train_one(*a), threaded))
-        for r in results:
-            r.options["num_threads"] = 1
-    runs = [(res, idx, xs, es) for res, (_, idx, xs, es) in zip(results, jobs)]
-
-    def score(r):
-        h = r.val_mse_orig if r.val_mse_orig is not None else r.train_mse_orig
-        return float(h[r.best_epoch])
-
-    best = min(range(len(runs)), key=lambda i: score(runs[i][0]))
-    res, idx, x_scaler, eta_scaler = runs[best]
-    record = {"train_time_s": time.perf_counter() - t0, "restart_index": best,
-              "restart_val_mse": np.array([score(r[0]) for r in runs])}
-    return res, idx, x_scaler, eta_scaler, record
+def _score(r) -> float:
+    """Validation MSE in eta units at the best epoch (training MSE without a validation set)."""
+    h = r.val_mse_orig if r.val_mse_orig is not None else r.train_mse_orig
+    return float(h[r.best_epoch])
 
 
 class LMMLPRegressor(Regressor):
-    """The fitted network with its min–max scalers; predicts in numpy (no torch call).
+    """The paper's network, min–max scalers and ``trainlm``; predicts in numpy (no torch call).
 
     Parameters
     ----------
+    hidden : tuple of int
+        Hidden-layer widths. Paper: ``(10, 10, 10, 10)``.
+    activation : {"sigmoid", "tanh"}
+    trainer : {"lm", "adam"}
+        :func:`cranelib.nn.lm.train_lm` (paper, MATLAB ``trainlm``) or :func:`cranelib.nn.lm.train_adam`.
+    restarts : int
+        Number of independent trainings (>= 1), each with its own random train / validation / test division
+        and initial weights, as MATLAB's ``train`` re-divides the data on every call. The run with the lowest
+        validation MSE (in eta units) at its best epoch is kept. Early stopping with ``max_fail = 6`` can end a
+        run within its first epochs when the validation set holds an input far in the tail of the distribution
+        (the network must extrapolate there, and that one error dominates the validation MSE): a few restarts
+        make the result robust.
+    n_jobs : int or "auto"
+        Train the restarts in this many threads (>= 1; default ``"auto"``: the usable cores,
+        :func:`cranelib.nn.training.usable_cores`). Every run computes on one torch thread, so the weights do
+        not depend on it or on the machine's load; ``num_threads`` other than 1 needs ``n_jobs = 1``.
+    **trainer_options
+        Keyword options of the trainer (e.g. ``epochs``, ``mu``, ``max_fail``, ``lr``); the validation and test
+        sets, ``seed`` and ``target_scale`` are set by :meth:`fit`.
+
+    Attributes (after :meth:`fit`)
+    ------------------------------
     net : MLP
     theta : ndarray, shape (net.n_params,)
     x_scaler, eta_scaler : MinMaxScaler
-        Eq. 19 ranges of the inputs and of ``eta`` on the training rows.
+        Eq. 19 ranges of the inputs and of ``eta`` on the training rows of the kept run.
+    split_indices : dict of ndarray
+        ``{"train", "val", "test"}`` rows of the kept run's division.
+    train_result : TrainResult
+        The kept run; ``restart_index`` its index, ``restart_scores`` every run's validation MSE (eta units).
     """
 
     name = "lm-mlp"
     uses_split = True
 
-    def __init__(self, net: MLP, theta, x_scaler: MinMaxScaler, eta_scaler: MinMaxScaler):
+    def __init__(self, hidden=(10, 10, 10, 10), activation="sigmoid", trainer="lm", restarts=1, n_jobs="auto",
+                 **trainer_options):
+        if trainer not in TRAINERS:
+            raise ValueError(f"trainer = {trainer!r} is invalid; allowed: {', '.join(map(repr, TRAINERS))}")
+        allowed = _trainer_option_names(trainer)
+        for key in trainer_options:
+            if key in _SET_BY_FIT:
+                raise ValueError(f"trainer option {key!r} is set by the regressor's fit and cannot be passed")
+            if key not in allowed:
+                raise ValueError(f"trainer option {key!r} is invalid for trainer {trainer!r}; allowed: "
+                                 f"{', '.join(allowed)}")
+        self.hidden = tuple(int(h) for h in hidden)
+        self.activation = activation
+        MLP(n_in=1, n_out=1, hidden=self.hidden, activation=activation)  # validates hidden / activation
+        self.trainer = trainer
+        self.restarts = as_positive_int("restarts", restarts)
+        if not (isinstance(n_jobs, str) and n_jobs == "auto"):
+            as_positive_int("n_jobs", n_jobs)
+        self.n_jobs = n_jobs
+        self.trainer_options = dict(trainer_options)
+        self.fitted_ = False
+        self.train_result = None
+
+    @classmethod
+    def from_parts(cls, net: MLP, theta, x_scaler: MinMaxScaler, eta_scaler: MinMaxScaler) -> "LMMLPRegressor":
+        """A fitted regressor from a network, its parameters and its two min–max scalers."""
+        self = cls(hidden=net.hidden, activation=net.activation)
+        self._set(net, theta, x_scaler, eta_scaler)
+        return self
+
+    def _set(self, net, theta, x_scaler, eta_scaler):
         self.net = net
         self.theta = np.array(theta, dtype=np.float64)
         self.theta.flags.writeable = False
@@ -157,14 +132,64 @@ class LMMLPRegressor(Regressor):
         self._emin = eta_scaler.data_min.copy()
         self._erange = eta_scaler.data_max - eta_scaler.data_min
 
+    def _workers(self, n_runs: int) -> int:
+        n = usable_cores() if isinstance(self.n_jobs, str) else int(self.n_jobs)
+        n = min(n, n_runs)
+        nt = self.trainer_options.get("num_threads", 1)
+        if n > 1 and nt not in (1, None):
+            raise ValueError(f"num_threads = {nt!r} with n_jobs = {self.n_jobs!r}: parallel restarts run one torch "
+                             "thread each; allowed: num_threads = 1, or n_jobs = 1")
+        return n
+
+    def fit(self, X, eta, *, seed=None, split=DEFAULT_SPLIT) -> "LMMLPRegressor":
+        """Divide the rows (``split`` fractions, MATLAB ``dividerand``), normalize, train; keep the best restart.
+
+        ``seed`` seeds the divisions and the initial weights (two independent streams of
+        ``numpy.random.SeedSequence(seed)``); the same seed reproduces the fit exactly.
+        """
+        X = as_2d_finite("X", X)
+        eta = as_2d_finite("eta", eta)
+        if X.shape[0] != eta.shape[0]:
+            raise ValueError(f"eta has {eta.shape[0]} rows but X has {X.shape[0]}; they must match")
+        Ns = X.shape[0]
+        split_sizes(Ns, split)
+        net = MLP(n_in=X.shape[1], n_out=eta.shape[1], hidden=self.hidden, activation=self.activation)
+        ss_split, ss_init = np.random.SeedSequence(seed).spawn(2)
+        streams = [(ss_split, ss_init)] if self.restarts == 1 else [tuple(c.spawn(2)) for c in ss_init.spawn(self.restarts)]
+        n_workers = self._workers(len(streams))
+        # parallel runs: the runner sets one torch thread for all (process-wide), so no run sets its own
+        options = self.trainer_options if n_workers == 1 else {**self.trainer_options, "num_threads": None}
+        jobs, parts = [], []
+        for st_split, st_init in streams:
+            idx = divide_rows(Ns, split, st_split)
+            x_scaler = MinMaxScaler().fit(X[idx["train"]], "X (training rows)")
+            eta_scaler = MinMaxScaler().fit(eta[idx["train"]], "eta (training rows)")
+            Xn = x_scaler.transform(X)
+            En = eta_scaler.transform(eta)
+            Xv, Yv = _rows(Xn, En, idx["val"])
+            Xte, Yte = _rows(Xn, En, idx["test"])
+            jobs.append(partial(TRAINERS[self.trainer], net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte,
+                                seed=np.random.default_rng(st_init), target_scale=eta_scaler.scale, **options))
+            parts.append((idx, x_scaler, eta_scaler))
+        results, self.restart_scores, best = run_restarts(jobs, n_workers, _score)
+        if n_workers > 1:
+            for r in results:
+                r.options["num_threads"] = 1
+        self.restart_index = best
+        self.train_result = results[best]
+        self.split_indices, x_scaler, eta_scaler = parts[best]
+        self._set(net, self.train_result.theta, x_scaler, eta_scaler)
+        return self
+
     @property
     def domain(self):
         """``(min, max)`` of every input column over the training rows."""
         return self.x_scaler.data_min, self.x_scaler.data_max
 
-    def predict(self, Xa, out=None) -> np.ndarray:
-        """``eta`` for inputs ``Xa`` (2-D float64, checked by the caller); written into ``out`` if given."""
-        z = (Xa - self._xmin) / self._xrange
+    def predict(self, X, out=None) -> np.ndarray:
+        """``eta`` for inputs ``X`` (2-D float64, checked by the caller); written into ``out`` if given."""
+        self._check_fitted()
+        z = (X - self._xmin) / self._xrange
         last = len(self._WT) - 1
         sig = self.net.activation == "sigmoid"
         for k, (WT, b) in enumerate(zip(self._WT, self._b)):
@@ -180,3 +205,34 @@ class LMMLPRegressor(Regressor):
                 else:
                     np.tanh(z, out=z)
         return np.add(np.multiply(z, self._erange, out=z), self._emin, out=z if out is None else out)
+
+    def predict_into(self, X, out) -> np.ndarray:
+        return self.predict(X, out=out)
+
+    def to_arrays(self) -> dict:
+        """The network (``hidden``, ``activation``, flat ``theta``), the Eq. 19 ranges and the settings
+        ``trainer`` and ``restarts`` (the trainer options are not stored: a loaded regressor predicts, and
+        refits with the default options)."""
+        self._check_fitted()
+        return {"hidden": np.array(self.hidden, dtype=np.int64), "activation": np.array(self.activation),
+                "trainer": np.array(self.trainer), "restarts": np.array(self.restarts, dtype=np.int64),
+                "theta": np.asarray(self.theta), "x_min": self.x_scaler.data_min, "x_max": self.x_scaler.data_max,
+                "eta_min": self.eta_scaler.data_min, "eta_max": self.eta_scaler.data_max}
+
+    @classmethod
+    def from_arrays(cls, r) -> "LMMLPRegressor":
+        try:
+            self = cls(tuple(r.ints("hidden")), r.text("activation", tuple(ACTIVATIONS)),
+                       r.text("trainer", tuple(TRAINERS)), r.integer("restarts", 1))
+        except ValueError as exc:
+            r.reraise(exc, "invalid network settings")
+        x_min = r.floats("x_min", ndim=1)
+        eta_min = r.floats("eta_min", ndim=1)
+        try:
+            x_scaler = MinMaxScaler(x_min, r.floats("x_max", x_min.shape))
+            eta_scaler = MinMaxScaler(eta_min, r.floats("eta_max", eta_min.shape))
+        except ValueError as exc:
+            r.reraise(exc, "invalid normalization ranges")
+        net = MLP(n_in=x_min.size, n_out=eta_min.size, hidden=self.hidden, activation=self.activation)
+        self._set(net, r.floats("theta", (net.n_params,)), x_scaler, eta_scaler)
+        return self

@@ -21,12 +21,14 @@ error of the reconstructed curves:
 from __future__ import annotations
 
 import time
-from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 
 import numpy as np
 
-from ..._validation import as_positive_int, as_real
+from ..._validation import as_2d_finite, as_positive_int, as_real
+from ...nn.lm_fast import train_lm_fast
 from ...nn.network import MLP
+from ...nn.training import run_restarts, torch_threads, usable_cores
 from .base import Regressor, standardize_fit
 
 __all__ = ["FastLMMLPRegressor"]
@@ -34,8 +36,6 @@ __all__ = ["FastLMMLPRegressor"]
 
 def _train_run(net, Z, Y, val_rows, ss, epochs, max_fail, num_workers):
     """One restart: its validation rows, its Nguyen–Widrow start, ``train_lm_fast`` on one thread."""
-    from ...nn.lm_fast import train_lm_fast
-
     n = Z.shape[0]
     ss_split, ss_init = ss.spawn(2)
     perm = np.random.default_rng(ss_split).permutation(n)
@@ -44,6 +44,12 @@ def _train_run(net, Z, Y, val_rows, ss, epochs, max_fail, num_workers):
     Zv, Yv = (Z[val], Y[val]) if val_rows else (None, None)
     return train_lm_fast(net, Z[train], Y[train], Zv, Yv, theta0=theta0, epochs=epochs, max_fail=max_fail,
                          num_workers=num_workers, num_threads=None)
+
+
+def _score(r) -> float:
+    """Validation MSE at the best epoch (training MSE without validation rows)."""
+    h = r.val_mse if r.val_mse is not None else r.train_mse
+    return float(h[r.best_epoch])
 
 
 class FastLMMLPRegressor(Regressor):
@@ -93,10 +99,6 @@ class FastLMMLPRegressor(Regressor):
 
     def fit(self, X, eta, *, seed=None, eigenvalues=None) -> "FastLMMLPRegressor":
         """Train on all rows of ``(X, eta)``; ``eigenvalues`` (shape ``(p,)``, positive) weight the coordinates."""
-        from ..._validation import as_2d_finite
-        from ...nn.training import _torch_threads
-        from ...nn.lm_fast import usable_cores
-
         X = as_2d_finite("X", X)
         eta = as_2d_finite("eta", eta)
         if X.shape[0] != eta.shape[0]:
@@ -123,23 +125,12 @@ class FastLMMLPRegressor(Regressor):
         t0 = time.perf_counter()
         # several restarts: one per thread, each on one core; one restart: its row blocks on the usable cores
         chunk_workers = 1 if workers > 1 else ("auto" if self.n_jobs == "auto" else int(self.n_jobs))
-        run = lambda ss: _train_run(self.net, Z, Y, val_rows, ss, self.epochs, self.max_fail,  # noqa: E731
-                                    chunk_workers)
-        with _torch_threads(1):
-            if workers > 1:
-                with ThreadPoolExecutor(workers) as pool:
-                    results = list(pool.map(run, streams))
-            else:
-                results = [run(ss) for ss in streams]
+        jobs = [partial(_train_run, self.net, Z, Y, val_rows, ss, self.epochs, self.max_fail, chunk_workers)
+                for ss in streams]
+        with torch_threads(1):
+            results, self.restart_scores, self.restart_index = run_restarts(jobs, workers, _score)
         self.train_time_s = time.perf_counter() - t0
         self.n_jobs_used = workers
-
-        def score(r):
-            h = r.val_mse if r.val_mse is not None else r.train_mse
-            return float(h[r.best_epoch])
-
-        self.restart_scores = np.array([score(r) for r in results])
-        self.restart_index = int(np.argmin(self.restart_scores))
         self.train_result = results[self.restart_index]
         self.theta = np.asarray(self.train_result.theta, dtype=np.float64)
         self.fitted_ = True
@@ -164,9 +155,7 @@ class FastLMMLPRegressor(Regressor):
             self = cls(tuple(r.ints("hidden")), r.text("activation", ("sigmoid", "tanh")), r.integer("epochs", 1),
                        r.integer("max_fail", 1), r.integer("restarts", 1), float(r.floats("val_fraction", ())))
         except ValueError as exc:
-            if str(exc).startswith("not a cranelib"):
-                raise
-            raise r.fail(f"invalid network settings ({exc})") from None
+            r.reraise(exc, "invalid network settings")
         self.x_mean = r.floats("x_mean", ndim=1)
         self.x_std = r.positive("x_std", self.x_mean.shape)
         self.y_mean = r.floats("y_mean", ndim=1)

@@ -105,9 +105,7 @@ class MLPLBFGSRegressor(Regressor):
             self = cls(tuple(r.ints("hidden")), r.text("activation", ("sigmoid", "tanh")),
                        r.integer("max_iter", 1), float(r.floats("alpha", ())), r.integer("restarts", 1))
         except ValueError as exc:
-            if str(exc).startswith("not a cranelib"):
-                raise
-            raise r.fail(f"invalid MLP settings ({exc})") from None
+            r.reraise(exc, "invalid MLP settings")
         self.x_mean = r.floats("x_mean", ndim=1)
         self.x_std = r.positive("x_std", self.x_mean.shape)
         self.y_mean = r.floats("y_mean", ndim=1)

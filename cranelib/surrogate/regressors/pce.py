@@ -149,9 +149,7 @@ class PCERegressor(Regressor):
             self = cls(m, r.positive("dist_std", m.shape), r.integer("max_degree", 1, 20),
                        float(r.positive("max_terms_ratio", ())))
         except ValueError as exc:
-            if str(exc).startswith("not a cranelib"):
-                raise
-            raise r.fail(f"invalid PCE settings ({exc})") from None
+            r.reraise(exc, "invalid PCE settings")
         self.exponents, self.A, self.multi_index = _basis(m.size, self.max_degree)
         self.coefficients = r.floats("coefficients", (len(self.A), None))
         p = self.coefficients.shape[1]

@@ -79,9 +79,7 @@ class RBFRegressor(Regressor):
             self = cls(r.text("kernel", KERNELS), float(r.positive("epsilon", ())),
                        float(r.floats("smoothing", ())), r.integer("degree", -1, 10))
         except ValueError as exc:
-            if str(exc).startswith("not a cranelib"):
-                raise
-            raise r.fail(f"invalid RBF settings ({exc})") from None
+            r.reraise(exc, "invalid RBF settings")
         Z = r.floats("Z_train", ndim=2)
         self.Z_train = Z
         self.Y_train = r.floats("Y_train", (Z.shape[0], None))
