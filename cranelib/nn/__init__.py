@@ -13,6 +13,8 @@ from .lm import STOP_REASONS, train_adam, train_lm
 from .lm_fast import train_lm_fast
 from .training import divide_rows, run_restarts, split_sizes, torch_threads, usable_cores
 
-__all__ = ["ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer", "StopRule", "TrainResult", "STOP_REASONS",
+from .training import DampingLog
+
+__all__ = ["DampingLog", "ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer", "StopRule", "TrainResult", "STOP_REASONS",
            "train_adam", "train_lm", "train_lm_fast", "usable_cores", "torch_threads", "split_sizes", "divide_rows",
            "run_restarts"]

@@ -33,7 +33,7 @@ import torch
 
 from .._validation import check_real
 from .training import (
-    AUTO_THREADS_MIN_SIZE, STOP_REASONS, StopRule, TrainResult, _resolve_threads, _Session, run_epochs
+    AUTO_THREADS_MIN_SIZE, STOP_REASONS, DampingLog, StopRule, TrainResult, _resolve_threads, _Session, run_epochs
 )
 from .gauss_newton import _gn_function, _LayerwiseGN, gauss_newton, jacobian  # noqa: F401
 from .network import MLP
@@ -183,16 +183,18 @@ def _damped_step(G: torch.Tensor, neg_g: torch.Tensor, mu: float):
 class _LMStepper:
     """The Levenberg–Marquardt part of :func:`train_lm` (a stepper of :func:`cranelib.nn.training.run_epochs`).
 
-    Holds the damping ``mu`` and, between :meth:`evaluate` and :meth:`step`, ``J^T J``, ``J^T e``
-    and the SSE at the current parameters; records ``mu``, rejections and acceptances per epoch.
+    Holds, between :meth:`evaluate` and :meth:`step`, ``J^T J``, ``J^T e`` and the SSE at the current
+    parameters; the damping and its per-epoch record are a :class:`cranelib.nn.training.DampingLog`.
     """
 
     def __init__(self, net: MLP, gn, session: _Session, mu, mu_dec, mu_inc, mu_max):
         self.net, self.gn, self.X, self.Y, self.n_res = net, gn, session.X, session.Y, session.n_res
         # the layer-wise Gauss-Newton matrix is solved in its own parameter order (no 500x500 gather)
         self.inv_perm = gn.inv_perm if isinstance(gn, _LayerwiseGN) else None
-        self.mu, self.mu_dec, self.mu_inc, self.mu_max = mu, mu_dec, mu_inc, mu_max
-        self.mu_hist, self.rej_hist, self.acc_hist = [mu], [0], [True]
+        self.mu_dec, self.mu_inc = mu_dec, mu_inc
+        self.damping = DampingLog(mu, mu_max)
+        self.stop_reason, self.describe, self.records = (self.damping.stop_reason, self.damping.describe,
+                                                         self.damping.records)
 
     def evaluate(self, theta):
         with torch.no_grad():
@@ -203,16 +205,13 @@ class _LMStepper:
         self.sse = float(e @ e)
         return self.sse / self.n_res, float(torch.linalg.vector_norm(self.g))
 
-    def stop_reason(self):
-        return "mu_max" if self.mu > self.mu_max else None
-
     def step(self, theta, epoch):
         """One epoch: raise ``mu`` until a trial step lowers the training SSE (or ``mu > mu_max``)."""
-        mu, sse, inv_perm = self.mu, self.sse, self.inv_perm
+        mu, sse, inv_perm, mu_max = self.damping.mu, self.sse, self.inv_perm, self.damping.mu_max
         rejected, accepted = 0, False
         neg_g = -self.g
         with torch.no_grad():
-            while mu <= self.mu_max:
+            while mu <= mu_max:
                 delta = _damped_step(self.G, neg_g, mu)
                 if delta is not None:
                     theta2 = theta + (delta if inv_perm is None else delta[inv_perm])
@@ -225,20 +224,8 @@ class _LMStepper:
                         break
                 mu = mu * self.mu_inc
                 rejected += 1
-        self.mu = mu
-        self.mu_hist.append(mu)
-        self.rej_hist.append(rejected)
-        self.acc_hist.append(accepted)
+        self.damping.log(mu, rejected, accepted)
         return theta, sse / self.n_res
-
-    def describe(self, epoch, perf, gnorm, tracker):
-        v = tracker.val_mse[-1]
-        return (f"epoch {epoch:5d}  mse {perf:.4e}  val {v if v is None else f'{v:.4e}'}  "
-                f"grad {gnorm:.3e}  mu {self.mu:.1e}")
-
-    def records(self):
-        return dict(mu=np.asarray(self.mu_hist), n_rejected=np.asarray(self.rej_hist, dtype=np.int64),
-                    accepted=np.asarray(self.acc_hist, dtype=bool))
 
 
 # -------------------------------------------------------------------------------- Adam

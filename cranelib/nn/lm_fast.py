@@ -36,9 +36,8 @@ import numpy as np
 import torch
 
 from .._validation import as_positive_int, check_real
-from .training import StopRule, TrainResult, _Session, run_epochs, usable_cores
+from .training import DampingLog, StopRule, TrainResult, _Session, run_epochs, usable_cores
 from .gauss_newton import _LayerwiseGN
-from .lm import _LMStepper
 from .network import MLP
 
 __all__ = ["train_lm_fast", "ChunkedGaussNewton", "usable_cores"]
@@ -141,9 +140,9 @@ def _output_lstsq(net: MLP, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tenso
     return out
 
 
-class _FastLMStepper(_LMStepper):
+class _FastLMStepper:
     """Nielsen-damped LM with the output layer solved by least squares (a stepper of :func:`run_epochs`;
-    its stop rule, verbose line and records are :class:`cranelib.nn.lm._LMStepper`'s)."""
+    its damping record, stop rule, verbose line and records are a :class:`cranelib.nn.training.DampingLog`)."""
 
     def __init__(self, net: MLP, session: _Session, mu, n_chunks, num_workers, output_lstsq, output_ridge,
                  matrix_dtype):
@@ -151,8 +150,10 @@ class _FastLMStepper(_LMStepper):
         self.gn = ChunkedGaussNewton(net, self.X, self.Y, n_chunks, num_workers, matrix_dtype)
         self.inv_perm = self.gn.inv_perm
         self.output_lstsq, self.output_ridge = output_lstsq, output_ridge
-        self.mu, self.nu, self.mu_max = mu, 2.0, MU_MAX
-        self.mu_hist, self.rej_hist, self.acc_hist = [mu], [0], [True]
+        self.nu = 2.0
+        self.damping = DampingLog(mu, MU_MAX)
+        self.stop_reason, self.describe, self.records = (self.damping.stop_reason, self.damping.describe,
+                                                         self.damping.records)
 
     def evaluate(self, theta):
         with torch.no_grad():
@@ -165,7 +166,7 @@ class _FastLMStepper(_LMStepper):
         return float(r @ r)
 
     def step(self, theta, epoch):
-        mu, nu, sse, g = self.mu, self.nu, self.sse, self.g
+        mu, nu, sse, g = self.damping.mu, self.nu, self.sse, self.g
         rejected, accepted = 0, False
         with torch.no_grad():
             while mu <= MU_MAX:
@@ -193,10 +194,8 @@ class _FastLMStepper(_LMStepper):
                 sse_ls = self._sse(theta_ls)
                 if sse_ls < sse:
                     theta, sse = theta_ls, sse_ls
-        self.mu, self.nu = mu, nu
-        self.mu_hist.append(mu)
-        self.rej_hist.append(rejected)
-        self.acc_hist.append(accepted)
+        self.nu = nu
+        self.damping.log(mu, rejected, accepted)
         return theta, sse / self.n_res
 
 

@@ -206,6 +206,38 @@ def run_restarts(jobs, n_workers: int, score):
     return results, scores, best
 
 
+class DampingLog:
+    """The per-epoch record of a damped Gauss–Newton (Levenberg–Marquardt) stepper, shared by composition.
+
+    Holds the damping ``mu`` (and its cap ``mu_max``) and, per epoch, ``mu`` after the epoch, the rejected
+    trial steps and whether a step was accepted; gives the stepper's ``stop_reason``, verbose line and
+    :class:`TrainResult` records.
+    """
+
+    def __init__(self, mu: float, mu_max: float):
+        self.mu, self.mu_max = mu, mu_max
+        self.mu_hist, self.rej_hist, self.acc_hist = [mu], [0], [True]
+
+    def log(self, mu: float, rejected: int, accepted: bool) -> None:
+        """Record one epoch that ended with damping ``mu``."""
+        self.mu = mu
+        self.mu_hist.append(mu)
+        self.rej_hist.append(rejected)
+        self.acc_hist.append(accepted)
+
+    def stop_reason(self):
+        return "mu_max" if self.mu > self.mu_max else None
+
+    def describe(self, epoch, perf, gnorm, tracker) -> str:
+        v = tracker.val_mse[-1]
+        return (f"epoch {epoch:5d}  mse {perf:.4e}  val {v if v is None else f'{v:.4e}'}  "
+                f"grad {gnorm:.3e}  mu {self.mu:.1e}")
+
+    def records(self) -> dict:
+        return dict(mu=np.asarray(self.mu_hist), n_rejected=np.asarray(self.rej_hist, dtype=np.int64),
+                    accepted=np.asarray(self.acc_hist, dtype=bool))
+
+
 #: With ``num_threads="auto"``, problems with fewer Jacobian entries (N * n_out * n_params) than
 #: this train on one thread: their BLAS calls are too small to gain from a second thread.
 AUTO_THREADS_MIN_SIZE = 1_000_000
