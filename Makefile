@@ -34,11 +34,13 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -r environment/requirements-bench.txt
+	$(PY) -m pip install --quiet --no-deps -r environment/requirements-bench-nodeps.txt
 	$(PY) benchmarks/bench_simulation.py
 	$(PY) benchmarks/bench_training.py
 	$(PY) benchmarks/bench_surrogates.py
 	$(PY) benchmarks/bench_uq.py
 	$(PY) benchmarks/bench_sweep.py
+	$(PY) benchmarks/bench_reliability.py
 	$(PY) benchmarks/readme_table.py
 
 clean:

@@ -237,5 +237,6 @@ def test_a_missing_extra_is_a_one_line_error_naming_it(module, extra):
             print("imported")
     """)
     out = r.stdout.strip()
-    assert r.returncode == 0 and out.startswith("MissingExtraError: "), (out, r.stderr[-1500:])
+    kind = "ImportError: " if module.startswith("cranelib.figures") else "MissingExtraError: "  # figures stand alone
+    assert r.returncode == 0 and out.startswith(kind), (out, r.stderr[-1500:])
     assert f"cranelib[{extra}]" in out and "\n" not in out, out

@@ -6,7 +6,9 @@
 - :mod:`.sweep`: the sweep at scale (chapter 12).
 """
 
-from .._validation import require
-
-require("matplotlib", "figures", "cranelib.figures")
+try:  # figures import nothing of cranelib, not even its missing-extra helper: the same one-line message by hand
+    import matplotlib  # noqa: F401
+except ImportError:
+    raise ImportError("cranelib.figures needs 'matplotlib', which is not installed; install the extra: "
+                      "pip install 'cranelib[figures]' (or 'cranelib[all]')") from None
 
