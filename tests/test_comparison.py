@@ -1,4 +1,4 @@
-"""Tests of cranelib.inputs.designs and cranelib.studies.comparison: seeded designs, reproducible studies, wording."""
+"""Tests of cranelib.inputs (designs) and cranelib.studies.comparison: seeded designs, reproducible studies, wording."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from scipy.stats import norm
 
 import cranelib as cl
 from cranelib.studies import comparison as cmp
-from cranelib.inputs.designs import DESIGNS, design_inputs
+from cranelib.inputs import DESIGNS, design_inputs
 
 MU = cl.CraneParams().inputs()
 
@@ -49,7 +49,8 @@ FAST = ("rbf", "pce")
 
 
 def test_replicate_study_is_seeded_and_replicates_differ():
-    kw = dict(regressors=FAST, n_replicates=2, n_samples=40, n_heldout=10, p=2, profile="quick")
+    kw = dict(setup=cmp.ComparisonSetup(regressors=FAST, p=2, profile="quick"), n_replicates=2, n_samples=40,
+              n_heldout=10)
     a, b = cmp.replicate_study(seed=3, **kw), cmp.replicate_study(seed=3, **kw)
     assert [r["r2_fluctuation"] for r in a] == [r["r2_fluctuation"] for r in b]
     assert [(r["regressor"], r["replicate"]) for r in a] == [(n, k) for k in range(2) for n in FAST]
@@ -61,14 +62,14 @@ def test_replicate_study_is_seeded_and_replicates_differ():
 
 
 def test_learning_curves_and_design_comparison_share_their_held_out_sets():
-    lc = cmp.learning_curves(regressors=("rbf",), sizes=(20, 40), n_replicates=1, n_heldout=10, p=2, seed=1,
-                             profile="quick")
+    setup = cmp.ComparisonSetup(regressors=("rbf",), p=2, profile="quick")
+    lc = cmp.learning_curves(setup=setup, sizes=(20, 40), n_replicates=1, n_heldout=10, seed=1)
     assert [r["n_train"] for r in lc] == [20, 40]
     np.testing.assert_array_equal(lc[0]["distance"], lc[1]["distance"])
     levels, med, lo, hi = cmp.bands(lc)
     assert levels == [20, 40] and med["rbf"].shape == (2,) and np.all(lo["rbf"] <= hi["rbf"])
-    dc = cmp.design_comparison(regressors=("rbf",), designs=("random", "wide"), n_train=30, n_heldout=12,
-                               n_replicates=1, p=2, seed=1, profile="quick")
+    dc = cmp.design_comparison(setup=setup, designs=("random", "wide"), n_train=30, n_heldout=12,
+                               n_replicates=1, seed=1)
     assert [r["design"] for r in dc] == ["random", "wide"]
     np.testing.assert_array_equal(dc[0]["distance"], dc[1]["distance"])
 
@@ -80,7 +81,7 @@ def test_failing_configurations_name_the_extreme_input():
     bad = cmp.failing_configurations(X, err, factor=5.0)
     assert [b["row"] for b in bad] == [4] and bad[0]["extreme_input"] == "m_c"
     assert bad[0]["distance"] == pytest.approx(3.5) and bad[0]["z"]["m_c"] == pytest.approx(3.5)
-    assert cmp.distances(X)[4] == pytest.approx(3.5)
+    assert cl.InputDistribution().distance(X)[4] == pytest.approx(3.5)
     assert bad[0]["outside"] == []
     lo, hi = MU * 0.9, MU * 1.1
     assert cmp.failing_configurations(X, err, domain=(lo, hi))[0]["outside"] == ["m_c"]
@@ -100,7 +101,7 @@ def test_study_size_validation():
     with pytest.raises(ValueError, match="n_heldout = 30 is invalid; allowed range: 2 <= n_heldout <= n_samples - 20 = 20"):
         cmp.replicate_study(n_samples=40, n_heldout=30)
     with pytest.raises(ValueError, match="p = 30 is invalid; allowed range: p < n_samples - n_heldout = 30"):
-        cmp.replicate_study(n_samples=40, n_heldout=10, p=30)
+        cmp.replicate_study(setup=cmp.ComparisonSetup(p=30), n_samples=40, n_heldout=10)
     with pytest.raises(ValueError, match="n_train = 5 is invalid; allowed range: n_train > p = 10"):
         cmp.design_comparison(n_train=5)
 
@@ -142,9 +143,9 @@ def test_sample_inputs_design_keyword():
 def test_velocity_study_chooses_p_by_the_error_tolerance():
     from cranelib.kl.expansion import KLExpansion
 
-    rec, p = cmp.velocity_study(regressors=("rbf",), n_samples=40, n_heldout=10, seed=5, tol=1e-2, profile="quick")
-    rep = cmp.replicate_study(regressors=("rbf",), n_replicates=1, n_samples=40, n_heldout=10, seed=5, p=2,
-                              profile="quick")
+    setup = cmp.ComparisonSetup(regressors=("rbf",), p=2, profile="quick")
+    rec, p = cmp.velocity_study(setup=setup, n_samples=40, n_heldout=10, seed=5, tol=1e-2)
+    rep = cmp.replicate_study(setup=setup, n_replicates=1, n_samples=40, n_heldout=10, seed=5)
     np.testing.assert_array_equal(rec[0]["heldout_X"], rep[0]["heldout_X"])   # replicate 0's sample and hold-out
     assert rec[0]["output"] == "velocity" and rec[0]["p"] == p and rec[0]["surrogate"].p == p
     s_sample, s_hold, _ = cmp._streams(5, 0)

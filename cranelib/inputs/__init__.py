@@ -1,10 +1,13 @@
 """The random inputs: the paper's input distribution and the sampling designs drawn from it.
 
-- :mod:`.sampling`: :func:`sample_inputs` (the paper's seeded Monte Carlo draw);
-- :mod:`.designs`: training designs (random, Latin hypercube, Sobol', a wider box).
+- :mod:`.distribution`: :class:`InputDistribution`, the one object of the distribution (samples and
+  designs, quantiles, z-scores and Mahalanobis distance, SALib / OpenTURNS / chaospy forms);
+- :mod:`.sampling`: :func:`sample_inputs` (the paper's seeded Monte Carlo draw) and :func:`design_inputs`;
+- :mod:`.designs`: the unit-cube designs (Latin hypercube, Sobol').
 """
 
-from .sampling import sample_inputs
-from .designs import DESIGNS, design_inputs, design_unit
+from .designs import DESIGNS, design_unit
+from .distribution import SIGMA, InputDistribution
+from .sampling import design_inputs, sample_inputs
 
-__all__ = ["sample_inputs", "DESIGNS", "design_inputs", "design_unit"]
+__all__ = ["InputDistribution", "SIGMA", "sample_inputs", "DESIGNS", "design_inputs", "design_unit"]

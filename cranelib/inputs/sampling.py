@@ -1,7 +1,8 @@
-"""Monte Carlo sampling of the five random inputs (paper Sec. 4.1).
+"""Monte Carlo sampling of the five random inputs (paper Sec. 4.1): the functional face of
+:class:`~cranelib.inputs.distribution.InputDistribution`.
 
 ``mu_i = mean_i (1 + gamma_i)`` with independent ``gamma_i ~ N(0, sigma^2)``, ``sigma = 0.1``, for the
-inputs ``[EI, m_b, m_c, m_p, l]``. Random numbers are drawn here, outside jitted code, with
+inputs ``[EI, m_b, m_c, m_p, l]``. Random numbers are drawn outside jitted code, with
 ``numpy.random.default_rng(seed)``: the same seed gives the same samples.
 """
 
@@ -11,11 +12,22 @@ import numpy as np
 
 from .._validation import as_positive_int, as_real, as_seed, check_memory
 from ..physics.params import INPUT_NAMES, CraneParams
+from .designs import DESIGNS
+from .distribution import SIGMA, InputDistribution
+
+__all__ = ["sample_inputs", "design_inputs"]
 
 
-def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None, sigma: float = 0.1,
+def _distribution(mean, sigma) -> InputDistribution:
+    sigma = as_real("sigma", sigma, 0, 1, lo_open=True, hi_open=True)
+    if mean is not None and not isinstance(mean, CraneParams):
+        raise ValueError(f"mean = {mean!r} is invalid; allowed: a CraneParams or None")
+    return InputDistribution(CraneParams() if mean is None else mean, sigma)
+
+
+def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None, sigma: float = SIGMA,
                   on_nonpositive: str = "raise", design: str = "random") -> np.ndarray:
-    """Draw ``n_samples`` input vectors ``[EI, m_b, m_c, m_p, l]``.
+    """Draw ``n_samples`` input vectors ``[EI, m_b, m_c, m_p, l]``: ``InputDistribution(mean, sigma).sample(...)``.
 
     Parameters
     ----------
@@ -33,9 +45,9 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
         draw, probability ~1e-23). ``"raise"`` (default) raises ``ValueError``; ``"redraw"`` redraws
         those rows from the same generator (documented truncation of the distribution).
     design : {"random", "lhs", "sobol", "wide"}
-        ``"random"`` (default): the i.i.d. normal draws described here. The others are training designs of
-        :func:`cranelib.inputs.designs.design_inputs` (Latin hypercube or scrambled Sobol' mapped through the normal
-        quantile; a Latin hypercube uniform on the ±4 sigma box), seeded by ``seed``.
+        ``"random"`` (default): the i.i.d. normal draws described here. The others are the training designs
+        of :meth:`~cranelib.inputs.distribution.InputDistribution.sample` (Latin hypercube or scrambled Sobol'
+        mapped through the normal quantile; a Latin hypercube uniform on the ±4 sigma box), seeded by ``seed``.
 
     Returns
     -------
@@ -52,31 +64,41 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
     sigma = as_real("sigma", sigma, 0, 1, lo_open=True, hi_open=True)
     if on_nonpositive not in ("raise", "redraw"):
         raise ValueError(f"on_nonpositive = {on_nonpositive!r} is invalid; allowed: 'raise', 'redraw'")
-    if mean is not None and not isinstance(mean, CraneParams):
-        raise ValueError(f"mean = {mean!r} is invalid; allowed: a CraneParams or None")
-    if design != "random":
-        from .designs import design_inputs
+    dist = _distribution(mean, sigma)
+    if design == "random":
+        k = len(INPUT_NAMES)
+        check_memory("sample_inputs", 4.0 * n_samples * k * 8, f"{n_samples} samples x {k} inputs x 8 bytes x 4 arrays",
+                     "draw the samples in chunks (one Generator passed as seed to successive calls continues the "
+                     "same stream) or use fewer samples")
+    return dist.sample(n_samples, seed, design, on_nonpositive=on_nonpositive)
 
-        return design_inputs(n_samples, seed, design, mean=mean, sigma=sigma)
-    k = len(INPUT_NAMES)
-    check_memory("sample_inputs", 4.0 * n_samples * k * 8, f"{n_samples} samples x {k} inputs x 8 bytes x 4 arrays",
-                 "draw the samples in chunks (one Generator passed as seed to successive calls continues the "
-                 "same stream) or use fewer samples")
-    mean = CraneParams() if mean is None else mean
-    mu = mean.inputs()
-    rng = np.random.default_rng(seed)
-    gamma = rng.normal(0.0, float(sigma), size=(int(n_samples), len(INPUT_NAMES)))
-    X = mu * (1.0 + gamma)
-    bad = np.any(X <= 0, axis=1)
-    if bad.any():
-        if on_nonpositive == "raise":
-            i = int(np.flatnonzero(bad)[0])
-            j = int(np.flatnonzero(X[i] <= 0)[0])
-            raise ValueError(
-                f"sample {i} has {INPUT_NAMES[j]} = {X[i, j]!r} <= 0 (allowed range: > 0); "
-                f"use on_nonpositive='redraw' or a smaller sigma"
-            )
-        while bad.any():
-            X[bad] = mu * (1.0 + rng.normal(0.0, float(sigma), size=(int(bad.sum()), len(INPUT_NAMES))))
-            bad = np.any(X <= 0, axis=1)
-    return X
+
+def design_inputs(n_samples: int, seed=None, design: str = "random", *, mean: CraneParams | None = None,
+                  sigma: float = SIGMA, width: float = 4.0) -> np.ndarray:
+    """``n_samples`` input vectors ``[EI, m_b, m_c, m_p, l]`` of a training design:
+    ``InputDistribution(mean, sigma).sample(n_samples, seed, design, width=width)``.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of configurations (>= 1).
+    seed : int, sequence of int, numpy.random.Generator or None
+        Seed of the design (``None``: fresh entropy).
+    design : {"random", "lhs", "sobol", "wide"}
+        See :mod:`cranelib.inputs.distribution`. ``"random"`` is bit-identical to ``sample_inputs(n_samples, seed)``.
+    mean : CraneParams, optional
+        Supplies the mean values; default the paper's mean configuration.
+    sigma : float
+        Standard deviation of the relative perturbations (> 0, < 1). Paper: 0.1.
+    width : float
+        Half-width of the ``"wide"`` box in units of ``sigma`` (> 0, with ``width * sigma < 1`` so that
+        every input stays positive). Default 4.
+
+    Returns
+    -------
+    ndarray, shape (n_samples, 5)
+    """
+    if not isinstance(design, str) or design not in DESIGNS:
+        raise ValueError(f"design = {design!r} is invalid; allowed: {', '.join(map(repr, DESIGNS))}")
+    n_samples = as_positive_int("n_samples", n_samples)
+    return _distribution(mean, sigma).sample(n_samples, seed, design, width=width)

@@ -19,60 +19,102 @@ division and initial weights. The same seed gives the same records (timings asid
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..inputs import InputDistribution
 from ..kl import metrics
 from .._validation import as_positive_int
-from ..physics.params import INPUT_NAMES, CraneParams
+from ..physics.params import INPUT_NAMES
 
-__all__ = ["REGRESSOR_IDS", "regressor_options", "distances", "score", "replicate_study", "velocity_study",
+__all__ = ["REGRESSOR_IDS", "ComparisonSetup", "regressor_options", "score", "replicate_study", "velocity_study",
            "learning_curves",
            "design_comparison", "summarize", "failing_configurations", "percentile_of"]
 
 #: The regressors compared, in the order of the tables.
 REGRESSOR_IDS = ("lm-mlp-fast", "lm-mlp", "mlp-lbfgs", "gp", "pce", "rbf")
-SIGMA = 0.1
 #: Held-out inputs at least this Mahalanobis distance from the mean are "far-tail" (the 90 % quantile of
 #: the distance for 5 independent standard normals, sqrt of the chi²(5) 0.9 quantile): ``tail_max_error``.
 TAIL_DISTANCE = 3.0391
 
 
-def regressor_options(name: str, profile: str = "paper", base: CraneParams | None = None) -> dict:
+@dataclass(frozen=True)
+class ComparisonSetup:
+    """How every study of this module fits and scores the surrogates (the input distribution aside).
+
+    Parameters
+    ----------
+    regressors : tuple of str
+        Regressor ids, in the order of the records (default :data:`REGRESSOR_IDS`).
+    p : int
+        KL truncation order of every surrogate (>= 1; paper: 10). :func:`velocity_study` chooses its own.
+    profile : {"paper", "quick"}
+        Regressor settings of :func:`regressor_options`.
+    scheme : str
+        Time integration scheme of the simulations (:func:`cranelib.simulate_batch`).
+    overrides : dict, optional
+        ``{regressor id: Surrogate.fit keyword arguments}`` replacing those of :func:`regressor_options`.
+    """
+
+    regressors: tuple = REGRESSOR_IDS
+    p: int = 10
+    profile: str = "paper"
+    scheme: str = "implicit"
+    overrides: dict | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "regressors", tuple(self.regressors))
+        object.__setattr__(self, "p", as_positive_int("p", self.p))
+        if self.profile not in ("paper", "quick"):
+            raise ValueError(f"profile = {self.profile!r} is invalid; allowed: 'paper', 'quick'")
+
+
+def _inputs(inputs) -> InputDistribution:
+    if inputs is None:
+        return InputDistribution()
+    if not isinstance(inputs, InputDistribution):
+        raise ValueError(f"inputs = {inputs!r} is invalid; allowed: an InputDistribution or None")
+    return inputs
+
+
+def _setup(setup) -> ComparisonSetup:
+    if setup is None:
+        return ComparisonSetup()
+    if not isinstance(setup, ComparisonSetup):
+        raise ValueError(f"setup = {setup!r} is invalid; allowed: a ComparisonSetup or None")
+    return setup
+
+
+def regressor_options(name: str, profile: str = "paper", inputs: InputDistribution | None = None) -> dict:
     """``Surrogate.fit`` keyword arguments for regressor ``name`` in a ``profile`` (``"paper"`` or ``"quick"``).
 
     ``lm-mlp-fast``: the defaults (1 run, at most 80 epochs; quick: 40 epochs); ``lm-mlp``: the paper's
     network and training, 3 restarts (in threads on the usable cores), 1000 epochs (quick: 1 restart,
     100 epochs); ``pce``: on
-    the true input distribution ``N(mean_i, (0.1 mean_i)²)``; ``gp``: 2 optimizer starts, 200 iterations,
+    the true input distribution (``inputs``, default the paper's ``N(mean_i, (0.1 mean_i)²)``); ``gp``: 2 optimizer starts, 200 iterations,
     hyper-parameters on 300 rows
     (quick: 1 start, 40); ``mlp-lbfgs``: 2000 iterations (quick: 300); ``rbf``: defaults.
     """
     if profile not in ("paper", "quick"):
         raise ValueError(f"profile = {profile!r} is invalid; allowed: 'paper', 'quick'")
     quick = profile == "quick"
-    mu = (base or CraneParams()).inputs()
+    inputs = _inputs(inputs)
     table = {
         "lm-mlp-fast": dict(regressor_options=dict(epochs=40) if quick else {}),
         "lm-mlp": dict(restarts=1 if quick else 3, epochs=100 if quick else 1000),
         "mlp-lbfgs": dict(regressor_options=dict(max_iter=300 if quick else 2000)),
         "gp": dict(regressor_options=dict(n_restarts_optimizer=0 if quick else 1, max_iter=40 if quick else 200,
                                           hyper_rows=None if quick else 300)),
-        "pce": dict(regressor_options=dict(dist_mean=mu, dist_std=SIGMA * mu)),
+        "pce": dict(regressor_options=dict(dist_mean=inputs.mean, dist_std=inputs.std)),
         "rbf": dict(regressor_options={}),
     }
     if name not in table:
         raise ValueError(f"regressor = {name!r} is invalid; allowed: {', '.join(map(repr, table))}")
     return {"regressor": name, **table[name]}
-
-
-def distances(X, base: CraneParams | None = None) -> np.ndarray:
-    """Mahalanobis distance of each input row from the mean of the input distribution (independent
-    normals, relative standard deviation 0.1): ``|z|`` with ``z_i = (x_i / mean_i - 1) / 0.1``."""
-    z = (np.asarray(X, dtype=np.float64) / (base or CraneParams()).inputs() - 1.0) / SIGMA
-    return np.sqrt(np.sum(z * z, axis=1))
 
 
 def _simulate(X, base, scheme, output="displacement"):
@@ -90,36 +132,38 @@ def score(sur, X, curves) -> dict:
             "curve_max_error": np.max(np.abs(curves - pred), axis=1)}
 
 
-def _fit_and_score(name, X, C, t, Xh, Ch, p, seed, profile, base, overrides, kl=None):
+def _fit_and_score(name, train, t, held, seed, inputs, setup, kl=None):
     from ..surrogate.regressors.base import one_blas_thread
     from ..surrogate.surrogate import Surrogate
 
-    kw = regressor_options(name, profile, base)
+    (X, C), (Xh, Ch) = train, held
+    kw = regressor_options(name, setup.profile, inputs)
     kw["kl"] = kl
-    kw.update((overrides or {}).get(name, {}))
+    kw.update((setup.overrides or {}).get(name, {}))
     t0 = time.perf_counter()
     with warnings.catch_warnings(), one_blas_thread():
         warnings.simplefilter("ignore", UserWarning)  # e.g. torch/scipy notes; scores say how well it did
-        sur = Surrogate.fit(X, C, t, p=p, seed=seed, input_names=INPUT_NAMES, **kw)
+        sur = Surrogate.fit(X, C, t, p=setup.p, seed=seed, input_names=INPUT_NAMES, **kw)
     fit_s = time.perf_counter() - t0
     out = score(sur, Xh, Ch)
     out["mode_error_share"] = sur.evaluate(Xh, Ch)["mode_error_share"]
-    d = distances(Xh, base)
+    d = inputs.distance(Xh)
     far = d >= TAIL_DISTANCE
     out.update(regressor=name, fit_s=fit_s, distance=d, surrogate=sur, heldout_X=np.asarray(Xh),
                tail_max_error=float(out["curve_max_error"][far].max()) if far.any() else float("nan"))
     return out
 
 
-def _fit_all(regressors, X, C, t, Xh, Ch, p, seed, profile, base, overrides, extra, records, progress):
-    """Every regressor on one training set (one KL fit shared), records appended."""
+def _fit_all(train, t, held, seed, inputs, setup, extra, records, progress):
+    """Every regressor of ``setup`` on one training set ``(X, curves)`` (one KL fit shared), scored on the
+    held-out ``(X, curves)``; records appended."""
     from ..kl.expansion import KLExpansion
     from ..surrogate.regressors.base import one_blas_thread
 
     with one_blas_thread():  # small dense problems: one BLAS thread is faster on a shared machine
-        kl = KLExpansion.fit(C, t)
-    for name in regressors:
-        rec = _fit_and_score(name, X, C, t, Xh, Ch, p, seed, profile, base, overrides, kl)
+        kl = KLExpansion.fit(train[1], t)
+    for name in setup.regressors:
+        rec = _fit_and_score(name, train, t, held, seed, inputs, setup, kl)
         rec.update(extra)
         records.append(rec)
         if progress:
@@ -139,95 +183,95 @@ def _streams(seed, r):
     return [int(s) for s in np.random.SeedSequence([int(seed), int(r)]).generate_state(3)]
 
 
-def replicate_study(regressors=REGRESSOR_IDS, n_replicates=20, n_samples=1000, n_heldout=50, seed=2023, p=10,
-                    profile="paper", base=None, scheme="implicit", overrides=None, progress=None) -> list:
-    """The paper's pipeline repeated: per replicate a new Monte Carlo sample of ``n_samples``, a new hold-out
-    of ``n_heldout``, new divisions and initial weights; every regressor on the same data of a replicate.
+def replicate_study(*, inputs: InputDistribution | None = None, setup: ComparisonSetup | None = None,
+                    n_replicates=20, n_samples=1000, n_heldout=50, seed=2023, progress=None) -> list:
+    """The paper's pipeline repeated: per replicate a new Monte Carlo sample of ``n_samples`` from ``inputs``
+    (default the paper's distribution; its ``base`` is also the simulated configuration), a new hold-out of
+    ``n_heldout``, new divisions and initial weights; every regressor of ``setup`` on the same data of a
+    replicate. ``progress(record)`` is called after each fit.
 
     Returns a list of records (see the module docstring), one per regressor and replicate.
     """
-    from ..inputs.sampling import sample_inputs
-
+    inputs, setup = _inputs(inputs), _setup(setup)
     n_replicates = as_positive_int("n_replicates", n_replicates)
-    _check_sizes(n_samples, n_heldout, p)
+    _check_sizes(n_samples, n_heldout, setup.p)
     records = []
     for r in range(n_replicates):
         s_sample, s_hold, s_fit = _streams(seed, r)
-        X = sample_inputs(n_samples, seed=s_sample, mean=base, sigma=SIGMA)
-        C, t = _simulate(X, base, scheme)
+        X = inputs.sample(n_samples, s_sample)
+        C, t = _simulate(X, inputs.base, setup.scheme)
         held = np.random.default_rng(s_hold).permutation(n_samples)[:n_heldout]
         train = np.setdiff1d(np.arange(n_samples), held)
-        _fit_all(regressors, X[train], C[train], t, X[held], C[held], p, s_fit, profile, base, overrides,
+        _fit_all((X[train], C[train]), t, (X[held], C[held]), s_fit, inputs, setup,
                  dict(replicate=r, n_train=len(train), design="random"), records, progress)
     return records
 
 
-def velocity_study(regressors=REGRESSOR_IDS, n_samples=1000, n_heldout=50, seed=2023, tol=1e-3, profile="paper",
-                   base=None, scheme="implicit", overrides=None, progress=None):
-    """The same pipeline for the midspan velocity (m/s), with ``p`` the smallest order with ``Err(p) < tol``
-    of the training curves' KL expansion. Uses the Monte Carlo sample and hold-out of replicate 0 of
-    :func:`replicate_study` with the same ``seed``. Returns ``(records, p)``; errors in m/s."""
+def velocity_study(*, inputs: InputDistribution | None = None, setup: ComparisonSetup | None = None,
+                   n_samples=1000, n_heldout=50, seed=2023, tol=1e-3, progress=None):
+    """The same pipeline for the midspan velocity (m/s), with ``p`` (instead of ``setup.p``) the smallest
+    order with ``Err(p) < tol`` of the training curves' KL expansion. Uses the Monte Carlo sample and
+    hold-out of replicate 0 of :func:`replicate_study` with the same ``inputs`` and ``seed``. Returns
+    ``(records, p)``; errors in m/s."""
     from ..kl.expansion import KLExpansion
-    from ..inputs.sampling import sample_inputs
 
+    inputs, setup = _inputs(inputs), _setup(setup)
     _check_sizes(n_samples, n_heldout, 1)
     s_sample, s_hold, s_fit = _streams(seed, 0)
-    X = sample_inputs(n_samples, seed=s_sample, mean=base, sigma=SIGMA)
-    V, t = _simulate(X, base, scheme, "velocity")
+    X = inputs.sample(n_samples, s_sample)
+    V, t = _simulate(X, inputs.base, setup.scheme, "velocity")
     held = np.random.default_rng(s_hold).permutation(n_samples)[:n_heldout]
     train = np.setdiff1d(np.arange(n_samples), held)
     p = KLExpansion.fit(V[train], t).truncation_order(tol)
     records = []
-    _fit_all(regressors, X[train], V[train], t, X[held], V[held], p, s_fit, profile, base, overrides,
+    _fit_all((X[train], V[train]), t, (X[held], V[held]), s_fit, inputs, dataclasses.replace(setup, p=p),
              dict(replicate=0, n_train=len(train), design="random", output="velocity", p=p), records, progress)
     return records, p
 
 
-def learning_curves(regressors=REGRESSOR_IDS, sizes=(50, 100, 200, 400, 950), n_replicates=5, n_heldout=50,
-                    seed=2023, p=10, profile="paper", base=None, scheme="implicit", overrides=None,
-                    progress=None) -> list:
+def learning_curves(*, inputs: InputDistribution | None = None, setup: ComparisonSetup | None = None,
+                    sizes=(50, 100, 200, 400, 950), n_replicates=5, n_heldout=50, seed=2023, progress=None) -> list:
     """Held-out scores against the number of training simulations: per replicate one random pool of
     ``max(sizes)`` training and ``n_heldout`` held-out configurations; the training sets are nested
-    (the first ``n`` rows of the pool). Returns records with ``n_train``."""
-    from ..inputs.sampling import sample_inputs
-
+    (the first ``n`` rows of the pool); sizes not above ``setup.p`` are skipped. Returns records with
+    ``n_train``."""
+    inputs, setup = _inputs(inputs), _setup(setup)
     sizes = sorted(as_positive_int("sizes", s, minimum=2) for s in sizes)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     records = []
     for r in range(as_positive_int("n_replicates", n_replicates)):
         s_sample, _, s_fit = _streams(seed, r)
-        X = sample_inputs(sizes[-1] + n_heldout, seed=s_sample, mean=base, sigma=SIGMA)
-        C, t = _simulate(X, base, scheme)
-        Xh, Ch = X[sizes[-1]:], C[sizes[-1]:]
+        X = inputs.sample(sizes[-1] + n_heldout, s_sample)
+        C, t = _simulate(X, inputs.base, setup.scheme)
+        held = X[sizes[-1]:], C[sizes[-1]:]
         for n in sizes:
-            if p < n:
-                _fit_all(regressors, X[:n], C[:n], t, Xh, Ch, p, s_fit, profile, base, overrides,
+            if setup.p < n:
+                _fit_all((X[:n], C[:n]), t, held, s_fit, inputs, setup,
                          dict(replicate=r, n_train=n, design="random"), records, progress)
     return records
 
 
-def design_comparison(regressors=REGRESSOR_IDS, designs=("random", "lhs", "sobol", "wide"), n_train=200,
-                      n_heldout=200, n_replicates=5, seed=2023, p=10, profile="paper", base=None,
-                      scheme="implicit", width=4.0, overrides=None, progress=None) -> list:
-    """Training designs at equal simulation count, scored on one random held-out set (the paper's
-    distribution, drawn once from ``seed``). Per replicate each design draws its own ``n_train`` points
-    (:func:`cranelib.inputs.designs.design_inputs`). Returns records with ``design``."""
-    from ..inputs.designs import design_inputs
-    from ..inputs.sampling import sample_inputs
-
+def design_comparison(*, inputs: InputDistribution | None = None, setup: ComparisonSetup | None = None,
+                      designs=("random", "lhs", "sobol", "wide"), n_train=200, n_heldout=200, n_replicates=5,
+                      seed=2023, width=4.0, progress=None) -> list:
+    """Training designs at equal simulation count, scored on one random held-out set (drawn once from
+    ``inputs`` with ``seed``). Per replicate each design draws its own ``n_train`` points
+    (:meth:`cranelib.inputs.InputDistribution.sample`, ``width`` of the ``"wide"`` box in standard
+    deviations). Returns records with ``design``."""
+    inputs, setup = _inputs(inputs), _setup(setup)
     as_positive_int("n_heldout", n_heldout, minimum=2)
-    if as_positive_int("n_train", n_train) <= p:
-        raise ValueError(f"n_train = {n_train} is invalid; allowed range: n_train > p = {p}")
+    if as_positive_int("n_train", n_train) <= setup.p:
+        raise ValueError(f"n_train = {n_train} is invalid; allowed range: n_train > p = {setup.p}")
     s_held = int(np.random.SeedSequence([int(seed), 10 ** 6]).generate_state(1)[0])
-    Xh = sample_inputs(n_heldout, seed=s_held, mean=base, sigma=SIGMA)
-    Ch, t = _simulate(Xh, base, scheme)
+    Xh = inputs.sample(n_heldout, s_held)
+    Ch, t = _simulate(Xh, inputs.base, setup.scheme)
     records = []
     for r in range(as_positive_int("n_replicates", n_replicates)):
         s_sample, _, s_fit = _streams(seed, r)
         for design in designs:
-            X = design_inputs(n_train, s_sample, design, mean=base, sigma=SIGMA, width=width)
-            C, _ = _simulate(X, base, scheme)
-            _fit_all(regressors, X, C, t, Xh, Ch, p, s_fit, profile, base, overrides,
+            X = inputs.sample(n_train, s_sample, design, width=width)
+            C, _ = _simulate(X, inputs.base, setup.scheme)
+            _fit_all((X, C), t, (Xh, Ch), s_fit, inputs, setup,
                      dict(replicate=r, n_train=n_train, design=design), records, progress)
     return records
 
@@ -256,18 +300,18 @@ def percentile_of(value: float, values) -> float:
     return float(np.mean(a < value)) if a.size else float("nan")
 
 
-def failing_configurations(X, curve_max_error, factor: float = 5.0, base: CraneParams | None = None,
+def failing_configurations(X, curve_max_error, factor: float = 5.0, inputs: InputDistribution | None = None,
                            domain=None) -> list:
     """Held-out configurations whose largest pointwise error exceeds ``factor`` times the median one.
 
     Returns a list (worst first) of ``{"row", "max_error" (m), "distance", "z" (dict of the relative
-    deviations in standard deviations per input), "extreme_input" (the input furthest from its mean),
+    deviations in standard deviations per input, :meth:`~cranelib.inputs.InputDistribution.z`), "extreme_input" (the input furthest from its mean),
     "outside" (the inputs outside ``domain = (min, max)``, the surrogate's training domain, if given)}``.
     """
+    inputs = _inputs(inputs)
     X = np.asarray(X, dtype=np.float64)
     e = np.asarray(curve_max_error, dtype=np.float64)
-    z = (X / (base or CraneParams()).inputs() - 1.0) / SIGMA
-    d = np.sqrt(np.sum(z * z, axis=1))
+    z, d = inputs.z(X), inputs.distance(X)
     bad = np.flatnonzero(e > factor * np.median(e))
     out = (np.zeros(X.shape, dtype=bool) if domain is None
            else (X < np.asarray(domain[0])) | (X > np.asarray(domain[1])))
