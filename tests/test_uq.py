@@ -97,7 +97,7 @@ def test_tail_limits_and_outside_box():
 
 
 def test_compare_monte_carlo_of_a_model_with_itself():
-    r = compare_monte_carlo(linear_model, linear_model, T, 500, 2000, 4, p_min=1e-2)
+    r = compare_monte_carlo(linear_model, linear_model, T, 500, 2000, 4, setup=uq.UQSetup(p_min=1e-2))
     assert r.ks["u_max"][0] < 0.05 and np.all(r.paired_rel_err == 0)
     assert np.array_equal(r.u_surrogate[:500], r.u_direct)
     assert r.exc_direct.p[0] == pytest.approx(0.5, abs=0.01)
@@ -166,12 +166,12 @@ def test_sobol_indices_give_nan_for_a_constant_column_and_check_shapes():
         uq.sobol_indices(ISHIGAMI, X[:, 0], seed=-1)
 
 
-def test_crane_problem_matches_sample_inputs_distribution():
-    prob = uq.crane_problem()
+def test_salib_problem_matches_sample_inputs_distribution():
+    prob = cl.InputDistribution().to_salib()
     assert prob["names"] == list(cl.INPUT_NAMES)
     assert prob["bounds"][0] == [P0.EI, 0.1 * P0.EI]
     with pytest.raises(ValueError, match="sigma"):
-        uq.crane_problem(sigma=0)
+        cl.InputDistribution(sigma=0)
 
 
 # ----------------------------------------------------------------------------- rare events
@@ -184,7 +184,7 @@ def test_form_and_importance_sampling_on_a_normal_limit_state():
     assert np.allclose(dp.u, [0, 0, beta, 0, 0], atol=1e-3)
     r = uq.importance_sampling(linear_model, T, dp, 3, n_max=4000)
     assert r.lo <= stats.norm.sf(beta) <= r.hi and r.cov < 0.05
-    assert r.hi - r.lo < 0.3 * r.p
+    assert r.hi - r.lo < 0.3 * r.pf
 
 
 # ----------------------------------------------------------------------------- speed

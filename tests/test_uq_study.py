@@ -96,7 +96,7 @@ def test_rare_check_of_a_model_against_itself():
     from test_uq import T, linear_model
 
     rc = study.rare_check(linear_model, linear_model, T, 1e-4, 2, n_direct=1000, n_surrogate=1000)
-    assert rc.direct.p == pytest.approx(rc.surrogate.p, rel=1e-12) and rc.direct.lo <= 1e-4 <= rc.direct.hi
+    assert rc.direct.pf == pytest.approx(rc.surrogate.pf, rel=1e-12) and rc.direct.lo <= 1e-4 <= rc.direct.hi
     assert np.isnan(rc.beta_departure) and np.isnan(rc.beta_edge)
     assert rc.beta_line[0] == 0 and rc.u_direct[-1] > rc.design.u_lim  # the line runs past the design point
 

@@ -7,7 +7,7 @@
 """
 
 from .designs import DESIGNS, design_unit
-from .distribution import SIGMA, InputDistribution
+from .distribution import SIGMA, InputDistribution, as_input_distribution
 from .sampling import design_inputs, sample_inputs
 
-__all__ = ["InputDistribution", "SIGMA", "sample_inputs", "DESIGNS", "design_inputs", "design_unit"]
+__all__ = ["InputDistribution", "SIGMA", "as_input_distribution", "sample_inputs", "DESIGNS", "design_inputs", "design_unit"]

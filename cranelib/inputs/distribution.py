@@ -29,7 +29,7 @@ from .._validation import as_2d_finite, as_positive_int, as_real, as_seed, check
 from ..physics.params import INPUT_NAMES, CraneParams
 from .designs import DESIGNS, design_unit
 
-__all__ = ["SIGMA", "InputDistribution"]
+__all__ = ["SIGMA", "InputDistribution", "as_input_distribution"]
 
 #: The paper's relative standard deviation of the inputs.
 SIGMA = 0.1
@@ -205,3 +205,13 @@ class InputDistribution:
         import chaospy
 
         return chaospy.J(*[chaospy.Normal(float(m), float(s)) for m, s in zip(self.mean, self.std)])
+
+
+def as_input_distribution(inputs, name: str = "inputs") -> InputDistribution:
+    """``inputs`` itself if it is an :class:`InputDistribution`, the paper's distribution if it is None;
+    anything else raises a one-line ValueError naming ``name``."""
+    if inputs is None:
+        return InputDistribution()
+    if not isinstance(inputs, InputDistribution):
+        raise ValueError(f"{name} = {inputs!r} is invalid; allowed: an InputDistribution or None")
+    return inputs

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..inputs import InputDistribution
+from ..inputs import InputDistribution, as_input_distribution
 from ..kl import metrics
 from .._validation import as_positive_int
 from ..physics.params import INPUT_NAMES
@@ -73,14 +73,6 @@ class ComparisonSetup:
             raise ValueError(f"profile = {self.profile!r} is invalid; allowed: 'paper', 'quick'")
 
 
-def _inputs(inputs) -> InputDistribution:
-    if inputs is None:
-        return InputDistribution()
-    if not isinstance(inputs, InputDistribution):
-        raise ValueError(f"inputs = {inputs!r} is invalid; allowed: an InputDistribution or None")
-    return inputs
-
-
 def _setup(setup) -> ComparisonSetup:
     if setup is None:
         return ComparisonSetup()
@@ -102,7 +94,7 @@ def regressor_options(name: str, profile: str = "paper", inputs: InputDistributi
     if profile not in ("paper", "quick"):
         raise ValueError(f"profile = {profile!r} is invalid; allowed: 'paper', 'quick'")
     quick = profile == "quick"
-    inputs = _inputs(inputs)
+    inputs = as_input_distribution(inputs)
     table = {
         "lm-mlp-fast": dict(regressor_options=dict(epochs=40) if quick else {}),
         "lm-mlp": dict(restarts=1 if quick else 3, epochs=100 if quick else 1000),
@@ -192,7 +184,7 @@ def replicate_study(*, inputs: InputDistribution | None = None, setup: Compariso
 
     Returns a list of records (see the module docstring), one per regressor and replicate.
     """
-    inputs, setup = _inputs(inputs), _setup(setup)
+    inputs, setup = as_input_distribution(inputs), _setup(setup)
     n_replicates = as_positive_int("n_replicates", n_replicates)
     _check_sizes(n_samples, n_heldout, setup.p)
     records = []
@@ -215,7 +207,7 @@ def velocity_study(*, inputs: InputDistribution | None = None, setup: Comparison
     ``(records, p)``; errors in m/s."""
     from ..kl.expansion import KLExpansion
 
-    inputs, setup = _inputs(inputs), _setup(setup)
+    inputs, setup = as_input_distribution(inputs), _setup(setup)
     _check_sizes(n_samples, n_heldout, 1)
     s_sample, s_hold, s_fit = _streams(seed, 0)
     X = inputs.sample(n_samples, s_sample)
@@ -235,7 +227,7 @@ def learning_curves(*, inputs: InputDistribution | None = None, setup: Compariso
     ``max(sizes)`` training and ``n_heldout`` held-out configurations; the training sets are nested
     (the first ``n`` rows of the pool); sizes not above ``setup.p`` are skipped. Returns records with
     ``n_train``."""
-    inputs, setup = _inputs(inputs), _setup(setup)
+    inputs, setup = as_input_distribution(inputs), _setup(setup)
     sizes = sorted(as_positive_int("sizes", s, minimum=2) for s in sizes)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     records = []
@@ -258,7 +250,7 @@ def design_comparison(*, inputs: InputDistribution | None = None, setup: Compari
     ``inputs`` with ``seed``). Per replicate each design draws its own ``n_train`` points
     (:meth:`cranelib.inputs.InputDistribution.sample`, ``width`` of the ``"wide"`` box in standard
     deviations). Returns records with ``design``."""
-    inputs, setup = _inputs(inputs), _setup(setup)
+    inputs, setup = as_input_distribution(inputs), _setup(setup)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     if as_positive_int("n_train", n_train) <= setup.p:
         raise ValueError(f"n_train = {n_train} is invalid; allowed range: n_train > p = {setup.p}")
@@ -308,7 +300,7 @@ def failing_configurations(X, curve_max_error, factor: float = 5.0, inputs: Inpu
     deviations in standard deviations per input, :meth:`~cranelib.inputs.InputDistribution.z`), "extreme_input" (the input furthest from its mean),
     "outside" (the inputs outside ``domain = (min, max)``, the surrogate's training domain, if given)}``.
     """
-    inputs = _inputs(inputs)
+    inputs = as_input_distribution(inputs)
     X = np.asarray(X, dtype=np.float64)
     e = np.asarray(curve_max_error, dtype=np.float64)
     z, d = inputs.z(X), inputs.distance(X)

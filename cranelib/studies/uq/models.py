@@ -5,7 +5,9 @@ A *model* here is a plain callable ``model(X) -> curves``: the direct solver (:f
 chunks and keeps only the quantities of interest (and, on request, a few time points or the KL
 coordinates of each curve), so that 10⁶ evaluations never hold 10⁶ curves in memory; :func:`sample_qoi`
 draws the inputs of a Monte Carlo chunk by chunk from one seeded generator (the same seed gives the same
-inputs whatever the chunk size).
+inputs whatever the chunk size). :class:`UQSetup` holds the estimator settings the studies of this package
+share (rows per model call, confidence level, quantile levels, bootstrap size, target coefficient of
+variation); the input distribution is a :class:`cranelib.inputs.InputDistribution`.
 """
 
 from __future__ import annotations
@@ -14,14 +16,63 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._validation import as_2d_finite, as_positive_int, as_seed
+from ..._validation import as_2d_finite, as_positive_int, as_real, as_seed
+from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import quantities
+from .distribution import DEFAULT_LEVELS
 
-__all__ = ["QoISample", "direct_model", "evaluate", "sample_qoi", "DEFAULT_CHUNK"]
+__all__ = ["QoISample", "UQSetup", "as_uq_setup", "direct_model", "evaluate", "sample_qoi", "draw_in_chunks",
+           "DEFAULT_CHUNK"]
 
 #: Rows per chunk: 10⁴ direct simulations hold 4 arrays of 10⁴ × 1501 float64 (about 0.5 GB).
 DEFAULT_CHUNK = 10_000
+
+
+@dataclass(frozen=True)
+class UQSetup:
+    """Estimator settings shared by the studies of :mod:`cranelib.studies.uq` (each reads the ones it uses).
+
+    Parameters
+    ----------
+    chunk : int
+        Rows evaluated by one model call (>= 1). Default :data:`DEFAULT_CHUNK`.
+    conf : float
+        Confidence level of every interval (0 < conf < 1). Default 0.95.
+    levels : tuple of float
+        Quantile levels of the Monte Carlo comparison. Default :data:`~cranelib.studies.uq.distribution.DEFAULT_LEVELS`.
+    p_min : float
+        Smallest exceedance probability of the default tail limits (0 < p_min < 0.5). Default 1e-4.
+    num_resamples : int
+        Bootstrap resamples of the Sobol' intervals (>= 2). Default 200.
+    cov_target : float
+        Coefficient of variation at which importance sampling stops (0 < cov_target <= 1). Default 0.05.
+    """
+
+    chunk: int = DEFAULT_CHUNK
+    conf: float = 0.95
+    levels: tuple = DEFAULT_LEVELS
+    p_min: float = 1e-4
+    num_resamples: int = 200
+    cov_target: float = 0.05
+
+    def __post_init__(self):
+        put = object.__setattr__
+        put(self, "chunk", as_positive_int("chunk", self.chunk))
+        put(self, "conf", as_real("conf", self.conf, 0.0, 1.0, lo_open=True, hi_open=True))
+        put(self, "levels", tuple(float(q) for q in np.asarray(self.levels, dtype=float).reshape(-1)))
+        put(self, "p_min", as_real("p_min", self.p_min, 0.0, 0.5, lo_open=True, hi_open=True))
+        put(self, "num_resamples", as_positive_int("num_resamples", self.num_resamples, 2))
+        put(self, "cov_target", as_real("cov_target", self.cov_target, 0.0, 1.0, lo_open=True))
+
+
+def as_uq_setup(setup) -> UQSetup:
+    """``setup`` itself if it is a :class:`UQSetup`, the defaults if it is None; anything else raises."""
+    if setup is None:
+        return UQSetup()
+    if not isinstance(setup, UQSetup):
+        raise ValueError(f"setup = {setup!r} is invalid; allowed: a UQSetup or None")
+    return setup
 
 
 @dataclass(frozen=True)
@@ -53,10 +104,10 @@ def direct_model(base: CraneParams | None = None, *, scheme: str = "implicit", m
     """The direct solver as a model: ``X -> simulate_batch(X, base=base, ...).displacement`` (m)."""
     from ...physics.simulate import simulate_batch
 
-    p = CraneParams() if base is None else base
+    params = CraneParams() if base is None else base
 
     def run(X):
-        return simulate_batch(X, base=p, scheme=scheme, model=model).displacement
+        return simulate_batch(X, base=params, scheme=scheme, model=model).displacement
 
     return run
 
@@ -116,18 +167,22 @@ def evaluate(model, X, t, *, base: CraneParams | None = None, chunk: int = DEFAU
     return QoISample(X=X, u_max=u_max, t_max=t_max, daf=daf, at_times=at, eta=eta)
 
 
-def sample_qoi(model, n: int, seed, t, *, base: CraneParams | None = None, sigma: float = 0.1,
-               chunk: int = DEFAULT_CHUNK, **kw) -> QoISample:
-    """Monte Carlo: draw ``n`` inputs (:func:`cranelib.sample_inputs`, one generator seeded by ``seed``)
-    chunk by chunk and :func:`evaluate` ``model`` on them.
+def sample_qoi(model, n: int, seed, t, *, inputs: InputDistribution | None = None, chunk: int = DEFAULT_CHUNK,
+               **kw) -> QoISample:
+    """Monte Carlo: draw ``n`` inputs from ``inputs`` (default the paper's distribution; one generator seeded
+    by ``seed``) chunk by chunk and :func:`evaluate` ``model`` on them (``base=inputs.base``).
 
-    The inputs depend only on ``seed`` (not on ``chunk``); ``base`` supplies the mean configuration and
-    ``sigma`` the relative standard deviation of the inputs. Extra keywords go to :func:`evaluate`.
+    The inputs depend only on ``seed`` (not on ``chunk``). Extra keywords go to :func:`evaluate`.
     """
-    from ...inputs.sampling import sample_inputs
-
+    inputs = as_input_distribution(inputs)
     n = as_positive_int("n", n)
     chunk = _check_chunk(chunk)
+    X = draw_in_chunks(inputs, n, seed, chunk)
+    return evaluate(model, X, t, base=inputs.base, chunk=chunk, **kw)
+
+
+def draw_in_chunks(inputs: InputDistribution, n: int, seed, chunk: int) -> np.ndarray:
+    """``n`` rows of ``inputs.sample`` drawn ``chunk`` at a time from one generator seeded by ``seed``
+    (the same rows whatever ``chunk``)."""
     rng = np.random.default_rng(as_seed("seed", seed))
-    X = np.vstack([sample_inputs(min(chunk, n - a), seed=rng, mean=base, sigma=sigma) for a in range(0, n, chunk)])
-    return evaluate(model, X, t, base=base, chunk=chunk, **kw)
+    return np.vstack([inputs.sample(min(chunk, n - a), rng) for a in range(0, n, chunk)])

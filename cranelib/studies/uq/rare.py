@@ -7,7 +7,8 @@ with an ``ot.ImportanceSamplingExperiment`` drawing from ``Normal(u*, I)``) then
 with its confidence interval. Any model ``X -> curves`` works: the surrogate for the estimate, the direct
 solver for the check (its value at the design point, and the same estimator with a smaller budget).
 
-OpenTURNS draws from its own global generator: each function here seeds it with ``seed`` first.
+The inputs' OpenTURNS distribution is :meth:`cranelib.inputs.InputDistribution.to_openturns`. OpenTURNS draws
+from its own global generator: each function here seeds it with ``seed`` first.
 """
 
 from __future__ import annotations
@@ -18,34 +19,24 @@ import numpy as np
 from scipy.stats import norm
 
 from ..._validation import as_positive_int, as_real
-from ...physics.params import INPUT_NAMES, CraneParams
-from .models import DEFAULT_CHUNK, evaluate
+from ...inputs import InputDistribution, as_input_distribution
+from ...physics.params import INPUT_NAMES
+from .models import DEFAULT_CHUNK, UQSetup, as_uq_setup, evaluate
 
-__all__ = ["input_distribution", "DesignPoint", "design_point", "limit_for_probability", "RareEstimate", "along_ray",
+__all__ = ["DesignPoint", "design_point", "limit_for_probability", "RareEstimate", "along_ray",
            "importance_sampling"]
 
 
-def input_distribution(base: CraneParams | None = None, sigma: float = 0.1):
-    """The inputs as an OpenTURNS distribution: independent ``Normal(mean_i, sigma mean_i)``."""
-    import openturns as ot
-
-    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
-    mu = (CraneParams() if base is None else base).inputs()
-    d = ot.JointDistribution([ot.Normal(float(m), float(sigma * m)) for m in mu])
-    d.setDescription(list(INPUT_NAMES))
-    return d
-
-
-def _event(model, t, u_lim, base, sigma, chunk):
+def _event(model, t, u_lim, inputs, chunk):
     import openturns as ot
 
     t = np.asarray(t, dtype=float)
 
     def g(S):
-        return evaluate(model, np.asarray(S), t, base=base, chunk=chunk).u_max[:, None]
+        return evaluate(model, np.asarray(S), t, base=inputs.base, chunk=chunk).u_max[:, None]
 
     f = ot.PythonFunction(len(INPUT_NAMES), 1, func_sample=g)
-    dist = input_distribution(base, sigma)
+    dist = inputs.to_openturns()
     # finite-difference steps of 1e-3 standard deviations: far above the solver's Newton tolerance
     steps = ot.Point([1e-3 * dist.getMarginal(i).getStandardDeviation()[0] for i in range(len(INPUT_NAMES))])
     f.setGradient(ot.CenteredFiniteDifferenceGradient(steps, f.getEvaluation()))
@@ -65,9 +56,10 @@ class DesignPoint:
     u_lim: float
 
 
-def design_point(model, t, u_lim: float, *, base: CraneParams | None = None, sigma: float = 0.1,
-                 start=None, chunk: int = DEFAULT_CHUNK) -> DesignPoint:
-    """FORM design point of ``u_max > u_lim`` (m) for ``model`` on the time grid ``t`` (s).
+def design_point(model, t, u_lim: float, *, inputs: InputDistribution | None = None, start=None,
+                 chunk: int = DEFAULT_CHUNK) -> DesignPoint:
+    """FORM design point of ``u_max > u_lim`` (m) for ``model`` on the time grid ``t`` (s), the inputs
+    distributed as ``inputs`` (default the paper's distribution).
 
     ``start`` is the starting point in the standard space (default its origin, the mean inputs); a start
     near the answer (e.g. the design point of a nearby limit) keeps the optimizer's first steps away
@@ -76,7 +68,7 @@ def design_point(model, t, u_lim: float, *, base: CraneParams | None = None, sig
     import openturns as ot
 
     u_lim = as_real("u_lim", u_lim, 0.0, None, lo_open=True, unit="m")
-    event, dist = _event(model, t, u_lim, base, sigma, chunk)
+    event, dist = _event(model, t, u_lim, as_input_distribution(inputs), chunk)
     solver = ot.AbdoRackwitz()
     u_start = ot.Point(np.zeros(len(INPUT_NAMES)) if start is None else np.asarray(start, dtype=float))
     solver.setStartingPoint(dist.getInverseIsoProbabilisticTransformation()(u_start))  # FORM starts in physical space
@@ -88,7 +80,7 @@ def design_point(model, t, u_lim: float, *, base: CraneParams | None = None, sig
                        u_lim=u_lim)
 
 
-def limit_for_probability(model, t, p_target: float, *, base: CraneParams | None = None, sigma: float = 0.1,
+def limit_for_probability(model, t, p_target: float, *, inputs: InputDistribution | None = None,
                           tol: float = 1e-3, max_iter: int = 20, chunk: int = DEFAULT_CHUNK) -> DesignPoint:
     """The FORM design point of the limit ``u_lim`` (m) whose FORM probability is ``p_target``.
 
@@ -97,10 +89,10 @@ def limit_for_probability(model, t, p_target: float, *, base: CraneParams | None
     (a continuation into the tail); stops when ``|beta - beta_target| < tol``.
     """
     p_target = as_real("p_target", p_target, 0.0, 0.5, lo_open=True, hi_open=True)
-    p0 = CraneParams() if base is None else base
-    u0 = float(evaluate(model, p0.inputs()[None], t, base=p0).u_max[0])
+    inputs = as_input_distribution(inputs)
+    u0 = float(evaluate(model, inputs.mean[None], t, base=inputs.base).u_max[0])
     beta_t = float(-norm.ppf(p_target))
-    kw = dict(base=base, sigma=sigma, chunk=chunk)
+    kw = dict(inputs=inputs, chunk=chunk)
     pts = [design_point(model, t, 1.2 * u0, **kw)]
     pts.append(design_point(model, t, 1.4 * u0, start=pts[-1].u, **kw))
     for _ in range(as_positive_int("max_iter", max_iter)):
@@ -118,10 +110,10 @@ def limit_for_probability(model, t, p_target: float, *, base: CraneParams | None
 
 @dataclass(frozen=True)
 class RareEstimate:
-    """Importance-sampling estimate ``p`` of ``P(u_max > u_lim)`` with its ``conf`` interval ``[lo, hi]``
+    """Importance-sampling estimate ``pf`` of ``P(u_max > u_lim)`` with its ``conf`` interval ``[lo, hi]``
     (OpenTURNS' normal interval, clipped at 0), coefficient of variation ``cov``, ``n_runs`` model runs."""
 
-    p: float
+    pf: float
     lo: float
     hi: float
     cov: float
@@ -130,21 +122,22 @@ class RareEstimate:
     design: DesignPoint
 
 
-def importance_sampling(model, t, design: DesignPoint, seed: int, *, base: CraneParams | None = None,
-                        sigma: float = 0.1, n_max: int = 20_000, block: int = 1000, cov_target: float = 0.05,
-                        conf: float = 0.95, chunk: int = DEFAULT_CHUNK) -> RareEstimate:
-    """Importance sampling of ``u_max > design.u_lim`` from ``Normal(design.u, I)`` in the standard space.
+def importance_sampling(model, t, design: DesignPoint, seed: int, *, inputs: InputDistribution | None = None,
+                        setup: UQSetup | None = None, n_max: int = 20_000, block: int = 1000) -> RareEstimate:
+    """Importance sampling of ``u_max > design.u_lim`` from ``Normal(design.u, I)`` in the standard space of
+    ``inputs`` (default the paper's distribution).
 
     Stops at ``n_max`` runs (in blocks of ``block``) or when the coefficient of variation reaches
-    ``cov_target``. OpenTURNS' generator is seeded with ``seed``.
+    ``setup.cov_target``; ``setup`` (default :class:`UQSetup`) also gives ``conf`` and ``chunk``.
+    OpenTURNS' generator is seeded with ``seed``.
     """
     import openturns as ot
 
+    setup = as_uq_setup(setup)
     n_max, block = as_positive_int("n_max", n_max), as_positive_int("block", block)
-    cov_target = as_real("cov_target", cov_target, 0.0, 1.0, lo_open=True)
-    conf = as_real("conf", conf, 0.0, 1.0, lo_open=True, hi_open=True)
+    cov_target, conf = setup.cov_target, setup.conf
     ot.RandomGenerator.SetSeed(as_positive_int("seed", seed, 0))
-    event, _ = _event(model, t, design.u_lim, base, sigma, chunk)
+    event, _ = _event(model, t, design.u_lim, as_input_distribution(inputs), setup.chunk)
     d = len(INPUT_NAMES)
     exp = ot.ImportanceSamplingExperiment(ot.Normal(ot.Point(design.u), ot.Point([1.0] * d), ot.CorrelationMatrix(d)))
     algo = ot.ProbabilitySimulationAlgorithm(ot.StandardEvent(event), exp)
@@ -155,16 +148,17 @@ def importance_sampling(model, t, design: DesignPoint, seed: int, *, base: Crane
     r = algo.getResult()
     ci = r.getProbabilityDistribution().computeBilateralConfidenceInterval(conf)
     pf = float(r.getProbabilityEstimate())
-    return RareEstimate(p=pf, lo=max(0.0, float(ci.getLowerBound()[0])), hi=float(ci.getUpperBound()[0]),
+    return RareEstimate(pf=pf, lo=max(0.0, float(ci.getLowerBound()[0])), hi=float(ci.getUpperBound()[0]),
                         cov=float(r.getCoefficientOfVariation()),
                         n_runs=int(r.getOuterSampling() * r.getBlockSize()), conf=conf, design=design)
 
 
-def along_ray(model, t, design: DesignPoint, fractions, *, base: CraneParams | None = None, sigma: float = 0.1):
-    """``u_max`` (m) of ``model`` at the inputs ``x(s) = T⁻¹(s u*)`` for each fraction ``s`` of the way from
-    the mean (s = 0) to the design point (s = 1); returns ``(beta_s, x_s, u_max)``, ``beta_s = s beta``."""
+def along_ray(model, t, design: DesignPoint, fractions, *, inputs: InputDistribution | None = None):
+    """``u_max`` (m) of ``model`` at the inputs ``x(s) = T⁻¹(s u*)`` (``T`` the iso-probabilistic transform of
+    ``inputs``) for each fraction ``s`` of the way from the mean (s = 0) to the design point (s = 1);
+    returns ``(beta_s, x_s, u_max)``, ``beta_s = s beta``."""
+    inputs = as_input_distribution(inputs)
     s = np.asarray(fractions, dtype=float).reshape(-1)
-    dist = input_distribution(base, sigma)
-    T_inv = dist.getInverseIsoProbabilisticTransformation()
+    T_inv = inputs.to_openturns().getInverseIsoProbabilisticTransformation()
     X = np.array(T_inv(np.outer(s, design.u)))
-    return s * design.beta, X, evaluate(model, X, t, base=base).u_max
+    return s * design.beta, X, evaluate(model, X, t, base=inputs.base).u_max

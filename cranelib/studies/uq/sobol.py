@@ -1,6 +1,6 @@
 """Sobol' sensitivity indices with SALib: scalar outputs, time-resolved indices, generalized indices of a curve.
 
-The design is SALib's Saltelli extension of the Sobol' sequence (``SALib.sample.sobol``, no second-order
+The problem is the inputs' :meth:`cranelib.inputs.InputDistribution.to_salib`; the design is SALib's Saltelli extension of the Sobol' sequence (``SALib.sample.sobol``, no second-order
 terms: ``n_base (d + 2)`` model runs), the estimators SALib's (``SALib.analyze.sobol``: Saltelli 2010 for
 the first-order, Jansen for the total indices), the intervals SALib's bootstrap. The generalized
 (aggregated) indices of a vector output ``Y = (Y_1, ..., Y_k)`` (Gamboa, Janon, Klein & Lagnoux 2014) are
@@ -24,19 +24,12 @@ import numpy as np
 from scipy.stats import norm
 
 from ..._validation import as_positive_int, as_real
-from ...physics.params import INPUT_NAMES, CraneParams
-from .models import DEFAULT_CHUNK, evaluate
+from ...inputs import InputDistribution, as_input_distribution
+from ...physics.params import INPUT_NAMES
+from .models import UQSetup, as_uq_setup, evaluate
 
-__all__ = ["crane_problem", "sobol_design", "SobolIndices", "sobol_indices", "aggregated_indices",
+__all__ = ["sobol_design", "SobolIndices", "sobol_indices", "aggregated_indices",
            "SobolStudy", "sobol_study", "pce_indices"]
-
-
-def crane_problem(base: CraneParams | None = None, sigma: float = 0.1) -> dict:
-    """SALib problem of the paper's inputs: ``mu_i ~ Normal(mean_i, (sigma mean_i)²)``, independent."""
-    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
-    mu = (CraneParams() if base is None else base).inputs()
-    return {"num_vars": len(INPUT_NAMES), "names": list(INPUT_NAMES), "dists": ["norm"] * len(INPUT_NAMES),
-            "bounds": [[float(m), float(sigma * m)] for m in mu]}
 
 
 def _salib_seed(seed) -> int:
@@ -148,17 +141,19 @@ class SobolStudy:
     seconds: float
 
 
-def sobol_study(model, t, n_base: int, seed, *, base: CraneParams | None = None, sigma: float = 0.1,
-                n_times: int = 0, kl=None, p: int | None = None, conf: float = 0.95, num_resamples: int = 200,
-                chunk: int = DEFAULT_CHUNK) -> SobolStudy:
-    """Sobol' indices of ``model`` (``X -> curves``, m) on the time grid ``t`` (s).
+def sobol_study(model, t, n_base: int, seed, *, inputs: InputDistribution | None = None, setup: UQSetup | None = None,
+                n_times: int = 0, kl=None, p: int | None = None) -> SobolStudy:
+    """Sobol' indices of ``model`` (``X -> curves``, m) on the time grid ``t`` (s), the inputs distributed as
+    ``inputs`` (default the paper's distribution).
 
     ``n_base`` (a power of 2) base rows give ``7 n_base`` runs; ``n_times`` > 0 adds time-resolved indices of
-    the deflection at that many equally spaced times (``t = 0`` excluded); ``kl`` with ``p`` adds the
-    generalized indices of the whole curve. The same ``seed`` gives the same design and bootstrap, so two
-    models (direct, surrogate) are compared with the same estimator on the same inputs.
+    the deflection at that many equally spaced times (``t = 0`` excluded); ``kl`` with ``p`` (KL order) adds
+    the generalized indices of the whole curve; ``setup`` (default :class:`UQSetup`) gives ``conf``,
+    ``num_resamples`` and ``chunk``. The same ``seed`` gives the same design and bootstrap, so two models
+    (direct, surrogate) are compared with the same estimator on the same inputs.
     """
-    problem = crane_problem(base, sigma)
+    inputs, setup = as_input_distribution(inputs), as_uq_setup(setup)
+    problem = inputs.to_salib()
     X = sobol_design(problem, n_base, seed)
     t = np.asarray(t, dtype=np.float64)
     idx = None
@@ -166,9 +161,9 @@ def sobol_study(model, t, n_base: int, seed, *, base: CraneParams | None = None,
         n_times = as_positive_int("n_times", n_times)
         idx = np.unique(np.linspace(1, t.size - 1, n_times).round().astype(np.int64))
     t0 = time.perf_counter()
-    q = evaluate(model, X, t, base=base, chunk=chunk, time_index=idx, kl=kl, p=p)
+    q = evaluate(model, X, t, base=inputs.base, chunk=setup.chunk, time_index=idx, kl=kl, p=p)
     seconds = time.perf_counter() - t0
-    kw = dict(seed=seed, conf=conf, num_resamples=num_resamples)
+    kw = dict(seed=seed, conf=setup.conf, num_resamples=setup.num_resamples)
     tr = None if idx is None else sobol_indices(problem, q.at_times, **kw)
     curve = None
     if kl is not None:
@@ -178,8 +173,9 @@ def sobol_study(model, t, n_base: int, seed, *, base: CraneParams | None = None,
                       n_base=int(n_base), n_runs=X.shape[0], seconds=seconds)
 
 
-def pce_indices(X, y, *, base: CraneParams | None = None, sigma: float = 0.1, degree: int | None = None):
-    """Sobol' indices read off a polynomial chaos expansion of ``y`` fitted to the runs ``(X, y)`` (OpenTURNS).
+def pce_indices(X, y, *, inputs: InputDistribution | None = None, degree: int | None = None):
+    """Sobol' indices read off a polynomial chaos expansion of ``y`` fitted to the runs ``(X, y)`` (OpenTURNS),
+    on the distribution ``inputs`` (default the paper's).
 
     A full basis of total degree ``degree`` (orthonormal polynomials of the inputs' normal marginals) is fitted
     by least squares (``ot.FunctionalChaosAlgorithm``, ``ot.FixedStrategy``); the indices are the expansion's
@@ -189,11 +185,9 @@ def pce_indices(X, y, *, base: CraneParams | None = None, sigma: float = 0.1, de
     """
     import openturns as ot
 
-    from .rare import input_distribution
-
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64).reshape(-1)
-    dist = input_distribution(base, sigma)
+    dist = as_input_distribution(inputs).to_openturns()
     d = dist.getDimension()
     basis = ot.OrthogonalProductPolynomialFactory(
         [ot.StandardDistributionPolynomialFactory(dist.getMarginal(i)) for i in range(d)])

@@ -16,36 +16,37 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..._validation import as_positive_int, as_real
+from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import CraneParams
 from .models import DEFAULT_CHUNK, evaluate
 
 __all__ = ["first_frequency", "speed_alpha", "speed_from_alpha", "params_at_speed", "SpeedSweep", "speed_sweep"]
 
 
-def first_frequency(p: CraneParams) -> float:
+def first_frequency(params: CraneParams) -> float:
     """First natural frequency of the bare simply supported girder, ``(pi / (2 L²)) sqrt(EI / m_b)`` in Hz."""
-    return math.pi / (2.0 * p.L**2) * math.sqrt(p.EI / p.m_b)
+    return math.pi / (2.0 * params.L**2) * math.sqrt(params.EI / params.m_b)
 
 
-def speed_alpha(v, p: CraneParams):
+def speed_alpha(v, params: CraneParams):
     """Speed parameter ``alpha = v / (2 f_1 L)`` (dimensionless) of trolley speed(s) ``v`` (m/s)."""
-    return np.asarray(v, dtype=float) / (2.0 * first_frequency(p) * p.L)
+    return np.asarray(v, dtype=float) / (2.0 * first_frequency(params) * params.L)
 
 
-def speed_from_alpha(alpha, p: CraneParams):
+def speed_from_alpha(alpha, params: CraneParams):
     """Trolley speed ``v = 2 f_1 L alpha`` (m/s) of speed parameter(s) ``alpha``."""
-    return np.asarray(alpha, dtype=float) * 2.0 * first_frequency(p) * p.L
+    return np.asarray(alpha, dtype=float) * 2.0 * first_frequency(params) * params.L
 
 
-def params_at_speed(p: CraneParams, v: float, *, dt_max: float = 0.01, min_steps: int = 200) -> CraneParams:
-    """``p`` with trolley speed ``v`` (m/s) and a time step (s) that divides ``L / v`` into
+def params_at_speed(params: CraneParams, v: float, *, dt_max: float = 0.01, min_steps: int = 200) -> CraneParams:
+    """``params`` with trolley speed ``v`` (m/s) and a time step (s) that divides ``L / v`` into
     ``max(min_steps, ceil(L / (v dt_max)))`` steps."""
     v = as_real("v", v, 0.0, None, lo_open=True, unit="m/s")
     dt_max = as_real("dt_max", dt_max, 0.0, None, lo_open=True, unit="s")
     min_steps = as_positive_int("min_steps", min_steps, 2)
-    t_end = p.L / v
+    t_end = params.L / v
     n = max(min_steps, math.ceil(t_end / dt_max - 1e-9))
-    return p.replace(v=v, dt=t_end / n)
+    return params.replace(v=v, dt=t_end / n)
 
 
 @dataclass(frozen=True)
@@ -89,34 +90,35 @@ def _check_alphas(alphas, n_modes):
     return a
 
 
-def speed_sweep(alphas, *, base: CraneParams | None = None, n_mc: int = 200, seed=0, sigma: float = 0.1,
+def speed_sweep(alphas, *, inputs: InputDistribution | None = None, n_mc: int = 200, seed=0,
                 levels=(0.05, 0.5, 0.95), dt_max: float = 0.01, min_steps: int = 200,
                 scheme: str = "implicit", chunk: int = DEFAULT_CHUNK) -> SpeedSweep:
-    """Simulate the mean configuration, the moving-force limit and ``n_mc`` random configurations
-    (:func:`cranelib.sample_inputs` with ``seed``) at each speed ``v = 2 f_1 L alpha`` (``f_1`` of ``base``)."""
+    """Simulate the mean configuration ``inputs.base`` (default the paper's distribution), the moving-force
+    limit and ``n_mc`` random configurations (``inputs.sample(n_mc, seed)``) at each speed
+    ``v = 2 f_1 L alpha`` (``f_1`` of ``inputs.base``)."""
     from ...physics.analytic import moving_force_deflection
-    from ...inputs.sampling import sample_inputs
     from ...physics.simulate import simulate, simulate_batch
 
-    p0 = CraneParams() if base is None else base
-    a = _check_alphas(alphas, p0.n_modes)
+    inputs = as_input_distribution(inputs)
+    base = inputs.base
+    a = _check_alphas(alphas, base.n_modes)
     n_mc = as_positive_int("n_mc", n_mc, 2)
     lv = np.asarray(levels, dtype=float).reshape(-1)
     if lv.size == 0 or not np.all((lv >= 0) & (lv <= 1)) or np.any(np.diff(lv) <= 0):
         raise ValueError(f"levels = {levels!r} is invalid; allowed: increasing quantile levels in the range 0 <= q <= 1")
-    X = sample_inputs(n_mc, seed=seed, mean=p0, sigma=sigma)
-    v = speed_from_alpha(a, p0)
+    X = inputs.sample(n_mc, seed)
+    v = speed_from_alpha(a, base)
     out = {k: np.empty(a.size) for k in ("u_mean", "d_mean", "u_force", "u_fryba")}
     ub, db = np.empty((lv.size, a.size)), np.empty((lv.size, a.size))
     for i, vi in enumerate(v):
-        p = params_at_speed(p0, vi, dt_max=dt_max, min_steps=min_steps)
-        r = evaluate(lambda Z, p=p: simulate_batch(Z, base=p, scheme=scheme).displacement,
-                     np.vstack([p0.inputs(), X]), p.t, base=p, chunk=chunk)
+        params = params_at_speed(base, vi, dt_max=dt_max, min_steps=min_steps)
+        r = evaluate(lambda Z, params=params: simulate_batch(Z, base=params, scheme=scheme).displacement,
+                     np.vstack([base.inputs(), X]), params.t, base=params, chunk=chunk)
         out["u_mean"][i], out["d_mean"][i] = r.u_max[0], r.daf[0]
         ub[:, i], db[:, i] = np.quantile(r.u_max[1:], lv), np.quantile(r.daf[1:], lv)
-        f = simulate(p, scheme=scheme, model="moving_force")
+        f = simulate(params, scheme=scheme, model="moving_force")
         out["u_force"][i] = f.displacement.max()
-        out["u_fryba"][i] = moving_force_deflection(p, f.t, p.L / 2).max()
+        out["u_fryba"][i] = moving_force_deflection(params, f.t, params.L / 2).max()
     return SpeedSweep(alpha=a, v=v, u_max_mean=out["u_mean"], daf_mean=out["d_mean"], levels=lv,
                       u_max_band=ub, daf_band=db, u_max_force=out["u_force"], u_max_fryba=out["u_fryba"],
                       fryba_err=np.abs(out["u_force"] - out["u_fryba"]) / np.abs(out["u_fryba"]), n_mc=n_mc)

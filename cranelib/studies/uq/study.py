@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._validation import as_positive_int, as_real, as_seed
-from ...physics.params import CraneParams
-from .distribution import DEFAULT_LEVELS, Exceedance, QuantileTable, exceedance, ks_distance, quantiles
-from .models import DEFAULT_CHUNK, evaluate
+from ..._validation import as_positive_int, as_real
+from ...inputs import InputDistribution, as_input_distribution
+from .distribution import Exceedance, QuantileTable, exceedance, ks_distance, quantiles
+from .models import UQSetup, as_uq_setup, draw_in_chunks, evaluate
 
 __all__ = ["outside_box", "MCComparison", "compare_monte_carlo", "tail_limits", "quantile_rows", "quiet",
            "interval_verdict", "sobol_agreement", "interaction_wording", "peak_wording",
@@ -72,26 +72,27 @@ def _timed(model, X, t, base, chunk):
 
 
 def compare_monte_carlo(direct, surrogate, t, n_direct: int, n_surrogate: int, seed, *,
-                        base: CraneParams | None = None, sigma: float = 0.1, levels=DEFAULT_LEVELS,
-                        conf: float = 0.95, limits=None, p_min: float = 1e-4, X_train=None,
-                        chunk: int = DEFAULT_CHUNK) -> MCComparison:
+                        inputs: InputDistribution | None = None, setup: UQSetup | None = None, limits=None,
+                        X_train=None) -> MCComparison:
     """Monte Carlo of ``u_max`` and DAF by ``surrogate`` (``n_surrogate`` inputs) and ``direct`` (the first
     ``n_direct`` of the same inputs, ``n_direct <= n_surrogate``), both ``X -> curves`` (m) on ``t`` (s).
 
-    ``limits`` (m) default to :func:`tail_limits` of the direct sample down to ``p_min``.
+    The inputs are drawn from ``inputs`` (default the paper's distribution; its ``base`` supplies the static
+    deflection of the DAF) with one generator seeded by ``seed``; ``setup`` (default :class:`UQSetup`) gives
+    the quantile ``levels``, ``conf``, ``p_min`` and ``chunk``. ``limits`` (m) default to :func:`tail_limits`
+    of the direct sample down to ``setup.p_min``; ``X_train`` (the surrogate's training inputs) marks the
+    rows outside their box.
     """
-    from ...inputs.sampling import sample_inputs
-
+    inputs, setup = as_input_distribution(inputs), as_uq_setup(setup)
+    base, chunk, levels, conf = inputs.base, setup.chunk, setup.levels, setup.conf
     n_direct, n_surrogate = as_positive_int("n_direct", n_direct, 2), as_positive_int("n_surrogate", n_surrogate, 2)
     if n_direct > n_surrogate:
         raise ValueError(f"n_direct = {n_direct} is invalid; allowed range: 2 <= n_direct <= n_surrogate = "
                          f"{n_surrogate}")
-    rng = np.random.default_rng(as_seed("seed", seed))
-    X = np.vstack([sample_inputs(min(chunk, n_surrogate - a), seed=rng, mean=base, sigma=sigma)
-                   for a in range(0, n_surrogate, chunk)])
+    X = draw_in_chunks(inputs, n_surrogate, seed, chunk)
     qs, ts = _timed(surrogate, X, t, base, chunk)
     qd, td = _timed(direct, X[:n_direct], t, base, chunk)
-    lim = tail_limits(qd.u_max, p_min=p_min) if limits is None else np.asarray(limits, dtype=float)
+    lim = tail_limits(qd.u_max, p_min=setup.p_min) if limits is None else np.asarray(limits, dtype=float)
     Q = {k: {"direct": quantiles(getattr(qd, k), levels, conf), "surrogate": quantiles(getattr(qs, k), levels, conf)}
          for k in ("u_max", "daf")}
     return MCComparison(
@@ -204,18 +205,22 @@ class RareCheck:
     beta_departure: float
 
 
-def rare_check(direct, surrogate, t, p_target: float, seed, *, base: CraneParams | None = None, sigma: float = 0.1,
-               n_direct: int = 4000, n_surrogate: int = 20_000, X_train=None) -> RareCheck:
+def rare_check(direct, surrogate, t, p_target: float, seed, *, inputs: InputDistribution | None = None,
+               setup: UQSetup | None = None, n_direct: int = 4000, n_surrogate: int = 20_000,
+               X_train=None) -> RareCheck:
     """FORM limit of probability ``p_target`` on ``direct``, then importance sampling of ``direct`` (``n_direct``
-    runs at most, blocks of 500) and ``surrogate`` (``n_surrogate`` at most) around its design point."""
+    runs at most, blocks of 500) and ``surrogate`` (``n_surrogate`` at most) around its design point; the
+    inputs distributed as ``inputs`` (default the paper's), the estimators set by ``setup`` (default
+    :class:`UQSetup`)."""
     from .rare import along_ray, importance_sampling, limit_for_probability
 
-    dp = limit_for_probability(direct, t, p_target, base=base, sigma=sigma)
-    kw = dict(base=base, sigma=sigma)
+    inputs, setup = as_input_distribution(inputs), as_uq_setup(setup)
+    dp = limit_for_probability(direct, t, p_target, inputs=inputs, chunk=setup.chunk)
+    kw = dict(inputs=inputs, setup=setup)
     is_d = importance_sampling(direct, t, dp, seed, n_max=n_direct, block=min(500, n_direct), **kw)
     is_s = importance_sampling(surrogate, t, dp, seed, n_max=n_surrogate, **kw)
-    beta, X_line, u_d = along_ray(direct, t, dp, np.linspace(0.0, 1.2, 49), **kw)
-    u_s = evaluate(surrogate, X_line, t, base=base).u_max
+    beta, X_line, u_d = along_ray(direct, t, dp, np.linspace(0.0, 1.2, 49), inputs=inputs)
+    u_s = evaluate(surrogate, X_line, t, base=inputs.base, chunk=setup.chunk).u_max
     edge = np.zeros(beta.size, dtype=bool) if X_train is None else outside_box(X_line, X_train)
     return RareCheck(design=dp, direct=is_d, surrogate=is_s, beta_line=beta, u_direct=u_d, u_surrogate=u_s,
                      beta_edge=float(beta[edge][0]) if edge.any() else float("nan"),
