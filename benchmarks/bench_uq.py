@@ -44,7 +44,8 @@ def paper_surrogate(path: str | None):
 
 def monte_carlo(sur, n_sur: int, n_dir: int, chunk: int) -> dict:
     direct = uq.direct_model()
-    mc = study.compare_monte_carlo(direct, study.quiet(sur.predict), sur.t, n_dir, n_sur, 11, chunk=chunk)
+    mc = study.compare_monte_carlo(direct, study.quiet(sur.predict), sur.t, n_dir, n_sur, 11,
+                                   setup=uq.UQSetup(chunk=chunk))
     td, ts = mc.seconds["direct"], mc.seconds["surrogate"]
     scaled = td * n_sur / n_dir
     out = {"surrogate_runs": n_sur, "direct_runs": n_dir, "surrogate_s": ts, "direct_s": td,
@@ -59,7 +60,7 @@ def monte_carlo(sur, n_sur: int, n_dir: int, chunk: int) -> dict:
 
 
 def sobol(sur, n_base: int, chunk: int) -> dict:
-    kw = dict(n_times=40, kl=sur.kl, p=sur.p, chunk=chunk)
+    kw = dict(n_times=40, kl=sur.kl, p=sur.p, setup=uq.UQSetup(chunk=chunk))
     res = {}
     for name, model in (("direct", uq.direct_model()), ("surrogate", study.quiet(sur.predict))):
         t0 = time.perf_counter()

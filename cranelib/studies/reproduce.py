@@ -70,12 +70,13 @@ class PipelineResult:
         units; their mean is the split's MSE), and how far its inputs lie from the mean (``z_max``, the
         largest ``|x_i / mean_i - 1| / sigma`` over the five inputs, in standard deviations, and
         ``z_input``, the name of that input)."""
+        from ..inputs import InputDistribution
         from ..physics.params import INPUT_NAMES, CraneParams
 
         targets, outputs = self.network_data()[split]
         rows = self.train_idx[self.surrogate.split_indices[split]]
         base = CraneParams(dt=self.settings["dt"], n_modes=self.settings["n_modes"])
-        z = np.abs(self.X[rows] / base.inputs() - 1.0) / self.settings.get("sigma", 0.1)
+        z = np.abs(InputDistribution(base).z(self.X[rows]))
         return {"index": rows, "mse": np.mean((targets - outputs) ** 2, axis=1), "z_max": z.max(axis=1),
                 "z_input": [INPUT_NAMES[j] for j in z.argmax(axis=1)]}
 
