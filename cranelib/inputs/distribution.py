@@ -126,7 +126,8 @@ class InputDistribution:
                      "same stream) or use fewer samples")
         if design == "random":
             return self._normal_draw(n_samples, seed, on_nonpositive)
-        width = as_real("width", width, 0.0, 1.0 / self.sigma, lo_open=True, hi_open=True)
+        if design == "wide":
+            width = as_real("width", width, 0.0, 1.0 / self.sigma, lo_open=True, hi_open=True)
         u = design_unit(n_samples, k, design, seed)
         X = self.mean * (1.0 + self.sigma * (width * (2.0 * u - 1.0))) if design == "wide" else self.ppf(u)
         self._check_positive(X)
@@ -151,7 +152,7 @@ class InputDistribution:
             i = int(np.flatnonzero(bad)[0])
             j = int(np.flatnonzero(X[i] <= 0)[0])
             raise ValueError(
-                f"sample {i} has {INPUT_NAMES[j]} = {X[i, j]!r} <= 0 (allowed range: > 0); "
+                f"sample {i} has {INPUT_NAMES[j]} = {float(X[i, j])!r} <= 0 (allowed range: > 0); "
                 f"use on_nonpositive='redraw' or a smaller sigma"
             )
 
@@ -163,7 +164,7 @@ class InputDistribution:
 
         u = as_2d_finite("u", u, self.dim)
         if np.any((u <= 0.0) | (u >= 1.0)):
-            bad = u[(u <= 0.0) | (u >= 1.0)][0]
+            bad = float(u[(u <= 0.0) | (u >= 1.0)][0])
             raise ValueError(f"u contains {bad!r}; allowed range: 0 < u < 1")
         return self.mean * (1.0 + self.sigma * norm.ppf(u))
 
