@@ -130,7 +130,7 @@ class InputDistribution:
             width = as_real("width", width, 0.0, 1.0 / self.sigma, lo_open=True, hi_open=True)
         u = design_unit(n_samples, k, design, seed)
         X = self.mean * (1.0 + self.sigma * (width * (2.0 * u - 1.0))) if design == "wide" else self.ppf(u)
-        self._check_positive(X)
+        self._check_positive(X, "use a smaller sigma or design='wide'")
         return X
 
     def _normal_draw(self, n_samples, seed, on_nonpositive):
@@ -139,21 +139,20 @@ class InputDistribution:
         X = mu * (1.0 + rng.normal(0.0, sigma, size=(int(n_samples), k)))
         bad = np.any(X <= 0, axis=1)
         if bad.any() and on_nonpositive == "raise":
-            self._check_positive(X)
+            self._check_positive(X, "use on_nonpositive='redraw' or a smaller sigma")
         while bad.any():
             X[bad] = mu * (1.0 + rng.normal(0.0, sigma, size=(int(bad.sum()), k)))
             bad = np.any(X <= 0, axis=1)
         return X
 
     @staticmethod
-    def _check_positive(X):
+    def _check_positive(X, advice):
         bad = np.any(X <= 0, axis=1)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             j = int(np.flatnonzero(X[i] <= 0)[0])
             raise ValueError(
-                f"sample {i} has {INPUT_NAMES[j]} = {float(X[i, j])!r} <= 0 (allowed range: > 0); "
-                f"use on_nonpositive='redraw' or a smaller sigma"
+                f"sample {i} has {INPUT_NAMES[j]} = {float(X[i, j])!r} <= 0 (allowed range: > 0); {advice}"
             )
 
     # ---------------------------------------------------------------------- quantiles and distances
