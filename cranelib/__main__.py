@@ -89,6 +89,7 @@ def _limit(text, base):
 def cmd_reliability(a) -> int:
     from ._io import check_output_path, write_json_atomic
     from .physics.params import CraneParams
+    from .inputs import InputDistribution
     from .studies.reliability import reliability
 
     _checked_common(a)
@@ -97,7 +98,7 @@ def cmd_reliability(a) -> int:
     means = {k: getattr(a, k) for k in ("EI", "m_b", "m_c", "m_p", "l") if getattr(a, k) is not None}
     base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v, **means)
     limit = _limit(a.limit, base)
-    r = reliability(limit, method=a.method, base=base, sigma=a.sigma, seed=a.seed, conf=a.conf,
+    r = reliability(limit, method=a.method, inputs=InputDistribution(base, a.sigma), seed=a.seed, conf=a.conf,
                     rel_halfwidth=a.rel_halfwidth, max_direct=a.max_direct, progress=not a.quiet)
     print(f"P(u_max > {limit:.6g} m) = {r.prob:.4g}, {100 * r.conf:g} % interval [{r.lo:.4g}, {r.hi:.4g}] "
           f"({r.method}; {r.n_direct} direct simulations, {r.seconds:.1f} s; crude Monte Carlo would need about "

@@ -75,8 +75,10 @@ def test_bad_limits_are_one_line_errors(limit, match):
 def test_bad_options_are_one_line_errors():
     with pytest.raises(ValueError, match="method = 'mc' is invalid; allowed: 'direct', 'is', 'active'"):
         reliability(0.3, method="mc", model=static_like)
-    with pytest.raises(ValueError, match="sigma"):
-        reliability(0.3, sigma=1.5, model=static_like)
+    with pytest.raises(ValueError, match="sigma = 1.5 is invalid"):
+        reliability(0.3, inputs=cl.InputDistribution(sigma=1.5), model=static_like)
+    with pytest.raises(ValueError, match="inputs"):
+        reliability(0.3, inputs=cl.CraneParams(), model=static_like)
     with pytest.raises(ValueError, match="returned a non-finite value at row 0"):
         reliability(0.3, model=lambda X: np.full(len(X), np.nan))
     assert METHODS == ("direct", "is", "active")

@@ -39,7 +39,9 @@ from ..physics.checks import MAX_DEFLECTION_PER_SPAN
 from ..physics.params import INPUT_NAMES, CraneParams
 from ..physics.qoi import quantities
 from ..physics.simulate import simulate_batch
+from ..inputs import InputDistribution, as_input_distribution
 from .uq.distribution import clopper_pearson
+from .uq.models import UQSetup
 from .uq.rare import design_point, importance_sampling
 
 __all__ = ["METHODS", "ReliabilityEstimate", "reliability", "u_max_model"]
@@ -157,10 +159,10 @@ def _valid(U, sigma):
     return np.all(np.asarray(U) > -1.0 / sigma, axis=1)
 
 
-def reliability(limit: float, *, method: str = "active", base: CraneParams | None = None, sigma: float = 0.1,
-                seed=0, conf: float = 0.95, rel_halfwidth: float = 0.1, max_direct: int = 1000,
-                model=None, progress: bool = False) -> ReliabilityEstimate:
-    """``P(u_max > limit)`` for the paper's random inputs around ``base``.
+def reliability(limit: float, *, method: str = "active", inputs: InputDistribution | None = None, seed=0,
+                conf: float = 0.95, rel_halfwidth: float = 0.1, max_direct: int = 1000, model=None,
+                progress: bool = False) -> ReliabilityEstimate:
+    """``P(u_max > limit)`` for random inputs distributed as ``inputs``.
 
     Parameters
     ----------
@@ -168,10 +170,9 @@ def reliability(limit: float, *, method: str = "active", base: CraneParams | Non
         Deflection limit, m (> 0).
     method : {"active", "is", "direct"}
         See the module docstring.
-    base : CraneParams, optional
-        The mean configuration (any trolley speed, girder or time step); default the paper's.
-    sigma : float
-        Relative standard deviation of the five inputs (0 < sigma < 1; the paper's 0.1).
+    inputs : InputDistribution, optional
+        The random inputs around their base configuration (any trolley speed, girder or time step, any
+        scatter); default the paper's.
     seed : int
         Seeds every random draw.
     conf : float
@@ -193,10 +194,8 @@ def reliability(limit: float, *, method: str = "active", base: CraneParams | Non
     limit = as_real("limit", limit, 0.0, None, lo_open=True, unit="m")
     if method not in METHODS:
         raise ValueError(f"method = {method!r} is invalid; allowed: {', '.join(map(repr, METHODS))}")
-    if base is not None and not isinstance(base, CraneParams):
-        raise ValueError(f"base = {base!r} is invalid; allowed: a CraneParams or None")
-    base = CraneParams() if base is None else base
-    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
+    inputs = as_input_distribution(inputs)
+    base, sigma = inputs.base, inputs.sigma
     seed = as_seed("seed", seed)
     conf = as_real("conf", conf, 0.0, 1.0, lo_open=True, hi_open=True)
     rel_halfwidth = as_real("rel_halfwidth", rel_halfwidth, 0.0, 1.0, lo_open=True)
@@ -208,7 +207,7 @@ def reliability(limit: float, *, method: str = "active", base: CraneParams | Non
         raise ValueError(f"the model's u_max at the mean inputs is {u0!r}; a peak deflection > 0 is needed")
     t0 = time.perf_counter()
     run = {"direct": _crude, "is": _direct_is, "active": _active}[method]
-    est = run(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, progress)
+    est = run(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress)
     return ReliabilityEstimate(**{**est, "limit": limit, "method": method, "conf": conf, "n_direct": f.n,
                                   "n_beyond_validity": f.beyond, "seconds": time.perf_counter() - t0})
 
@@ -221,7 +220,7 @@ def _say(progress, text):
 
 
 # ------------------------------------------------------------------------------------------------ direct
-def _crude(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, progress):
+def _crude(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress):
     """Crude Monte Carlo in blocks; the Clopper–Pearson interval."""
     rng = np.random.default_rng(seed)
     k = n = 0
@@ -242,7 +241,7 @@ def _crude(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, pro
 
 
 # ------------------------------------------------------------------------------------------------ IS
-def _direct_is(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, progress):
+def _direct_is(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress):
     """FORM on the solver, then importance sampling around the design point (OpenTURNS)."""
     t = np.array([0.0, 1.0])  # the model returns u_max directly: a two-point "curve" whose maximum is it
 
@@ -250,16 +249,16 @@ def _direct_is(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base,
         u = f(X)
         return np.column_stack([np.zeros_like(u), u])
 
-    dp = design_point(curves, t, limit, base=base, sigma=sigma)
+    dp = design_point(curves, t, limit, inputs=inputs)
     _say(progress, f"is: FORM design point beta = {dp.beta:.3f} after {f.n} runs")
     if dp.beta > 8.0:
         raise ValueError(f"limit = {limit!r} m is beyond what the model produces with a probability above "
                          f"{MIN_PROBABILITY:.1e} (FORM reliability index {dp.beta:.2f} > 8)")
     budget = max(100, max_direct - f.n)
     z = norm.ppf(0.5 + conf / 2)
-    r = importance_sampling(curves, t, dp, seed, base=base, sigma=sigma, n_max=budget, block=min(1000, budget),
-                            cov_target=rel_halfwidth / z, conf=conf)
-    return dict(prob=r.p, lo=r.lo, hi=r.hi, cov=r.cov, beta=dp.beta, design_u=tuple(map(float, dp.u)))
+    r = importance_sampling(curves, t, dp, seed, inputs=inputs, n_max=budget, block=min(1000, budget),
+                            setup=UQSetup(cov_target=rel_halfwidth / z, conf=conf))
+    return dict(prob=r.pf, lo=r.lo, hi=r.hi, cov=r.cov, beta=dp.beta, design_u=tuple(map(float, dp.u)))
 
 
 # ------------------------------------------------------------------------------------------------ active
@@ -321,7 +320,7 @@ def _estimate(w, fail):
     return y.mean(), y.std(ddof=1) / math.sqrt(y.size)
 
 
-def _active(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, base, progress,
+def _active(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress,
             n_init=24, batch=4, n_check=40):
     """AK-IS with a GP of ``log u_max`` (see the module docstring)."""
     d = len(INPUT_NAMES)

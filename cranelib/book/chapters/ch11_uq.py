@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...studies.reproduce import check_heldout
-from ...studies.uq.sobol import crane_problem, sobol_design
+from ...studies.uq.sobol import sobol_design
 from ...studies.uq.study import KS_AGREE
 from ..params import parameter_errors
 
@@ -89,15 +89,16 @@ def faster_wording(seconds_a_per_run: float, seconds_b_per_run: float) -> str:
     return "faster" if seconds_b_per_run < seconds_a_per_run else "not faster"
 
 
-def check_parameters(base, n_samples: int, n_heldout: int, n_uq_direct: int, n_uq_surrogate: int, sobol_n_base: int,
+def check_parameters(inputs, n_samples: int, n_heldout: int, n_uq_direct: int, n_uq_surrogate: int, sobol_n_base: int,
                      uq_seed: int) -> None:
-    """The chapter's size checks (a :class:`~cranelib.book.ParameterError` naming the bad value): the hold-out,
+    """The chapter's size checks for the input distribution ``inputs`` (a :class:`~cranelib.book.ParameterError`
+    naming the bad value): the hold-out,
     ``n_uq_direct <= n_uq_surrogate`` and the Sobol' base sample (:func:`cranelib.studies.uq.sobol_design`)."""
     with parameter_errors():
         check_heldout(n_samples, n_heldout)
         if n_uq_direct > n_uq_surrogate:
             raise ValueError(f"n_uq_direct = {n_uq_direct} is invalid; allowed range: n_uq_direct <= n_uq_surrogate = {n_uq_surrogate}")
-        sobol_design(crane_problem(base), sobol_n_base, uq_seed)
+        sobol_design(inputs.to_salib(), sobol_n_base, uq_seed)
 
 
 def sobol_wording(differ: list) -> str:
