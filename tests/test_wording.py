@@ -268,9 +268,9 @@ def test_ch11_check_parameters_is_a_parameter_error(kw, message):
     from cranelib.book.chapters import ch11_uq as ch11
 
     good = dict(n_samples=1000, n_heldout=50, n_uq_direct=100, n_uq_surrogate=100, sobol_n_base=64, uq_seed=1)
-    ch11.check_parameters(cl.CraneParams(), **good)
+    ch11.check_parameters(cl.InputDistribution(), **good)
     with pytest.raises(ParameterError, match=message):
-        ch11.check_parameters(cl.CraneParams(), **{**good, **kw})
+        ch11.check_parameters(cl.InputDistribution(), **{**good, **kw})
 
 
 # ------------------------------------------------------------------ chapter 12 (cranelib.book.chapters.ch12_scale)
