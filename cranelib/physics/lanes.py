@@ -1,0 +1,415 @@
+"""The Newmark-β kernels of :mod:`cranelib.physics.newmark`, several configurations per instruction.
+
+:func:`integrate_lanes` integrates a batch in blocks of :data:`LANES` configurations that march in lockstep
+(a structure-of-arrays block: every modal quantity is stored ``(N, LANES)``, every scalar ``(LANES,)``),
+``prange`` over the blocks. The innermost loop of every pass runs over the lanes with the same
+operations for each, which LLVM turns into SIMD instructions (``<4 x double>`` on AVX2; checked by
+``tests/test_lanes.py`` and reported by ``benchmarks/bench_simulation.py``).
+
+Same numbers as the reference kernels, bit for bit: each lane performs exactly the operations of
+:func:`cranelib.physics.newmark.integrate_batch` for its configuration, in the same order (the lanes are
+side by side, nothing is summed across them, and there is no ``fastmath``: no reassociation and no
+fused multiply-add). ``sin`` and ``cos`` are evaluated lane by lane with the same scalar library calls.
+Where the reference stops a configuration (a failed check, Newton not converged) the lane is frozen
+(it writes nothing more) while the others go on; the implicit scheme's Newton loop runs until every
+live lane has converged or ``maxit`` is reached, a converged lane's state being held (a masked update),
+so each lane takes exactly the iterations the reference takes. The last block of a batch whose size is
+not a multiple of :data:`LANES` is padded with copies of its last row, which write nothing.
+
+The block's working arrays live on the stack (:func:`_stack`, one ``alloca`` each): LLVM then knows they
+do not overlap each other or the tables, which is what lets it vectorize without run-time overlap
+checks. Hence the bound :data:`MAX_MODES` on the number of modes (beyond it
+:func:`cranelib.physics.simulate.simulate_batch` uses the reference kernel).
+
+Outputs (``keep``, a bit mask, :data:`KEEP_BITS`): any of the four curves at ``x`` and the peak
+deflection (``u_max`` and its step, the first maximum as ``numpy.argmax`` picks it); a curve not kept
+is never written (its array may be a ``(1, 1)`` placeholder). ``last[i]`` receives ``(w, w', w'', theta)``
+at the step where configuration ``i`` failed (status 1, 3, 4), so a failure can be described without
+the curves. Status codes and failure steps are those of the reference kernel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
+
+from .newmark import GAMMA, _constants, _initial_state, _workspace
+
+#: Configurations per block (two AVX2 vectors of four doubles: two independent chains per reduction).
+LANES = 8
+#: Largest number of modes the stack-allocated block supports (about 600 N bytes of stack per block).
+MAX_MODES = 256
+#: Bits of ``keep``: which outputs are written.
+KEEP_BITS = {"displacement": 1, "velocity": 2, "acceleration": 4, "theta": 8, "peak": 16}
+
+
+@intrinsic
+def _stack_ptr(typingctx, n):
+    """A pointer to ``n`` float64 on the stack of the calling function (an ``alloca``)."""
+    sig = types.CPointer(types.float64)(types.intp)
+
+    def codegen(context, builder, signature, args):
+        return builder.alloca(ir.DoubleType(), size=args[0])
+
+    return sig, codegen
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _stack(rows, cols):
+    """A ``(rows, cols)`` float64 array on the caller's stack (uninitialized)."""
+    return numba.carray(_stack_ptr(rows * cols), (rows, cols))
+
+
+# ------------------------------------------------------------------------------------------------------
+# Inside a block (W = LANES):
+#   lp = (m_p, l, hb, mcp, mpl, wh, limit)          (W,) each: per-lane constants (see newmark's `con`)
+#   ls = (th, dth, ddth, alive, t0, ..., t9)       (W,) each: swing state, 1.0/0.0 alive flag, scratch
+#   lv = (k, dinv, q, dq, ddq, A, B, G)            (N, W) each: the modal quantities of newmark's `work`
+#   sh = (g, e, dt, H)                             shared: gravity, coupling, time step, scratch (N,)
+# ------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False, inline="always", error_model="numpy")
+def _lstep_paper(n, lp, ls, lv, sh, tables):
+    """The lanes' version of :func:`cranelib.physics.newmark._step_paper` (same operations per lane)."""
+    W = LANES
+    m_p, l, hb, mcp, mpl, wh = lp[0], lp[1], lp[2], lp[3], lp[4], lp[5]
+    th, dth, ddth = ls[0], ls[1], ls[2]
+    sn, cs, sinc, A_th, B_th, phA, dphB, coef, f_th = ls[4], ls[5], ls[6], ls[7], ls[8], ls[9], ls[10], ls[11], ls[12]
+    hg, hp = ls[13], ls[14]
+    dinv, q, dq, ddq, A, G = lv[1], lv[2], lv[3], lv[4], lv[5], lv[7]
+    g, e = sh[0], sh[1]
+    a, PH, DPH, DDPH, XD, XDD = tables[0], tables[2], tables[3], tables[4], tables[5], tables[6]
+    a0, a1, a2, a3, a4, a5, a6, a7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    N = q.shape[0]
+    m = n - 1
+    xd = XD[m]
+    xdd = XDD[m]
+    for i in range(W):
+        sn[i] = math.sin(th[i])
+        cs[i] = math.cos(th[i])
+        sinc[i] = 1.0 - th[i] * th[i] / 6.0 if abs(th[i]) < 1e-4 else sn[i] / th[i]
+    for i in range(W):
+        A_th[i] = a0 * th[i] + a2 * dth[i] + a3 * ddth[i]
+        B_th[i] = a1 * th[i] + a4 * dth[i] + a5 * ddth[i]
+        phA[i] = 0.0
+        dphB[i] = 0.0
+    for j in range(N):
+        phm = PH[m, j]
+        dphm = DPH[m, j]
+        for i in range(W):
+            Aj = a0 * q[j, i] + a2 * dq[j, i] + a3 * ddq[j, i]
+            A[j, i] = Aj
+            phA[i] += phm * Aj
+            dphB[i] += dphm * (a1 * q[j, i] + a4 * dq[j, i] + a5 * ddq[j, i])
+    xddn = XDD[n]
+    for i in range(W):
+        coef[i] = e * (-mpl[i] * sn[i] * A_th[i] + mcp[i] * phA[i] - mpl[i] * cs[i] * dth[i] * B_th[i]
+                       + 2.0 * mcp[i] * xd * dphB[i])
+        f_th[i] = (-mpl[i] * xddn * cs[i] + mpl[i] * l[i] * A_th[i]
+                   - e * mpl[i] * sn[i] * (phA[i] + 2.0 * xd * dphB[i]))
+        hg[i] = 0.0
+        hp[i] = 0.0
+    c1 = 2.0 * a1 * xd + xdd
+    c2 = xd * xd
+    for j in range(N):
+        phm = PH[m, j]
+        phn = PH[n, j]
+        hj = a0 * phm + c1 * DPH[m, j] + c2 * DDPH[m, j]
+        for i in range(W):
+            gj = dinv[j, i] * (mcp[i] * g * phn + hb[i] * A[j, i] + coef[i] * phm)
+            G[j, i] = gj
+            hg[i] += hj * gj
+            hp[i] += hj * dinv[j, i] * phm
+    sigma = coef  # coef is spent: reuse its lane vector
+    for i in range(W):
+        s_ = m_p[i] * g * l[i] * sinc[i] + a0 * mpl[i] * l[i]
+        c_ = -e * mpl[i] * (a0 * sn[i] + a1 * cs[i] * dth[i])
+        r_h = -e * mpl[i] * sn[i]
+        a11 = 1.0 + wh[i] * hp[i]
+        det = a11 * s_ - hp[i] * c_ * r_h
+        eta = (hg[i] * s_ - hp[i] * c_ * f_th[i]) / det
+        th_new = (a11 * f_th[i] - r_h * hg[i]) / det
+        sigma[i] = wh[i] * eta + c_ * th_new
+        ddth_new = a0 * th_new - A_th[i]
+        dth[i] = dth[i] + a6 * ddth[i] + a7 * ddth_new
+        th[i] = th_new
+        ddth[i] = ddth_new
+    for j in range(N):
+        phm = PH[m, j]
+        for i in range(W):
+            qj = G[j, i] - dinv[j, i] * phm * sigma[i]
+            ddqj = a0 * qj - A[j, i]
+            dq[j, i] = dq[j, i] + a6 * ddq[j, i] + a7 * ddqj
+            ddq[j, i] = ddqj
+            q[j, i] = qj
+
+
+@njit(cache=True, _nrt=False, inline="always", error_model="numpy")
+def _lnewton_update(n, act, lp, ls, lv, sh, tables, kin):
+    """One masked Newton correction of the lanes (:func:`cranelib.physics.newmark._newton_update` per lane).
+
+    Lanes with ``act[i] == 0`` keep ``theta`` and ``q``. Leaves the correction of theta in ``ls[13]``,
+    the largest modal correction and coordinate in ``ls[14]``, ``ls[15]``.
+    """
+    W = LANES
+    l, hb, mcp, mpl, wh = lp[1], lp[2], lp[3], lp[4], lp[5]
+    th = ls[0]
+    A_th, B_th, hp, a11 = ls[7], ls[8], ls[9], ls[10]
+    s1, s2, s3, t1 = ls[4], ls[5], ls[6], ls[11]
+    d_th, dmax, qmax, tot = ls[13], ls[14], ls[15], ls[12]
+    k, dinv, q, dq, ddq, A, B = lv[0], lv[1], lv[2], lv[3], lv[4], lv[5], lv[6]
+    g, e, H = sh[0], sh[1], sh[3]
+    a, PH, DPH, DDPH = tables[0], tables[2], tables[3], tables[4]
+    xd, xdd, c2 = kin
+    a0, a1, a7 = a[0], a[1], a[7]
+    N = q.shape[0]
+    for i in range(W):
+        s1[i] = 0.0
+        s2[i] = 0.0
+        s3[i] = 0.0
+        t1[i] = 0.0
+    for j in range(N):
+        phn = PH[n, j]
+        dphn = DPH[n, j]
+        ddphn = DDPH[n, j]
+        hj = H[j]
+        for i in range(W):
+            ddqj = a0 * q[j, i] - A[j, i]
+            dqj = B[j, i] + a7 * ddqj
+            ddq[j, i] = ddqj
+            dq[j, i] = dqj
+            s1[i] += phn * ddqj
+            s2[i] += dphn * (2.0 * xd * dqj + xdd * q[j, i])
+            s3[i] += ddphn * q[j, i]
+            t1[i] += hj * dinv[j, i] * (hb[i] * ddqj + k[j, i] * q[j, i])
+    for i in range(W):
+        ddth = a0 * th[i] - A_th[i]
+        dth = B_th[i] + a7 * ddth
+        wdd = s1[i] + s2[i] + c2 * s3[i]
+        sn = math.sin(th[i])
+        cs = math.cos(th[i])
+        load = e * (mcp[i] * wdd - mpl[i] * (ddth * sn + dth * dth * cs)) - mcp[i] * g
+        R_th = mpl[i] * (l[i] * ddth - e * wdd * sn + g * sn + xdd * cs)
+        s_ = mpl[i] * (l[i] * a0 - e * wdd * cs + g * cs - xdd * sn)
+        c_ = -e * mpl[i] * (a0 * sn + ddth * cs + 2.0 * a1 * dth * cs - dth * dth * sn)
+        r_h = -e * mpl[i] * sn
+        hg = -t1[i] - hp[i] * load
+        det = a11[i] * s_ - hp[i] * c_ * r_h
+        eta = (hg * s_ + hp[i] * c_ * R_th) / det
+        dt_i = (-a11[i] * R_th - r_h * hg) / det
+        tot[i] = load + wh[i] * eta + c_ * dt_i
+        d_th[i] = dt_i
+        if act[i] != 0.0:
+            th[i] += dt_i
+        qmax[i] = 0.0
+        dmax[i] = 0.0
+    for j in range(N):
+        phn = PH[n, j]
+        for i in range(W):
+            dj = -dinv[j, i] * (hb[i] * ddq[j, i] + k[j, i] * q[j, i] + phn * tot[i])
+            qj = q[j, i] + dj
+            q[j, i] = qj if act[i] != 0.0 else q[j, i]
+            qmax[i] = max(qmax[i], abs(qj))
+            dmax[i] = max(dmax[i], abs(dj))
+
+
+@njit(cache=True, _nrt=False, inline="always", error_model="numpy")
+def _lstep_implicit(n, lp, ls, lv, sh, tables, newton, act):
+    """The lanes' version of :func:`cranelib.physics.newmark._step_implicit`.
+
+    ``act`` (W,) enters as the live lanes (1.0) and leaves as the lanes that did not converge.
+    """
+    W = LANES
+    wh = lp[5]
+    th, dth, ddth = ls[0], ls[1], ls[2]
+    A_th, B_th, hp, a11 = ls[7], ls[8], ls[9], ls[10]
+    d_th, dmax, qmax = ls[13], ls[14], ls[15]
+    dinv, q, dq, ddq, A, B = lv[1], lv[2], lv[3], lv[4], lv[5], lv[6]
+    dt, H = sh[2], sh[3]
+    a, PH, DPH, DDPH, XD, XDD = tables[0], tables[2], tables[3], tables[4], tables[5], tables[6]
+    rtol, atol, maxit = newton
+    a0, a1, a2, a3, a6, a7 = a[0], a[1], a[2], a[3], a[6], a[7]
+    N = q.shape[0]
+    xd = XD[n]
+    xdd = XDD[n]
+    c1 = 2.0 * a1 * xd + xdd
+    c2 = xd * xd
+    for i in range(W):
+        A_th[i] = a0 * th[i] + a2 * dth[i] + a3 * ddth[i]
+        B_th[i] = dth[i] + a6 * ddth[i]
+        th[i] = th[i] + dt * dth[i] + 0.5 * dt * dt * ddth[i]  # predictor
+        hp[i] = 0.0
+    for j in range(N):
+        phn = PH[n, j]
+        hj = a0 * phn + c1 * DPH[n, j] + c2 * DDPH[n, j]
+        H[j] = hj
+        for i in range(W):
+            A[j, i] = a0 * q[j, i] + a2 * dq[j, i] + a3 * ddq[j, i]
+            B[j, i] = dq[j, i] + a6 * ddq[j, i]
+            q[j, i] = q[j, i] + dt * dq[j, i] + 0.5 * dt * dt * ddq[j, i]
+            hp[i] += hj * dinv[j, i] * phn
+    for i in range(W):
+        a11[i] = 1.0 + wh[i] * hp[i]
+    kin = (xd, xdd, c2)
+    for it in range(maxit):
+        n_act = 0
+        for i in range(W):
+            n_act += act[i] != 0.0
+        if n_act == 0:
+            break
+        _lnewton_update(n, act, lp, ls, lv, sh, tables, kin)
+        for i in range(W):
+            if act[i] != 0.0 and abs(d_th[i]) <= rtol * abs(th[i]) + atol and dmax[i] <= rtol * qmax[i] + atol:
+                act[i] = 0.0
+    for i in range(W):
+        ddth[i] = a0 * th[i] - A_th[i]
+        dth[i] = B_th[i] + a7 * ddth[i]
+    for j in range(N):
+        for i in range(W):
+            ddq[j, i] = a0 * q[j, i] - A[j, i]
+            dq[j, i] = B[j, i] + a7 * ddq[j, i]
+
+
+@njit(cache=True, _nrt=False, inline="always", error_model="numpy")
+def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail_step):
+    """Outputs and checks of step ``n`` for the live lanes (:func:`cranelib.physics.newmark._record`).
+
+    Returns the number of lanes still alive.
+    """
+    W = LANES
+    limit = lp[6]
+    th, dth, ddth, alive = ls[0], ls[1], ls[2], ls[3]
+    wv, dwv, ddwv = ls[4], ls[5], ls[6]
+    q, dq, ddq = lv[2], lv[3], lv[4]
+    ph_out = tables[7]
+    out_w, out_dw, out_ddw, out_th = outs
+    u_max, k_max = peak
+    N = q.shape[0]
+    for i in range(W):
+        wv[i] = 0.0
+        dwv[i] = 0.0
+        ddwv[i] = 0.0
+    for j in range(N):
+        pj = ph_out[j]
+        for i in range(W):
+            wv[i] += pj * q[j, i]
+            dwv[i] += pj * dq[j, i]
+            ddwv[i] += pj * ddq[j, i]
+    n_alive = 0
+    for i in range(W):
+        if alive[i] == 0.0:
+            continue
+        r = i0 + i
+        w_, dw_, ddw_, t_ = wv[i], dwv[i], ddwv[i], th[i]
+        if (keep & 1) != 0:
+            out_w[r, n] = w_
+        if (keep & 2) != 0:
+            out_dw[r, n] = dw_
+        if (keep & 4) != 0:
+            out_ddw[r, n] = ddw_
+        if (keep & 8) != 0:
+            out_th[r, n] = t_
+        if (keep & 16) != 0 and (n == 0 or w_ > u_max[r]):
+            u_max[r] = w_
+            k_max[r] = n
+        st = 0
+        if not (math.isfinite(w_) and math.isfinite(dw_) and math.isfinite(ddw_) and math.isfinite(t_)
+                and math.isfinite(dth[i]) and math.isfinite(ddth[i])):
+            st = 1
+        elif abs(t_) >= 0.5 * math.pi:
+            st = 3
+        elif abs(w_) > limit[i]:
+            st = 4
+        if st != 0:
+            status[r] = st
+            fail_step[r] = n
+            last[r, 0] = w_
+            last[r, 1] = dw_
+            last[r, 2] = ddw_
+            last[r, 3] = t_
+            alive[i] = 0.0
+        else:
+            n_alive += 1
+    return n_alive
+
+
+@njit(cache=True, error_model="numpy")
+def _block(i0, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step):
+    """Integrate rows ``i0 .. i0 + LANES - 1`` of ``X`` (those below ``len(X)``) in lockstep."""
+    W = LANES
+    ns = X.shape[0]
+    a, k_unit = tables[0], tables[1]
+    nt, N = tables[2].shape
+    L, g, th0, dth0, e = shared
+    lpa = _stack(7, W)
+    lsa = _stack(16, W)
+    lva = _stack(8 * N, W)
+    Ha = _stack(1, N)
+    lp = (lpa[0], lpa[1], lpa[2], lpa[3], lpa[4], lpa[5], lpa[6])
+    ls = (lsa[0], lsa[1], lsa[2], lsa[3], lsa[4], lsa[5], lsa[6], lsa[7], lsa[8], lsa[9], lsa[10], lsa[11],
+          lsa[12], lsa[13], lsa[14], lsa[15])
+    lv = (lva[0:N], lva[N:2 * N], lva[2 * N:3 * N], lva[3 * N:4 * N], lva[4 * N:5 * N], lva[5 * N:6 * N],
+          lva[6 * N:7 * N], lva[7 * N:8 * N])
+    act = _stack(1, W)[0]
+    # per-lane set-up with the reference's own functions (a padding lane copies the last row, and is dead)
+    for i in range(W):
+        r = min(i0 + i, ns - 1)
+        cfg = (X[r, 0], X[r, 1], X[r, 2], X[r, 3], X[r, 4], L, g, th0, dth0, e)
+        con = _constants(cfg, a)
+        work = _workspace(cfg, a, k_unit, con[0])
+        th, dth, ddth = _initial_state(cfg, tables, con, work)
+        lpa[0, i] = cfg[3]
+        lpa[1, i] = cfg[4]
+        lpa[2, i] = con[0]
+        lpa[3, i] = con[1]
+        lpa[4, i] = con[2]
+        lpa[5, i] = con[3]
+        lpa[6, i] = con[5]
+        lsa[0, i] = th
+        lsa[1, i] = dth
+        lsa[2, i] = ddth
+        lsa[3, i] = 1.0 if i0 + i < ns else 0.0
+        for j in range(N):
+            for v in range(5):
+                lv[v][j, i] = work[v][j]
+    sh = (g, e, a[7] / GAMMA, Ha[0])
+    alive = ls[3]
+    for n in range(nt):
+        if n > 0:
+            if scheme == 1:
+                _lstep_paper(n, lp, ls, lv, sh, tables)
+            else:
+                for i in range(W):
+                    act[i] = alive[i]
+                _lstep_implicit(n, lp, ls, lv, sh, tables, newton, act)
+                for i in range(W):
+                    if act[i] != 0.0:  # alive, not converged
+                        status[i0 + i] = 2
+                        fail_step[i0 + i] = n
+                        alive[i] = 0.0
+        if _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail_step) == 0:
+            break
+    for i in range(W):
+        if alive[i] != 0.0:
+            status[i0 + i] = 0
+            fail_step[i0 + i] = nt - 1
+
+
+@njit(cache=True, parallel=True)
+def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step):
+    """Integrate every row of ``X = [EI, m_b, m_c, m_p, l]`` (shape ``(ns, 5)``), :data:`LANES` at a time.
+
+    The arguments are those of :func:`cranelib.physics.newmark.integrate_batch` plus ``keep`` (bit mask
+    of :data:`KEEP_BITS`), ``peak = (u_max (ns,), k_max (ns,) int64)`` and ``last`` (ns, 4). A curve of
+    ``outs`` is written only when its bit is set. Each block writes only its own rows.
+    """
+    ns = X.shape[0]
+    nb = (ns + LANES - 1) // LANES
+    for b in prange(nb):
+        _block(b * LANES, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step)
