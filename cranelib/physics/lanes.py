@@ -40,8 +40,10 @@ from numba.extending import intrinsic
 
 from .newmark import GAMMA, _constants, _initial_state, _workspace
 
-#: Configurations per block (two AVX2 vectors of four doubles: two independent chains per reduction).
-LANES = 8
+#: Configurations per block. The block size reaches the kernel as a run-time value, so that LLVM's loop
+#: vectorizer (numba leaves the SLP vectorizer off) vectorizes the lane loops instead of unrolling them;
+#: 32 lanes amortize the loop overhead (measured: 4, 8, 16, 32, 64, 128 lanes; 32 to 128 equal, fewer slower).
+LANES = 32
 #: Largest number of modes the stack-allocated block supports (about 600 N bytes of stack per block).
 MAX_MODES = 256
 #: Bits of ``keep``: which outputs are written.
@@ -66,7 +68,7 @@ def _stack(rows, cols):
 
 
 # ------------------------------------------------------------------------------------------------------
-# Inside a block (W = LANES):
+# Inside a block of W lanes:
 #   lp = (m_p, l, hb, mcp, mpl, wh, limit)          (W,) each: per-lane constants (see newmark's `con`)
 #   ls = (th, dth, ddth, alive, t0, ..., t9)       (W,) each: swing state, 1.0/0.0 alive flag, scratch
 #   lv = (k, dinv, q, dq, ddq, A, B, G)            (N, W) each: the modal quantities of newmark's `work`
@@ -77,7 +79,7 @@ def _stack(rows, cols):
 @njit(cache=True, _nrt=False, inline="always", error_model="numpy")
 def _lstep_paper(n, lp, ls, lv, sh, tables):
     """The lanes' version of :func:`cranelib.physics.newmark._step_paper` (same operations per lane)."""
-    W = LANES
+    W = ls[0].shape[0]
     m_p, l, hb, mcp, mpl, wh = lp[0], lp[1], lp[2], lp[3], lp[4], lp[5]
     th, dth, ddth = ls[0], ls[1], ls[2]
     sn, cs, sinc, A_th, B_th, phA, dphB, coef, f_th = ls[4], ls[5], ls[6], ls[7], ls[8], ls[9], ls[10], ls[11], ls[12]
@@ -157,7 +159,7 @@ def _lnewton_update(n, act, lp, ls, lv, sh, tables, kin):
     Lanes with ``act[i] == 0`` keep ``theta`` and ``q``. Leaves the correction of theta in ``ls[13]``,
     the largest modal correction and coordinate in ``ls[14]``, ``ls[15]``.
     """
-    W = LANES
+    W = ls[0].shape[0]
     l, hb, mcp, mpl, wh = lp[1], lp[2], lp[3], lp[4], lp[5]
     th = ls[0]
     A_th, B_th, hp, a11 = ls[7], ls[8], ls[9], ls[10]
@@ -225,7 +227,7 @@ def _lstep_implicit(n, lp, ls, lv, sh, tables, newton, act):
 
     ``act`` (W,) enters as the live lanes (1.0) and leaves as the lanes that did not converge.
     """
-    W = LANES
+    W = ls[0].shape[0]
     wh = lp[5]
     th, dth, ddth = ls[0], ls[1], ls[2]
     A_th, B_th, hp, a11 = ls[7], ls[8], ls[9], ls[10]
@@ -282,7 +284,7 @@ def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail
 
     Returns the number of lanes still alive.
     """
-    W = LANES
+    W = ls[0].shape[0]
     limit = lp[6]
     th, dth, ddth, alive = ls[0], ls[1], ls[2], ls[3]
     wv, dwv, ddwv = ls[4], ls[5], ls[6]
@@ -340,22 +342,21 @@ def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail
 
 
 @njit(cache=True, error_model="numpy")
-def _block(i0, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step):
-    """Integrate rows ``i0 .. i0 + LANES - 1`` of ``X`` (those below ``len(X)``) in lockstep."""
-    W = LANES
+def _block(i0, W, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step):
+    """Integrate rows ``i0 .. i0 + W - 1`` of ``X`` (those below ``len(X)``) in lockstep."""
     ns = X.shape[0]
     a, k_unit = tables[0], tables[1]
     nt, N = tables[2].shape
     L, g, th0, dth0, e = shared
     lpa = _stack(7, W)
     lsa = _stack(16, W)
-    lva = _stack(8 * N, W)
     Ha = _stack(1, N)
     lp = (lpa[0], lpa[1], lpa[2], lpa[3], lpa[4], lpa[5], lpa[6])
     ls = (lsa[0], lsa[1], lsa[2], lsa[3], lsa[4], lsa[5], lsa[6], lsa[7], lsa[8], lsa[9], lsa[10], lsa[11],
           lsa[12], lsa[13], lsa[14], lsa[15])
-    lv = (lva[0:N], lva[N:2 * N], lva[2 * N:3 * N], lva[3 * N:4 * N], lva[4 * N:5 * N], lva[5 * N:6 * N],
-          lva[6 * N:7 * N], lva[7 * N:8 * N])
+    # one alloca per modal vector: LLVM can then tell them apart (offsets of N rows inside one would not)
+    lv = (_stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W),
+          _stack(N, W))
     act = _stack(1, W)[0]
     # per-lane set-up with the reference's own functions (a padding lane copies the last row, and is dead)
     for i in range(W):
@@ -402,7 +403,7 @@ def _block(i0, X, shared, scheme, tables, newton, keep, outs, peak, last, status
 
 
 @njit(cache=True, parallel=True)
-def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step):
+def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step, lanes):
     """Integrate every row of ``X = [EI, m_b, m_c, m_p, l]`` (shape ``(ns, 5)``), :data:`LANES` at a time.
 
     The arguments are those of :func:`cranelib.physics.newmark.integrate_batch` plus ``keep`` (bit mask
@@ -410,6 +411,6 @@ def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, s
     ``outs`` is written only when its bit is set. Each block writes only its own rows.
     """
     ns = X.shape[0]
-    nb = (ns + LANES - 1) // LANES
+    nb = (ns + lanes - 1) // lanes
     for b in prange(nb):
-        _block(b * LANES, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step)
+        _block(b * lanes, lanes, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step)

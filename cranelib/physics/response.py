@@ -93,14 +93,18 @@ class BatchResponse:
         The inputs ``[EI, m_b, m_c, m_p, l]`` of each row (N·m², kg/m, kg, kg, m).
     x : float
         Output position on the girder, m.
-    displacement, velocity, acceleration, theta : ndarray (ns, nt)
-        Deflection (m), velocity (m/s) and acceleration (m/s²) at ``x``; swing angle (rad).
+    displacement, velocity, acceleration, theta : ndarray (ns, nt) or None
+        Deflection (m), velocity (m/s) and acceleration (m/s²) at ``x``; swing angle (rad). ``None``
+        for a curve that ``simulate_batch(outputs=...)`` was not asked to keep.
     base : CraneParams
         The configuration that supplied everything but the five inputs.
     scheme, model : str
     input_names : tuple of str
     meta : dict
         Provenance written to and read from a batch file (``seed``, ``sigma``, ``cranelib_version``, ...).
+    u_max, t_max : ndarray (ns,) or None
+        With ``simulate_batch(outputs=(..., "peak"))``: the peak deflection at ``x`` (m) and its time (s),
+        the first maximum, as :func:`cranelib.physics.qoi.quantities` finds it from the curve.
     """
 
     t: np.ndarray
@@ -115,6 +119,8 @@ class BatchResponse:
     model: str
     input_names: tuple = field(default=INPUT_NAMES)
     meta: dict = field(default_factory=dict, compare=False)
+    u_max: np.ndarray | None = None
+    t_max: np.ndarray | None = None
 
     def __len__(self):
         return self.X.shape[0]
@@ -146,6 +152,10 @@ class BatchResponse:
         from .. import __version__
         from .._io import atomic_write
 
+        missing = [k for k in _BATCH_ARRAYS if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"cannot save a batch without its {', '.join(missing)} curves: a batch file holds all "
+                             "four; simulate with the default outputs to save it")
         meta = dict(self.meta)
         meta.update(
             format=BATCH_FORMAT, format_version=BATCH_FORMAT_VERSION, cranelib_version=__version__,

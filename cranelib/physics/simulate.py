@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import newmark
+from . import lanes, newmark
 from .._validation import as_positive_int, as_real, check_memory
 from .model import modal_stiffness, mode_tables
 from .params import INPUT_NAMES, CraneParams
@@ -54,7 +54,7 @@ DIAGNOSIS_MAX_WORK = 5.0e7
 #: costs more than such a call's arrays could ever matter).
 MEMORY_CHECK_ABOVE = 64 * 2**20
 
-def _memory_guard(what, p: CraneParams, ns=None):
+def _memory_guard(what, p: CraneParams, ns=None, n_curves=4):
     """Refuse, before anything is allocated, a call whose arrays would not fit in the available memory."""
     nt, N = p.n_steps + 1, p.n_modes
     tables = 8.0 * nt * (3 * N + 4)
@@ -66,7 +66,7 @@ def _memory_guard(what, p: CraneParams, ns=None):
         check_memory(what, need, f"{steps} x (9 N + 13) x 8 bytes with N = {N} modes: outputs, state and "
                      "mode tables", "use a larger dt, a faster trolley (larger v) or fewer n_modes")
         return
-    per_row = 8.0 * nt * 4
+    per_row = 8.0 * nt * n_curves
     need = tables + ns * (per_row + 8.0 * 7)
     if need < MEMORY_CHECK_ABOVE:
         return
@@ -77,7 +77,7 @@ def _memory_guard(what, p: CraneParams, ns=None):
     advice = (f"simulate X in chunks of at most {k} rows (simulate_batch(X[i:i + {k}]) for i in "
               f"range(0, {ns}, {k})), use fewer samples, or a larger dt" if k >= 1 else
               "even one sample does not fit: use a larger dt, a faster trolley (larger v) or fewer n_modes")
-    check_memory(what, need, f"{ns} samples x {steps} x 4 outputs x 8 bytes + mode tables {nt} x {N} x 3 "
+    check_memory(what, need, f"{ns} samples x {steps} x {n_curves} outputs x 8 bytes + mode tables {nt} x {N} x 3 "
                  "x 8 bytes", advice, available=avail)
 
 
@@ -202,9 +202,10 @@ def _clear_solver_cache(kernel):
 
 
 # --------------------------------------------------------------------------------- failures, validity
-def _failure_detail(status, step, outs, cfg, x):
-    """What the kernel's check found at ``step``, with the quantity and its value."""
-    w, dw, ddw, th = (o[step] for o in outs)
+def _failure_detail(status, step, values, cfg, x):
+    """What the kernel's check found at ``step``, with the quantity and its value (``values``: the outputs
+    ``(w, w', w'', theta)`` at that step)."""
+    w, dw, ddw, th = values
     if status == 1:
         for name, v, unit in (("deflection", w, "m"), ("velocity", dw, "m/s"), ("acceleration", ddw, "m/s²"),
                               ("swing angle theta", th, "rad")):
@@ -252,9 +253,9 @@ def _retry_finer(cfg, scheme, c: _Prepared, L, n_modes, dt, step, t_end):
     return dt_try, int(status[0]), float(t[fail[0]])
 
 
-def _raise_failure(status, step, c: _Prepared, p: CraneParams, cfg, scheme, outs, what, sample=None):
+def _raise_failure(status, step, c: _Prepared, p: CraneParams, cfg, scheme, values, what, sample=None):
     t_fail = float(c.t[step])
-    detail = _failure_detail(status, step, outs, cfg, c.x)
+    detail = _failure_detail(status, step, values, cfg, c.x)
     diag = _retry_finer(cfg, scheme, c, p.L, p.n_modes, p.dt, step, float(c.t[-1]))
     if isinstance(diag, str):
         advice = f"Could not check whether a smaller time step helps: {diag}."
@@ -328,7 +329,7 @@ def simulate(params: CraneParams | None = None, *, scheme: str = "implicit", x: 
     code = int(newmark.SCHEMES[scheme])
     status, step = _run_kernel(newmark.integrate_single, cfg, code, c.tables, _newton(), outs, state)
     if status != 0:
-        _raise_failure(status, step, c, p, cfg, code, outs, "the configuration")
+        _raise_failure(status, step, c, p, cfg, code, tuple(o[step] for o in outs), "the configuration")
     w, dw, ddw, th = outs
     _check_validity(w, th, p.L, c.x, validity)
     U, DU, DDU = state
@@ -359,6 +360,29 @@ def validate_inputs(X) -> np.ndarray:
     return _f64(X)
 
 
+#: The curves :func:`simulate_batch` can keep (its default ``outputs``), and its kernels.
+CURVES = ("displacement", "velocity", "acceleration", "theta")
+KERNELS = {"lanes": 0, "reference": 1}
+
+
+def _check_outputs(outputs) -> int:
+    """The lanes kernel's ``keep`` bit mask of ``outputs`` (names of :data:`cranelib.physics.lanes.KEEP_BITS`)."""
+    names = (outputs,) if isinstance(outputs, str) else outputs
+    try:
+        names = tuple(names)
+    except TypeError:
+        names = (outputs,)
+    allowed = ", ".join(lanes.KEEP_BITS)
+    if not names:
+        raise ValueError(f"outputs = {outputs!r} is empty; allowed: one or more of {allowed}")
+    keep = 0
+    for k in names:
+        if not isinstance(k, str) or k not in lanes.KEEP_BITS:
+            raise ValueError(f"outputs = {outputs!r} is invalid: {k!r}; allowed: one or more of {allowed}")
+        keep |= lanes.KEEP_BITS[k]
+    return keep
+
+
 def _chunks(ns, row_work, cap):
     """Yield ``(start, stop)`` row ranges of about :data:`CHUNK_SECONDS` each; send back each chunk's time."""
     rows = max(1, min(ns, cap, int(FIRST_CHUNK_WORK // max(row_work, 1))))
@@ -371,11 +395,14 @@ def _chunks(ns, row_work, cap):
         rows = max(1, min(cap, 4 * n, int(rate * CHUNK_SECONDS)))
 
 
-def _run_chunked(X, shared, code, tables, outs, status, fail, cap, progress):
+def _run_chunked(X, shared, code, tables, run, cap, progress):
     """Run the batch kernel over ``X`` in chunks of about :data:`CHUNK_SECONDS` (at most ``cap`` rows).
 
-    Between chunks Python gets control back, so a Ctrl-C (KeyboardInterrupt) takes effect there.
+    ``run = (kernel, keep, outs, peak, last, status, fail)``: ``kernel`` ``"lanes"`` or ``"reference"``; the
+    reference writes all four curves (``keep``, ``peak`` and ``last`` are the lanes kernel's). Between
+    chunks Python gets control back, so a Ctrl-C (KeyboardInterrupt) takes effect there.
     """
+    kernel, keep, outs, peak, last, status, fail = run
     ns = X.shape[0]
     nt, N = tables[2].shape
     newton = _newton()
@@ -389,8 +416,13 @@ def _run_chunked(X, shared, code, tables, outs, status, fail, cap, progress):
         s0, s1 = next(chunks)
         while True:
             t0 = time.perf_counter()
-            _run_kernel(newmark.integrate_batch, X[s0:s1], shared, code, tables, newton,
-                        tuple(o[s0:s1] for o in outs), status[s0:s1], fail[s0:s1])
+            part = tuple(o[s0:s1] if o.shape[0] == ns else o for o in outs)
+            if kernel == "reference":
+                _run_kernel(newmark.integrate_batch, X[s0:s1], shared, code, tables, newton, part, status[s0:s1],
+                            fail[s0:s1])
+            else:
+                _run_kernel(lanes.integrate_lanes, X[s0:s1], shared, code, tables, newton, keep, part,
+                            (peak[0][s0:s1], peak[1][s0:s1]), last[s0:s1], status[s0:s1], fail[s0:s1], lanes.LANES)
             if bar is not None:
                 bar.update(s1 - s0)
             try:
@@ -404,7 +436,8 @@ def _run_chunked(X, shared, code, tables, outs, status, fail, cap, progress):
 
 def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implicit", x: float | None = None,
                    trolley=None, model: str = "moving_mass", chunk_size: int | None = None,
-                   progress: bool = False, check_dt: bool = True, validity: str = "warn") -> BatchResponse:
+                   progress: bool = False, check_dt: bool = True, validity: str = "warn",
+                   outputs=CURVES, kernel: str = "lanes") -> BatchResponse:
     """Simulate many configurations in parallel (numba ``prange``, all cores).
 
     Parameters
@@ -426,7 +459,18 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
         Show a progress bar (tqdm) over the configurations.
     validity : {"warn", "raise", "ignore"}
         As in :func:`simulate`; the message names how many samples leave the model's range and the
-        first and the largest of them.
+        first and the largest of them (it needs ``displacement`` and ``theta`` among the outputs; without
+        them only the solver's own checks run).
+    outputs : sequence of str
+        What to keep, any of ``"displacement", "velocity", "acceleration", "theta"`` (the curves at ``x``,
+        each ``(ns, nt)``) and ``"peak"`` (``u_max`` and ``t_max`` per row, without any curve). Default:
+        the four curves. A curve not asked for is never written (``None`` in the result), so
+        ``("displacement",)`` or ``("peak",)`` needs a quarter or none of the curves' memory.
+    kernel : {"lanes", "reference"}
+        ``"lanes"`` (default): :mod:`cranelib.physics.lanes`, :data:`cranelib.physics.lanes.LANES`
+        configurations per SIMD block, the same numbers bit for bit (tested); ``"reference"``:
+        :func:`cranelib.physics.newmark.integrate_batch`, one configuration at a time, always the four
+        curves. More than :data:`cranelib.physics.lanes.MAX_MODES` modes always use the reference.
 
     Returns
     -------
@@ -446,9 +490,14 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     progress = _check_flag("progress", progress)
     cap = None if chunk_size is None else as_positive_int("chunk_size", chunk_size)
     _check_call(p, trolley, x, scheme, model)
+    keep = _check_outputs(outputs)
+    _check_choice("kernel", kernel, KERNELS)
+    if kernel == "lanes" and p.n_modes > lanes.MAX_MODES:
+        kernel = "reference"
+    n_curves = 4 if kernel == "reference" else sum(1 for k in CURVES if keep & lanes.KEEP_BITS[k])
     shape = np.shape(X)
     if len(shape) == 2 and shape[0] >= 1:
-        _memory_guard("simulate_batch", p, ns=shape[0])
+        _memory_guard("simulate_batch", p, ns=shape[0], n_curves=n_curves)
     X = validate_inputs(X)
     c = _prepare(p, trolley, x, scheme, model)
     T1 = (X[:, 1] / X[:, 0]) ** 0.5  # proportional to the fundamental period; check the shortest ones
@@ -456,20 +505,32 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     _check_resolution(p.dt, X[i, 0], X[i, 1], p.L, X[j, 4], p.g, check_dt)
     ns = X.shape[0]
     nt, N = c.PH.shape
-    outs = tuple(np.empty((ns, nt)) for _ in range(4))
+    wanted = [kernel == "reference" or bool(keep & lanes.KEEP_BITS[k]) for k in CURVES]
+    outs = tuple(np.empty((ns, nt)) if on else np.empty((1, 1)) for on in wanted)
+    peak = (np.empty(ns), np.zeros(ns, dtype=np.int64))
+    last = np.empty((ns, 4))
     status = np.zeros(ns, dtype=np.int64)
     fail = np.zeros(ns, dtype=np.int64)
     code = int(newmark.SCHEMES[scheme])
-    _run_chunked(X, _shared(p, model), code, c.tables, outs, status, fail, ns if cap is None else cap, progress)
+    _run_chunked(X, _shared(p, model), code, c.tables, (kernel, keep, outs, peak, last, status, fail),
+                 ns if cap is None else cap, progress)
     bad = np.flatnonzero(status)
     if bad.size:
         i = int(bad[0])
-        _raise_failure(status[i], fail[i], c, p, _cfg(X[i], p, model), code, tuple(o[i] for o in outs),
+        values = tuple(o[i, fail[i]] for o in outs) if kernel == "reference" else tuple(last[i])
+        _raise_failure(status[i], fail[i], c, p, _cfg(X[i], p, model), code, values,
                        f"sample {i} (inputs {dict(zip(INPUT_NAMES, X[i].tolist()))}; {bad.size} sample(s) failed)",
                        sample=i)
-    w, dw, ddw, th = outs
-    _check_validity(w, th, p.L, c.x, validity, batch=True)
+    w, dw, ddw, th = (o if on else None for o, on in zip(outs, wanted))
+    if kernel == "reference":
+        wanted = [bool(keep & lanes.KEEP_BITS[k]) for k in CURVES]
+        if keep & lanes.KEEP_BITS["peak"]:
+            peak = (np.max(w, axis=1), np.argmax(w, axis=1))
+    if w is not None and th is not None:
+        _check_validity(w, th, p.L, c.x, validity, batch=True)
+    u_max, t_max = (peak[0], c.t[peak[1]]) if keep & lanes.KEEP_BITS["peak"] else (None, None)
+    w, dw, ddw, th = (o if on else None for o, on in zip((w, dw, ddw, th), wanted))
     return BatchResponse(
         t=c.t, X=X, x=c.x, displacement=w, velocity=dw, acceleration=ddw, theta=th, base=p, scheme=scheme,
-        model=model,
+        model=model, u_max=u_max, t_max=t_max,
     )
