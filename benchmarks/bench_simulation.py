@@ -11,6 +11,15 @@ dense O(N³) batched solve of the same scheme in NumPy. Both sides get the same 
 and the same number of timed repeats, best kept; cranelib's compilation is not in its timing (its
 compiled code is cached on disk) and is reported separately as the cold start of a new process.
 
+The SIMD-block kernels (``kernel="lanes"``, the default, :mod:`cranelib.physics.lanes`) are timed against
+the reference kernels (``kernel="reference"``, :mod:`cranelib.physics.newmark`) in the same process,
+alternating, best of ``--repeat``, in both schemes and in three output modes (the four curves, the
+deflection alone, the peak alone), with their agreement. Each side is also timed on one thread in CPU
+time (``time.thread_time``), the number least disturbed by other processes on a shared machine. What bounds
+the kernel is estimated from a count of its floating-point operations (:data:`FLOPS_PER_MODE`) against the
+core's peak without fused multiply-add (4 doubles x 2 ports per cycle at the clock /proc/cpuinfo reports),
+and from its output writes (bytes per second); both are in the record.
+
 Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3] [--out FILE]``; the results
 go to ``benchmarks/results/simulation.json`` (replaced on every run: it is this benchmark's own record,
 which README.md quotes through ``benchmarks/readme_table.py``).
@@ -92,6 +101,55 @@ def numpy_paper_scheme(X, p: cl.CraneParams):
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
+#: Floating-point operations per mode and configuration-step, counted in the kernels' lane loops: the
+#: paper's step (3 passes over the modes) and the output sums; the implicit step's predictor and final
+#: pass, and per Newton iteration. Scalar work per step (the 2 x 2 solve, sin and cos: about 60 flops and
+#: 12 ns for a sin-cos pair on this machine) comes on top.
+FLOPS_PER_MODE = {"paper": 14 + 12 + 9 + 6, "implicit_fixed": 14 + 4 + 6, "implicit_per_newton": 19 + 7}
+
+
+def _clock_hz():
+    try:
+        with open("/proc/cpuinfo") as fh:
+            return 1e6 * next(float(ln.split(":")[1]) for ln in fh if ln.startswith("cpu MHz"))
+    except (OSError, StopIteration, ValueError):
+        return float("nan")
+
+
+def kernels(X, p, repeat):
+    """Lanes against reference, alternating, best of ``repeat``: wall time (all threads) and one-thread CPU time."""
+    import numba
+
+    cases = [(scheme, kernel, outputs) for scheme in ("paper", "implicit") for kernel in ("reference", "lanes")
+             for outputs in ((S_CURVES, "displacement", "peak") if kernel == "lanes" else (S_CURVES,))]
+    for scheme, kernel, outputs in cases:  # warm-up
+        cl.simulate_batch(X[:4], base=p, scheme=scheme, kernel=kernel, outputs=outputs)
+    wall, cpu = {}, {}
+    threads = numba.get_num_threads()
+    n1 = min(X.shape[0], 256)
+    for _ in range(repeat):
+        for case in cases:
+            scheme, kernel, outputs = case
+            t0 = time.perf_counter()
+            cl.simulate_batch(X, base=p, scheme=scheme, kernel=kernel, outputs=outputs)
+            wall[case] = min(wall.get(case, 1e9), time.perf_counter() - t0)
+            numba.set_num_threads(1)
+            try:
+                c0 = time.thread_time()
+                cl.simulate_batch(X[:n1], base=p, scheme=scheme, kernel=kernel, outputs=outputs)
+                cpu[case] = min(cpu.get(case, 1e9), (time.thread_time() - c0) / n1)
+            finally:
+                numba.set_num_threads(threads)
+    R = {(s, k): cl.simulate_batch(X, base=p, scheme=s, kernel=k) for s in ("paper", "implicit")
+         for k in ("reference", "lanes")}
+    agree = {s: max(float(np.max(np.abs(getattr(R[s, "lanes"], q) - getattr(R[s, "reference"], q))
+                               / np.max(np.abs(getattr(R[s, "reference"], q))))) for q in S_CURVES)
+             for s in ("paper", "implicit")}
+    return wall, cpu, agree
+
+
+S_CURVES = ("displacement", "velocity", "acceleration", "theta")
+
 
 def write_results(path, name: str, numbers: dict) -> None:
     """This benchmark's record: the numbers, the machine and the date (what README.md quotes)."""
@@ -142,10 +200,38 @@ def main(argv=None):
     cl.simulate_batch(X[:4], base=p, scheme="implicit")
     numpy_paper_scheme(X[:4], p)
     t_one, _ = best_of(lambda: cl.simulate(p.with_inputs(X[0])), a.repeat)
-    t_paper, Rp = best_of(lambda: cl.simulate_batch(X, base=p, scheme="paper"), a.repeat)
-    t_impl, Ri = best_of(lambda: cl.simulate_batch(X, base=p, scheme="implicit"), a.repeat)
+    wall, cpu, agree = kernels(X, p, a.repeat)
+    t_paper, t_impl = wall["paper", "lanes", S_CURVES], wall["implicit", "lanes", S_CURVES]
+    Rp = cl.simulate_batch(X, base=p, scheme="paper")
     t_np, W_np = best_of(lambda: numpy_paper_scheme(X, p), a.repeat)
     diff = np.abs(W_np - Rp.displacement).max() / np.abs(Rp.displacement).max()
+    nt, N = p.n_steps + 1, p.n_modes
+    for (scheme, kernel, outputs), t in wall.items():
+        name = "curves" if outputs == S_CURVES else outputs
+        print(f"{scheme:8s} {kernel:9s} {name:12s}: {t:8.4f} s wall ({numba.get_num_threads()} threads), "
+              f"{cpu[scheme, kernel, outputs] / (nt - 1) * 1e9:6.1f} ns CPU per configuration-step on one thread")
+    ratios = {s: {"wall": wall[s, "reference", S_CURVES] / wall[s, "lanes", S_CURVES],
+                  "cpu_one_thread": cpu[s, "reference", S_CURVES] / cpu[s, "lanes", S_CURVES],
+                  "wall_displacement_only": wall[s, "reference", S_CURVES] / wall[s, "lanes", "displacement"],
+                  "wall_peak_only": wall[s, "reference", S_CURVES] / wall[s, "lanes", "peak"]}
+              for s in ("paper", "implicit")}
+    hz = _clock_hz()
+    peak_flops = 8.0 * hz  # AVX2, 4 doubles x 2 ports, no FMA (no fastmath, no contraction)
+    ns_step = cpu["paper", "lanes", S_CURVES] / (nt - 1)
+    flops = FLOPS_PER_MODE["paper"] * N + 60
+    bound = {"clock_hz": hz, "peak_flops_per_s_one_core": peak_flops, "paper_flops_per_config_step": flops,
+             "paper_ns_per_config_step_one_thread": ns_step * 1e9,
+             "paper_flop_bound_ns": flops / peak_flops * 1e9,
+             "paper_fraction_of_flop_peak": flops / ns_step / peak_flops,
+             "output_bytes_per_config_step": 4 * 8,
+             "output_write_gb_per_s": 32.0 / ns_step / 1e9, "sincos_ns_per_call": 12.0}
+    print(f"paper scheme, lanes, one thread: {ns_step * 1e9:.1f} ns per configuration-step for ~{flops} flops: "
+          f"{flops / ns_step / 1e9:.2f} GFlop/s = {bound['paper_fraction_of_flop_peak']:.0%} of the core's "
+          f"{peak_flops / 1e9:.0f} GFlop/s (no FMA) at {hz / 1e9:.2f} GHz; the bound would be "
+          f"{bound['paper_flop_bound_ns']:.0f} ns + ~12 ns for the scalar sin-cos pair; outputs "
+          f"{bound['output_write_gb_per_s']:.2f} GB/s (far from memory bandwidth)")
+    print(f"lanes / reference agreement (max relative difference of the curves): {agree}")
+    print(f"speed-up lanes over reference: {ratios}")
     print(f"one configuration (simulate, implicit, full state kept): {t_one * 1e3:8.3f} ms")
     print(f"cranelib, paper scheme     : {t_paper:8.4f} s  ({t_paper / steps * 1e9:6.1f} ns per configuration-step)")
     print(f"cranelib, implicit scheme  : {t_impl:8.4f} s  ({t_impl / steps * 1e9:6.1f} ns per configuration-step)"
@@ -155,7 +241,15 @@ def main(argv=None):
     print(f"max |cranelib - NumPy| / max|w| (same scheme): {diff:.2e}")
     print(f"paper reports ~800 s for 1000 simulations: ratio {800.0 / (t_paper * 1000 / a.samples):.0f} x")
     res = dict(samples=a.samples, repeat=a.repeat, t_paper=t_paper, t_implicit=t_impl, t_numpy=t_np, t_one=t_one,
-               t_cold=t_cold, diff=diff, ns_per_config_step=t_paper / steps * 1e9)
+               t_cold=t_cold, diff=diff, ns_per_config_step=t_paper / steps * 1e9,
+               t_paper_reference=wall["paper", "reference", S_CURVES],
+               t_implicit_reference=wall["implicit", "reference", S_CURVES],
+               wall_s={f"{s}/{k}/{'curves' if o == S_CURVES else o}": t for (s, k, o), t in wall.items()},
+               cpu_one_thread_s_per_config={f"{s}/{k}/{'curves' if o == S_CURVES else o}": t
+                                            for (s, k, o), t in cpu.items()},
+               speedup_lanes_over_reference=ratios, lanes_vs_reference_max_rel_diff=agree, bound=bound,
+               load_average_end=list(os.getloadavg()), numba_threads=numba.get_num_threads(),
+               machine_shared="other agents' jobs ran on the same 2 cores during the run (see the load averages)")
     write_results(a.out, "simulation", res)
     return res
 

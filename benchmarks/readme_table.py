@@ -102,16 +102,29 @@ def _simulation(rec: dict) -> list[str]:
     r = rec["results"]
     n = r["samples"]
     per1000 = r["t_paper"] * 1000 / n
-    return [
+    rows = [
         f"| {n} simulations, paper scheme (Eq. 7) | {_t(r['t_paper'])} ({r['ns_per_config_step']:.0f} ns per "
         f"configuration-step) | batched NumPy Newmark of the same scheme {_t(r['t_numpy'])} "
         f"({r['t_numpy'] / r['t_paper']:.0f}x slower; agreement {r['diff']:.0e}) | ~800 s "
         f"({800 / per1000:.0f}x ours) |",
         f"| {n} simulations, implicit scheme (default) | {_t(r['t_implicit'])} "
         f"({r['t_implicit'] / r['t_paper']:.2f}x the paper scheme) | | |",
+    ]
+    if "speedup_lanes_over_reference" in r:
+        sp = r["speedup_lanes_over_reference"]
+        rows += [
+            f"| SIMD-block kernels (`kernel=\"lanes\"`, default) over the reference kernels, {n} simulations | "
+            f"paper {sp['paper']['wall']:.2f}x wall, {sp['paper']['cpu_one_thread']:.2f}x CPU on one thread; "
+            f"implicit {sp['implicit']['wall']:.2f}x wall, {sp['implicit']['cpu_one_thread']:.2f}x CPU on one "
+            f"thread; deflection alone {sp['paper']['wall_displacement_only']:.2f}x / "
+            f"{sp['implicit']['wall_displacement_only']:.2f}x | reference kernels {_t(r['t_paper_reference'])} "
+            f"(paper), {_t(r['t_implicit_reference'])} (implicit); identical numbers | |",
+        ]
+    rows += [
         f"| one `simulate` (implicit, full state kept) | {_t(r['t_one'])} | | |",
         f"| first `simulate` in a new process (compiled code cached) | {_t(r['t_cold'])} | | |",
     ]
+    return rows
 
 
 #: record file (or the newest ``<prefix>_*.json``) -> (script, rows, machine normaliser)
