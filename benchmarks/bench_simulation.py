@@ -151,8 +151,9 @@ def kernels(X, p, repeat):
 S_CURVES = ("displacement", "velocity", "acceleration", "theta")
 
 
-def write_results(path, name: str, numbers: dict) -> None:
-    """This benchmark's record: the numbers, the machine and the date (what README.md quotes)."""
+def write_results(path, name: str, numbers: dict, info: dict | None = None) -> None:
+    """This benchmark's record: the numbers, the machine (``info``: as taken at the start of the run) and the
+    date (what README.md quotes)."""
     import datetime
 
     from _machine import machine  # benchmarks/_machine.py, shared by the benchmarks
@@ -161,7 +162,7 @@ def write_results(path, name: str, numbers: dict) -> None:
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     write_json_atomic(path, {"benchmark": name, "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
-        timespec="seconds"), "machine": machine(), "results": numbers}, overwrite=True)
+        timespec="seconds"), "machine": info or machine(), "results": numbers}, overwrite=True)
     print(f"results written to {path}")
 
 
@@ -188,6 +189,9 @@ def main(argv=None):
     ap.add_argument("--out", default=str(RESULTS / "simulation.json"), help="results JSON (replaced)")
     a = ap.parse_args(argv)
     import numba
+    from _machine import machine
+
+    info = machine()  # the load average at the start of the run
 
     p = cl.CraneParams()
     X = cl.sample_inputs(a.samples, seed=a.seed)
@@ -250,7 +254,7 @@ def main(argv=None):
                speedup_lanes_over_reference=ratios, lanes_vs_reference_max_rel_diff=agree, bound=bound,
                load_average_end=list(os.getloadavg()), numba_threads=numba.get_num_threads(),
                machine_shared="other agents' jobs ran on the same 2 cores during the run (see the load averages)")
-    write_results(a.out, "simulation", res)
+    write_results(a.out, "simulation", res, info)
     return res
 
 
