@@ -37,7 +37,6 @@ from scipy.stats import norm, qmc
 from .._validation import as_positive_int, as_real, as_seed, require
 from ..physics.checks import MAX_DEFLECTION_PER_SPAN
 from ..physics.params import INPUT_NAMES, CraneParams
-from ..physics.qoi import quantities
 from ..physics.simulate import simulate_batch
 from ..inputs import InputDistribution, as_input_distribution
 from .uq.distribution import clopper_pearson
@@ -143,9 +142,8 @@ def u_max_model(base: CraneParams | None = None, scheme: str = "implicit"):
     """The solver as a limit-state model: ``X (n, 5) -> u_max (n,)``, peak midspan deflection in m."""
     p = CraneParams() if base is None else base
 
-    def run(X):  # the runs beyond the model's small-deflection range are counted by the caller, not warned of
-        R = simulate_batch(X, base=p, scheme=scheme, validity="ignore")
-        return quantities(X, R.displacement, R.t, base=p).u_max
+    def run(X):  # the peak alone (no curve is kept); the runs beyond L/10 are counted by the caller, not warned of
+        return simulate_batch(X, base=p, scheme=scheme, validity="ignore", outputs="peak").u_max
 
     return run
 
