@@ -7,6 +7,8 @@ Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate
 → ``Surrogate`` (KL + MLP trained by Levenberg–Marquardt) → figures / book.
 """
 
+__version__ = "0.1.0"  # before the subpackages, which record it in the files they write
+
 from . import inputs, kl, physics
 from .inputs import InputDistribution, sample_inputs
 from .kl import KLExpansion, covariance_norm_curve, error_split, max_abs_error, mse, r2_fluctuation, r2_score, relative_l2
@@ -14,7 +16,6 @@ from .physics import (INPUT_NAMES, INPUT_UNITS, AtRest, BatchResponse, ConstantS
                       PhysicalValidityError, PhysicalValidityWarning, Response, SimulationError, quantities, simulate,
                       simulate_batch)
 
-__version__ = "0.1.0"
 
 _LAZY = {"Surrogate": ("surrogate", "Surrogate"), "ExtrapolationWarning": ("surrogate", "ExtrapolationWarning")}
 

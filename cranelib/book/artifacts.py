@@ -15,6 +15,8 @@ from pathlib import Path
 from .._io import write_json_atomic
 from ..studies.reproduce import load_results, reproduce, run_pipeline
 from .glue import Stopwatch, plain, table
+from ..inputs.sampling import sample_inputs
+from ..physics.simulate import BatchResponse, simulate_batch
 
 __all__ = ["artifact_path", "read_json", "write_json", "update_json", "monte_carlo", "build_info",
            "build_table", "surrogate_key", "save_surrogate", "load_surrogate", "ChapterSurrogate",
@@ -62,9 +64,6 @@ def monte_carlo(n_samples: int, seed: int, base, *, scheme: str = "implicit", si
     simply recomputes it; ``force`` recomputes (and re-saves) even when the cache exists. Returns
     ``(BatchResponse, seconds, loaded)``; ``seconds`` is the wall time of the simulation (0 when loaded).
     """
-    from ..inputs.sampling import sample_inputs
-    from ..physics.simulate import BatchResponse, simulate_batch
-
     key = dict(n_samples=int(n_samples), seed=int(seed), scheme=scheme, sigma=float(sigma), model=model,
                base=base.to_dict())
     digest = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]

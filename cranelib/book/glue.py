@@ -12,6 +12,7 @@ import math
 import time
 
 import numpy as np
+from ..paper.numbers import PAPER
 
 __all__ = ["glue", "glue_text", "glue_markdown", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table",
            "fmt_sci", "fmt_time", "Stopwatch", "crane_table", "derivation_latex", "plain", "aligned_sum",
@@ -149,8 +150,6 @@ class Stopwatch:
 
 def glue_paper(prefix: str = "paper_") -> None:
     """Glue the scalar entries of :data:`cranelib.paper.PAPER` as ``paper_<name>`` (``paper_p_tol_1e-03`` ...)."""
-    from ..paper.numbers import PAPER
-
     for k, v in PAPER.items():
         if isinstance(v, dict):
             for tol, pv in v.items():

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..studies.reproduce import check_heldout
+from ..physics.params import CraneParams
 
 __all__ = ["SPECS", "Spec", "ParameterError", "validate", "start", "declare", "check", "check_crane",
            "parameter_errors", "check_split"]
@@ -285,8 +286,6 @@ def check(ns: dict, show: bool = True) -> dict:
 
 def check_crane(**kw):
     """Build the chapter's base :class:`~cranelib.CraneParams`; a bad value becomes a :class:`ParameterError`."""
-    from ..physics.params import CraneParams
-
     try:
         return CraneParams(**kw)
     except (TypeError, ValueError) as exc:

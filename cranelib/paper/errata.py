@@ -17,6 +17,9 @@ import numpy as np
 
 from .derivation import derive
 from ..physics.params import CraneParams
+from ..physics.model import mode_tables
+from ..physics.model import system_matrices
+from ..physics.newmark import newmark_constants
 
 #: A printed formula whose relative error against the derivation exceeds this is a misprint.
 TOL = 1e-9
@@ -98,7 +101,6 @@ def errata_check(n_modes: int = 2, seed: int = 0, params: CraneParams | None = N
     """
     import sympy as sp
 
-    from ..physics.model import mode_tables
 
     N = _check_n_modes(n_modes, 2)
     p = CraneParams(n_modes=N) if params is None else params.replace(n_modes=N)
@@ -200,8 +202,6 @@ def eq4_order_check(params: CraneParams | None = None, seed: int = 0) -> Eq4Orde
     """The residual of the derivation against both orders of Eq. (4), with the matrices of
     :func:`cranelib.physics.model.system_matrices` at :data:`STATE` and random ``q, q', q''`` (``seed``).
     Default: the mean configuration with 3 modes (every block a true matrix)."""
-    from ..physics.model import system_matrices
-
     p = CraneParams(n_modes=3) if params is None else params
     N = p.n_modes
     rng = np.random.default_rng(seed)
@@ -261,8 +261,6 @@ def newmark_constants_check(dt: float = 0.01, beta: float = 0.25, gamma: float =
     a7 u''_{n+1}`` it follows that ``u'_{n+1} = a1 (u_{n+1} - u_n) - a4 u'_n - a5 u''_n`` with
     ``a1 = a7 a0``, ``a4 = a7 a2 - 1`` and ``a5 = a7 a3 - a6``.
     """
-    from ..physics.newmark import newmark_constants
-
     a = newmark_constants(dt, beta, gamma)
     a0, a2, a3, a6, a7 = 1 / (beta * dt**2), 1 / (beta * dt), 1 / (2 * beta) - 1, dt * (1 - gamma), gamma * dt
     rows = (

@@ -11,9 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import __version__
+from .._io import atomic_write
 from . import newmark
 from .checks import MODELS, _check_choice, _check_positions
-from .model import mode_tables
+from .model import energy, mode_tables
 from .params import INPUT_NAMES, CraneParams
 
 __all__ = ["Response", "BatchResponse", "BATCH_FORMAT", "BATCH_FORMAT_VERSION"]
@@ -76,8 +78,6 @@ class Response:
 
     def energy(self):
         """Total mechanical energy ``T + V`` (J) along the run (Eqs. 2–3); conserved when the trolley rests."""
-        from .model import energy
-
         return energy(self.params, self.theta, self.dtheta, self.q, self.dq, self.x_c, self.v_c)
 
 
@@ -149,9 +149,6 @@ class BatchResponse:
         str
             ``path``.
         """
-        from .. import __version__
-        from .._io import atomic_write
-
         missing = [k for k in _BATCH_ARRAYS if getattr(self, k) is None]
         if missing:
             raise ValueError(f"cannot save a batch without its {', '.join(missing)} curves: a batch file holds all "

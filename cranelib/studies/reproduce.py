@@ -20,6 +20,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..paper.numbers import CLAIMS, PAPER, claim_spec, judge
+from ..kl.expansion import KLExpansion, covariance_norm_curve
+from ..physics.params import INPUT_NAMES, CraneParams
+from ..inputs.sampling import sample_inputs
+from ..physics.qoi import quantities
+from ..physics.simulate import simulate, simulate_batch
+from ..kl.metrics import r2_fluctuation, r2_score
+from .. import __version__
+from ..inputs import InputDistribution
 
 #: The two standard run profiles: the one source of the pipeline's sizes, for ``reproduce`` and for the
 #: book (``book/build.py`` gives these to the chapters; ``book/profiles/*.yaml`` add chapter-only values).
@@ -70,9 +78,6 @@ class PipelineResult:
         units; their mean is the split's MSE), and how far its inputs lie from the mean (``z_max``, the
         largest ``|x_i / mean_i - 1| / sigma`` over the five inputs, in standard deviations, and
         ``z_input``, the name of that input)."""
-        from ..inputs import InputDistribution
-        from ..physics.params import INPUT_NAMES, CraneParams
-
         targets, outputs = self.network_data()[split]
         rows = self.train_idx[self.surrogate.split_indices[split]]
         base = CraneParams(dt=self.settings["dt"], n_modes=self.settings["n_modes"])
@@ -93,11 +98,6 @@ def best_time(fn, repeat: int = 5) -> float:
 
 def run_pipeline(profile: str = "paper", *, seed: int = 2023, progress: bool = False, **overrides) -> PipelineResult:
     """Run simulate → KL → network → held-out check with the settings of ``profile`` (plus overrides)."""
-    from ..kl.expansion import KLExpansion, covariance_norm_curve
-    from ..physics.params import INPUT_NAMES, CraneParams
-    from ..inputs.sampling import sample_inputs
-    from ..physics.qoi import quantities
-    from ..physics.simulate import simulate, simulate_batch
     from ..surrogate.regressors import LMMLPRegressor
     from ..surrogate.surrogate import Surrogate
 
@@ -177,8 +177,6 @@ def _claim(claim_id: str, value, **context) -> dict:
 def measured_values(res: PipelineResult) -> tuple[dict, dict]:
     """``(values, context)``: our value of every claim of :data:`cranelib.paper.CLAIMS` for a pipeline
     run, and the run's sizes that the statements quote."""
-    from ..kl.metrics import r2_fluctuation, r2_score
-
     kl, sur, T = res.kl_full, res.surrogate, res.timings
     values = {f"kl_err_p{p}": float(kl.err(p)) for p in PAPER["p_tol"].values()}
     values.update({f"kl_order_{tol:g}": int(kl.truncation_order(tol)) for tol in PAPER["p_tol"]})
@@ -226,7 +224,6 @@ def results_from_pipeline(res: PipelineResult, profile: str) -> dict:
     import numba
     import torch
 
-    from .. import __version__
 
     settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in res.settings.items()}
     return {

@@ -21,6 +21,7 @@ from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import quantities
 from .distribution import DEFAULT_LEVELS
+from ...physics.simulate import simulate_batch
 
 __all__ = ["QoISample", "UQSetup", "as_uq_setup", "direct_model", "evaluate", "sample_qoi", "draw_in_chunks",
            "DEFAULT_CHUNK"]
@@ -102,8 +103,6 @@ class QoISample:
 
 def direct_model(base: CraneParams | None = None, *, scheme: str = "implicit", model: str = "moving_mass"):
     """The direct solver as a model: ``X -> simulate_batch(X, base=base, ...).displacement`` (m)."""
-    from ...physics.simulate import simulate_batch
-
     params = CraneParams() if base is None else base
 
     def run(X):

@@ -19,6 +19,8 @@ from ..._validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import CraneParams
 from .models import DEFAULT_CHUNK, evaluate
+from ...physics.analytic import moving_force_deflection
+from ...physics.simulate import simulate, simulate_batch
 
 __all__ = ["first_frequency", "speed_alpha", "speed_from_alpha", "params_at_speed", "SpeedSweep", "speed_sweep"]
 
@@ -96,9 +98,6 @@ def speed_sweep(alphas, *, inputs: InputDistribution | None = None, n_mc: int = 
     """Simulate the mean configuration ``inputs.base`` (default the paper's distribution), the moving-force
     limit and ``n_mc`` random configurations (``inputs.sample(n_mc, seed)``) at each speed
     ``v = 2 f_1 L alpha`` (``f_1`` of ``inputs.base``)."""
-    from ...physics.analytic import moving_force_deflection
-    from ...physics.simulate import simulate, simulate_batch
-
     inputs = as_input_distribution(inputs)
     base = inputs.base
     a = _check_alphas(alphas, base.n_modes)

@@ -16,6 +16,7 @@ from ..._validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
 from .distribution import Exceedance, QuantileTable, exceedance, ks_distance, quantiles
 from .models import UQSetup, as_uq_setup, draw_in_chunks, evaluate
+from .rare import along_ray, importance_sampling, limit_for_probability
 
 __all__ = ["outside_box", "MCComparison", "compare_monte_carlo", "tail_limits", "quantile_rows", "quiet",
            "sobol_agreement", "first_departure", "max_index_difference", "RareCheck", "rare_check",
@@ -162,8 +163,6 @@ def rare_check(direct, surrogate, t, p_target: float, seed, *, inputs: InputDist
     runs at most, blocks of 500) and ``surrogate`` (``n_surrogate`` at most) around its design point; the
     inputs distributed as ``inputs`` (default the paper's), the estimators set by ``setup`` (default
     :class:`UQSetup`)."""
-    from .rare import along_ray, importance_sampling, limit_for_probability
-
     inputs, setup = as_input_distribution(inputs), as_uq_setup(setup)
     dp = limit_for_probability(direct, t, p_target, inputs=inputs, chunk=setup.chunk)
     kw = dict(inputs=inputs, setup=setup)
