@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import torch
 
-import cranelib.nn.gauss_newton
-import cranelib.nn.lm
-from cranelib.nn.gauss_newton import gauss_newton, jacobian
-from cranelib.nn.lm import MU_MIN, STOP_REASONS, _resolve_threads, train_adam, train_lm
+import cranelib.nn.training.gauss_newton
+import cranelib.nn.training.lm
+from cranelib.nn.training.gauss_newton import gauss_newton, jacobian
+from cranelib.nn.training.lm import MU_MIN, STOP_REASONS, _resolve_threads, train_adam, train_lm
 from cranelib.nn.network import MLP, MinMaxScaler
 
 
@@ -279,7 +279,7 @@ def test_default_training_does_not_depend_on_the_process_thread_setting():
     """Same seed, same weights, whatever torch's global thread count (BLAS sums differ across counts)."""
     import torch
 
-    from cranelib.nn.lm import train_lm
+    from cranelib.nn.training.lm import train_lm
     from cranelib.nn.network import MLP
 
     net = MLP(5, 4, (8, 8))
@@ -347,8 +347,8 @@ def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
 
 
 def test_gauss_newton_names_still_importable_from_lm():
-    assert cranelib.nn.lm.jacobian is cranelib.nn.gauss_newton.jacobian
-    assert cranelib.nn.lm.gauss_newton is cranelib.nn.gauss_newton.gauss_newton
+    assert cranelib.nn.training.lm.jacobian is cranelib.nn.training.gauss_newton.jacobian
+    assert cranelib.nn.training.lm.gauss_newton is cranelib.nn.training.gauss_newton.gauss_newton
 
 
 def test_auto_threads_rule_is_deterministic_given_load(monkeypatch):

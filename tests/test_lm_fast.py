@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from cranelib.nn.gauss_newton import gauss_newton
-from cranelib.nn.lm import train_lm
-from cranelib.nn.lm_fast import ChunkedGaussNewton, _output_lstsq, usable_cores, train_lm_fast
+from cranelib.nn.training.gauss_newton import gauss_newton
+from cranelib.nn.training.lm import train_lm
+from cranelib.nn.training.lm_fast import ChunkedGaussNewton, _output_lstsq, usable_cores, train_lm_fast
 from cranelib.nn.network import MLP
 from cranelib.surrogate.regressors import FastLMMLPRegressor
 from cranelib.surrogate.surrogate import Surrogate

@@ -9,8 +9,8 @@
 
 from .network import ACTIVATIONS, MLP, MinMaxScaler, nguyen_widrow_layer
 from .training import StopRule, TrainResult
-from .lm import STOP_REASONS, train_adam, train_lm
-from .lm_fast import train_lm_fast
+from .training import STOP_REASONS, train_adam, train_lm
+from .training import train_lm_fast
 from .training import divide_rows, run_restarts, split_sizes, torch_threads, usable_cores
 
 from .training import DampingLog

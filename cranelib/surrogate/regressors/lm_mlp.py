@@ -13,7 +13,7 @@ from functools import partial
 
 import numpy as np
 
-from ...nn.lm import train_adam, train_lm
+from ...nn.training import train_adam, train_lm
 from ...nn.network import ACTIVATIONS, MLP, MinMaxScaler
 from ...nn.training import divide_rows, run_restarts, split_sizes, usable_cores
 from ..._validation import as_2d_finite, as_positive_int

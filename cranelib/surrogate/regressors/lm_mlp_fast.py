@@ -26,7 +26,7 @@ from functools import partial
 import numpy as np
 
 from ..._validation import as_2d_finite, as_positive_int, as_real
-from ...nn.lm_fast import train_lm_fast
+from ...nn.training import train_lm_fast
 from ...nn.network import MLP
 from ...nn.training import run_restarts, torch_threads, usable_cores
 from .base import Regressor, standardize_fit

@@ -31,12 +31,12 @@ import math
 import numpy as np
 import torch
 
-from .._validation import check_real
-from .training import (
+from ..._validation import check_real
+from .loop import (
     AUTO_THREADS_MIN_SIZE, STOP_REASONS, DampingLog, StopRule, TrainResult, _resolve_threads, _Session, run_epochs
 )
 from .gauss_newton import _gn_function, _LayerwiseGN, gauss_newton, jacobian  # noqa: F401
-from .network import MLP
+from ..network import MLP
 
 __all__ = [
     "TrainResult",

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from .._validation import as_2d_finite, as_positive_int, check_real
-from .network import MLP
+from ..._validation import as_2d_finite, as_positive_int, check_real
+from ..network import MLP
 
 #: Possible values of :attr:`TrainResult.stop_reason`, with MATLAB's wording.
 STOP_REASONS: dict[str, str] = {

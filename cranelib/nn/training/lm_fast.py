@@ -35,10 +35,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import torch
 
-from .._validation import as_positive_int, check_real
-from .training import DampingLog, StopRule, TrainResult, _Session, run_epochs, usable_cores
+from ..._validation import as_positive_int, check_real
+from .loop import DampingLog, StopRule, TrainResult, _Session, run_epochs, usable_cores
 from .gauss_newton import _LayerwiseGN
-from .network import MLP
+from ..network import MLP
 
 __all__ = ["train_lm_fast", "ChunkedGaussNewton", "usable_cores"]
 

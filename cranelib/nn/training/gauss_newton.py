@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch.func import jacfwd, jacrev, vmap
 
-from .network import MLP
+from ..network import MLP
 
 __all__ = ["jacobian", "gauss_newton"]
 
