@@ -16,7 +16,7 @@ ones (950 by default) form the pool every method is trained on. Compared:
 3. **scipy-lm** – ``scipy.optimize.least_squares(method="lm")`` (MINPACK ``lmder``) on the same
    network and the same normalized data as the restart ours kept: its 760 training rows, its
    min–max scalers, its Nguyen–Widrow initial weights, the analytic Jacobian from
-   ``cranelib.nn.lm.jacobian`` (torch.func). MINPACK has no early stopping, so it sees the training
+   ``cranelib.nn.training.jacobian`` (torch.func). MINPACK has no early stopping, so it sees the training
    rows only. ``max_nfev`` defaults to the number of epochs of ours' kept run (capped by
    ``--scipy-max-nfev``: each MINPACK iteration QR-factorizes the 7600 x 500 Jacobian, ~2 s).
    The result is wrapped into a ``Surrogate`` (same scalers, same KL) to predict.
@@ -54,7 +54,7 @@ import numpy as np
 import torch
 
 import cranelib as cl
-from cranelib.nn import lm as cl_lm
+from cranelib.nn.training import jacobian as cl_jacobian
 from cranelib.kl.expansion import KLExpansion
 from cranelib.kl.metrics import r2_score
 from cranelib.surrogate.regressors import LMMLPRegressor
@@ -112,7 +112,7 @@ def fit_scipy(ours: Surrogate, X_pool, C_pool, t, seed, restarts, max_nfev):
         return (net.forward_numpy(theta, Xn) - En).ravel()
 
     def jac(theta):
-        return cl_lm.jacobian(net, theta, Xt).numpy()
+        return cl_jacobian(net, theta, Xt).numpy()
 
     res = least_squares(fun, theta0, jac=jac, method="lm", max_nfev=max_nfev)
     sur = Surrogate(LMMLPRegressor.from_parts(net, res.x, reg.x_scaler, reg.eta_scaler), kl, P, reg.domain)

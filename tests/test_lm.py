@@ -1,4 +1,4 @@
-"""Tests of cranelib.nn.lm: Jacobian, Gauss-Newton matrices, Levenberg-Marquardt and Adam trainers."""
+"""Tests of cranelib.nn.training (lm, adam, gauss_newton): Jacobian, Gauss-Newton matrices, LM and Adam trainers."""
 
 import inspect
 import math
@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 import torch
 
+import cranelib.nn.training
 import cranelib.nn.training.gauss_newton
-import cranelib.nn.training.lm
-from cranelib.nn.training.gauss_newton import gauss_newton, jacobian
-from cranelib.nn.training.lm import MU_MIN, STOP_REASONS, _resolve_threads, train_adam, train_lm
+from cranelib.nn.training import (ADAM_STOP, LM_STOP, MU_MIN, STOP_REASONS, AdamSettings, LMSettings, StopRule,
+                                  TrainingData, jacobian, resolve_threads, train_adam, train_lm, trainer_defaults)
+from cranelib.nn.training.gauss_newton import gauss_newton
 from cranelib.nn.network import MLP, MinMaxScaler
 
 
@@ -84,8 +85,8 @@ def test_layerwise_gauss_newton_equals_jtj(n_in, hidden, n_out, activation):
 def test_lm_trajectory_independent_of_jacobian_method(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 1, (5,))
-    a = train_lm(net, Xt, Yt, Xv, Yv, epochs=8, seed=0)
-    b = train_lm(net, Xt, Yt, Xv, Yv, epochs=8, seed=0, jacobian="jacrev")
+    a = train_lm(net, TrainingData(Xt, Yt, Xv, Yv), StopRule(epochs=8), seed=0)
+    b = train_lm(net, TrainingData(Xt, Yt, Xv, Yv), StopRule(epochs=8), LMSettings(jacobian="jacrev"), seed=0)
     np.testing.assert_allclose(a.train_mse, b.train_mse, rtol=1e-8)
     np.testing.assert_array_equal(a.mu, b.mu)
 
@@ -95,8 +96,9 @@ def test_lm_fits_smooth_function_and_beats_adam(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 1, (8, 8))  # 105 parameters
     epochs = 60
-    lm = train_lm(net, Xt, Yt, Xv, Yv, epochs=epochs, max_fail=epochs, seed=0)
-    adam = train_adam(net, Xt, Yt, Xv, Yv, epochs=epochs, max_fail=epochs, seed=0, lr=0.05)
+    data, stop = TrainingData(Xt, Yt, Xv, Yv), StopRule(epochs=epochs, max_fail=epochs)
+    lm = train_lm(net, data, stop, seed=0)
+    adam = train_adam(net, data, stop, AdamSettings(lr=0.05), seed=0)
     # Normalized targets have variance ~0.064, so MSE < 2e-5 means R^2 > 0.9997 (the paper's
     # accuracy level); LM reaches ~1e-6 on this smooth 2-D function in < 50 epochs for every
     # seed tried (worst ~4e-6), a 5x margin.
@@ -118,7 +120,7 @@ def test_lm_fits_smooth_function_and_beats_adam(smooth_data):
 def test_early_stopping_returns_best_validation_weights(overfit_data):
     Xt, Yt, Xv, Yv = overfit_data
     net = MLP(2, 1, (8, 8))
-    r = train_lm(net, Xt, Yt, Xv, Yv, epochs=200, max_fail=6, seed=0, record_params=True)
+    r = train_lm(net, TrainingData(Xt, Yt, Xv, Yv), StopRule(epochs=200, max_fail=6), seed=0, record_params=True)
     assert r.stop_reason == "validation" and r.stop_message == STOP_REASONS["validation"]
     assert r.best_epoch == r.epochs - 6
     assert r.val_mse[r.best_epoch] == r.val_mse.min()
@@ -141,7 +143,8 @@ def test_early_stopping_returns_best_validation_weights(overfit_data):
 def test_adam_early_stopping_uses_same_logic(overfit_data):
     Xt, Yt, Xv, Yv = overfit_data
     net = MLP(2, 1, (8, 8))
-    r = train_adam(net, Xt, Yt, Xv, Yv, epochs=2000, max_fail=10, seed=0, lr=0.05, record_params=True)
+    r = train_adam(net, TrainingData(Xt, Yt, Xv, Yv), StopRule(epochs=2000, max_fail=10), AdamSettings(lr=0.05), seed=0,
+                   record_params=True)
     assert r.stop_reason == "validation"
     assert r.best_epoch == r.epochs - 10
     np.testing.assert_array_equal(r.theta, r.theta_history[r.best_epoch])
@@ -157,7 +160,8 @@ def test_adam_early_stopping_uses_same_logic(overfit_data):
 def test_mu_follows_decrease_increase_rules(overfit_data, mu_dec, mu_inc):
     Xt, Yt, Xv, Yv = overfit_data
     net = MLP(2, 1, (8, 8))
-    r = train_lm(net, Xt, Yt, epochs=40, mu=1e-3, mu_dec=mu_dec, mu_inc=mu_inc, min_grad=0.0, seed=3)
+    settings = LMSettings(mu=1e-3, mu_dec=mu_dec, mu_inc=mu_inc)
+    r = train_lm(net, TrainingData(Xt, Yt), StopRule(epochs=40, min_grad=0.0), settings, seed=3)
     assert r.mu[0] == 1e-3 and len(r.mu) == r.epochs + 1
     assert r.n_rejected.sum() > 0  # the run exercises rejections
     for k in range(1, r.epochs + 1):
@@ -177,38 +181,40 @@ def test_stop_on_mu_max_min_grad_goal_and_epochs():
     X = rng.uniform(size=(40, 3))
     Y = X @ rng.standard_normal((3, 2)) + 0.1 * rng.standard_normal((40, 2))
     net = MLP(3, 2, ())  # linear least squares: LM converges in a few steps, then cannot improve
-    r = train_lm(net, X, Y, epochs=100, min_grad=0.0)
+    r = train_lm(net, TrainingData(X, Y), StopRule(epochs=100, min_grad=0.0))
     assert r.stop_reason == "mu_max" and r.mu[-1] > 1e10 and not r.accepted[-1]
-    r = train_lm(net, X, Y, epochs=100, min_grad=1e-7)
+    r = train_lm(net, TrainingData(X, Y), StopRule(epochs=100, min_grad=1e-7))
     assert r.stop_reason == "min_grad" and r.grad_norm[-1] < 1e-7 <= r.grad_norm[-2]
-    r = train_lm(net, X, Y, epochs=100, goal=0.05)
+    r = train_lm(net, TrainingData(X, Y), StopRule(epochs=100, goal=0.05))
     assert r.stop_reason == "goal" and r.train_mse[-1] <= 0.05 < r.train_mse[-2]
-    r = train_lm(net, X, Y, epochs=0, seed=4)
+    r = train_lm(net, TrainingData(X, Y), StopRule(epochs=0), seed=4)
     assert r.stop_reason == "epochs" and r.epochs == 0 and r.best_epoch == 0
     np.testing.assert_array_equal(r.theta, net.init_params(4))
-    r = train_lm(net, X, Y, epochs=2, min_grad=0.0)
+    r = train_lm(net, TrainingData(X, Y), StopRule(epochs=2, min_grad=0.0))
     assert r.stop_reason == "epochs" and r.epochs == 2 and r.val_mse is None and r.best_epoch == 2
 
 
 def test_seeds_reproduce_exactly(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 1, (6,))
-    a = train_lm(net, Xt, Yt, Xv, Yv, epochs=10, seed=11)
-    b = train_lm(net, Xt, Yt, Xv, Yv, epochs=10, seed=11)
-    c = train_lm(net, Xt, Yt, Xv, Yv, epochs=10, seed=12)
+    data = TrainingData(Xt, Yt, Xv, Yv)
+    a = train_lm(net, data, StopRule(epochs=10), seed=11)
+    b = train_lm(net, data, StopRule(epochs=10), seed=11)
+    c = train_lm(net, data, StopRule(epochs=10), seed=12)
     np.testing.assert_array_equal(a.theta, b.theta)
     np.testing.assert_array_equal(a.train_mse, b.train_mse)
     np.testing.assert_array_equal(a.mu, b.mu)
     assert not np.array_equal(a.theta, c.theta)
-    d = train_adam(net, Xt, Yt, Xv, Yv, epochs=10, seed=11)
-    e = train_adam(net, Xt, Yt, Xv, Yv, epochs=10, seed=11)
+    d = train_adam(net, data, ADAM_STOP.replace(epochs=10), seed=11)
+    e = train_adam(net, data, ADAM_STOP.replace(epochs=10), seed=11)
     np.testing.assert_array_equal(d.theta, e.theta)
 
 
 def test_history_records_all_sets_and_original_units(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 1, (6,))
-    r = train_lm(net, Xt, Yt, Xv, Yv, Xv[:10], Yv[:10], epochs=5, max_fail=50, target_scale=[3.0])
+    data = TrainingData(Xt, Yt, Xv, Yv, Xv[:10], Yv[:10], target_scale=[3.0])
+    r = train_lm(net, data, StopRule(epochs=5, max_fail=50))
     h = r.history
     for key in ("epoch", "train_mse", "val_mse", "test_mse", "mu", "grad_norm", "n_rejected", "train_mse_orig"):
         assert h[key].shape == (r.epochs + 1,), key
@@ -226,42 +232,42 @@ def test_input_validation_messages(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 1, (4,))
     with pytest.raises(ValueError, match="X_val and Y_val must be given together"):
-        train_lm(net, Xt, Yt, Xv, None)
+        train_lm(net, TrainingData(Xt, Yt, Xv, None))
     with pytest.raises(ValueError, match="X_train must have 2 columns"):
-        train_lm(net, np.zeros((5, 3)), Yt[:5])
+        train_lm(net, TrainingData(np.zeros((5, 3)), Yt[:5]))
     with pytest.raises(ValueError, match="same number of rows"):
-        train_lm(net, Xt, Yt[:10])
+        train_lm(net, TrainingData(Xt, Yt[:10]))
     bad = Xt.copy()
     bad[3, 1] = np.nan
     with pytest.raises(ValueError, match="X_train contains a non-finite value"):
-        train_lm(net, bad, Yt)
+        train_lm(net, TrainingData(bad, Yt))
     with pytest.raises(ValueError, match=r"mu_dec = 1.5 is invalid; allowed range: 0.0 < mu_dec < 1.0"):
-        train_lm(net, Xt, Yt, mu_dec=1.5)
+        train_lm(net, TrainingData(Xt, Yt), settings=LMSettings(mu_dec=1.5))
     with pytest.raises(ValueError, match="mu_inc"):
-        train_lm(net, Xt, Yt, mu_inc=1.0)
+        train_lm(net, TrainingData(Xt, Yt), settings=LMSettings(mu_inc=1.0))
     with pytest.raises(ValueError, match="max_fail"):
-        train_lm(net, Xt, Yt, max_fail=0)
+        train_lm(net, TrainingData(Xt, Yt), StopRule(max_fail=0))
     with pytest.raises(ValueError, match="theta0 must have shape"):
-        train_lm(net, Xt, Yt, theta0=np.zeros(3))
+        train_lm(net, TrainingData(Xt, Yt), theta0=np.zeros(3))
     with pytest.raises(ValueError, match="jacobian = 'fd'"):
-        train_lm(net, Xt, Yt, jacobian="fd")
+        train_lm(net, TrainingData(Xt, Yt), settings=LMSettings(jacobian="fd"))
     with pytest.raises(ValueError, match="lr"):
-        train_adam(net, Xt, Yt, lr=0)
+        train_adam(net, TrainingData(Xt, Yt), settings=AdamSettings(lr=0))
 
 
 def test_num_threads_restored_and_auto(smooth_data):
     Xt, Yt, _, _ = smooth_data
     before = torch.get_num_threads()
-    r = train_lm(MLP(2, 1, (3,)), Xt, Yt, epochs=2, num_threads=1)
+    r = train_lm(MLP(2, 1, (3,)), TrainingData(Xt, Yt), StopRule(epochs=2), num_threads=1)
     assert torch.get_num_threads() == before and r.options["num_threads"] == 1
-    r = train_lm(MLP(2, 1, (3,)), Xt, Yt, epochs=2)  # "auto": small problem -> one thread
+    r = train_lm(MLP(2, 1, (3,)), TrainingData(Xt, Yt), StopRule(epochs=2))  # "auto": small problem -> one thread
     assert r.options["num_threads"] == 1 and torch.get_num_threads() == before
-    assert _resolve_threads("auto", MLP(), 760) in (1, 2)  # paper size: 2 only on an idle machine
-    assert _resolve_threads(None, MLP(), 760) is None
+    assert resolve_threads("auto", MLP(), 760) in (1, 2)  # paper size: 2 only on an idle machine
+    assert resolve_threads(None, MLP(), 760) is None
     with pytest.raises(ValueError, match="num_threads = 'many'"):
-        train_lm(MLP(2, 1, (3,)), Xt, Yt, num_threads="many")
+        train_lm(MLP(2, 1, (3,)), TrainingData(Xt, Yt), num_threads="many")
     with pytest.raises(ValueError, match="num_threads = 0"):
-        train_lm(MLP(2, 1, (3,)), Xt, Yt, num_threads=0)
+        train_lm(MLP(2, 1, (3,)), TrainingData(Xt, Yt), num_threads=0)
 
 
 def test_recorded_training_mse_is_the_one_used_for_acceptance(smooth_data):
@@ -269,7 +275,7 @@ def test_recorded_training_mse_is_the_one_used_for_acceptance(smooth_data):
     # are computed by the same operations, so the history is consistent with the decisions
     Xt, Yt, _, _ = smooth_data
     net = MLP(2, 1, (6, 6))
-    r = train_lm(net, Xt, Yt, epochs=30, min_grad=0.0, seed=2, record_params=True)
+    r = train_lm(net, TrainingData(Xt, Yt), StopRule(epochs=30, min_grad=0.0), seed=2, record_params=True)
     for k in range(r.epochs + 1):
         e = (net.forward(torch.from_numpy(r.theta_history[k]), torch.from_numpy(Xt)) - torch.from_numpy(Yt)).reshape(-1)
         assert float(e @ e) / e.numel() == r.train_mse[k]
@@ -279,7 +285,7 @@ def test_default_training_does_not_depend_on_the_process_thread_setting():
     """Same seed, same weights, whatever torch's global thread count (BLAS sums differ across counts)."""
     import torch
 
-    from cranelib.nn.training.lm import train_lm
+    from cranelib.nn.training import StopRule, TrainingData, train_lm
     from cranelib.nn.network import MLP
 
     net = MLP(5, 4, (8, 8))
@@ -289,9 +295,9 @@ def test_default_training_does_not_depend_on_the_process_thread_setting():
     old = torch.get_num_threads()
     try:
         torch.set_num_threads(2)
-        a = train_lm(net, X, Y, X[:40], Y[:40], epochs=15, max_fail=100, seed=5)
+        a = train_lm(net, TrainingData(X, Y, X[:40], Y[:40]), StopRule(epochs=15, max_fail=100), seed=5)
         torch.set_num_threads(1)
-        b = train_lm(net, X, Y, X[:40], Y[:40], epochs=15, max_fail=100, seed=5)
+        b = train_lm(net, TrainingData(X, Y, X[:40], Y[:40]), StopRule(epochs=15, max_fail=100), seed=5)
     finally:
         torch.set_num_threads(old)
     assert a.options["num_threads"] == b.options["num_threads"] == 1
@@ -301,20 +307,22 @@ def test_default_training_does_not_depend_on_the_process_thread_setting():
 # ----------------------------------------------------------------------------- MATLAB trainlm
 def test_train_lm_defaults_are_matlab_trainlm():
     """The paper uses MATLAB's default trainlm settings: pinned, so that any change fails here."""
-    p = inspect.signature(train_lm).parameters
+    p = trainer_defaults("lm")
     names = ("mu", "mu_dec", "mu_inc", "mu_max", "epochs", "min_grad", "max_fail", "goal", "max_time")
-    assert {k: p[k].default for k in names} == {
+    assert {k: p[k] for k in names} == {
         "mu": 1e-3, "mu_dec": 0.1, "mu_inc": 10.0, "mu_max": 1e10, "epochs": 1000, "min_grad": 1e-7,
         "max_fail": 6, "goal": 0.0, "max_time": math.inf,
     }
-    assert p["jacobian"].default == "layerwise" and p["num_threads"].default == 1 and MU_MIN == 1e-20
-    q = inspect.signature(train_adam).parameters
-    assert {k: q[k].default for k in ("lr", "betas", "eps", "epochs", "min_grad", "max_fail")} == {
+    sig = inspect.signature(train_lm).parameters
+    assert p["jacobian"] == "layerwise" and sig["num_threads"].default == 1 and MU_MIN == 1e-20
+    assert sig["stop"].default is LM_STOP and sig["settings"].default == LMSettings()
+    q = trainer_defaults("adam")
+    assert {k: q[k] for k in ("lr", "betas", "eps", "epochs", "min_grad", "max_fail")} == {
         "lr": 1e-2, "betas": (0.9, 0.999), "eps": 1e-8, "epochs": 1000, "min_grad": 1e-7, "max_fail": 50,
     }
     # ... and they are what a default call really uses
-    r = train_lm(MLP(2, 1, (3,)), np.zeros((4, 2)), np.zeros((4, 1)), epochs=0)
-    assert {k: r.options[k] for k in names if k != "epochs"} == {k: p[k].default for k in names if k != "epochs"}
+    r = train_lm(MLP(2, 1, (3,)), TrainingData(np.zeros((4, 2)), np.zeros((4, 1))), LM_STOP.replace(epochs=0))
+    assert {k: r.options[k] for k in names if k != "epochs"} == {k: p[k] for k in names if k != "epochs"}
 
 
 def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
@@ -322,7 +330,7 @@ def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
     x0.1 per accepted step; a changed default mu_inc or mu_dec gives another history."""
     Xt, Yt, _, _ = smooth_data
     net = MLP(2, 1, (6, 6))
-    r = train_lm(net, Xt, Yt, epochs=12, min_grad=0.0, seed=2)  # every mu setting at its default
+    r = train_lm(net, TrainingData(Xt, Yt), StopRule(epochs=12, min_grad=0.0), seed=2)  # every mu setting default
     np.testing.assert_array_equal(r.history["mu"], r.mu)
     assert r.mu[0] == 1e-3 and r.accepted.all()
     assert set(r.n_rejected[1:]) == {0, 1, 2}  # steps taken at once, after one and after two rejections
@@ -332,13 +340,13 @@ def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
             mu = mu * 10.0
         assert r.mu[k] == mu * 0.1, (k, r.mu[k - 1], r.n_rejected[k], r.mu[k])
         np.testing.assert_allclose(r.mu[k] / r.mu[k - 1], 10.0 ** (r.n_rejected[k] - 1), rtol=1e-12)
-    other = train_lm(net, Xt, Yt, epochs=12, min_grad=0.0, seed=2, mu_inc=5.0)
+    other = train_lm(net, TrainingData(Xt, Yt), StopRule(epochs=12, min_grad=0.0), LMSettings(mu_inc=5.0), seed=2)
     assert not np.array_equal(other.mu, r.mu)
     # an epoch with no acceptable step: mu climbs by x10 per rejection until it passes mu_max
     rng = np.random.default_rng(0)
     X = rng.uniform(size=(40, 3))
     Y = X @ rng.standard_normal((3, 2)) + 0.1 * rng.standard_normal((40, 2))
-    s = train_lm(MLP(3, 2, ()), X, Y, min_grad=0.0)
+    s = train_lm(MLP(3, 2, ()), TrainingData(X, Y), StopRule(min_grad=0.0))
     assert s.stop_reason == "mu_max" and not s.accepted[-1] and s.n_rejected[-1] > 1
     mu = s.mu[-2]
     for _ in range(s.n_rejected[-1]):
@@ -346,9 +354,9 @@ def test_default_mu_is_multiplied_by_ten_per_rejection(smooth_data):
     assert s.mu[-1] == mu and s.mu[-1] / 10.0 <= 1e10 < s.mu[-1]
 
 
-def test_gauss_newton_names_still_importable_from_lm():
-    assert cranelib.nn.training.lm.jacobian is cranelib.nn.training.gauss_newton.jacobian
-    assert cranelib.nn.training.lm.gauss_newton is cranelib.nn.training.gauss_newton.gauss_newton
+def test_gauss_newton_names_importable_from_the_training_package():
+    assert cranelib.nn.training.jacobian is cranelib.nn.training.gauss_newton.jacobian
+    assert cranelib.nn.training.gauss_newton.gauss_newton is gauss_newton
 
 
 def test_auto_threads_rule_is_deterministic_given_load(monkeypatch):
@@ -358,10 +366,10 @@ def test_auto_threads_rule_is_deterministic_given_load(monkeypatch):
     try:
         torch.set_num_threads(2)
         monkeypatch.setattr(os, "getloadavg", lambda: (0.2, 0.2, 0.2))
-        assert _resolve_threads("auto", MLP(), 760) == 2  # paper size: 760 * 10 * 500 = 3.8e6 entries
-        assert _resolve_threads("auto", MLP(2, 1, (3,)), 760) == 1  # small problem
+        assert resolve_threads("auto", MLP(), 760) == 2  # paper size: 760 * 10 * 500 = 3.8e6 entries
+        assert resolve_threads("auto", MLP(2, 1, (3,)), 760) == 1  # small problem
         monkeypatch.setattr(os, "getloadavg", lambda: (1.0, 1.0, 1.0))
-        assert _resolve_threads("auto", MLP(), 760) == 1  # busy machine
-        assert _resolve_threads(3, MLP(), 760) == 3
+        assert resolve_threads("auto", MLP(), 760) == 1  # busy machine
+        assert resolve_threads(3, MLP(), 760) == 3
     finally:
         torch.set_num_threads(old)

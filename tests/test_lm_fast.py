@@ -1,12 +1,12 @@
-"""Tests of cranelib.nn.lm_fast (the faster Levenberg–Marquardt) and of the "lm-mlp-fast" regressor."""
+"""Tests of cranelib.nn.training.lm_fast (the faster Levenberg–Marquardt) and of the "lm-mlp-fast" regressor."""
 
 import numpy as np
 import pytest
 import torch
 
+from cranelib.nn.training import (FAST_LM_STOP, ChunkedGaussNewton, FastLMSettings, StopRule, TrainingData,
+                                  solve_output_layer, train_lm, train_lm_fast, trainer_config, usable_cores)
 from cranelib.nn.training.gauss_newton import gauss_newton
-from cranelib.nn.training.lm import train_lm
-from cranelib.nn.training.lm_fast import ChunkedGaussNewton, _output_lstsq, usable_cores, train_lm_fast
 from cranelib.nn.network import MLP
 from cranelib.surrogate.regressors import FastLMMLPRegressor
 from cranelib.surrogate.surrogate import Surrogate
@@ -58,7 +58,7 @@ def test_output_layer_least_squares_is_optimal():
     X = torch.from_numpy(rng.uniform(-1, 1, size=(40, 2)))
     Y = torch.from_numpy(rng.uniform(-1, 1, size=(40, 2)))
     theta = torch.from_numpy(net.init_params(0))
-    th = _output_lstsq(net, theta, X, Y, ridge=0.0)
+    th = solve_output_layer(net, theta, X, Y, ridge=0.0)
     _, g, e = gauss_newton(net, th, X, Y)
     ws, bs, _ = net.layer_slices()[-1]
     g_out = torch.cat([g[ws], g[bs]])
@@ -72,7 +72,7 @@ def test_output_layer_least_squares_is_optimal():
         r = (net.forward(other, X) - Y).reshape(-1)
         assert float(r @ r) > sse
     # a ridge shrinks the output weights
-    thr = _output_lstsq(net, theta, X, Y, ridge=1.0)
+    thr = solve_output_layer(net, theta, X, Y, ridge=1.0)
     assert float(thr[ws].norm()) < float(th[ws].norm())
 
 
@@ -80,8 +80,9 @@ def test_fast_lm_fits_better_than_trainlm_in_the_same_epochs(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 2, (8, 8), "tanh")
     theta0 = net.init_params(0, input_range=(-2, 2))
-    fast = train_lm_fast(net, Xt, Yt, Xv, Yv, theta0=theta0, epochs=40, max_fail=40)
-    paper = train_lm(net, Xt, Yt, Xv, Yv, theta0=theta0, epochs=40, max_fail=40)
+    data, stop = TrainingData(Xt, Yt, Xv, Yv), StopRule(epochs=40, max_fail=40)
+    fast = train_lm_fast(net, data, stop, theta0=theta0)
+    paper = train_lm(net, data, stop, theta0=theta0)
     assert fast.method == "lm-fast" and fast.stop_reason == paper.stop_reason == "epochs"
     # measured: 2.5e-6 against 1.2e-4 (val 3.6e-6 against 1.4e-4), 6 rejections against 42
     assert fast.train_mse[-1] < 0.2 * paper.train_mse[-1]
@@ -98,12 +99,13 @@ def test_fast_lm_fits_better_than_trainlm_in_the_same_epochs(smooth_data):
 def test_fast_lm_is_reproducible_and_independent_of_workers(smooth_data):
     Xt, Yt, Xv, Yv = smooth_data
     net = MLP(2, 2, (6,), "tanh")
-    runs = [train_lm_fast(net, Xt, Yt, Xv, Yv, seed=5, epochs=15, num_workers=w) for w in (1, 2, 1)]
+    data, stop = TrainingData(Xt, Yt, Xv, Yv), FAST_LM_STOP.replace(epochs=15)
+    runs = [train_lm_fast(net, data, stop, FastLMSettings(num_workers=w), seed=5) for w in (1, 2, 1)]
     for r in runs[1:]:
         np.testing.assert_array_equal(r.theta, runs[0].theta)
         np.testing.assert_array_equal(r.train_mse, runs[0].train_mse)
     assert [r.options["num_workers"] for r in runs] == [1, 2, 1]
-    other = train_lm_fast(net, Xt, Yt, Xv, Yv, seed=6, epochs=15)
+    other = train_lm_fast(net, data, stop, seed=6)
     assert not np.array_equal(other.theta, runs[0].theta)
 
 
@@ -116,7 +118,7 @@ def test_fast_lm_input_validation(smooth_data):
            "max_fail": (0, "max_fail"), "epochs": (-1, "epochs")}
     for key, (value, msg) in bad.items():
         with pytest.raises(ValueError, match=msg):
-            train_lm_fast(net, Xt, Yt, Xv, Yv, **{key: value})
+            train_lm_fast(net, TrainingData(Xt, Yt, Xv, Yv), *trainer_config("lm-fast", **{key: value}))
 
 
 def test_usable_cores_is_the_affinity(monkeypatch):

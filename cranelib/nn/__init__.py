@@ -1,20 +1,18 @@
 """Neural networks and their training; knows nothing of the crane.
 
 - :mod:`.network`: :class:`MLP` (torch), :class:`MinMaxScaler`, Nguyen–Widrow initialization;
-- :mod:`.gauss_newton`: the layer-wise Jacobian and Gauss–Newton matrix;
-- :mod:`.training`: the training record, the stopping rule, the epoch loop;
-- :mod:`.lm`: MATLAB ``trainlm`` (Levenberg–Marquardt with early stopping) and Adam;
-- :mod:`.lm_fast`: the faster LM (Nielsen damping, least-squares output layer, row-block sums).
+- :mod:`.training`: the trainers (:func:`train_lm`, MATLAB ``trainlm``; :func:`train_adam`; the faster
+  :func:`train_lm_fast`), their :class:`TrainingData`, :class:`StopRule`, settings and :class:`TrainResult`,
+  the row division, restart and thread helpers, and the Gauss–Newton algebra.
 """
 
 from .network import ACTIVATIONS, MLP, MinMaxScaler, nguyen_widrow_layer
-from .training import StopRule, TrainResult
-from .training import STOP_REASONS, train_adam, train_lm
-from .training import train_lm_fast
-from .training import divide_rows, run_restarts, split_sizes, torch_threads, usable_cores
+from .training import (ADAM_STOP, FAST_LM_STOP, LM_STOP, STOP_REASONS, TRAINERS, AdamSettings, DampingLog,
+                       FastLMSettings, LMSettings, StopRule, TrainingData, TrainResult, divide_rows, run_restarts,
+                       split_sizes, torch_threads, train_adam, train_lm, train_lm_fast, trainer_config,
+                       trainer_defaults, usable_cores)
 
-from .training import DampingLog
-
-__all__ = ["DampingLog", "ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer", "StopRule", "TrainResult", "STOP_REASONS",
-           "train_adam", "train_lm", "train_lm_fast", "usable_cores", "torch_threads", "split_sizes", "divide_rows",
-           "run_restarts"]
+__all__ = ["ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer", "TrainingData", "StopRule", "TrainResult",
+           "STOP_REASONS", "train_lm", "LMSettings", "LM_STOP", "train_adam", "AdamSettings", "ADAM_STOP",
+           "train_lm_fast", "FastLMSettings", "FAST_LM_STOP", "DampingLog", "TRAINERS", "trainer_defaults",
+           "trainer_config", "usable_cores", "torch_threads", "split_sizes", "divide_rows", "run_restarts"]

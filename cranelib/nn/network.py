@@ -8,8 +8,8 @@ neurons (Sec. 4.2): 5-10-10-10-10-10, 500 weights and biases.
 The network is *functional*: :class:`MLP` holds only the architecture, and all weights and biases
 live in one flat ``float64`` vector ``theta``. ``MLP.forward(theta, x)`` is a pure function of
 ``theta`` and ``x``, so it can be differentiated with :mod:`torch.func` (``jacrev``, ``jacfwd``,
-``vmap``); see :mod:`cranelib.nn.gauss_newton` for its ``J^T J`` and :mod:`cranelib.nn.lm` for the
-Levenberg–Marquardt trainer built on it.
+``vmap``); see :mod:`cranelib.nn.training.gauss_newton` for its ``J^T J`` and
+:mod:`cranelib.nn.training.lm` for the Levenberg–Marquardt trainer built on it.
 
 Layout of ``theta``
 -------------------

@@ -3,7 +3,7 @@
 :class:`Surrogate` ties the truncated Karhunen–Loève expansion (:mod:`cranelib.kl.expansion`) to a regressor of the
 KL coordinates from the inputs (:mod:`cranelib.surrogate.regressors`, one protocol for all). The paper's,
 ``regressor="lm-mlp"``, is a feed-forward network (:mod:`cranelib.nn.network`) trained by Levenberg–Marquardt
-(:mod:`cranelib.nn.lm`):
+(:mod:`cranelib.nn.training.lm`):
 
 1. fit the KL expansion on the curves and compute the reduced coordinates ``eta`` (Eq. 11),
 2. split the rows at random into training / validation / test sets (MATLAB ``dividerand``:

@@ -1,6 +1,6 @@
 """A faster Levenberg–Marquardt for the surrogate network: the default trainer of ``"lm-mlp-fast"``.
 
-:func:`cranelib.nn.lm.train_lm` reproduces MATLAB's ``trainlm`` (the paper's trainer) step for step.
+:func:`cranelib.nn.training.lm.train_lm` reproduces MATLAB's ``trainlm`` (the paper's trainer) step for step.
 :func:`train_lm_fast` keeps its Gauss–Newton matrix (``J^T J`` computed layer-wise, exact) and its
 stopping rule, and changes three things that cost epochs or seconds:
 
@@ -17,33 +17,108 @@ stopping rule, and changes three things that cost epochs or seconds:
   are always near-optimal for the inner ones.
 * **The Gauss–Newton matrix in row chunks on all cores**: ``J^T J`` and ``J^T e`` are sums over the
   training rows, so they are computed on ``n_chunks`` fixed, contiguous blocks of rows and summed in
-  block order. With ``num_workers = "auto"`` the blocks run in threads on the usable cores (torch
+  block order. With ``FastLMSettings(num_workers="auto")`` the blocks run in threads on the usable cores (torch
   releases the GIL in its kernels; each thread runs its kernels single-threaded). The result is the
   same to the bit with any number of threads: the summation order is fixed by the blocks.
 
 Training minimizes the SSE of the targets as given; :class:`cranelib.surrogate.regressors.FastLMMLPRegressor`
 scales the KL coordinates so that this SSE is proportional to the squared error of the reconstructed
 curves (each coordinate weighted by its eigenvalue). Early stopping and the best-validation epoch work as in
-:func:`cranelib.nn.lm.train_lm` (shared in :mod:`cranelib.nn.training`), with a longer default patience.
+:func:`cranelib.nn.training.lm.train_lm` (shared in :mod:`cranelib.nn.training.loop`), with a longer default patience.
 """
 
 from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from ..._validation import as_positive_int, check_real
-from .loop import DampingLog, StopRule, TrainResult, _Session, run_epochs, usable_cores
-from .gauss_newton import _LayerwiseGN
 from ..network import MLP
+from .data import TrainingData
+from .gauss_newton import _LayerwiseGN
+from .lm import DampingLog
+from .loop import _Session, check_type, run_epochs
+from .records import TrainResult
+from .stop import StopRule
+from .threads import usable_cores
 
-__all__ = ["train_lm_fast", "ChunkedGaussNewton", "usable_cores"]
+__all__ = ["FastLMSettings", "FAST_LM_STOP", "ChunkedGaussNewton", "solve_output_layer", "train_lm_fast"]
 
 #: Bounds on the damping of :func:`train_lm_fast`.
 MU_MIN, MU_MAX = 1e-20, 1e10
+
+#: The stopping rule of :func:`train_lm_fast`: 150 epochs and a patience of 50 (the validation MSE of a
+#: small set is noisy, and ``trainlm``'s patience of 6 stops many runs that would still improve).
+FAST_LM_STOP = StopRule(epochs=150, max_fail=50)
+
+
+@dataclass(frozen=True)
+class FastLMSettings:
+    """Damping, output-layer solve and row blocks of :func:`train_lm_fast`; checked on construction.
+
+    Parameters
+    ----------
+    mu : float
+        Initial damping, in ``(0, 1e10]``. Default 1e-3. Nielsen's rule changes it afterwards.
+    output_lstsq : bool
+        Solve the linear output layer by least squares after every accepted step. Default True.
+    output_ridge : float
+        Ridge penalty of that solve, per training row (>= 0): ``min |Z W - Y|² + output_ridge N |W|²``
+        (biases not penalized). Default 1e-3. Without it the exact solve can give large output weights
+        on nearly collinear hidden units, and the network then swings in the sparsely sampled corners
+        of the input box; the ridge damps that. The surrogate's held-out accuracy with the default is
+        measured by ``benchmarks/bench_surrogates.py`` (records: ``benchmarks/results/bench_surrogates_*.json``).
+    matrix_precision : {"double", "single"}
+        Precision of the products in ``J^T J`` (default ``"double"``). With ``"single"`` the gradient
+        ``J^T e``, the errors, the damped solve and the acceptance test stay in double: the matrix is
+        only LM's model of the curvature, and a step is accepted only if the double-precision SSE
+        falls. Single makes the matrix products cheaper but rounds the curvature model, which can cost
+        accuracy; double is the default, whose held-out accuracy and time the surrogate benchmark records
+        (``benchmarks/results/bench_surrogates_*.json``, by ``benchmarks/bench_surrogates.py``).
+    n_chunks : int
+        Row blocks of the Gauss–Newton sums (>= 1). Default 2 (smaller temporaries: faster even on one
+        thread). The weights depend on it (rounding), not on ``num_workers``.
+    num_workers : int or "auto"
+        Threads for the row blocks (>= 1). ``"auto"`` (default): the usable cores
+        (:func:`cranelib.nn.training.usable_cores`), at most ``n_chunks``.
+        :class:`cranelib.surrogate.regressors.FastLMMLPRegressor` passes 1 when it trains several
+        restarts in threads at once.
+    """
+
+    mu: float = 1e-3
+    output_lstsq: bool = True
+    output_ridge: float = 1e-3
+    matrix_precision: str = "double"
+    n_chunks: int = 2
+    num_workers: int | str = "auto"
+
+    def __post_init__(self):
+        object.__setattr__(self, "mu", check_real("mu", self.mu, 0.0, MU_MAX, lo_open=True))
+        object.__setattr__(self, "n_chunks", as_positive_int("n_chunks", self.n_chunks))
+        if isinstance(self.num_workers, str):
+            if self.num_workers != "auto":
+                raise ValueError(f"num_workers = {self.num_workers!r} is invalid; allowed: 'auto' or an integer >= 1")
+        else:
+            object.__setattr__(self, "num_workers", as_positive_int("num_workers", self.num_workers))
+        if not isinstance(self.output_lstsq, (bool, np.bool_)):
+            raise ValueError(f"output_lstsq = {self.output_lstsq!r} is invalid; allowed: True or False")
+        object.__setattr__(self, "output_lstsq", bool(self.output_lstsq))
+        object.__setattr__(self, "output_ridge", check_real("output_ridge", self.output_ridge, 0.0))
+        if self.matrix_precision not in ("single", "double"):
+            raise ValueError(f"matrix_precision = {self.matrix_precision!r} is invalid; allowed: 'single', 'double'")
+
+    def workers(self) -> int:
+        """The threads of the row blocks: ``num_workers`` (``"auto"``: the usable cores), at most ``n_chunks``."""
+        n = usable_cores() if self.num_workers == "auto" else self.num_workers
+        return min(n, self.n_chunks)
+
+    def options(self) -> dict:
+        return dict(mu=self.mu, output_lstsq=self.output_lstsq, output_ridge=self.output_ridge,
+                    matrix_precision=self.matrix_precision, n_chunks=self.n_chunks, num_workers=self.num_workers)
 
 
 class ChunkedGaussNewton:
@@ -67,7 +142,7 @@ class ChunkedGaussNewton:
 
     Notes
     -----
-    The matrices are in the internal order of :class:`cranelib.nn.gauss_newton._LayerwiseGN`
+    The matrices are in the internal order of :class:`cranelib.nn.training.gauss_newton._LayerwiseGN`
     (``permute=False``); :attr:`inv_perm` maps them to the ``theta`` layout.
     """
 
@@ -118,7 +193,7 @@ class ChunkedGaussNewton:
             self._pool = None
 
 
-def _output_lstsq(net: MLP, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, ridge: float) -> torch.Tensor:
+def solve_output_layer(net: MLP, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, ridge: float) -> torch.Tensor:
     """``theta`` with the linear output layer replaced by its (ridge) least-squares fit to ``Y``:
     ``min |Z W - Y|² + ridge N |W_weights|²`` over the last hidden layer's outputs ``Z`` (bias not penalized)."""
     layers = net.unflatten(theta)
@@ -142,16 +217,16 @@ def _output_lstsq(net: MLP, theta: torch.Tensor, X: torch.Tensor, Y: torch.Tenso
 
 class _FastLMStepper:
     """Nielsen-damped LM with the output layer solved by least squares (a stepper of :func:`run_epochs`;
-    its damping record, stop rule, verbose line and records are a :class:`cranelib.nn.training.DampingLog`)."""
+    its damping record, stop rule, verbose line and records are a :class:`cranelib.nn.training.lm.DampingLog`)."""
 
-    def __init__(self, net: MLP, session: _Session, mu, n_chunks, num_workers, output_lstsq, output_ridge,
-                 matrix_dtype):
+    def __init__(self, net: MLP, session: _Session, settings: FastLMSettings, num_workers: int):
         self.net, self.X, self.Y, self.n_res = net, session.X, session.Y, session.n_res
-        self.gn = ChunkedGaussNewton(net, self.X, self.Y, n_chunks, num_workers, matrix_dtype)
+        dtype = torch.float32 if settings.matrix_precision == "single" else torch.float64
+        self.gn = ChunkedGaussNewton(net, self.X, self.Y, settings.n_chunks, num_workers, dtype)
         self.inv_perm = self.gn.inv_perm
-        self.output_lstsq, self.output_ridge = output_lstsq, output_ridge
+        self.output_lstsq, self.output_ridge = settings.output_lstsq, settings.output_ridge
         self.nu = 2.0
-        self.damping = DampingLog(mu, MU_MAX)
+        self.damping = DampingLog(settings.mu, MU_MAX)
         self.stop_reason, self.describe, self.records = (self.damping.stop_reason, self.damping.describe,
                                                          self.damping.records)
 
@@ -190,7 +265,7 @@ class _FastLMStepper:
                 mu, nu = mu * nu, nu * 2.0
                 rejected += 1
             if accepted and self.output_lstsq:
-                theta_ls = _output_lstsq(self.net, theta, self.X, self.Y, self.output_ridge)
+                theta_ls = solve_output_layer(self.net, theta, self.X, self.Y, self.output_ridge)
                 sse_ls = self._sse(theta_ls)
                 if sse_ls < sse:
                     theta, sse = theta_ls, sse_ls
@@ -199,71 +274,20 @@ class _FastLMStepper:
         return theta, sse / self.n_res
 
 
-def train_lm_fast(
-    net: MLP,
-    X_train,
-    Y_train,
-    X_val=None,
-    Y_val=None,
-    X_test=None,
-    Y_test=None,
-    *,
-    theta0=None,
-    seed=0,
-    mu: float = 1e-3,
-    epochs: int = 150,
-    min_grad: float = 1e-7,
-    max_fail: int = 50,
-    goal: float = 0.0,
-    max_time: float = math.inf,
-    output_lstsq: bool = True,
-    output_ridge: float = 1e-3,
-    matrix_precision: str = "double",
-    n_chunks: int = 2,
-    num_workers: int | str = "auto",
-    record_params: bool = False,
-    target_scale=None,
-    num_threads: int | None = 1,
-    verbose: bool = False,
-) -> TrainResult:
+def train_lm_fast(net: MLP, data: TrainingData, stop: StopRule = FAST_LM_STOP,
+                  settings: FastLMSettings = FastLMSettings(), *, theta0=None, seed=0, record_params: bool = False,
+                  num_threads: int | None = 1, verbose: bool = False) -> TrainResult:
     """Levenberg–Marquardt with Nielsen damping, the output layer solved exactly, on all cores.
 
     Parameters
     ----------
-    net, X_train, Y_train, X_val, Y_val, X_test, Y_test, theta0, seed, goal, max_time, record_params,
-    target_scale, verbose
-        As in :func:`cranelib.nn.lm.train_lm`.
-    mu : float
-        Initial damping (> 0). Default 1e-3.
-    epochs : int
-        Maximum number of epochs (>= 0). Default 150.
-    min_grad : float
-        Stop when ``||J^T e|| < min_grad`` (>= 0).
-    max_fail : int
-        Consecutive epochs without a new best validation MSE before stopping (>= 1). Default 50:
-        the validation MSE of a small set is noisy, and a patience of 6 (``trainlm``'s) stops many
-        runs that would still improve.
-    output_lstsq : bool
-        Solve the linear output layer by least squares after every accepted step. Default True.
-    output_ridge : float
-        Ridge penalty of that solve, per training row (>= 0): ``min |Z W - Y|² + output_ridge N |W|²``
-        (biases not penalized). Default 1e-3. Without it the exact solve can give large output weights
-        on nearly collinear hidden units, and the network then swings in the sparsely sampled corners
-        of the input box (measured on the crane: fresh-sample R² down to 0.9982 without, 0.9996 with).
-    matrix_precision : {"double", "single"}
-        Precision of the products in ``J^T J`` (default ``"double"``). With ``"single"`` the gradient
-        ``J^T e``, the errors, the damped solve and the acceptance test stay in double: the matrix is
-        only LM's model of the curvature, and a step is accepted only if the double-precision SSE
-        falls. On the crane surrogate (950 curves, 2 cores) the matrix cost about a third less, a whole
-        training was not measurably faster, and the median held-out R² over 8 seeds was slightly lower
-        (0.999937 against 0.999960), so double is the default.
-    n_chunks : int
-        Row blocks of the Gauss–Newton sums (>= 1). Default 2 (smaller temporaries: faster even on one
-        thread). The weights depend on it (rounding), not on ``num_workers``.
-    num_workers : int or "auto"
-        Threads for the row blocks (>= 1). ``"auto"`` (default): the usable cores (:func:`usable_cores`),
-        at most ``n_chunks``. :class:`cranelib.surrogate.regressors.FastLMMLPRegressor` passes 1 when it trains
-        several restarts in threads at once.
+    net, data, theta0, seed, record_params, verbose
+        As in :func:`cranelib.nn.training.lm.train_lm`.
+    stop : StopRule
+        Default :data:`FAST_LM_STOP` (150 epochs, patience 50).
+    settings : FastLMSettings
+        Initial damping, the output-layer solve and its ridge, the precision of ``J^T J``, the row blocks
+        and their threads.
     num_threads : int or None
         Torch intra-op threads during the call (default 1, restored afterwards); None leaves the setting
         alone (for callers that already set it, e.g. restarts trained in threads).
@@ -274,26 +298,14 @@ def train_lm_fast(
         ``method = "lm-fast"``; ``mu``, ``n_rejected`` and ``accepted`` per epoch as for ``train_lm``;
         ``options["num_workers"]`` holds the threads used.
     """
-    session = _Session(net, X_train, Y_train, X_val, Y_val, X_test, Y_test, theta0, seed, target_scale)
-    mu = check_real("mu", mu, 0.0, MU_MAX, lo_open=True)
-    stop = StopRule.checked(epochs, min_grad, max_fail, goal, max_time)
-    n_chunks = as_positive_int("n_chunks", n_chunks)
-    if isinstance(num_workers, str):
-        if num_workers != "auto":
-            raise ValueError(f"num_workers = {num_workers!r} is invalid; allowed: 'auto' or an integer >= 1")
-        workers = min(usable_cores(), n_chunks)
-    else:
-        workers = min(as_positive_int("num_workers", num_workers), n_chunks)
-    if not isinstance(output_lstsq, (bool, np.bool_)):
-        raise ValueError(f"output_lstsq = {output_lstsq!r} is invalid; allowed: True or False")
-    output_ridge = check_real("output_ridge", output_ridge, 0.0)
-    if matrix_precision not in ("single", "double"):
-        raise ValueError(f"matrix_precision = {matrix_precision!r} is invalid; allowed: 'single', 'double'")
-    dtype = torch.float32 if matrix_precision == "single" else torch.float64
-    stepper = _FastLMStepper(net, session, mu, n_chunks, workers, bool(output_lstsq), output_ridge, dtype)
-    options = dict(mu=mu, **stop.options(), output_lstsq=bool(output_lstsq), output_ridge=output_ridge,
-                   matrix_precision=matrix_precision, n_chunks=n_chunks,
-                   num_workers=workers, seed=seed)
+    session = _Session(net, data, theta0, seed)
+    check_type("stop", stop, StopRule)
+    check_type("settings", settings, FastLMSettings)
+    workers = settings.workers()
+    stepper = _FastLMStepper(net, session, settings, workers)
+    options = dict(mu=settings.mu, **stop.options(), output_lstsq=settings.output_lstsq,
+                   output_ridge=settings.output_ridge, matrix_precision=settings.matrix_precision,
+                   n_chunks=settings.n_chunks, num_workers=workers, seed=seed)
     try:
         return run_epochs(session, stepper, stop, options, method="lm-fast", num_threads=num_threads,
                           record_params=record_params, verbose=verbose)

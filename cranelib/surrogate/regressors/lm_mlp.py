@@ -2,43 +2,35 @@
 
 Min–max normalized inputs and targets fitted on the training rows (Eq. 19), the paper's
 train / validation / test division with early stopping, MATLAB ``trainlm`` rules
-(:func:`cranelib.nn.lm.train_lm`) or Adam, optional restarts with a new division and new initial weights,
-the one with the lowest validation MSE (in eta units) kept (:func:`cranelib.nn.training.run_restarts`).
+(:func:`cranelib.nn.training.lm.train_lm`) or Adam, optional restarts with a new division and new initial
+weights, the one with the lowest validation MSE (in eta units) kept (:func:`cranelib.nn.training.run_restarts`).
 """
 
 from __future__ import annotations
 
-import inspect
 from functools import partial
 
 import numpy as np
 
-from ...nn.training import train_adam, train_lm
-from ...nn.network import ACTIVATIONS, MLP, MinMaxScaler
-from ...nn.training import divide_rows, run_restarts, split_sizes, usable_cores
+from ...nn import (ACTIVATIONS, MLP, TRAINERS as _NN_TRAINERS, MinMaxScaler, TrainingData, divide_rows,
+                   run_restarts, split_sizes, trainer_config, trainer_defaults, usable_cores)
+from ...nn.training import RUN_OPTIONS
 from ..._validation import as_2d_finite, as_positive_int
 from .base import Regressor
 
 __all__ = ["LMMLPRegressor", "DEFAULT_SPLIT", "TRAINERS"]
 
 #: The trainers of the network, by id.
-TRAINERS = {"lm": train_lm, "adam": train_adam}
+TRAINERS = {k: _NN_TRAINERS[k].train for k in ("lm", "adam")}
 #: The paper's train / validation / test fractions (MATLAB ``dividerand``: 950 curves -> 760 / 95 / 95).
 DEFAULT_SPLIT = (0.8, 0.1, 0.1)
 #: Trainer arguments the regressor sets itself.
-_SET_BY_FIT = ("X_val", "Y_val", "X_test", "Y_test", "seed", "target_scale")
+_SET_BY_FIT = ("data", "X_train", "Y_train", "X_val", "Y_val", "X_test", "Y_test", "seed", "target_scale")
 
 
 def _trainer_option_names(trainer) -> list:
-    sig = inspect.signature(TRAINERS[trainer]).parameters
-    return [k for k, v in sig.items() if v.kind is inspect.Parameter.KEYWORD_ONLY and k not in _SET_BY_FIT]
-
-
-def _rows(Xn, En, rows):
-    """``(Xn[rows], En[rows])``, or ``(None, None)`` for an empty set."""
-    if rows.size == 0:
-        return None, None
-    return Xn[rows], En[rows]
+    """The flat option names of ``trainer``: ``theta0``, its settings and stopping rule, the other run options."""
+    return ["theta0", *trainer_defaults(trainer), *(k for k in RUN_OPTIONS if k != "theta0")]
 
 
 def _score(r) -> float:
@@ -56,7 +48,7 @@ class LMMLPRegressor(Regressor):
         Hidden-layer widths. Paper: ``(10, 10, 10, 10)``.
     activation : {"sigmoid", "tanh"}
     trainer : {"lm", "adam"}
-        :func:`cranelib.nn.lm.train_lm` (paper, MATLAB ``trainlm``) or :func:`cranelib.nn.lm.train_adam`.
+        :func:`cranelib.nn.train_lm` (paper, MATLAB ``trainlm``) or :func:`cranelib.nn.train_adam`.
     restarts : int
         Number of independent trainings (>= 1), each with its own random train / validation / test division
         and initial weights, as MATLAB's ``train`` re-divides the data on every call. The run with the lowest
@@ -69,8 +61,10 @@ class LMMLPRegressor(Regressor):
         :func:`cranelib.nn.training.usable_cores`). Every run computes on one torch thread, so the weights do
         not depend on it or on the machine's load; ``num_threads`` other than 1 needs ``n_jobs = 1``.
     **trainer_options
-        Keyword options of the trainer (e.g. ``epochs``, ``mu``, ``max_fail``, ``lr``); the validation and test
-        sets, ``seed`` and ``target_scale`` are set by :meth:`fit`.
+        Keyword options of the trainer, flat: the fields of its :class:`cranelib.nn.StopRule` and settings
+        (:class:`cranelib.nn.LMSettings` or :class:`cranelib.nn.AdamSettings`; e.g. ``epochs``, ``max_fail``,
+        ``mu``, ``lr``; see :func:`cranelib.nn.trainer_defaults`) and ``theta0``, ``record_params``,
+        ``num_threads``, ``verbose``; the data, ``seed`` and ``target_scale`` are set by :meth:`fit`.
 
     Attributes (after :meth:`fit`)
     ------------------------------
@@ -107,6 +101,8 @@ class LMMLPRegressor(Regressor):
             as_positive_int("n_jobs", n_jobs)
         self.n_jobs = n_jobs
         self.trainer_options = dict(trainer_options)
+        self.stop, self.settings = trainer_config(
+            trainer, **{k: v for k, v in trainer_options.items() if k not in RUN_OPTIONS})
         self.fitted_ = False
         self.train_result = None
 
@@ -158,18 +154,18 @@ class LMMLPRegressor(Regressor):
         streams = [(ss_split, ss_init)] if self.restarts == 1 else [tuple(c.spawn(2)) for c in ss_init.spawn(self.restarts)]
         n_workers = self._workers(len(streams))
         # parallel runs: the runner sets one torch thread for all (process-wide), so no run sets its own
-        options = self.trainer_options if n_workers == 1 else {**self.trainer_options, "num_threads": None}
+        run_options = {k: v for k, v in self.trainer_options.items() if k in RUN_OPTIONS}
+        if n_workers > 1:
+            run_options["num_threads"] = None
         jobs, parts = [], []
         for st_split, st_init in streams:
             idx = divide_rows(Ns, split, st_split)
             x_scaler = MinMaxScaler().fit(X[idx["train"]], "X (training rows)")
             eta_scaler = MinMaxScaler().fit(eta[idx["train"]], "eta (training rows)")
-            Xn = x_scaler.transform(X)
-            En = eta_scaler.transform(eta)
-            Xv, Yv = _rows(Xn, En, idx["val"])
-            Xte, Yte = _rows(Xn, En, idx["test"])
-            jobs.append(partial(TRAINERS[self.trainer], net, Xn[idx["train"]], En[idx["train"]], Xv, Yv, Xte, Yte,
-                                seed=np.random.default_rng(st_init), target_scale=eta_scaler.scale, **options))
+            data = TrainingData.from_rows(x_scaler.transform(X), eta_scaler.transform(eta), idx,
+                                          target_scale=eta_scaler.scale)
+            jobs.append(partial(TRAINERS[self.trainer], net, data, self.stop, self.settings,
+                                seed=np.random.default_rng(st_init), **run_options))
             parts.append((idx, x_scaler, eta_scaler))
         results, self.restart_scores, best = run_restarts(jobs, n_workers, _score)
         if n_workers > 1:

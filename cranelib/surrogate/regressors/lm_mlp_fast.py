@@ -1,7 +1,7 @@
 """The paper's network trained by our faster Levenberg–Marquardt (id ``"lm-mlp-fast"``, the default).
 
 The same network as the paper's regressor (5 → (10, 10, 10, 10) → p, sigmoid hidden units), trained
-by :func:`cranelib.nn.lm_fast.train_lm_fast` and set up for the quantity the surrogate is judged by, the
+by :func:`cranelib.nn.train_lm_fast` and set up for the quantity the surrogate is judged by, the
 error of the reconstructed curves:
 
 * inputs standardized with the training rows (mean 0, standard deviation 1);
@@ -26,9 +26,8 @@ from functools import partial
 import numpy as np
 
 from ..._validation import as_2d_finite, as_positive_int, as_real
-from ...nn.training import train_lm_fast
-from ...nn.network import MLP
-from ...nn.training import run_restarts, torch_threads, usable_cores
+from ...nn import (FAST_LM_STOP, MLP, FastLMSettings, TrainingData, run_restarts, torch_threads, train_lm_fast,
+                   usable_cores)
 from .base import Regressor, standardize_fit
 
 __all__ = ["FastLMMLPRegressor"]
@@ -41,9 +40,9 @@ def _train_run(net, Z, Y, val_rows, ss, epochs, max_fail, num_workers):
     perm = np.random.default_rng(ss_split).permutation(n)
     val, train = np.sort(perm[:val_rows]), np.sort(perm[val_rows:])
     theta0 = net.init_params(np.random.default_rng(ss_init), input_range=(-2.0, 2.0))
-    Zv, Yv = (Z[val], Y[val]) if val_rows else (None, None)
-    return train_lm_fast(net, Z[train], Y[train], Zv, Yv, theta0=theta0, epochs=epochs, max_fail=max_fail,
-                         num_workers=num_workers, num_threads=None)
+    data = TrainingData.from_rows(Z, Y, {"train": train, "val": val})
+    return train_lm_fast(net, data, FAST_LM_STOP.replace(epochs=epochs, max_fail=max_fail),
+                         FastLMSettings(num_workers=num_workers), theta0=theta0, num_threads=None)
 
 
 def _score(r) -> float:
@@ -53,7 +52,7 @@ def _score(r) -> float:
 
 
 class FastLMMLPRegressor(Regressor):
-    """MLP trained by :func:`cranelib.nn.lm_fast.train_lm_fast` on curve-weighted KL coordinates.
+    """MLP trained by :func:`cranelib.nn.train_lm_fast` on curve-weighted KL coordinates.
 
     Parameters
     ----------
@@ -63,10 +62,10 @@ class FastLMMLPRegressor(Regressor):
         Default ``"sigmoid"``, the paper's (on the crane data it extrapolates into the sparsely sampled
         corners of the input box more tamely than ``tanh``).
     epochs : int
-        Maximum LM epochs per run (>= 1). Default 80: on the crane data (950 curves, 8 seeds) 50 / 70 /
-        85 / 100 epochs gave a median held-out R² of 0.999870 / 0.999938 / 0.999952 / 0.999960, the time
-        growing in proportion; 80 trains in about the time of scikit-learn's MLP
-        (``benchmarks/bench_surrogates.py``).
+        Maximum LM epochs per run (>= 1). Default 80. More epochs fit the curves more closely at a
+        training time growing in proportion; the default trades the two off. Its held-out accuracy and
+        time, next to scikit-learn's MLP and the other regressors, are in the benchmark records
+        ``benchmarks/results/bench_surrogates_*.json`` (written by ``benchmarks/bench_surrogates.py``).
     max_fail : int
         Early-stopping patience in epochs (>= 1). Default 50.
     restarts : int
