@@ -373,3 +373,49 @@ def test_auto_threads_rule_is_deterministic_given_load(monkeypatch):
         assert resolve_threads(3, MLP(), 760) == 3
     finally:
         torch.set_num_threads(old)
+
+
+# ----------------------------------------------------------------------------- call objects
+def test_training_data_stop_rule_and_settings_objects(smooth_data):
+    """The data, stopping rule and settings objects: checked on construction, rows picked by index."""
+    Xt, Yt, Xv, Yv = smooth_data
+    X, Y = np.vstack([Xt, Xv]), np.vstack([Yt, Yv])
+    rows = {"train": np.arange(160), "val": np.arange(160, 200), "test": np.arange(0)}
+    d = TrainingData.from_rows(X, Y, rows, target_scale=[2.0])
+    np.testing.assert_array_equal(d.X_val, Xv)
+    assert d.X_test is None and d.Y_test is None and d.target_scale == [2.0]
+    net = MLP(2, 1, (4,))
+    a = train_lm(net, d, StopRule(epochs=3), seed=1)
+    b = train_lm(net, TrainingData(Xt, Yt, Xv, Yv, target_scale=[2.0]), StopRule(epochs=3), seed=1)
+    np.testing.assert_array_equal(a.theta, b.theta)
+    with pytest.raises(ValueError, match="a 'train' entry is required"):
+        TrainingData.from_rows(X, Y, {"val": rows["val"]})
+    with pytest.raises(ValueError, match="epochs = -1 is invalid"):
+        LM_STOP.replace(epochs=-1)
+    assert LM_STOP.replace(epochs=5) == StopRule(epochs=5) and LM_STOP.epochs == 1000
+    assert ADAM_STOP == StopRule(max_fail=50)
+    with pytest.raises(ValueError, match="mu_max = 0.0001 is invalid; allowed range: 0.01 < mu_max"):
+        LMSettings(mu=0.01, mu_max=1e-4)
+    with pytest.raises(ValueError, match=r"betas = \(0.9,\) is invalid"):
+        AdamSettings(betas=(0.9,))
+    with pytest.raises(ValueError, match="stop of type dict is invalid; allowed: a cranelib.nn.training.StopRule"):
+        train_lm(net, d, {"epochs": 3})
+    with pytest.raises(ValueError, match="settings of type AdamSettings is invalid"):
+        train_lm(net, d, LM_STOP, AdamSettings())
+    with pytest.raises(ValueError, match="data of type ndarray is invalid"):
+        train_adam(net, Xt)
+
+
+def test_trainer_config_maps_flat_options():
+    from cranelib.nn.training import FAST_LM_STOP, FastLMSettings, trainer_config
+
+    stop, settings = trainer_config("lm", epochs=7, mu_inc=5.0)
+    assert stop == LM_STOP.replace(epochs=7) and settings == LMSettings(mu_inc=5.0)
+    stop, settings = trainer_config("lm-fast", max_fail=9, n_chunks=3)
+    assert stop == FAST_LM_STOP.replace(max_fail=9) and settings == FastLMSettings(n_chunks=3)
+    assert trainer_config("adam") == (ADAM_STOP, AdamSettings())
+    with pytest.raises(ValueError, match="option 'lr' is invalid for trainer 'lm'; allowed: mu, mu_dec, "):
+        trainer_config("lm", lr=0.1)
+    with pytest.raises(ValueError, match="trainer = 'sgd' is invalid"):
+        trainer_config("sgd")
+    assert list(trainer_defaults("adam"))[:3] == ["lr", "betas", "eps"]

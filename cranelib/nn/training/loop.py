@@ -94,7 +94,7 @@ def _prep_scale(net, target_scale):
 def check_type(name: str, value, cls) -> None:
     """Raise a one-line ValueError unless ``value`` is a ``cls`` (a trainer's data, stop rule or settings)."""
     if not isinstance(value, cls):
-        raise ValueError(f"{name} is a {type(value).__name__}, which is invalid; allowed: a "
+        raise ValueError(f"{name} of type {type(value).__name__} is invalid; allowed: a "
                          f"cranelib.nn.training.{cls.__name__}")
 
 
