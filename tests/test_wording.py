@@ -306,11 +306,14 @@ def test_ch05_defaults_labels_and_verdict():
     import inspect
 
     from cranelib.book.chapters import ch05_training as ch05
-    from cranelib.nn.lm import train_lm
+    from cranelib.nn import LM_STOP, LMSettings, train_lm
     from cranelib.paper.numbers import PAPER
 
-    sig = inspect.signature(train_lm).parameters
-    assert ch05.lm_defaults() == {k: sig[k].default for k in ("mu", "mu_inc", "max_fail")}
+    sig = inspect.signature(train_lm).parameters  # what train_lm uses when given no settings
+    settings, stop = sig["settings"].default, sig["stop"].default
+    assert settings == LMSettings() and stop == LM_STOP
+    assert ch05.lm_defaults() == {"mu": settings.mu, "mu_inc": settings.mu_inc, "max_fail": stop.max_fail}
+    assert ch05.lm_defaults() == {"mu": 1e-3, "mu_inc": 10.0, "max_fail": 6}  # MATLAB trainlm's documented defaults
     assert ch05.row_labels({"index": [412], "z_max": [3.61], "z_input": ["m_c"]}) == [
         "configuration 412 (3.6 σ from the mean in m_c)"]
     bound = PAPER["mse_max"]

@@ -3,22 +3,22 @@ rows and the "In short" verdict."""
 
 from __future__ import annotations
 
-import inspect
 
-from ...nn.lm import train_lm
+from ...nn import trainer_defaults
 from ...paper.numbers import PAPER
 from ..glue import fmt_sci
 
 __all__ = ["LM_STATED", "lm_defaults", "n_meeting", "row_labels", "verdict"]
 
-#: The Levenberg–Marquardt settings the chapter states (defaults of :func:`cranelib.nn.lm.train_lm`).
+#: The Levenberg–Marquardt settings the chapter states (defaults of :func:`cranelib.nn.train_lm`).
 LM_STATED = ("mu", "mu_inc", "max_fail")
 
 
 def lm_defaults() -> dict:
-    """``{name: default}`` of :func:`cranelib.nn.lm.train_lm` for the settings in :data:`LM_STATED`."""
-    params = inspect.signature(train_lm).parameters
-    return {k: params[k].default for k in LM_STATED}
+    """``{name: default}`` of the paper's training (:func:`cranelib.nn.train_lm`, MATLAB ``trainlm``) for the
+    settings in :data:`LM_STATED`."""
+    defaults = trainer_defaults("lm")
+    return {k: defaults[k] for k in LM_STATED}
 
 
 def n_meeting(mse: dict) -> int:
