@@ -29,13 +29,13 @@ import cranelib as cl
 from cranelib.studies.sweep import run as sw
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic
-from cranelib.kl.covariance import _MomentAccumulator
+from cranelib.kl.covariance import MomentAccumulator
 
 
 def in_process(plan) -> tuple[float, float, object]:
     """The sweep's work in this process, block by block: (wall time without the final eigenproblem, of it in
     simulate_batch, the KL)."""
-    acc = _MomentAccumulator(plan.base.n_steps + 1)
+    acc = MomentAccumulator(plan.base.n_steps + 1)
     t_sim = 0.0
     t0 = time.perf_counter()
     for b in range(plan.n_blocks):
@@ -91,7 +91,7 @@ def _noop(i):
 
 
 def _make_moments(nt):
-    acc = _MomentAccumulator(nt)
+    acc = MomentAccumulator(nt)
     acc.update(np.random.default_rng(0).normal(size=(3, nt)))
     return acc
 

@@ -42,13 +42,13 @@ def cmd_simulate(a) -> int:
     from ._io import check_output_path
     from .physics.params import CraneParams
     from .inputs.sampling import sample_inputs
-    from .physics.simulate import _memory_guard, simulate_batch
+    from .physics.simulate import memory_guard, simulate_batch
 
     _checked_common(a)
     samples = as_positive_int("--samples", a.samples)
     check_output_path(a.out, overwrite=a.force, flag="--force")  # before any work
     base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v)
-    _memory_guard("simulate", base, ns=samples)
+    memory_guard("simulate", base, ns=samples)
     X = sample_inputs(samples, seed=a.seed, mean=base, sigma=a.sigma)
     t0 = time.perf_counter()
     R = simulate_batch(X, base=base, scheme=a.scheme, progress=not a.quiet and samples >= 2000)

@@ -316,3 +316,23 @@ def test_constant_process():
     with pytest.raises(ValueError, match="zero variance"):
         kl.err(0)
     np.testing.assert_array_equal(kl.project(np.ones((2, 5)), 0), np.ones((2, 5)))
+
+
+def test_from_moments_equals_the_fit_of_the_same_curves():
+    """A KL built from streaming moments (merged in two parts) equals the KL fitted to all curves at once."""
+    from cranelib.kl import MomentAccumulator
+
+    rng = np.random.default_rng(4)
+    t = np.linspace(0.0, 1.0, 41)
+    curves = np.sin(np.outer(rng.normal(1, 0.2, 30), 3 * t)) + 0.1 * rng.normal(size=(30, 41))
+    a, b = MomentAccumulator(t.size), MomentAccumulator(t.size)
+    a.update(curves[:13])
+    b.update(curves[13:])
+    kl = KLExpansion.from_moments(a.merge(b), t)
+    ref = KLExpansion.fit(curves, t)
+    np.testing.assert_allclose(kl.eigenvalues[:5], ref.eigenvalues[:5], rtol=1e-10)
+    np.testing.assert_allclose(kl.mean, ref.mean, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match="moments hold curves of 41 points; the grid t has 40"):
+        KLExpansion.from_moments(a, t[:40])
+    with pytest.raises(ValueError, match="moments of type dict is invalid"):
+        KLExpansion.from_moments({}, t)

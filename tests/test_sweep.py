@@ -16,7 +16,7 @@ import pytest
 
 import cranelib as cl
 from cranelib.studies.sweep import run as sw
-from cranelib.kl.covariance import _MomentAccumulator
+from cranelib.kl.covariance import MomentAccumulator
 
 distributed = pytest.importorskip("distributed")
 cloudpickle = pytest.importorskip("cloudpickle")
@@ -60,11 +60,11 @@ def test_block_seed_is_the_spawned_child():
 def test_merge_equals_update_and_one_pass():
     rng = np.random.default_rng(0)
     x = rng.normal(size=(50, 6)) + 3.0
-    a, b, whole = _MomentAccumulator(6), _MomentAccumulator(6), _MomentAccumulator(6)
+    a, b, whole = MomentAccumulator(6), MomentAccumulator(6), MomentAccumulator(6)
     a.update(x[:20])
     b.update(x[20:])
     whole.update(x)
-    seq = _MomentAccumulator(6)
+    seq = MomentAccumulator(6)
     seq.update(x[:20])
     seq.update(x[20:])
     a.merge(b)
@@ -72,7 +72,7 @@ def test_merge_equals_update_and_one_pass():
     np.testing.assert_allclose(a.covariance(), np.cov(x.T), rtol=1e-12)
     assert b.n == 30  # the merged-in accumulator is left alone
     with pytest.raises(ValueError, match="nt = 3"):
-        a.merge(_MomentAccumulator(3))
+        a.merge(MomentAccumulator(3))
 
 
 def test_sample_is_per_block_not_sample_inputs():

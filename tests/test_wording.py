@@ -422,3 +422,41 @@ def test_ch03_sentences_on_both_sides():
     v = ch03.verdict(kl, [1e-4, 1e-6], [4, 9], [3, 5])
     assert "p = 3: does not hold, p = 5: does not hold" in v
     assert "p = 9: does not hold" in ch03.verdict(kl, [1e-2], [2], [9])   # beyond the rank
+
+
+# ------------------------------------------------------------------ chapter 11: every departure, active learning
+def test_ch11_outside_wording_names_every_departure():
+    from cranelib.book.chapters import ch11_uq as ch11
+    from cranelib.studies.uq.study import OutsideDirect
+
+    none = OutsideDirect(exceedance_limits=(), n_limits=8, quantiles=(), ks={"u_max": 0.01, "daf": 0.004},
+                         ks_daf_bound=0.01, rare=False)
+    assert not none.any
+    assert ch11.outside_wording(none).startswith("Every surrogate answer here lies inside the direct interval")
+    some = OutsideDirect(exceedance_limits=(0.27, 0.31), n_limits=8, quantiles=(("u_max", 0.999), ("daf", 0.01),
+                         ("daf", 0.99)), ks={"u_max": 0.01, "daf": 0.0513}, ks_daf_bound=0.01, rare=True)
+    w = ch11.outside_wording(some)
+    assert some.any and "at 2 of the 8 limits (270, 310 mm)" in w and "the 99.9 % quantile of the peak deflection" in w
+    assert "the 1 %, 99 % quantiles of the DAF" in w and "its estimate at the rare limit" in w and "0.0513" in w
+    assert "the bound is 0.01)" in w
+    # the DAF's distance alone makes a departure
+    ks_only = OutsideDirect((), 8, (), {"u_max": 0.0, "daf": 0.02}, 0.01, None)
+    assert ks_only.any and ch11.outside_wording(ks_only).startswith("Every surrogate answer")
+
+
+def test_ch11_reliability_verdict_both_sides():
+    from types import SimpleNamespace as E
+
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    d = E(prob=1e-3, lo=0.95e-3, hi=1.05e-3, n_direct=20000)
+    good = E(prob=1.02e-3, lo=0.97e-3, hi=1.07e-3, n_direct=120)
+    far = E(prob=1.2e-3, lo=1.1e-3, hi=1.3e-3, n_direct=100)       # 20 % off
+    disjoint = E(prob=1.08e-3, lo=1.06e-3, hi=1.1e-3, n_direct=90)  # within 10 %, intervals apart
+    v = ch11.reliability_verdict([(0.3, d, good), (0.35, d, good)])
+    assert v.startswith("active learning agrees") and "at most 120 direct runs" in v and "at least 167 times" in v
+    v = ch11.reliability_verdict([(0.3, d, good), (0.35, d, far), (0.41, d, disjoint)])
+    assert v.startswith("active learning misses") and "at 2 of 3 limits (350, 410 mm)" in v
+    assert "agrees with direct importance sampling at its limit (" in ch11.reliability_verdict([(0.3, d, good)])
+    assert ch11.reliability_sentence([(0.3, d, good)]).startswith("Active learning agrees") and \
+        ch11.reliability_sentence([(0.3, d, good)]).endswith(".")

@@ -14,6 +14,7 @@ n_cov_points: 12
   speed_n_mc: 20
   rare_n_direct: 1000
   rare_n_surrogate: 4000
+  rel_limits: [0.35]
 12_scale:
   n_sweep: 2000
   sweep_chunk: 400

@@ -154,6 +154,9 @@ SPECS: dict[str, Spec] = {
     "rare_p": _S("float", "FORM probability of the rare limit", 0, 0.01, lo_open=True),
     "rare_n_direct": _S("int", "importance-sampling budget of the direct solver", 100, 1_000_000),
     "rare_n_surrogate": _S("int", "importance-sampling budget of the surrogate", 100, 10_000_000),
+    "rel_limits": _S("floats", "deflection limits of the reliability comparison, m", 0, 10, lo_open=True, min_len=1),
+    "rel_halfwidth": _S("float", "relative half-width asked of each reliability estimate", 0, 1, lo_open=True),
+    "rel_max_direct": _S("int", "direct-run budget of active learning", 50, 100_000),
     # chapter 12 (sweeps beyond one machine): specs added by the sweep work go here
     "n_sweep": _S("int", "curves of the large Dask sweep (chapter 12)", 200, 100_000_000),
     "sweep_chunk": _S("int", "configurations per Dask task of the sweep (a multiple of sweep_block)", 10, 1_000_000),

@@ -5,11 +5,11 @@
 - :mod:`.metrics`: R², fluctuation R², relative errors and the regression line of predictions.
 """
 
-from .covariance import covariance_norm_curve, quadrature_weights
+from .covariance import MomentAccumulator, covariance_norm_curve, quadrature_weights
 from .expansion import KLExpansion, NotFittedError, TruncatedKL, truncation_orders
 from .metrics import (RegressionLine, error_split, max_abs_error, mse, r2_columns, r2_fluctuation, r2_score,
                       regression_line, relative_l2)
 
-__all__ = ["covariance_norm_curve", "quadrature_weights", "KLExpansion", "TruncatedKL", "NotFittedError",
+__all__ = ["MomentAccumulator", "covariance_norm_curve", "quadrature_weights", "KLExpansion", "TruncatedKL", "NotFittedError",
            "truncation_orders", "RegressionLine", "error_split", "max_abs_error", "mse", "r2_columns",
            "r2_fluctuation", "r2_score", "regression_line", "relative_l2"]

@@ -12,7 +12,7 @@ import scipy.linalg
 
 from .._validation import as_real_array
 
-__all__ = ["covariance_norm_curve", "quadrature_weights"]
+__all__ = ["MomentAccumulator", "covariance_norm_curve", "quadrature_weights"]
 
 
 def _check_grid(t) -> np.ndarray:
@@ -93,7 +93,7 @@ def _check_curves(curves, nt: int | None, name: str = "curves", *, allow_1d: boo
     return x
 
 
-class _MomentAccumulator:
+class MomentAccumulator:
     """Running sample count, mean and centred cross-product matrix ``M2 = sum (x - mean)(x - mean)^T``.
 
     Chunks are merged with the pairwise update of Chan, Golub & LeVeque (1979):
@@ -133,7 +133,7 @@ class _MomentAccumulator:
         self.n = n
 
     @classmethod
-    def from_moments(cls, n: int, mean, m2) -> "_MomentAccumulator":
+    def from_moments(cls, n: int, mean, m2) -> "MomentAccumulator":
         """An accumulator holding given moments: count ``n``, ``mean`` (nt,), ``m2`` (nt, nt) (copied)."""
         mean = np.array(mean, dtype=np.float64)
         m2 = np.array(m2, dtype=np.float64)
@@ -145,7 +145,7 @@ class _MomentAccumulator:
         acc.n, acc.mean, acc.m2 = int(n), mean, m2
         return acc
 
-    def merge(self, other: "_MomentAccumulator") -> "_MomentAccumulator":
+    def merge(self, other: "MomentAccumulator") -> "MomentAccumulator":
         """Merge the moments of ``other`` (another chunk of samples) into ``self``; return ``self``.
 
         The same pairwise update (Chan et al.) as :meth:`update`, with ``other`` in the role of the
@@ -249,7 +249,7 @@ def covariance_norm_curve(curves, ns_values, *, norm="fro", t=None, weights=None
 
     uniq = np.unique(ns)
     values = np.empty(uniq.size)
-    acc = _MomentAccumulator(nt)
+    acc = MomentAccumulator(nt)
     start = 0
     for j, n in enumerate(uniq):
         acc.update(x[start:n])

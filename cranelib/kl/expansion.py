@@ -40,7 +40,7 @@ import numpy as np
 import scipy.linalg
 
 from .covariance import (
-    _check_curves, _check_grid, _iter_chunks, _MomentAccumulator, covariance_norm_curve, quadrature_weights
+    _check_curves, _check_grid, _iter_chunks, MomentAccumulator, covariance_norm_curve, quadrature_weights
 )
 
 __all__ = ["KLExpansion", "TruncatedKL", "NotFittedError", "covariance_norm_curve", "quadrature_weights",
@@ -285,11 +285,23 @@ class KLExpansion(_KLBasis):
         self._t = _check_grid(t)
         self._w = quadrature_weights(self._t, weights)
         self._sqrt_w = np.sqrt(self._w)
-        self._acc = _MomentAccumulator(self._t.size)
+        self._acc = MomentAccumulator(self._t.size)
         self._cov = None  # cached covariance, dropped by partial_fit
         self._eig = None  # (eigenvalues, eigenfunctions, rank, trace) from finalize()
 
     # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_moments(cls, moments: MomentAccumulator, t, *, weights="trapezoid") -> "KLExpansion":
+        """The fitted expansion of curves summarized by their streaming ``moments`` (a
+        :class:`~cranelib.kl.covariance.MomentAccumulator` over the grid ``t``, e.g. merged from many workers)."""
+        if not isinstance(moments, MomentAccumulator):
+            raise ValueError(f"moments of type {type(moments).__name__} is invalid; allowed: a MomentAccumulator")
+        kl = cls(t, weights=weights)
+        if moments.mean.shape != kl._t.shape:
+            raise ValueError(f"moments hold curves of {moments.mean.size} points; the grid t has {kl._t.size}")
+        kl._acc = moments
+        return kl.finalize()
+
     @classmethod
     def fit(cls, curves, t, *, weights="trapezoid") -> "KLExpansion":
         """Fit the expansion to realizations of the process.

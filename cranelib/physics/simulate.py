@@ -54,7 +54,8 @@ DIAGNOSIS_MAX_WORK = 5.0e7
 #: costs more than such a call's arrays could ever matter).
 MEMORY_CHECK_ABOVE = 64 * 2**20
 
-def _memory_guard(what, p: CraneParams, ns=None, n_curves=4):
+
+def memory_guard(what, p: CraneParams, ns=None, n_curves=4):
     """Refuse, before anything is allocated, a call whose arrays would not fit in the available memory."""
     nt, N = p.n_steps + 1, p.n_modes
     tables = 8.0 * nt * (3 * N + 4)
@@ -319,7 +320,7 @@ def simulate(params: CraneParams | None = None, *, scheme: str = "implicit", x: 
     p = CraneParams() if params is None else params
     check_dt = _check_options(validity, check_dt)
     _check_call(p, trolley, x, scheme, model)
-    _memory_guard("simulate", p)
+    memory_guard("simulate", p)
     c = _prepare(p, trolley, x, scheme, model)
     _check_resolution(p.dt, p.EI, p.m_b, p.L, p.l, p.g, check_dt)
     nt, N = c.PH.shape
@@ -497,7 +498,7 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     n_curves = 4 if kernel == "reference" else sum(1 for k in CURVES if keep & lanes.KEEP_BITS[k])
     shape = np.shape(X)
     if len(shape) == 2 and shape[0] >= 1:
-        _memory_guard("simulate_batch", p, ns=shape[0], n_curves=n_curves)
+        memory_guard("simulate_batch", p, ns=shape[0], n_curves=n_curves)
     X = validate_inputs(X)
     c = _prepare(p, trolley, x, scheme, model)
     T1 = (X[:, 1] / X[:, 0]) ** 0.5  # proportional to the fundamental period; check the shortest ones

@@ -43,7 +43,7 @@ from .uq.distribution import clopper_pearson
 from .uq.models import UQSetup
 from .uq.rare import design_point, importance_sampling
 
-__all__ = ["METHODS", "ReliabilityEstimate", "reliability", "u_max_model"]
+__all__ = ["METHODS", "ReliabilityEstimate", "reliability", "compare_methods", "u_max_model"]
 
 METHODS = ("direct", "is", "active")
 #: the smallest probability a request may resolve: beyond a reliability index of 8 the normal inputs leave the
@@ -208,6 +208,20 @@ def reliability(limit: float, *, method: str = "active", inputs: InputDistributi
     est = run(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress)
     return ReliabilityEstimate(**{**est, "limit": limit, "method": method, "conf": conf, "n_direct": f.n,
                                   "n_beyond_validity": f.beyond, "seconds": time.perf_counter() - t0})
+
+
+def compare_methods(limits, *, inputs: InputDistribution | None = None, seed=0, rel_halfwidth: float = 0.1,
+                    max_direct: int = 1000, methods=("is", "active")) -> list:
+    """``[(limit, {method: ReliabilityEstimate})]``: each limit (m) estimated by each method with the same settings
+    (direct importance sampling gets a budget of ``100 * max_direct`` runs: it is the reference here)."""
+    out = []
+    for lim in limits:
+        est = {}
+        for m in methods:
+            budget = 100 * max_direct if m != "active" else max_direct
+            est[m] = reliability(lim, method=m, inputs=inputs, seed=seed, rel_halfwidth=rel_halfwidth, max_direct=budget)
+        out.append((float(lim), est))
+    return out
 
 
 def _say(progress, text):

@@ -112,3 +112,56 @@ def tail_summary(tail_ok: bool) -> str:
     """The closing clause on the rare tail: whether the surrogate held up there."""
     return ("in the rare tail it held up here, and only the check shows that" if tail_ok
             else "in the rare tail it is wrong, and only the check shows it")
+
+
+def outside_wording(o, fmt=str) -> str:
+    """Every place an :class:`~cranelib.studies.uq.study.OutsideDirect` names, in one sentence (or that there is none)."""
+    parts = []
+    if o.exceedance_limits:
+        mm = ", ".join(f"{1e3 * u:.0f}" for u in o.exceedance_limits)
+        parts.append(f"its exceedance probability at {len(o.exceedance_limits)} of the {o.n_limits} limits ({mm} mm)")
+    for k, name in (("u_max", "peak deflection"), ("daf", "DAF")):
+        levels = [q for kk, q in o.quantiles if kk == k]
+        if levels:
+            parts.append(f"the {', '.join(f'{100 * q:g} %' for q in levels)} "
+                         f"quantile{'s' if len(levels) > 1 else ''} of the {name}")
+    if o.rare:
+        parts.append("its estimate at the rare limit")
+    daf = (f"the DAF distribution is {fmt(o.ks['daf'])} from the direct one (Kolmogorov–Smirnov; the bound is "
+           f"{o.ks_daf_bound:g})")
+    if not parts:
+        return f"Every surrogate answer here lies inside the direct interval; {daf}."
+    return "Outside the direct 95 % interval: " + "; ".join(parts) + f". And {daf}."
+
+
+def reliability_verdict(rows, tol: float = 0.10) -> str:
+    """Active learning against direct importance sampling at each limit: ``rows`` of ``(limit_m, direct, active)``
+    estimates (``prob``, ``lo``, ``hi``, ``n_direct``); agreement means within ``tol`` and overlapping intervals."""
+    bad = [lim for lim, d, a in rows if not (abs(a.prob / d.prob - 1) <= tol and a.lo <= d.hi and d.lo <= a.hi)]
+    ratio = min(d.n_direct / a.n_direct for _, d, a in rows)
+    most = max(a.n_direct for _, _, a in rows)
+    if bad:
+        mm = ", ".join(f"{1e3 * u:.0f}" for u in bad)
+        return (f"active learning misses the direct estimate (by more than {100 * tol:g} % or with disjoint "
+                f"intervals) at {len(bad)} of {len(rows)} limits ({mm} mm)")
+    where = f"at all {len(rows)} limits" if len(rows) > 1 else "at its limit"
+    return (f"active learning agrees with direct importance sampling {where} (within "
+            f"{100 * tol:g} %, overlapping intervals) with at most {most} direct runs, at least {ratio:.0f} times "
+            "fewer than direct importance sampling")
+
+
+def reliability_sentence(rows, tol: float = 0.10) -> str:
+    """:func:`reliability_verdict` as a sentence of the verdict box."""
+    v = reliability_verdict(rows, tol)
+    return v[0].upper() + v[1:] + "."
+
+
+def reliability_rows(rows, fmt=str) -> list:
+    """Table rows of the reliability comparison: limit (mm), direct estimate [interval], its runs, active estimate
+    [interval], its runs, the solver's check of the classification."""
+    out = []
+    for lim, d, a in rows:
+        out.append([f"{1e3 * lim:.0f}", f"{fmt(d.prob)} [{fmt(d.lo)}, {fmt(d.hi)}]", f"{d.n_direct:,}",
+                    f"{fmt(a.prob)} [{fmt(a.lo)}, {fmt(a.hi)}]", f"{a.n_direct:,}",
+                    f"{round(a.check_agreement * a.n_check)} of {a.n_check}"])
+    return out

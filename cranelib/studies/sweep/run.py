@@ -9,7 +9,7 @@ block)`` and not on the chunk size or the number of workers. Note that this is a
 
 Each chunk runs :func:`cranelib.simulate_batch` block by block on one Dask worker (worker memory is a few
 blocks plus one ``nt x nt`` accumulator), accumulates the count, mean and centred cross-products of the
-curves (:class:`cranelib.kl.covariance._MomentAccumulator`, Chan's pairwise update) and computes the
+curves (:class:`cranelib.kl.covariance.MomentAccumulator`, Chan's pairwise update) and computes the
 quantities of interest (:func:`cranelib.physics.qoi.quantities`). The accumulators are merged by a fixed binary
 tree over the chunk indices, on the workers; the driver receives only the root. The tree does not depend
 on the completion order, so a sweep gives the same numbers on 1 or 100 workers, after a worker died, and
@@ -43,7 +43,8 @@ import numpy as np
 from . import store as _st
 from ..._validation import as_positive_int, as_real, check_memory
 from .store import FORMAT, completed_chunks
-from ...kl.covariance import _MomentAccumulator
+from ...kl.covariance import MomentAccumulator
+from ...kl.expansion import KLExpansion
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import QOI_NAMES
 from ...physics.simulate import SimulationError
@@ -145,7 +146,7 @@ def _run_chunk(plan: _Plan, k: int, store: str | None, threads: int, plan_norms:
 
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     r0, r1 = plan.rows(k)
-    acc = _MomentAccumulator(plan.base.n_steps + 1)
+    acc = MomentAccumulator(plan.base.n_steps + 1)
     group = None if store is None else _st.open_group(store, "r+")
     parts, norms = [], []
     for b in range(r0 // plan.block, -(-r1 // plan.block)):
@@ -172,21 +173,21 @@ def _run_chunk(plan: _Plan, k: int, store: str | None, threads: int, plan_norms:
     return acc
 
 
-def _acc_of(x) -> _MomentAccumulator:
+def _acc_of(x) -> MomentAccumulator:
     return x[0] if isinstance(x, tuple) else x
 
 
-def _merge(left, right, a: int, b: int, store: str | None) -> _MomentAccumulator:
+def _merge(left, right, a: int, b: int, store: str | None) -> MomentAccumulator:
     """Chan merge of two tree nodes covering chunks ``[a, m)`` and ``[m, b)``."""
     la, ra = _acc_of(left), _acc_of(right)
-    acc = _MomentAccumulator.from_moments(la.n, la.mean, la.m2).merge(ra)
+    acc = MomentAccumulator.from_moments(la.n, la.mean, la.m2).merge(ra)
     if store is not None:
         _st.write_node(store, a, b, acc)
         _st.drop_covered(store, a, b)
     return acc
 
 
-def _load(store: str, a: int, b: int) -> _MomentAccumulator:  # a task, so the driver never holds it
+def _load(store: str, a: int, b: int) -> MomentAccumulator:  # a task, so the driver never holds it
     return _st.read_node(store, a, b)
 
 
@@ -294,15 +295,11 @@ class SweepResult:
         return int(self.settings["n_samples"])
 
 
-def _kl_from(acc: _MomentAccumulator, t, weights):
-    from ...kl.expansion import KLExpansion
-
-    kl = KLExpansion(t, weights=weights)
-    kl._acc = acc  # the accumulator is KLExpansion's own state type: finalize() solves the eigenproblem
-    return kl.finalize()
+def _kl_from(acc: MomentAccumulator, t, weights):
+    return KLExpansion.from_moments(acc, t, weights=weights)
 
 
-def _from_store(store: str, root: _MomentAccumulator, weights, n_computed: int) -> SweepResult:
+def _from_store(store: str, root: MomentAccumulator, weights, n_computed: int) -> SweepResult:
     g = _st.open_group(store, "r")
     settings = _st.settings_of(store)
     t = np.asarray(g["t"][:])

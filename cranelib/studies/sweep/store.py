@@ -16,7 +16,7 @@ import uuid
 
 import numpy as np
 
-from ...kl.covariance import _MomentAccumulator
+from ...kl.covariance import MomentAccumulator
 from ...physics.params import INPUT_NAMES
 from ...physics.qoi import QOI_NAMES
 
@@ -51,7 +51,7 @@ def stored_nodes(store: str) -> list[tuple[int, int]]:
     return sorted(out)
 
 
-def write_node(store: str, a: int, b: int, acc: _MomentAccumulator) -> None:
+def write_node(store: str, a: int, b: int, acc: MomentAccumulator) -> None:
     """Publish the moments of node ``[a, b)``; a node already there (a rerun task) holds the same numbers."""
     final = node_path(store, a, b)
     if os.path.isdir(final):
@@ -71,9 +71,9 @@ def write_node(store: str, a: int, b: int, acc: _MomentAccumulator) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def read_node(store: str, a: int, b: int) -> _MomentAccumulator:
+def read_node(store: str, a: int, b: int) -> MomentAccumulator:
     g = open_group(node_path(store, a, b), "r")
-    return _MomentAccumulator.from_moments(int(g.attrs["n"]), g["mean"][:], g["m2"][:])
+    return MomentAccumulator.from_moments(int(g.attrs["n"]), g["mean"][:], g["m2"][:])
 
 
 def drop_covered(store: str, a: int, b: int, *, strays: bool = False) -> None:

@@ -20,7 +20,11 @@ from .rare import along_ray, importance_sampling, limit_for_probability
 
 __all__ = ["outside_box", "MCComparison", "compare_monte_carlo", "tail_limits", "quantile_rows", "quiet",
            "sobol_agreement", "first_departure", "max_index_difference", "RareCheck", "rare_check",
-           "same_ranking", "KS_AGREE", "RANK_FLOOR"]
+           "same_ranking", "KS_AGREE", "RANK_FLOOR", "KS_DAF_BOUND", "OutsideDirect", "outside_direct"]
+
+#: The largest Kolmogorov–Smirnov distance between the surrogate's and the direct DAF distributions that issue 19
+#: accepts (the DAF is a ratio near 1: its distribution is a sharp test of the surrogate's shape).
+KS_DAF_BOUND = 0.01
 
 
 def outside_box(X, X_train) -> np.ndarray:
@@ -201,3 +205,44 @@ def same_ranking(a, b, floor: float = RANK_FLOOR) -> bool:
     return True
 
 
+
+
+@dataclass(frozen=True)
+class OutsideDirect:
+    """Where the surrogate's answers lie outside the direct solver's intervals on the same inputs.
+
+    ``exceedance_limits``: the limits (m) whose surrogate exceedance probability is outside the direct
+    Clopper–Pearson interval, of ``n_limits``; ``quantiles``: ``(quantity, level)`` pairs whose surrogate quantile
+    is outside the direct order-statistic interval; ``ks``: the Kolmogorov–Smirnov distances
+    ``{"u_max": D, "daf": D}`` and ``ks_daf_bound`` the DAF's bound; ``rare``: whether the surrogate's rare-limit
+    estimate is outside the direct importance-sampling interval (None without a rare check).
+    """
+
+    exceedance_limits: tuple
+    n_limits: int
+    quantiles: tuple
+    ks: dict
+    ks_daf_bound: float
+    rare: bool | None
+
+    @property
+    def any(self) -> bool:
+        """Whether any answer lies outside (the DAF's distance above its bound counts)."""
+        return bool(self.exceedance_limits or self.quantiles or self.ks["daf"] >= self.ks_daf_bound or self.rare)
+
+
+def outside_direct(mc: MCComparison, rare_direct=None, rare_surrogate=None,
+                   ks_daf_bound: float = KS_DAF_BOUND) -> OutsideDirect:
+    """Every place where ``mc``'s surrogate answers leave the direct intervals (exceedance at each limit, each
+    quantile of u_max and DAF) and, given the two rare-limit estimates (``.pf``, ``.lo``, ``.hi``), the rare limit."""
+    e, es = mc.exc_direct, mc.exc_surrogate
+    limits = tuple(float(u) for u, p, lo, hi in zip(mc.limits, es.p, e.lo, e.hi) if not lo <= p <= hi)
+    qs = []
+    for k in ("u_max", "daf"):
+        d, s_ = mc.quantiles[k]["direct"], mc.quantiles[k]["surrogate"]
+        qs += [(k, float(q)) for q, v, lo, hi in zip(d.levels, s_.value, d.lo, d.hi) if not lo <= v <= hi]
+    rare = None
+    if rare_direct is not None and rare_surrogate is not None:
+        rare = not rare_direct.lo <= rare_surrogate.pf <= rare_direct.hi
+    return OutsideDirect(exceedance_limits=limits, n_limits=int(np.size(mc.limits)), quantiles=tuple(qs),
+                         ks={k: float(v[0]) for k, v in mc.ks.items()}, ks_daf_bound=float(ks_daf_bound), rare=rare)
