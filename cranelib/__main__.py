@@ -149,7 +149,7 @@ def main(argv=None) -> int:
     add_cli_arguments(w)
     _add_model_options(w)
     a = ap.parse_args(argv)
-    from .physics.simulate import SimulationError
+    from .physics import SimulationError
 
     try:
         return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "reliability": cmd_reliability,

@@ -11,12 +11,11 @@ def test_newmark_matches_dop853_on_derived_equations():
     N = 3
     p = cl.CraneParams(n_modes=N, v=2.0, dt=0.00125, theta0=-0.2, dtheta0=0.3)  # 3 s crossing, large swing
     f = derive(N).lambdify()
-    args = (p.EI, p.m_b, p.m_c, p.m_p, p.l, p.L, p.g)
 
     def rhs(t, y):
         u, du = y[: N + 1], y[N + 1:]
         xc, dxc = p.v * t, p.v
-        R = lambda dd: f(u[0], u[1:], du[0], du[1:], dd[0], dd[1:], xc, dxc, 0.0, *args)
+        R = lambda dd: f((u[0], u[1:], du[0], du[1:], dd[0], dd[1:]), (xc, dxc, 0.0), p)
         F = R(np.zeros(N + 1))
         M = np.column_stack([R(e) - F for e in np.eye(N + 1)])
         return np.concatenate([du, np.linalg.solve(M, -F)])

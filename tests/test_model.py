@@ -35,8 +35,7 @@ def test_residual_equals_sympy_derivation(N):
     for _ in range(5):
         p = cl.CraneParams(n_modes=N).with_inputs(cl.CraneParams().inputs() * rng.uniform(0.5, 1.5, 5))
         s = _random_state(rng, N, p.L)
-        ref = f(s["theta"], s["q"], s["dtheta"], s["dq"], s["ddtheta"], s["ddq"], s["xc"], s["dxc"], s["ddxc"],
-                p.EI, p.m_b, p.m_c, p.m_p, p.l, p.L, p.g)
+        ref = f((s["theta"], s["q"], s["dtheta"], s["dq"], s["ddtheta"], s["ddq"]), (s["xc"], s["dxc"], s["ddxc"]), p)
         got = _kernel_residual(p, s)
         scale = np.abs(ref).max()
         assert np.abs(got - ref).max() <= 1e-12 * scale

@@ -11,7 +11,9 @@ from cranelib.kl.expansion import KLExpansion
 from cranelib.physics.params import INPUT_NAMES
 from cranelib.nn.training import split_sizes as _split_sizes
 from cranelib.surrogate.regressors import LMMLPRegressor
-from cranelib.surrogate.surrogate import FORMAT_ID, FORMAT_VERSION, Surrogate, TruncatedKL
+from cranelib.kl import TruncatedKL
+from cranelib.surrogate import Surrogate
+from cranelib.surrogate.fileformat import FORMAT_ID, FORMAT_VERSION
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])  # the paper's mean crane configuration
 

@@ -16,7 +16,7 @@ from .._io import write_json_atomic
 from ..studies.reproduce import load_results, reproduce, run_pipeline
 from .glue import Stopwatch, plain, table
 from ..inputs.sampling import sample_inputs
-from ..physics.simulate import BatchResponse, simulate_batch
+from ..physics import BatchResponse, simulate_batch
 
 __all__ = ["artifact_path", "read_json", "write_json", "update_json", "monte_carlo", "build_info",
            "build_table", "surrogate_key", "save_surrogate", "load_surrogate", "ChapterSurrogate",

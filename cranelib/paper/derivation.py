@@ -87,8 +87,10 @@ class Derivation:
     def lambdify(self):
         """Numerical residual ``R(u, u', u'', x_c, x_c', x_c'', params) = M u'' + F``.
 
-        Returns a function ``f(theta, q, dtheta, dq, ddtheta, ddq, xc, dxc, ddxc, EI, m_b, m_c, m_p, l, L, g)``
-        returning an ``(N + 1,)`` array, with ``q``, ``dq``, ``ddq`` sequences of length N.
+        Returns a function ``f(state, trolley, params)`` returning an ``(N + 1,)`` array: ``state`` is
+        ``(theta, q, dtheta, dq, ddtheta, ddq)`` (rad, m, ... with ``q``, ``dq``, ``ddq`` sequences of length N),
+        ``trolley`` is ``(x_c, x_c', x_c'')`` (m, m/s, m/s²) and ``params`` a :class:`~cranelib.CraneParams`
+        (its ``EI, m_b, m_c, m_p, l, L, g``).
         """
         import numpy as np
 
@@ -97,11 +99,11 @@ class Derivation:
                                "EI", "m_b", "m_c", "m_p", "l", "L", "g")]
         f = sp.lambdify(args, E, modules="numpy")
 
-        def residual(theta, q, dtheta, dq, ddtheta, ddq, xc, dxc, ddxc, EI, m_b, m_c, m_p, l, L, g):
-            return np.array(
-                f(theta, list(q), dtheta, list(dq), ddtheta, list(ddq), xc, dxc, ddxc, EI, m_b, m_c, m_p, l, L, g),
-                dtype=float,
-            )
+        def residual(state, trolley, params):
+            theta, q, dtheta, dq, ddtheta, ddq = state
+            p = params
+            return np.array(f(theta, list(q), dtheta, list(dq), ddtheta, list(ddq), *trolley,
+                              p.EI, p.m_b, p.m_c, p.m_p, p.l, p.L, p.g), dtype=float)
 
         return residual
 

@@ -207,7 +207,7 @@ def eq4_order_check(params: CraneParams | None = None, seed: int = 0) -> Eq4Orde
     rng = np.random.default_rng(seed)
     th, dth, ddth, x, xd, xdd = (STATE[k] for k in ("theta", "dtheta", "ddtheta", "x_c", "dx_c", "ddx_c"))
     q, dq, ddq = (rng.normal(0, 1e-3, N) for _ in range(3))
-    R = derive(N).lambdify()(th, q, dth, dq, ddth, ddq, x, xd, xdd, p.EI, p.m_b, p.m_c, p.m_p, p.l, p.L, p.g)
+    R = derive(N).lambdify()((th, q, dth, dq, ddth, ddq), (x, xd, xdd), p)
     M, C, K, P = system_matrices(p, th, dth, x, xd, xdd)
     u, du, ddu = np.r_[th, q], np.r_[dth, dq], np.r_[ddth, ddq]
     ours = M @ ddu + C @ du + K @ u - P

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..physics.analytic import moving_force_deflection, static_deflection_exact, static_deflection_series
 from ..physics.params import CraneParams
-from ..physics.simulate import Response, simulate
+from ..physics import Response, simulate
 from ..physics.trolley import AtRest
 
 SCHEMES = ("implicit", "paper")

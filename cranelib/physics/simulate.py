@@ -10,7 +10,8 @@ smaller time step would help, and check the response against the range of the mo
 (:class:`PhysicalValidityWarning`).
 
 The result records and the one batch file format live in :mod:`cranelib.physics.response`, the checks of a call
-and of its result (time step, physical validity) in :mod:`cranelib.physics.checks`; both are re-exported here.
+and of its result (time step, physical validity) in :mod:`cranelib.physics.checks`; the public names are in
+:mod:`cranelib.physics`.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from .checks import (
     PhysicalValidityError, PhysicalValidityWarning, SimulationError, _check_choice, _check_flag, _check_options,
     _check_positions, _check_resolution, _check_validity, _periods, _validity_problems
 )
-from .response import BATCH_FORMAT, BATCH_FORMAT_VERSION, BatchResponse, Response  # noqa: F401
+from .response import BatchResponse, Response
 
 
 #: Newton tolerances of the implicit scheme (relative to the state, absolute in m or rad).

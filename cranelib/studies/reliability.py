@@ -332,10 +332,13 @@ def _estimate(w, fail):
     return y.mean(), y.std(ddof=1) / math.sqrt(y.size)
 
 
-def _active(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress,
-            n_init=24, batch=4, n_check=40):
+#: active learning: the Latin-hypercube start, the solver runs added per refit, the solver's check points
+N_INIT, BATCH, N_CHECK = 24, 4, 40
+
+
+def _active(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, progress):
     """AK-IS with a GP of ``log u_max`` (see the module docstring)."""
-    d = len(INPUT_NAMES)
+    d, n_init, batch, n_check = len(INPUT_NAMES), N_INIT, BATCH, N_CHECK
     rng = np.random.default_rng(seed)
     log_lim = math.log(limit)
     z = norm.ppf(0.5 + conf / 2)

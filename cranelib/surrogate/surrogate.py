@@ -27,14 +27,14 @@ import warnings
 
 import numpy as np
 
+from ..kl import metrics
 from ..kl.expansion import KLExpansion, TruncatedKL
 from .._validation import as_2d_finite, as_positive_int
-from .fileformat import FORMAT_ID, FORMAT_VERSION  # noqa: F401  (re-exported)
 from .fileformat import load as _load
 from .fileformat import save as _save
 from .regressors import Regressor, check_split, fit_on_rows, make_regressor
 
-__all__ = ["Surrogate", "TruncatedKL", "ExtrapolationWarning"]
+__all__ = ["Surrogate", "ExtrapolationWarning"]
 
 
 class ExtrapolationWarning(UserWarning):
@@ -349,8 +349,6 @@ class Surrogate:
             projected reduced coordinates; ``eta_mse_per_mode`` (shape ``(p,)``) and
             ``mode_error_share`` (shape ``(p,)``, sums to 1): each KL coordinate's part of the network error.
         """
-        from ..kl import metrics
-
         Xa, _ = self._check_X(X)
         if Xa.ndim != 2 or np.ndim(X) != 2:
             raise ValueError(f"X must be 2-D (n, {self.n_in}), got shape {np.shape(X)}")

@@ -47,7 +47,7 @@ from ...kl.covariance import MomentAccumulator
 from ...kl.expansion import KLExpansion
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import QOI_NAMES
-from ...physics.simulate import SimulationError
+from ...physics import SimulationError
 
 __all__ = ["sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
            "SweepSimulationError", "QUANTITIES"]
