@@ -129,9 +129,8 @@ class InsufficientMemoryError(MemoryError, ValueError):
     """A computation was refused before it started because it would not fit in the available memory."""
 
 
-def available_memory_bytes():
-    """Memory available to a new allocation, in bytes (``MemAvailable`` of /proc/meminfo, else
-    ``os.sysconf('SC_AVPHYS_PAGES')`` pages); ``None`` where neither can be read."""
+def _meminfo_available():
+    """``MemAvailable`` of /proc/meminfo (else ``SC_AVPHYS_PAGES`` pages), bytes; None if unknown."""
     import os
 
     try:
@@ -145,6 +144,77 @@ def available_memory_bytes():
         return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
     except (AttributeError, OSError, ValueError):
         return None
+
+
+def _address_space_left():
+    """Bytes left under the soft ``RLIMIT_AS`` (``ulimit -v``): the limit less this process's virtual
+    size (``VmSize`` of /proc/self/status); None when unlimited or unknown."""
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError):
+        return None
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return None
+    used = 0
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    used = int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return max(0, int(soft) - used)
+
+
+def _read_int(path):
+    try:
+        with open(path) as f:
+            text = f.read().strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def _cgroup_left(root: str = "/sys/fs/cgroup", self_cgroup: str = "/proc/self/cgroup"):
+    """Bytes left under this process's cgroup memory limit (v2 ``memory.max`` less ``memory.current``,
+    or v1 ``memory.limit_in_bytes`` less ``memory.usage_in_bytes``, the tightest along the cgroup path);
+    None when there is no limit or it cannot be read."""
+    import os
+
+    rel = []
+    try:
+        with open(self_cgroup) as f:
+            for line in f:
+                parts = line.rstrip("\n").split(":", 2)
+                if len(parts) == 3 and (parts[1] == "" or "memory" in parts[1].split(",")):
+                    rel.append((parts[1], parts[2].lstrip("/")))
+    except OSError:
+        rel = [("", "")]
+    best = None
+    for ctrl, path in rel or [("", "")]:
+        v2 = ctrl == ""
+        base = root if v2 else os.path.join(root, "memory")
+        parts = path.split("/") if path else []
+        for k in range(len(parts), -1, -1):  # the cgroup itself, then its parents
+            d = os.path.join(base, *parts[:k])
+            limit = _read_int(os.path.join(d, "memory.max" if v2 else "memory.limit_in_bytes"))
+            usage = _read_int(os.path.join(d, "memory.current" if v2 else "memory.usage_in_bytes"))
+            if limit is None or usage is None or limit >= 2**60:  # "max", or v1's "no limit" value
+                continue
+            left = max(0, limit - usage)
+            best = left if best is None else min(best, left)
+    return best
+
+
+def available_memory_bytes():
+    """Memory available to a new allocation, in bytes: the smallest of the system's available memory
+    (``MemAvailable`` of /proc/meminfo, else ``os.sysconf('SC_AVPHYS_PAGES')`` pages), the address space
+    left under ``RLIMIT_AS`` (``ulimit -v``) and the room left under the cgroup's memory limit (a
+    container's); ``None`` where none of them can be read."""
+    known = [v for v in (_meminfo_available(), _address_space_left(), _cgroup_left()) if v is not None]
+    return min(known) if known else None
 
 
 #: Fraction of the available memory that one call may plan to use.

@@ -261,7 +261,9 @@ class KLExpansion(_KLBasis):
     eigenfunctions : ndarray, shape (nt, nt)
         Eigenfunctions ``phi_i`` as columns, ``phi^T W phi = I``.
     rank : int
-        Numerical rank: number of eigenvalues ``> eigenvalues[0] * nt * eps``.
+        Numerical rank: number of eigenvalues ``> eigenvalues[0] * nt * eps`` and above the rounding
+        floor of the curves, ``(nt eps)² Ns sum_k w_k E[u_k²]`` (curves identical to rounding: rank 0,
+        all eigenvalues 0).
 
     Notes
     -----
@@ -363,7 +365,12 @@ class KLExpansion(_KLBasis):
         lam = np.maximum(lam[::-1], 0.0)
         phi = psi[:, ::-1] / s[:, None]
         phi *= _orientation(phi, self._w)
-        rank = int(np.sum(lam > lam[0] * self.nt * _EPS)) if lam[0] > 0 else 0
+        # rounding floor of the curves themselves: identical curves leave eigenvalues of order
+        # (eps |u|)^2 that are no variance at all (relative to lambda_1 they would look like rank 1)
+        floor = (self.nt * _EPS) ** 2 * n * float(self._w @ (self._acc.mean ** 2 + np.diag(self.covariance)))
+        rank = int(np.sum(lam > max(lam[0] * self.nt * _EPS, floor))) if lam[0] > 0 else 0
+        if rank == 0:  # nothing but rounding: the curves do not vary
+            lam, trace = np.zeros_like(lam), 0.0
         self._eig = (lam, phi, min(rank, n - 1), trace)
         return self
 

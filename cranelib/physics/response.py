@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._io import describe_load_error
 from . import newmark
 from .checks import MODELS, _check_choice, _check_positions
 from .model import mode_tables
@@ -182,7 +183,7 @@ class BatchResponse:
                 files = set(z.files)
                 data = {k: z[k] for k in files}
         except Exception as exc:  # noqa: BLE001 - a foreign file can fail in many ways
-            raise _not_batch(path, f"{type(exc).__name__}: {exc}") from None
+            raise _not_batch(path, describe_load_error(exc)) from None
         try:
             return cls._from_arrays(data)
         except (KeyError, TypeError, ValueError) as exc:

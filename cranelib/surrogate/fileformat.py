@@ -32,7 +32,7 @@ import zlib
 
 import numpy as np
 
-from .._io import atomic_write
+from .._io import atomic_write, describe_load_error
 from ..kl.expansion import TruncatedKL
 from ..nn.network import ACTIVATIONS, MLP, MinMaxScaler
 
@@ -151,7 +151,7 @@ def load(path, cls):
     except ValueError as exc:
         if str(exc).startswith("not a cranelib surrogate file"):
             raise
-        raise _fmt_err(path, f"cannot be read as an npz archive of plain arrays ({exc})") from None
+        raise _fmt_err(path, f"cannot be read as an npz archive of plain arrays ({describe_load_error(exc)})") from None
     except (OSError, EOFError, zipfile.BadZipFile, zlib.error, KeyError, RuntimeError,
             NotImplementedError) as exc:
         raise _fmt_err(path, f"truncated or corrupted archive ({type(exc).__name__}: {exc})") from None

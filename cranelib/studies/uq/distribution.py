@@ -24,10 +24,22 @@ DEFAULT_LEVELS = (0.5, 0.95, 0.99, 0.999)
 
 
 def _sample(name, y) -> np.ndarray:
-    y = np.asarray(y, dtype=np.float64).reshape(-1)
-    if y.size < 2 or not np.all(np.isfinite(y)):
-        raise ValueError(f"{name} must hold at least 2 finite values, got {y.size} values "
-                         f"({int(np.sum(~np.isfinite(y)))} non-finite)")
+    """``y`` as a 1-D float64 sample of at least 2 finite values (one quantity: a 2-D table is refused,
+    as pooling its columns would mix quantities)."""
+    try:
+        y = np.asarray(y, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a 1-D array of real numbers, got {type(y).__name__} "
+                         f"of dtype {np.asarray(y).dtype}") from None
+    if y.ndim != 1:
+        raise ValueError(f"{name} has shape {y.shape}; allowed: a 1-D sample of one quantity, shape (n,) "
+                         "(pass one column, e.g. y[:, j])")
+    if y.size < 2:
+        raise ValueError(f"{name} has {y.size} values; allowed: at least 2")
+    bad = np.flatnonzero(~np.isfinite(y))
+    if bad.size:
+        raise ValueError(f"{name}[{int(bad[0])}] = {y[bad[0]]!r} is not finite ({bad.size} non-finite value(s)); "
+                         "allowed: finite values only")
     return y
 
 

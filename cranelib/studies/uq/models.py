@@ -65,6 +65,23 @@ def _check_chunk(chunk) -> int:
     return as_positive_int("chunk", chunk)
 
 
+def _model_output(out, a: int, b: int, nt: int) -> np.ndarray:
+    """The curves a model returned for rows ``a..b-1``, checked: real numbers, shape ``(b - a, nt)``, finite."""
+    raw = np.asarray(out)
+    if raw.dtype.kind not in "biuf":
+        raise ValueError(f"model returned an array of dtype {raw.dtype} (shape {raw.shape}) for rows {a}..{b - 1}; "
+                         "allowed: real numbers (curves in m)")
+    C = raw.astype(np.float64, copy=False)
+    if C.shape != (b - a, nt):
+        raise ValueError(f"model returned shape {C.shape} for {b - a} inputs; expected ({b - a}, {nt})")
+    if not np.all(np.isfinite(C)):
+        i, j = np.argwhere(~np.isfinite(C))[0]
+        n_bad = int(np.sum(~np.isfinite(C)))
+        raise ValueError(f"model returned {C[i, j]!r} for input row {a + int(i)} at time index {int(j)} "
+                         f"({n_bad} non-finite value(s) in rows {a}..{b - 1}); allowed: finite curves")
+    return C
+
+
 def evaluate(model, X, t, *, base: CraneParams | None = None, chunk: int = DEFAULT_CHUNK,
              time_index=None, kl=None, p: int | None = None) -> QoISample:
     """Evaluate ``model`` on ``X`` in chunks of ``chunk`` rows and keep the quantities of interest.
@@ -104,9 +121,7 @@ def evaluate(model, X, t, *, base: CraneParams | None = None, chunk: int = DEFAU
     eta = None if kl is None else np.empty((n, int(p)))
     for a in range(0, n, chunk):
         b = min(n, a + chunk)
-        C = np.asarray(model(X[a:b]), dtype=np.float64)
-        if C.shape != (b - a, t.size):
-            raise ValueError(f"model returned shape {C.shape} for {b - a} inputs; expected ({b - a}, {t.size})")
+        C = _model_output(model(X[a:b]), a, b, t.size)
         q = quantities(X[a:b], C, t, base=base)
         u_max[a:b], t_max[a:b], daf[a:b] = q.u_max, q.t_max, q.daf
         if at is not None:

@@ -77,10 +77,19 @@ def _analyze(problem, y, seed, conf, num_resamples, keep=False):
 
 
 def _checked(problem, Y, conf, num_resamples):
-    Y = np.asarray(Y, dtype=np.float64)
+    raw = np.asarray(Y)
+    if raw.dtype.kind not in "biuf":
+        raise ValueError(f"Y has dtype {raw.dtype} (shape {raw.shape}); allowed: real numbers (the model outputs)")
+    Y = raw.astype(np.float64)
     d = problem["num_vars"]
-    if Y.ndim not in (1, 2) or Y.shape[0] % (d + 2) or not np.all(np.isfinite(Y)):
-        raise ValueError(f"Y has shape {Y.shape}; allowed: finite, (n_base (d + 2),) or (n_base (d + 2), k), d = {d}")
+    if Y.ndim not in (1, 2) or Y.shape[0] % (d + 2):
+        raise ValueError(f"Y has shape {Y.shape}; allowed: (n_base (d + 2),) or (n_base (d + 2), k), d = {d}")
+    if not np.all(np.isfinite(Y)):
+        bad = np.argwhere(~np.isfinite(Y.reshape(Y.shape[0], -1)))
+        i, j = int(bad[0][0]), int(bad[0][1])
+        where = f"Y[{i}]" if Y.ndim == 1 else f"Y[{i}, {j}]"
+        raise ValueError(f"{where} = {Y.reshape(Y.shape[0], -1)[i, j]!r} (design row {i}; {len(bad)} non-finite "
+                         "value(s)); allowed: finite outputs")
     conf = as_real("conf", conf, 0.0, 1.0, lo_open=True, hi_open=True)
     return Y, conf, as_positive_int("num_resamples", num_resamples, 2)
 

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from .base import ArrayReader, Regressor
+from .base import ArrayReader, Regressor, check_training_data
 from .gp import GPRegressor
 from .lm_mlp import LMMLPRegressor
 from .lm_mlp_fast import FastLMMLPRegressor
@@ -87,6 +87,7 @@ def fit_on_rows(reg: Regressor, X, eta, split, seed, eigenvalues=None):
     ``p`` coordinates) go to regressors with ``uses_eigenvalues``."""
     from .lm_mlp import split_sizes
 
+    X, eta = check_training_data(X, eta)
     Ns = X.shape[0]
     idx, rows = None, np.arange(Ns)
     if split is not None:

@@ -18,7 +18,12 @@ import numpy as np
 
 from ..._validation import as_2d_finite
 
-__all__ = ["Regressor", "ArrayReader", "standardize_fit", "standardized_pair", "one_blas_thread"]
+__all__ = ["Regressor", "ArrayReader", "check_training_data", "standardize_fit", "standardized_pair",
+           "one_blas_thread"]
+
+#: A column whose spread (max - min) is at most this fraction of its magnitude is constant: what is left
+#: is rounding (e.g. 5.7e-14 around 97.9), not variation a regressor can learn from.
+CONSTANT_SPREAD = 1e-12
 
 
 class Regressor:
@@ -109,6 +114,42 @@ class ArrayReader:
         if allowed is not None and s not in allowed:
             raise self.fail(f"'reg_{key}' = {s!r}, allowed {sorted(allowed)}")
         return s
+
+
+def check_training_data(X, eta):
+    """Check the training data of a regressor before it is fitted; return ``(X, eta)`` as float64 arrays.
+
+    Refused, each with a one-line ``ValueError`` naming the rows or columns: non-finite or non-2-D data,
+    ``X`` and ``eta`` of different row counts, fewer rows than ``n_in + 1`` (a fit through so few
+    points interpolates anything and reports nothing), two identical rows of ``X`` (copies of one
+    configuration: after a split they sit on both sides and make the held-out error optimistic; drop
+    them, e.g. with ``numpy.unique(X, axis=0, return_index=True)``), and a column of ``X`` or ``eta`` whose
+    spread is at most :data:`CONSTANT_SPREAD` of its magnitude (constant but for rounding).
+    """
+    X = as_2d_finite("X", X)
+    eta = as_2d_finite("eta", eta)
+    n, d = X.shape
+    if eta.shape[0] != n:
+        raise ValueError(f"eta has {eta.shape[0]} rows but X has {n}; they must match (one row per configuration)")
+    if n < d + 1:
+        raise ValueError(f"X has {n} training rows for {d} inputs; allowed: at least n_in + 1 = {d + 1} rows")
+    _, first, inverse, counts = np.unique(X, axis=0, return_index=True, return_inverse=True, return_counts=True)
+    if np.any(counts > 1):
+        g = int(np.flatnonzero(counts > 1)[0])
+        rows = np.flatnonzero(inverse.reshape(-1) == g)
+        n_dup = int(np.sum(counts[counts > 1] - 1))
+        raise ValueError(f"X rows {int(rows[0])} and {int(rows[1])} are identical ({n_dup} duplicated row(s) in all); "
+                         "allowed: distinct configurations (drop the copies, e.g. numpy.unique(X, axis=0, "
+                         "return_index=True))")
+    for name, A in (("X", X), ("eta", eta)):
+        spread = A.max(axis=0) - A.min(axis=0)
+        scale = np.abs(A).max(axis=0)
+        bad = np.flatnonzero(~(spread > CONSTANT_SPREAD * scale))
+        if bad.size:
+            j = int(bad[0])
+            raise ValueError(f"column {j} of {name} (training data) is constant (spread {spread[j]:.3g} around {A[0, j]:.6g}, "
+                             f"at most {CONSTANT_SPREAD:g} of its size: rounding only); allowed: columns that vary")
+    return X, eta
 
 
 def standardize_fit(A: np.ndarray, name: str):

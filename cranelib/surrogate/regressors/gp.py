@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 from ..._validation import as_positive_int
-from .base import Regressor, one_blas_thread, standardized_pair
+from .base import Regressor, check_training_data, one_blas_thread, standardized_pair
 
 __all__ = ["GPRegressor"]
 
@@ -78,6 +78,7 @@ class GPRegressor(Regressor):
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
 
+        X, eta = check_training_data(X, eta)
         Z, Y = standardized_pair(self, X, eta)
         X = np.asarray(X, dtype=np.float64)
         ss_rows, ss_opt = np.random.SeedSequence(seed).spawn(2)

@@ -16,7 +16,7 @@ import numpy as np
 from ...nn.lm import train_adam, train_lm
 from ...nn.network import MLP, MinMaxScaler
 from ..._validation import as_positive_int
-from .base import Regressor
+from .base import Regressor, check_training_data
 
 __all__ = ["LMMLPRegressor", "fit_restarts", "split_sizes"]
 
@@ -77,6 +77,7 @@ def fit_restarts(net: MLP, X, eta, split, seed, restarts, n_jobs, trainer, train
     Returns ``(train_result, split_indices, x_scaler, eta_scaler, record)``; see
     :meth:`cranelib.surrogate.Surrogate.fit` for the meaning of every argument.
     """
+    X, eta = check_training_data(X, eta)
     Ns = X.shape[0]
     n_train, n_val, n_test = split_sizes(Ns, split)
     ss_split, ss_init = np.random.SeedSequence(seed).spawn(2)

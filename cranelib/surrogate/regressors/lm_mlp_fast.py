@@ -27,7 +27,7 @@ import numpy as np
 
 from ..._validation import as_positive_int, as_real
 from ...nn.network import MLP
-from .base import Regressor, standardize_fit
+from .base import Regressor, check_training_data, standardize_fit
 
 __all__ = ["FastLMMLPRegressor"]
 
@@ -93,14 +93,10 @@ class FastLMMLPRegressor(Regressor):
 
     def fit(self, X, eta, *, seed=None, eigenvalues=None) -> "FastLMMLPRegressor":
         """Train on all rows of ``(X, eta)``; ``eigenvalues`` (shape ``(p,)``, positive) weight the coordinates."""
-        from ..._validation import as_2d_finite
         from ...nn.training import _torch_threads
         from ...nn.lm_fast import usable_cores
 
-        X = as_2d_finite("X", X)
-        eta = as_2d_finite("eta", eta)
-        if X.shape[0] != eta.shape[0]:
-            raise ValueError(f"eta has {eta.shape[0]} rows but X has {X.shape[0]}; they must match")
+        X, eta = check_training_data(X, eta)
         self.x_mean, self.x_std = standardize_fit(X, "X")
         self.y_mean, std = standardize_fit(eta, "eta")
         weights = np.ones(eta.shape[1])

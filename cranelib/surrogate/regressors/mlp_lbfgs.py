@@ -14,7 +14,7 @@ import numpy as np
 
 from ..._validation import as_positive_int, as_real
 from ...nn.network import MLP
-from .base import Regressor, standardized_pair
+from .base import Regressor, check_training_data, standardized_pair
 
 __all__ = ["MLPLBFGSRegressor"]
 
@@ -72,6 +72,7 @@ class MLPLBFGSRegressor(Regressor):
         self.fitted_ = False
 
     def fit(self, X, eta, *, seed=None) -> "MLPLBFGSRegressor":
+        X, eta = check_training_data(X, eta)
         Z, Y = standardized_pair(self, X, eta)
         X = np.asarray(X, dtype=np.float64)
         self.net = MLP(n_in=X.shape[1], n_out=eta.shape[1], hidden=self.hidden, activation=self.activation)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._validation import as_2d_finite, as_positive_int, as_real
-from .base import Regressor, one_blas_thread
+from .base import Regressor, check_training_data, one_blas_thread
 
 __all__ = ["PCERegressor"]
 
@@ -62,6 +62,7 @@ class PCERegressor(Regressor):
         self.fitted_ = False
 
     def fit(self, X, eta, *, seed=None) -> "PCERegressor":
+        X, eta = check_training_data(X, eta)
         X = as_2d_finite("X", X)
         eta = as_2d_finite("eta", eta)
         n, d = X.shape

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._validation import as_2d_finite, as_real
-from .base import Regressor, standardize_fit
+from .base import Regressor, check_training_data, standardize_fit
 
 __all__ = ["RBFRegressor"]
 
@@ -48,6 +48,7 @@ class RBFRegressor(Regressor):
         self.fitted_ = False
 
     def fit(self, X, eta, *, seed=None) -> "RBFRegressor":
+        X, eta = check_training_data(X, eta)
         X = as_2d_finite("X", X)
         eta = as_2d_finite("eta", eta)
         self.x_mean, self.x_std = standardize_fit(X, "X")
