@@ -138,11 +138,26 @@ def source_digest() -> str:
 
 
 # --------------------------------------------------------------------------------- parameters
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a key given twice in one mapping (plain YAML keeps the last value)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice (lines {seen[key] + 1} and {key_node.start_mark.line + 1}); "
+                    "give each parameter once", key_node.start_mark)
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
 def load_yaml(path: Path, what: str) -> dict:
     if not path.is_file():
         raise BuildError(f"{what} file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader) or {}
     except yaml.YAMLError as exc:
         raise BuildError(f"{what} file {path} is not valid YAML: {exc}") from None
     if not isinstance(data, dict):
@@ -454,12 +469,25 @@ measured on this machine, in this build.
 
 
 # --------------------------------------------------------------------------------- main
+def check_only(only, chapters: list[str]) -> None:
+    """Refuse an ``--only`` name that is no chapter (before anything runs), naming the chapters."""
+    names = {Path(c).name for c in chapters}
+    unknown = [o for o in only or [] if o not in names and o not in chapters]
+    if unknown:
+        import difflib
+
+        near = difflib.get_close_matches(unknown[0], sorted(names), n=1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise BuildError(f"--only {unknown[0]!r} is no chapter{hint}; allowed: {', '.join(sorted(names))}")
+
+
 def build(profile: str, params_file: str | None = None, output: str | None = None, jobs: int = 2,
           only: list[str] | None = None) -> Path:
     t_start = time.perf_counter()
     out_root = Path(output).resolve() if output else ROOT
-    mathjax = find_mathjax()
     chapters = toc_chapters(ROOT / "_toc.yml")
+    check_only(only, chapters)
+    mathjax = find_mathjax()
     missing = [c for c in toc_pages(ROOT / "_toc.yml") if c not in GENERATED and not (ROOT / f"{c}.ipynb").is_file()
                and not (ROOT / f"{c}.md").is_file()]
     if missing:
@@ -508,7 +536,7 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     for f in ("_config.yml", "_toc.yml"):
         shutil.copy2(ROOT / f, src_dir / f)
     if (BOOK / "_static").is_dir():  # style sheet (Jupyter Book adds every .css in the source's _static)
-        shutil.copytree(BOOK / "_static", src_dir / "_static")
+        shutil.copytree(BOOK / "_static", src_dir / "_static", dirs_exist_ok=True)  # kept by an --only build
     for f in BOOK.iterdir():  # static assets of the chapters (images, bibliography), not the sources
         if f.is_file() and f.suffix not in (".ipynb", ".py") and f.name != "README.md":
             (src_dir / "book").mkdir(exist_ok=True)

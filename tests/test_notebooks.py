@@ -230,3 +230,33 @@ def test_papermill_help_shows_the_parameter_types():
     assert r.returncode == 0
     assert "n_samples: int (default 1000)" in r.stdout and "hidden: list (default [10, 10, 10, 10])" in r.stdout
     assert "Unknown type" not in r.stdout and "bu.declare" not in r.stdout
+
+
+# --------------------------------------------------------------------------- fast checks of the builder (issue 23)
+@pytest.mark.parametrize("text, message", [
+    ("n_samples: 300\nseed: 1\nn_samples: 400\n", "key 'n_samples' is given twice (lines 1 and 3)"),
+    ("05_training:\n  epochs: 5\n  epochs: 6\n", "key 'epochs' is given twice (lines 2 and 3)"),
+])
+def test_builder_refuses_a_key_given_twice(tmp_path, text, message):
+    r = _builder(tmp_path, text)
+    assert r.returncode == 1 and message in r.stderr, r.stderr
+    assert not (tmp_path / "_build").exists()  # before anything was prepared
+
+
+def test_builder_refuses_a_misspelt_only_chapter(tmp_path):
+    r = subprocess.run([sys.executable, str(BOOK / "build.py"), "--profile", "quick", "--output", str(tmp_path),
+                        "--only", "00_intro", "05_trainig"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1
+    assert "--only '05_trainig' is no chapter (did you mean '05_training'?); allowed: 00_intro" in r.stderr
+    assert not (tmp_path / "_build").exists()
+
+
+def test_a_second_only_build_reuses_its_staging_folder(tmp_path, monkeypatch):
+    # the chapters themselves are not executed here (test_params_overlay_reaches_the_chapters does that)
+    ran = []
+    monkeypatch.setattr(build, "execute", lambda run, *a, **k: ran.append(list(run)) or {c: 0.0 for c in run})
+    monkeypatch.setattr(build, "finish_notebook", lambda path: None)
+    for _ in range(2):  # the second run used to stop on the existing _build/src/_static (FileExistsError)
+        out = build.build("quick", output=str(tmp_path), only=["00_intro"])
+    assert ran == [["book/00_intro"], ["book/00_intro"]]
+    assert sorted(p.name for p in (out / "src" / "_static").iterdir()) == sorted(p.name for p in (BOOK / "_static").iterdir())
