@@ -161,3 +161,45 @@ def test_verdict_text_on_both_sides():
     v = cmp.verdict_text([0.9990, 0.9999, 0.9980], 0.9997, "gp", 0.9996, 0.9990)
     assert "in 1 of them" in v and v.endswith("gp ranks first (0.9996) ahead of the paper's training")
     assert "in none" in cmp.verdict_text([0.99], 0.9997, "gp", 0.9, 0.8)
+
+
+# ------------------------------------------------------------------------------ issue 23: names first, disjoint rows
+@pytest.mark.parametrize("study, kw, match", [
+    (cmp.replicate_study, dict(regressors=("rbf", "rfb")), "regressor = 'rfb' is invalid"),
+    (cmp.velocity_study, dict(regressors=("gp", "svm")), "regressor = 'svm' is invalid"),
+    (cmp.learning_curves, dict(regressors=("pce",), profile="fast"), "profile = 'fast' is invalid"),
+    (cmp.design_comparison, dict(regressors=("rbf",), designs=("random", "grid")), "design = 'grid' is invalid"),
+    (cmp.design_comparison, dict(regressors="rbf"), "regressors = 'rbf' is invalid"),
+])
+def test_studies_check_every_name_before_simulating(monkeypatch, study, kw, match):
+    def no_simulation(*a, **k):
+        raise AssertionError("simulated before the names were checked")
+
+    monkeypatch.setattr(cmp, "_simulate", no_simulation)
+    with pytest.raises(ValueError, match=match):
+        study(**kw)
+
+
+def test_replicate_study_trains_on_disjoint_rows_of_its_own_sample(monkeypatch):
+    from cranelib.surrogate.surrogate import Surrogate
+
+    seen = []
+    real_fit = Surrogate.fit.__func__
+
+    def spy(cls, X, curves, t, *a, **k):
+        seen.append(np.array(X, copy=True))
+        return real_fit(cls, X, curves, t, *a, **k)
+
+    monkeypatch.setattr(Surrogate, "fit", classmethod(spy))
+    n, held = 37, 9  # neither divides the other
+    recs = cmp.replicate_study(regressors=("rbf",), n_replicates=2, n_samples=n, n_heldout=held, p=2, seed=5,
+                               profile="quick")
+    assert len(seen) == len(recs) == 2
+    for r, (rec, Xtr) in enumerate(zip(recs, seen)):
+        Xh = rec["heldout_X"]
+        assert Xtr.shape == (n - held, 5) and Xh.shape == (held, 5) and rec["n_train"] == n - held
+        rows = {tuple(x) for x in Xtr}
+        assert len(rows) == n - held and rows.isdisjoint({tuple(x) for x in Xh})  # no held-out row trains
+        s_sample = cmp._streams(5, r)[0]
+        whole = {tuple(x) for x in cl.sample_inputs(n, seed=s_sample, sigma=cmp.SIGMA)}
+        assert rows | {tuple(x) for x in Xh} == whole  # together: exactly the replicate's Monte Carlo sample

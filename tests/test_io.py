@@ -83,3 +83,51 @@ def test_output_path_checks(tmp_path):
     with pytest.raises(ValueError, match="output path is empty"):
         check_output_path("")
     assert check_output_path(tmp_path / "new.npz") == str(tmp_path / "new.npz")
+
+
+# ------------------------------------------------------------------------ issue 23
+def test_published_file_has_the_mode_of_an_ordinary_file(tmp_path):
+    import stat
+
+    from cranelib import _io
+
+    plain = tmp_path / "plain.txt"
+    with open(plain, "w") as fh:  # what any program's open() gives under this process's umask
+        fh.write("x")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(plain.stat().st_mode) == 0o666 & ~umask == _io.FILE_MODE
+    for overwrite in (False, True):
+        target = atomic_write(tmp_path / "a.bin", lambda fh: fh.write(b"1"), overwrite=overwrite)
+        assert stat.S_IMODE(os.stat(target).st_mode) == 0o666 & ~umask, oct(os.stat(target).st_mode)
+
+
+def test_a_killed_writers_temporary_is_removed_by_the_next_write(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import os, sys; from cranelib._io import atomic_write\n"
+            "def w(fh):\n    fh.write(b'partial'); fh.flush(); print('writing', flush=True); os.kill(os.getpid(), 9)\n"
+            f"atomic_write({str(tmp_path / 'runs.npz')!r}, w)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)))
+    assert p.returncode == -9 and "writing" in p.stdout
+    left = os.listdir(tmp_path)
+    assert len(left) == 1 and left[0].startswith(".runs.npz.") and left[0].endswith(".tmp")  # SIGKILL: no cleanup
+    alive = tmp_path / f".other.npz.{os.getpid()}-abc123.tmp"  # a temporary of a writer still running (this one)
+    alive.write_bytes(b"in progress")
+    mine = tmp_path / "keep.tmp"  # not a cranelib temporary
+    mine.write_text("a user's file")
+    write_json_atomic(tmp_path / "next.json", {"a": 1})
+    assert sorted(os.listdir(tmp_path)) == sorted([alive.name, "keep.tmp", "next.json"])
+
+
+def test_pid_reuse_does_not_keep_a_temporary_alive(tmp_path):
+    from cranelib._io import remove_stale_temporaries
+
+    ppid = os.getppid()  # alive, and started before this file was written ...
+    young = tmp_path / f".a.npz.{ppid}-xyz.tmp"
+    young.write_bytes(b"")
+    assert remove_stale_temporaries(tmp_path) == [] and young.exists()
+    os.utime(young, (1e9, 1e9))  # ... unless the file is older than the process: then the id was reused
+    assert remove_stale_temporaries(tmp_path) == [young.name] and not young.exists()

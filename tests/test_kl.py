@@ -316,3 +316,19 @@ def test_constant_process():
     with pytest.raises(ValueError, match="zero variance"):
         kl.err(0)
     np.testing.assert_array_equal(kl.project(np.ones((2, 5)), 0), np.ones((2, 5)))
+
+
+def test_identical_curves_have_rank_zero_not_rounding_noise():
+    # a KL of copies of one curve: the covariance is rounding only (eigenvalues ~1e-32 m^2 s), no variance
+    t = np.linspace(0.0, 15.0, 1501)
+    u = 0.2 * np.sin(np.pi * t / 15) + 0.01 * np.sin(7 * t) + 0.3
+    for n, chunks in ((3, 1), (10, 2), (1000, 1), (1000, 3)):
+        C = np.tile(u, (n, 1))
+        kl = KLExpansion.fit(np.array_split(C, chunks) if chunks > 1 else C, t)
+        assert kl.rank == 0 and np.all(kl.eigenvalues == 0), (n, chunks, kl.rank)
+        with pytest.raises(ValueError, match="zero variance"):
+            kl.err(0)
+    # one curve that really differs, by far less than the curves' size, is seen
+    C = np.tile(u, (10, 1))
+    C[3] += 1e-9 * np.sin(2 * np.pi * t / 15)
+    assert KLExpansion.fit(C, t).rank == 1

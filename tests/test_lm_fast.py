@@ -173,3 +173,50 @@ def test_default_regressor_of_surrogate_fit_is_the_fast_network():
                                rtol=1e-10)
     with pytest.raises(ValueError, match="trainer options \\['epochs'\\] apply to regressor 'lm-mlp' only"):
         Surrogate.fit(X, curves, t, p=3, epochs=5)
+
+
+# ------------------------------------------------------------------------ issue 23: properties
+@pytest.mark.parametrize("ridge", [1e-3, 0.5])
+def test_output_ridge_leaves_the_biases_unpenalized(ridge):
+    """The ridge solve equals centred ridge regression: W = (Zc'Zc + ridge N I)^-1 Zc'Yc, b = mean(Y) - mean(Z) W,
+    so the output residuals sum to zero over the rows however strong the ridge."""
+    net = MLP(2, 3, (5,), "tanh")
+    rng = np.random.default_rng(8)
+    X = torch.from_numpy(rng.uniform(-1, 1, size=(60, 2)))
+    Y = torch.from_numpy(rng.uniform(-1, 1, size=(60, 3)) + [2.0, -1.0, 0.5])
+    theta = torch.from_numpy(net.init_params(1))
+    th = _output_lstsq(net, theta, X, Y, ridge=ridge)
+    W1, b1 = net.unflatten(theta.numpy())[0]
+    Z = np.tanh(X.numpy() @ W1.T + b1)
+    Zc, Yc = Z - Z.mean(0), Y.numpy() - Y.numpy().mean(0)
+    W = np.linalg.solve(Zc.T @ Zc + ridge * 60 * np.eye(5), Zc.T @ Yc)
+    b = Y.numpy().mean(0) - Z.mean(0) @ W
+    W2, b2 = net.unflatten(th.numpy())[-1]
+    np.testing.assert_allclose(W2, W.T, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(b2, b, rtol=1e-9, atol=1e-12)
+    resid = net.forward(th, X).numpy() - Y.numpy()
+    np.testing.assert_allclose(resid.sum(axis=0), 0.0, atol=1e-10)
+
+
+@pytest.mark.parametrize("n, val_fraction, restarts", [(101, 0.1, 1), (64, 0.25, 3), (50, 0.0, 1)])
+def test_regressor_trains_on_disjoint_rows_and_validates_on_the_rest(monkeypatch, n, val_fraction, restarts):
+    import cranelib.nn.lm_fast as lm_fast_module
+
+    calls = []
+    real = lm_fast_module.train_lm_fast
+
+    def spy(net, Xt, Yt, Xv=None, Yv=None, *a, **k):
+        calls.append((np.array(Xt), None if Xv is None else np.array(Xv)))
+        return real(net, Xt, Yt, Xv, Yv, *a, **k)
+
+    monkeypatch.setattr(lm_fast_module, "train_lm_fast", spy)
+    X, eta = _data(n, 3)
+    r = FastLMMLPRegressor(hidden=(4,), epochs=2, restarts=restarts, val_fraction=val_fraction, n_jobs=1).fit(X, eta, seed=2)
+    assert len(calls) == restarts
+    Z = {tuple(z) for z in (X - r.x_mean) / r.x_std}
+    n_val = int(round(val_fraction * n))
+    for Xt, Xv in calls:
+        train = {tuple(z) for z in Xt}
+        val = set() if Xv is None else {tuple(z) for z in Xv}
+        assert len(Xt) == n - n_val and len(val) == n_val and len(train) == n - n_val
+        assert train.isdisjoint(val) and train | val == Z  # every row once, on one side

@@ -241,3 +241,57 @@ def test_regressor_given_as_an_object_and_a_custom_one(tmp_path):
     with pytest.raises(ValueError, match="regressor 'mean' \\(Mean\\) cannot be saved; allowed: the regressors"):
         u.save(tmp_path / "mean.npz")
     assert not (tmp_path / "mean.npz").exists()
+
+
+# ------------------------------------------------------------------------ issue 23: one check before every fit
+def _bad_training_sets():
+    X = inputs(40, 21)
+    Y = fn(X)
+    dup = X.copy()
+    dup[31] = dup[4]
+    const = X.copy()
+    const[:, 2] = 97.9 * (1 + 1e-16 * np.arange(40) % 3)  # rounding-level spread only
+    const[:, 2] = (const[:, 2] * 1.1) / 1.1
+    return {"few": (X[:5], Y[:5], r"^X has 5 training rows for 5 inputs; allowed: at least n_in \+ 1 = 6 rows$"),
+            "dup": (dup, Y, r"^X rows 4 and 31 are identical \(1 duplicated row\(s\) in all\); allowed: distinct"),
+            "const": (const, Y, r"^column 2 of X \(training data\) is constant \(spread .* around 97\.9"),
+            "rows": (X, Y[:39], r"^eta has 39 rows but X has 40")}
+
+
+@pytest.mark.parametrize("case", ["few", "dup", "const", "rows"])
+@pytest.mark.parametrize("name", sorted(FAST))
+def test_every_regressor_refuses_bad_training_data_before_fitting(name, case):
+    X, Y, match = _bad_training_sets()[case]
+    assert case != "const" or 0 < np.ptp(X[:, 2]) < 1e-12 * 97.9  # really a rounding-level spread
+    with pytest.raises(ValueError, match=match):
+        REGRESSORS[name](**FAST[name]).fit(X, Y, seed=0)
+
+
+@pytest.mark.parametrize("name", ["lm-mlp", "rbf"])
+def test_surrogate_refuses_duplicated_rows_before_its_split(name):
+    # copies of a row on both sides of the train/test division made the paper network's test MSE optimistic
+    X = inputs(60, 22)
+    X = np.vstack([X, X[:20]])
+    kw = dict(epochs=2, hidden=(4,)) if name == "lm-mlp" else dict(split=(0.7, 0.15, 0.15))
+    with pytest.raises(ValueError, match=r"^X rows 0 and 60 are identical \(20 duplicated row\(s\) in all\)"):
+        Surrogate.fit(X, curves_of(X), T, p=2, regressor=name, seed=1, **kw)
+
+
+def test_pce_leave_one_out_error_is_brute_force_leave_one_out():
+    X = inputs(45, 23)
+    Y = fn(X) + 0.01 * np.random.default_rng(0).standard_normal((45, 2))  # not exactly polynomial
+    r = PCERegressor(MEANS, STD, max_degree=3, max_terms_ratio=1.0).fit(X, Y)
+    Phi = r._phi(X)
+    tdeg = r.multi_index.sum(axis=1)
+    loo = {}
+    for deg in (1, 2):  # degree 3 (56 terms) does not fit 45 rows
+        cols = np.flatnonzero(tdeg <= deg)
+        err = np.zeros((45, 2))
+        for i in range(45):  # refit without row i, predict it
+            keep = np.arange(45) != i
+            c = np.linalg.lstsq(Phi[keep][:, cols], Y[keep], rcond=None)[0]
+            err[i] = Y[i] - Phi[i, cols] @ c
+        loo[deg] = np.mean(err ** 2, axis=0)
+    best = np.where(loo[2] < loo[1], 2, 1)
+    np.testing.assert_array_equal(r.degrees, best)
+    np.testing.assert_allclose(r.loo_error, np.minimum(loo[1], loo[2]), rtol=1e-8)

@@ -146,6 +146,51 @@ def test_allocation_guard_batch_and_sampling(monkeypatch):
     cl.simulate_batch(cl.sample_inputs(5, seed=1))  # a small batch still runs
 
 
+def test_memory_guard_takes_the_address_space_limit_first(tmp_path):
+    # under `ulimit -v` numpy's MemoryError came before the guard, which read only /proc/meminfo
+    code = ("import resource; soft = 3 * 2**30; resource.setrlimit(resource.RLIMIT_AS, "
+            "(soft, resource.getrlimit(resource.RLIMIT_AS)[1]))\n"
+            "import cranelib as cl\nfrom cranelib._validation import available_memory_bytes as a\n"
+            "assert a() < soft, a()\n"
+            "try:\n    cl.simulate_batch(cl.sample_inputs(60000, seed=1))\n"
+            "except MemoryError as e:\n    print(type(e).__name__, e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.startswith("InsufficientMemoryError simulate_batch would need about 2.6"), r.stdout
+    assert "GiB available" in r.stdout and float(r.stdout.split(" of the ")[1].split()[0]) < 3.0
+
+
+def test_memory_guard_reads_the_cgroup_limit(tmp_path):
+    from cranelib import _validation as v
+
+    (tmp_path / "cg").write_text("0::/jobs/me\n")
+    leaf, parent = tmp_path / "fs" / "jobs" / "me", tmp_path / "fs" / "jobs"
+    leaf.mkdir(parents=True)
+    (leaf / "memory.max").write_text("max\n")
+    (leaf / "memory.current").write_text("100\n")
+    (parent / "memory.max").write_text("5000\n")  # the limit is set on the parent: it binds the leaf too
+    (parent / "memory.current").write_text("1200\n")
+    assert v._cgroup_left(str(tmp_path / "fs"), str(tmp_path / "cg")) == 3800
+    (tmp_path / "cg1").write_text("4:memory:/jobs/me\n")  # cgroup v1
+    v1 = tmp_path / "fs" / "memory" / "jobs" / "me"
+    v1.mkdir(parents=True)
+    (v1 / "memory.limit_in_bytes").write_text("9223372036854771712\n")  # v1's "no limit"
+    (v1 / "memory.usage_in_bytes").write_text("10\n")
+    assert v._cgroup_left(str(tmp_path / "fs"), str(tmp_path / "cg1")) is None
+    (v1 / "memory.limit_in_bytes").write_text("1000\n")
+    assert v._cgroup_left(str(tmp_path / "fs"), str(tmp_path / "cg1")) == 990
+
+
+def test_memory_guard_is_the_smallest_of_the_three(monkeypatch):
+    from cranelib import _validation as v
+
+    for vals, want in [((8, 3, 5), 3), ((8, None, 5), 5), ((None, None, None), None), ((4, None, None), 4)]:
+        monkeypatch.setattr(v, "_meminfo_available", lambda: vals[0])
+        monkeypatch.setattr(v, "_address_space_left", lambda: vals[1])
+        monkeypatch.setattr(v, "_cgroup_left", lambda: vals[2])
+        assert v.available_memory_bytes() == want
+
+
 # ---------------------------------------------------------------------------------------------- validity
 def test_paper_monte_carlo_is_within_the_model_range():
     X = cl.sample_inputs(1000, seed=2023)
@@ -267,7 +312,10 @@ def test_batch_file_rejects_foreign_corrupt_and_pickled_files(tmp_path):
     for name, data in cases.items():
         p = tmp_path / f"{name}.bin"
         p.write_bytes(data)
-        with pytest.raises(ValueError, match=r"^not a cranelib batch file: .*\(.+\)$"):
+        with pytest.raises(ValueError, match=r"^not a cranelib batch file: .*\(.+\)$") as e:
             cl.BatchResponse.load(p)
+        assert "unsafely" not in str(e.value) and "allow_pickle" not in str(e.value)  # no advice to unpickle
+        if "pickle" in name:
+            assert "holds pickled Python objects, which cranelib never loads" in str(e.value)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         cl.BatchResponse.load(tmp_path / "missing.npz")

@@ -226,8 +226,13 @@ def test_load_rejects_random_bytes_and_other_formats(tmp_path):
         Surrogate.load(npy)
     pick = tmp_path / "pickled.npz"
     np.savez(pick, format=np.array([{"a": 1}], dtype=object))
-    with pytest.raises(ValueError, match="not a cranelib surrogate file"):
-        Surrogate.load(pick)
+    raw = tmp_path / "raw.pkl"
+    raw.write_bytes(__import__("pickle").dumps({"format": 1}))
+    for f in (pick, raw):
+        with pytest.raises(ValueError, match="not a cranelib surrogate file.*holds pickled Python objects, which "
+                                             "cranelib never loads") as e:
+            Surrogate.load(f)
+        assert "unsafely" not in str(e.value) and "allow_pickle" not in str(e.value)  # no advice to unpickle
     empty = tmp_path / "empty.npz"
     np.savez(empty, x=np.zeros(2))
     with pytest.raises(ValueError, match="not a cranelib surrogate file.*missing key 'format'"):

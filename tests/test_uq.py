@@ -233,3 +233,115 @@ def test_pce_indices_are_exact_for_a_polynomial_of_the_inputs():
     assert np.allclose(s.ST, [2 / 6, 0, 4 / 6, 0, 1 / 6], atol=1e-10)
     with pytest.raises(ValueError, match="number of terms"):
         uq.pce_indices(X[:10], g[:10, 0], degree=3)
+
+
+# ----------------------------------------------------------------------------- issue 23: properties, bad inputs
+def test_quantiles_and_exceedance_refuse_a_table_and_name_the_bad_value():
+    Y = np.column_stack([np.full(100, 0.2), np.linspace(0.5, 1.5, 100)])
+    for fn, args in ((uq.quantiles, ()), (uq.exceedance, ([0.3],))):
+        with pytest.raises(ValueError, match=r"^y has shape \(100, 2\); allowed: a 1-D sample of one quantity"):
+            fn(Y, *args)
+        with pytest.raises(ValueError, match=r"^y\[7\] = nan is not finite \(1 non-finite value\(s\)\)"):
+            fn(np.where(np.arange(100) == 7, np.nan, Y[:, 1]), *args)
+        with pytest.raises(ValueError, match=r"^y must be a 1-D array of real numbers"):
+            fn(["0.1", "big"], *args)
+    assert uq.quantiles(Y[:, 0], [0.5]).value[0] == 0.2  # one column: its own median
+
+
+def test_exceedance_counts_strictly_greater_samples_as_brute_force():
+    y = np.array([3, 1, 2, 2, 5, 2, 4, 1, 3, 3], dtype=float)  # ties at every limit
+    limits = [0.0, 1.0, 2.0, 2.5, 3.0, 5.0, 6.0]
+    e = uq.exceedance(y, limits)
+    assert e.count.tolist() == [int(np.sum(y > lim)) for lim in limits] == [10, 8, 5, 5, 2, 0, 0]
+    np.testing.assert_array_equal(e.p, e.count / 10)
+
+
+@pytest.mark.parametrize("n, conf", [(10, 0.9), (57, 0.95), (400, 0.99), (2000, 0.95)])
+def test_quantile_interval_is_the_equal_tailed_order_statistic_pair(n, conf):
+    # y_(j) = j for a shuffled 1..n, so the interval ends are their own order indices. With B ~ Binom(n, q)
+    # the number of points below the true quantile, [y_(j_lo), y_(j_hi)] misses it below with probability
+    # P(B < j_lo) and above with P(B >= j_hi); each must be at most (1 - conf)/2, and one order statistic
+    # further in must exceed it (brute-force binomial sums, not the ppf of the code)
+    y = np.random.default_rng(n).permutation(np.arange(1.0, n + 1))
+    levels = np.array([0.05, 0.3, 0.5, 0.9, 0.99])
+    Q = uq.quantiles(y, levels, conf)
+    a = (1 - conf) / 2
+    for q, lo, hi in zip(levels, Q.lo, Q.hi):
+        pmf = np.array([stats.binom.pmf(k, n, q) for k in range(n + 1)])
+        below = lambda j: pmf[:max(j, 0)].sum()  # noqa: E731  P(B < j)
+        above = lambda j: pmf[min(j, n + 1):].sum()  # noqa: E731  P(B >= j)
+        j_lo = 0 if np.isneginf(lo) else int(lo)
+        j_hi = n + 1 if np.isposinf(hi) else int(hi)
+        assert below(j_lo) <= a + 1e-12 and (j_lo == n or below(j_lo + 1) > a - 1e-12), (q, j_lo)
+        assert above(j_hi) <= a + 1e-12 and (j_hi == 1 or above(j_hi - 1) > a - 1e-12), (q, j_hi)
+
+
+def test_aggregated_indices_of_one_column_are_salib_s_own():
+    from SALib.analyze import sobol as salib
+
+    X = uq.sobol_design(ISHIGAMI, 2**9, 4)
+    Y = np.sin(X[:, 0]) + 7 * np.sin(X[:, 1]) ** 2 + 0.1 * X[:, 2] ** 4 * np.sin(X[:, 0])
+    agg = uq.aggregated_indices(ISHIGAMI, Y[:, None], seed=4, conf=0.9, num_resamples=300)
+    ref = salib.analyze(ISHIGAMI, Y, calc_second_order=False, num_resamples=300, conf_level=0.9,
+                        seed=uq.sobol._salib_seed(4))
+    for k in ("S1", "S1_conf", "ST", "ST_conf"):
+        np.testing.assert_allclose(getattr(agg, k), ref[k], rtol=1e-10, atol=1e-14, err_msg=k)
+
+
+def test_curve_indices_weight_each_kl_mode_by_its_eigenvalue():
+    # u(t) = 0.2 + 0.03 g_EI sin(pi t/T) + 0.01 g_mc sin(2 pi t/T), g standard normal: the curve's variance is
+    # 9 parts EI to 1 part m_c, so its generalized indices are S_EI = 0.9, S_mc = 0.1 (equal weights: 0.5, 0.5)
+    mu = P0.inputs()
+    s1, s2 = np.sin(np.pi * T / T[-1]), np.sin(2 * np.pi * T / T[-1])
+
+    def two_mode(X):
+        g = (np.asarray(X) / mu - 1) / 0.1
+        return 0.2 + np.outer(0.03 * g[:, 0], s1) + np.outer(0.01 * g[:, 2], s2)
+
+    kl = cl.KLExpansion.fit(two_mode(cl.sample_inputs(400, seed=2)), T)
+    s = uq.sobol_study(two_mode, T, 1024, 3, kl=kl, p=2)
+    exact = np.array([0.9, 0, 0.1, 0, 0])
+    assert np.all(np.abs(s.curve.S1 - exact) <= s.curve.S1_conf + 1e-3), s.curve.S1
+    assert np.all(np.abs(s.curve.ST - exact) <= s.curve.ST_conf + 1e-3), s.curve.ST
+    assert abs(s.curve.S1[0] - 0.5) > 3 * s.curve.S1_conf[0]  # the intervals tell 0.9 from 0.5
+
+
+def test_importance_sampling_runs_exactly_the_budget_it_reports():
+    t = np.linspace(0.0, 1.0, 5)
+    shape = np.sin(np.pi * t)
+    rows = []
+
+    def counted(X):
+        rows.append(len(X))
+        return np.outer(0.2 * np.asarray(X)[:, 2] / P0.m_c, shape)
+
+    beta = 3.0
+    dp = uq.DesignPoint(x=P0.inputs(), u=np.array([0, 0, beta, 0, 0.0]), beta=beta, p_form=stats.norm.sf(beta),
+                        u_lim=0.2 + 0.02 * beta)
+    for n_max, block in ((2500, 1000), (3000, 1000), (700, 1000)):
+        rows.clear()
+        r = uq.importance_sampling(counted, t, dp, 1, n_max=n_max, block=block, cov_target=1e-9)  # never stops early
+        assert r.n_runs == sum(rows) <= n_max, (n_max, block, r.n_runs, sum(rows))
+        assert r.n_runs > n_max - min(block, n_max)  # whole blocks: all of the budget but a partial block
+
+
+def test_models_returning_strings_or_nan_are_named():
+    X = cl.sample_inputs(6, seed=1)
+    with pytest.raises(ValueError, match=r"^model returned an array of dtype <U\d+ \(shape \(6, 1501\)\) for rows 0..5"):
+        uq.evaluate(lambda Z: np.full((len(Z), T.size), "0.1"), X, T)
+
+    def one_nan(Z):
+        C = linear_model(Z)
+        if len(Z) == 3 and Z[0, 0] == X[3, 0]:
+            C[1, 40] = np.nan
+        return C
+
+    with pytest.raises(ValueError, match=r"^model returned nan for input row 4 at time index 40 \(1 non-finite"):
+        uq.evaluate(one_nan, X, T, chunk=3)
+    prob = uq.crane_problem()
+    Y = np.ones((14, 3))
+    Y[9, 2] = np.nan
+    with pytest.raises(ValueError, match=r"^Y\[9, 2\] = nan \(design row 9; 1 non-finite value\(s\)\)"):
+        uq.sobol_indices(prob, Y, seed=0)
+    with pytest.raises(ValueError, match=r"^Y has dtype <U"):
+        uq.sobol_indices(prob, np.array(["a"] * 14), seed=0)

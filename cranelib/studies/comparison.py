@@ -134,6 +134,20 @@ def _check_sizes(n_samples, n_heldout, p):
         raise ValueError(f"p = {p} is invalid; allowed range: p < n_samples - n_heldout = {n_samples - n_heldout}")
 
 
+def _check_names(regressors, profile, base, designs=()):
+    """Every regressor id, the profile and every design name, checked before anything is simulated."""
+    from ..inputs.designs import DESIGNS
+
+    if isinstance(regressors, str) or not len(regressors):
+        raise ValueError(f"regressors = {regressors!r} is invalid; allowed: a non-empty sequence of "
+                         f"{', '.join(map(repr, REGRESSOR_IDS))}")
+    for name in regressors:
+        regressor_options(name, profile, base)
+    for d in designs:
+        if d not in DESIGNS:
+            raise ValueError(f"design = {d!r} is invalid; allowed: {', '.join(map(repr, DESIGNS))}")
+
+
 def _streams(seed, r):
     """Three integer seeds (sample, hold-out, fit) of replicate ``r``."""
     return [int(s) for s in np.random.SeedSequence([int(seed), int(r)]).generate_state(3)]
@@ -149,6 +163,7 @@ def replicate_study(regressors=REGRESSOR_IDS, n_replicates=20, n_samples=1000, n
     from ..inputs.sampling import sample_inputs
 
     n_replicates = as_positive_int("n_replicates", n_replicates)
+    _check_names(regressors, profile, base)
     _check_sizes(n_samples, n_heldout, p)
     records = []
     for r in range(n_replicates):
@@ -170,6 +185,7 @@ def velocity_study(regressors=REGRESSOR_IDS, n_samples=1000, n_heldout=50, seed=
     from ..kl.expansion import KLExpansion
     from ..inputs.sampling import sample_inputs
 
+    _check_names(regressors, profile, base)
     _check_sizes(n_samples, n_heldout, 1)
     s_sample, s_hold, s_fit = _streams(seed, 0)
     X = sample_inputs(n_samples, seed=s_sample, mean=base, sigma=SIGMA)
@@ -191,6 +207,7 @@ def learning_curves(regressors=REGRESSOR_IDS, sizes=(50, 100, 200, 400, 950), n_
     (the first ``n`` rows of the pool). Returns records with ``n_train``."""
     from ..inputs.sampling import sample_inputs
 
+    _check_names(regressors, profile, base)
     sizes = sorted(as_positive_int("sizes", s, minimum=2) for s in sizes)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     records = []
@@ -215,6 +232,7 @@ def design_comparison(regressors=REGRESSOR_IDS, designs=("random", "lhs", "sobol
     from ..inputs.designs import design_inputs
     from ..inputs.sampling import sample_inputs
 
+    _check_names(regressors, profile, base, designs)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     if as_positive_int("n_train", n_train) <= p:
         raise ValueError(f"n_train = {n_train} is invalid; allowed range: n_train > p = {p}")

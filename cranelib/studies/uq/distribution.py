@@ -38,7 +38,7 @@ def _sample(name, y) -> np.ndarray:
         raise ValueError(f"{name} has {y.size} values; allowed: at least 2")
     bad = np.flatnonzero(~np.isfinite(y))
     if bad.size:
-        raise ValueError(f"{name}[{int(bad[0])}] = {y[bad[0]]!r} is not finite ({bad.size} non-finite value(s)); "
+        raise ValueError(f"{name}[{int(bad[0])}] = {float(y[bad[0]])!r} is not finite ({bad.size} non-finite value(s)); "
                          "allowed: finite values only")
     return y
 

@@ -77,7 +77,7 @@ def _model_output(out, a: int, b: int, nt: int) -> np.ndarray:
     if not np.all(np.isfinite(C)):
         i, j = np.argwhere(~np.isfinite(C))[0]
         n_bad = int(np.sum(~np.isfinite(C)))
-        raise ValueError(f"model returned {C[i, j]!r} for input row {a + int(i)} at time index {int(j)} "
+        raise ValueError(f"model returned {float(C[i, j])!r} for input row {a + int(i)} at time index {int(j)} "
                          f"({n_bad} non-finite value(s) in rows {a}..{b - 1}); allowed: finite curves")
     return C
 

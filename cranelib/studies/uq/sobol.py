@@ -88,7 +88,7 @@ def _checked(problem, Y, conf, num_resamples):
         bad = np.argwhere(~np.isfinite(Y.reshape(Y.shape[0], -1)))
         i, j = int(bad[0][0]), int(bad[0][1])
         where = f"Y[{i}]" if Y.ndim == 1 else f"Y[{i}, {j}]"
-        raise ValueError(f"{where} = {Y.reshape(Y.shape[0], -1)[i, j]!r} (design row {i}; {len(bad)} non-finite "
+        raise ValueError(f"{where} = {float(Y.reshape(Y.shape[0], -1)[i, j])!r} (design row {i}; {len(bad)} non-finite "
                          "value(s)); allowed: finite outputs")
     conf = as_real("conf", conf, 0.0, 1.0, lo_open=True, hi_open=True)
     return Y, conf, as_positive_int("num_resamples", num_resamples, 2)

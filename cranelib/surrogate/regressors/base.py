@@ -133,10 +133,11 @@ def check_training_data(X, eta):
         raise ValueError(f"eta has {eta.shape[0]} rows but X has {n}; they must match (one row per configuration)")
     if n < d + 1:
         raise ValueError(f"X has {n} training rows for {d} inputs; allowed: at least n_in + 1 = {d + 1} rows")
-    _, first, inverse, counts = np.unique(X, axis=0, return_index=True, return_inverse=True, return_counts=True)
+    _, inverse, counts = np.unique(X, axis=0, return_inverse=True, return_counts=True)
     if np.any(counts > 1):
-        g = int(np.flatnonzero(counts > 1)[0])
-        rows = np.flatnonzero(inverse.reshape(-1) == g)
+        inverse = inverse.reshape(-1)
+        g = inverse[int(np.flatnonzero(counts[inverse] > 1)[0])]  # the group of the first copied row
+        rows = np.flatnonzero(inverse == g)
         n_dup = int(np.sum(counts[counts > 1] - 1))
         raise ValueError(f"X rows {int(rows[0])} and {int(rows[1])} are identical ({n_dup} duplicated row(s) in all); "
                          "allowed: distinct configurations (drop the copies, e.g. numpy.unique(X, axis=0, "
