@@ -42,13 +42,14 @@ import numpy as np
 
 from . import store as _st
 from ..._validation import as_positive_int, as_real, check_memory
+from .result import SweepResult, _acc_of, _from_store, _kl_from, open_sweep
 from .store import FORMAT, completed_chunks
 from ...kl.covariance import _MomentAccumulator
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import QOI_NAMES
 from ...physics.simulate import SimulationError
 
-__all__ = ["sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
+__all__ = ["sweep", "check_sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
            "SweepSimulationError", "QUANTITIES"]
 
 #: Response fields a sweep can expand (attributes of :class:`cranelib.BatchResponse`).
@@ -159,21 +160,42 @@ def _run_chunk(plan: _Plan, k: int, store: str | None, threads: int, plan_norms:
         if group is None:
             parts.append((X, Q))
             continue
-        s = slice(b * plan.block, b * plan.block + X.shape[0])
-        group["X"][s] = X
-        group["qoi"][s] = Q
-        if plan.store_curves:
-            group["curves"][s] = curves.astype(np.float32 if plan.float32 else np.float64)
+        _write_rows(plan, group, store, b, X, Q, curves)
     if norms:
         acc.prefix_norms = norms[:-1]  # the last one is the node's own, computed by _prefix_norm
     if group is None:
         return acc, np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
-    _st.write_node(store, k, k + 1, acc)
+    with _st.disk(store, f"the moments of chunk {k}"):
+        _st.write_node(store, k, k + 1, acc)
     return acc
 
 
-def _acc_of(x) -> _MomentAccumulator:
-    return x[0] if isinstance(x, tuple) else x
+def _write_rows(plan: _Plan, group, store: str, b: int, X, Q, curves) -> None:
+    """Store the inputs, QoIs and (on request) curves of block ``b``."""
+    r0 = b * plan.block
+    s = slice(r0, r0 + X.shape[0])
+    with _st.disk(store, f"rows {r0}..{r0 + X.shape[0] - 1} (block {b})"):
+        group["X"][s] = X
+        group["qoi"][s] = Q
+        if plan.store_curves:
+            group["curves"][s] = curves.astype(np.float32 if plan.float32 else np.float64)
+
+
+def _rewrite_blocks(plan: _Plan, store: str, blocks, threads: int) -> list:
+    """Recompute and store the rows of ``blocks`` (damaged blocks of completed chunks; their moments are
+    already in the tree). The rows are a pure function of the seed: the same numbers as the lost ones."""
+    import numba
+
+    from ...physics.qoi import quantities
+
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    group = _st.open_group(store, "r+")
+    for b in blocks:
+        X = block_inputs(plan, b)
+        R = _simulate_block(plan, b, X)
+        _write_rows(plan, group, store, b, X, quantities(X, R.displacement, R.t, base=plan.base).as_array(),
+                    getattr(R, plan.quantity))
+    return list(blocks)
 
 
 def _merge(left, right, a: int, b: int, store: str | None) -> _MomentAccumulator:
@@ -181,7 +203,8 @@ def _merge(left, right, a: int, b: int, store: str | None) -> _MomentAccumulator
     la, ra = _acc_of(left), _acc_of(right)
     acc = _MomentAccumulator.from_moments(la.n, la.mean, la.m2).merge(ra)
     if store is not None:
-        _st.write_node(store, a, b, acc)
+        with _st.disk(store, f"the moments of chunks {a}..{b - 1}"):
+            _st.write_node(store, a, b, acc)
         _st.drop_covered(store, a, b)
     return acc
 
@@ -248,85 +271,12 @@ def _build_tree(plan: _Plan, store: str | None, threads: int, token: str, norms:
     return root, leaves, parts, [spine[b] for b in sorted(spine)]
 
 
-@dataclasses.dataclass
-class SweepResult:
-    """Outcome of :func:`sweep` (or :func:`open_sweep`).
-
-    Attributes
-    ----------
-    kl : KLExpansion
-        Finalized expansion of all ``n_samples`` curves of ``quantity``.
-    X : ndarray or zarr.Array, shape (n_samples, 5)
-        Inputs ``[EI, m_b, m_c, m_p, l]`` (N·m², kg/m, kg, kg, m); a Zarr array when stored.
-    qoi : ndarray or zarr.Array, shape (n_samples, 4)
-        Columns :data:`cranelib.physics.qoi.QOI_NAMES`: u_max (m), t_max (s), u_static (m), DAF.
-    curves : zarr.Array or None
-        Stored curves (n_samples, nt) of ``quantity``, when ``store_curves``.
-    t : ndarray, shape (nt,)
-        Time grid, s.
-    settings : dict
-        What determines the numbers (seed, n_samples, chunk, block, quantity, ...).
-    store : str or None
-    n_computed : int
-        Chunks simulated by this call (the others were read from the store).
-    cov_norms : (ndarray, ndarray) or None
-        With ``cov_norms=True``: sample sizes ``Ns`` and ``||C(Ns)||_F`` (curve unit², Eq. 14) of the
-        first ``Ns`` curves, at every ``block`` inside chunk 0 (when computed by this call) and at
-        ``chunk x 2^L`` and ``n_samples`` (the tree's left spine).
-    timings : dict or None
-        Wall times of this call, s: ``compute_s`` (simulation and reduction on the cluster, until the
-        root's moments are in) and ``kl_s`` (the eigenproblem on the driver).
-    """
-
-    kl: object
-    X: object
-    qoi: object
-    curves: object
-    t: np.ndarray
-    settings: dict
-    store: str | None
-    n_computed: int
-    cov_norms: tuple | None = None
-    timings: dict | None = None
-
-    @property
-    def n_samples(self) -> int:
-        return int(self.settings["n_samples"])
-
-
-def _kl_from(acc: _MomentAccumulator, t, weights):
-    from ...kl.expansion import KLExpansion
-
-    kl = KLExpansion(t, weights=weights)
-    kl._acc = acc  # the accumulator is KLExpansion's own state type: finalize() solves the eigenproblem
-    return kl.finalize()
-
-
-def _from_store(store: str, root: _MomentAccumulator, weights, n_computed: int) -> SweepResult:
-    g = _st.open_group(store, "r")
-    settings = _st.settings_of(store)
-    t = np.asarray(g["t"][:])
-    curves = g["curves"] if settings["store_curves"] else None
-    return SweepResult(kl=_kl_from(root, t, weights), X=g["X"], qoi=g["qoi"], curves=curves, t=t,
-                       settings=settings, store=store, n_computed=n_computed)
-
-
-def open_sweep(store, *, weights="trapezoid") -> SweepResult:
-    """Read a finished sweep store: its KL from the stored moments, its arrays as (lazy) Zarr arrays."""
-    store = os.fspath(store)
-    if not _st.is_sweep_store(store):
-        raise ValueError(f"store = {store!r} is not a cranelib sweep store")
-    settings = _st.settings_of(store)
-    n = -(-settings["n_samples"] // settings["chunk"])
-    if (0, n) not in set(_st.stored_nodes(store)):
-        done = completed_chunks(store).size
-        raise ValueError(f"store = {store!r} is incomplete ({done} of {n} chunks done); run the sweep again to resume")
-    return _from_store(store, _st.read_node(store, 0, n), weights, 0)
-
-
 # --------------------------------------------------------------------------- the driver
 def _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base) -> _Plan:
     n_samples = as_positive_int("n_samples", n_samples)
+    if n_samples < 2:
+        raise ValueError(f"n_samples = {n_samples!r} is invalid; allowed range: n_samples >= 2 (the KL expansion "
+                         "needs at least 2 curves)")
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed = {seed!r} is invalid; allowed: an integer >= 0")
     block = as_positive_int("block", block)
@@ -345,11 +295,9 @@ def _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, s
 
 
 def _local_client():
-    from distributed import Client, LocalCluster
+    from ._local import local_client
 
-    cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
-    return Client(cluster), cluster
+    return local_client()
 
 
 def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, store_curves=False,
@@ -407,42 +355,103 @@ def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, 
         A configuration failed (its global ``index`` and ``inputs`` are attributes); completed chunks stay
         in the store, and running the same sweep again resumes after fixing nothing else.
     """
-    plan = _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base)
-    threads = as_positive_int("threads_per_task", threads_per_task)
-    if store_curves and store is None:
-        raise ValueError("store_curves = True needs a store (store=None keeps nothing but inputs and QoIs)")
-    if store is None:
-        check_memory("sweep", plan.n_samples * (len(INPUT_NAMES) + len(QOI_NAMES)) * 8 * 2,
-                     f"{plan.n_samples} x {len(INPUT_NAMES) + len(QOI_NAMES)} inputs and QoIs x 8 bytes x 2",
-                     "give a store so that inputs and QoIs go to disk")
-    else:
-        store = os.path.abspath(os.fspath(store))  # the workers' working folder may differ
-        _st.prepare_store(store, plan.settings(), plan.base.n_steps + 1, plan.base.t, overwrite)
+    plan, threads, store = check_sweep(n_samples, seed, chunk=chunk, block=block, store=store,
+                                       store_curves=store_curves, quantity=quantity, float32=float32, base=base,
+                                       sigma=sigma, scheme=scheme, weights=weights, overwrite=overwrite,
+                                       threads_per_task=threads_per_task)
+    repair = []
+    if store is not None:
+        resuming = _st.prepare_store(store, plan.settings(), plan.base.n_steps + 1, plan.base.t, overwrite)
+        if resuming:  # the rows of the completed chunks, read back: a lost or corrupt block is recomputed
+            repair = _st.damaged_blocks(store)
     own = client is None
     if own:
         client, cluster = _local_client()
     try:
-        return _execute(plan, client, store, weights, progress, threads, bool(cov_norms))
+        return _execute(plan, client, store, weights, progress, threads, bool(cov_norms), repair)
     finally:
         if own:
             client.close()
             cluster.close()
 
 
-def _execute(plan, client, store, weights, show_progress, threads, norms) -> SweepResult:
+def check_sweep(n_samples, seed, *, chunk=20000, block=1000, store=None, store_curves=False, quantity="displacement",
+                float32=False, base=None, sigma=0.1, scheme="implicit", weights="trapezoid", overwrite=False,
+                threads_per_task=1):
+    """Every check of :func:`sweep` that needs no cluster (arguments as there), before a store or a cluster
+    exists: the arguments, the quadrature weights, the memory (without a store), the store (another sweep's,
+    a missing folder) and the model (the time step against the stiffest and the shortest-rope
+    configurations of the sample, simulated here). Returns ``(plan, threads_per_task, absolute store or None)``."""
+    from ...kl.covariance import quadrature_weights
+
+    plan = _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base)
+    threads = as_positive_int("threads_per_task", threads_per_task)
+    if store_curves and store is None:
+        raise ValueError("store_curves = True needs a store (store=None keeps nothing but inputs and QoIs)")
+    quadrature_weights(plan.base.t, weights)
+    if store is None:
+        check_memory("sweep", plan.n_samples * (len(INPUT_NAMES) + len(QOI_NAMES)) * 8 * 2,
+                     f"{plan.n_samples} x {len(INPUT_NAMES) + len(QOI_NAMES)} inputs and QoIs x 8 bytes x 2",
+                     "give a store so that inputs and QoIs go to disk")
+    else:
+        store = os.path.abspath(os.fspath(store))  # the workers' working folder may differ
+        _st.check_store(store, plan.settings(), overwrite)
+    _check_model(plan)
+    return plan, threads, store
+
+
+def _check_model(plan: _Plan) -> None:
+    """Simulate, here, the sample's configurations with the shortest girder period and the shortest rope:
+    a time step too coarse for them (the ``ValueError`` of ``simulate_batch``) stops the sweep before any
+    store or worker exists. A configuration that fails to simulate is left to the sweep, which reports it
+    with its index and keeps the chunks that complete."""
+    from ...physics.simulate import simulate_batch
+
+    best = {}
+    for b in range(plan.n_blocks):
+        X = block_inputs(plan, b)
+        for key, col in (("period", X[:, 1] / X[:, 0]), ("rope", X[:, 4])):
+            i = int(np.argmin(col))
+            if key not in best or col[i] < best[key][0]:
+                best[key] = (float(col[i]), X[i])
+    try:
+        simulate_batch(np.vstack([best["period"][1], best["rope"][1]]), base=plan.base, scheme=plan.scheme)
+    except SimulationError:
+        pass
+
+
+def _execute(plan, client, store, weights, show_progress, threads, norms, repair=()) -> SweepResult:
     from distributed import wait
 
+    import dask
     import time
 
     t0 = time.perf_counter()
-    root, leaves, parts, spine = _build_tree(plan, store, threads, uuid.uuid4().hex[:12], norms)
-    futures = client.compute([root] + parts + spine)
+    token = uuid.uuid4().hex[:12]
+    root, leaves, parts, spine = _build_tree(plan, store, threads, token, norms)
+    if any(d[0] == "t" for d in repair):
+        with _st.disk(store, "the time grid"):
+            _st.open_group(store, "r+")["t"][:] = plan.base.t
+    blocks = sorted({d[1] for d in repair if d[0] != "t"})
+    per_chunk = {}
+    for b in blocks:
+        per_chunk.setdefault(b * plan.block // plan.chunk, []).append(b)
+    fixes = [dask.delayed(_rewrite_blocks, pure=False)(plan, store, bs, threads,
+                                                      dask_key_name=f"sweep-repair-{k}-{token}")
+             for k, bs in sorted(per_chunk.items())]
+    futures = client.compute([root] + parts + spine + fixes)
+    if fixes:
+        futures, fix_futures = futures[:len(futures) - len(fixes)], futures[len(futures) - len(fixes):]
+    else:
+        fix_futures = []
     if show_progress:
         from distributed import progress
 
         progress(futures, notebook=False)
-    wait(futures)  # every chunk that can finish does, also when another one failed
+    wait(futures + fix_futures)  # every chunk that can finish does, also when another one failed
     try:
+        for f in fix_futures:
+            f.result()
         acc = _acc_of(futures[0].result())
     except SweepSimulationError as exc:
         done = completed_chunks(store).size if store is not None else 0
@@ -467,6 +476,7 @@ def _execute(plan, client, store, weights, show_progress, threads, norms) -> Swe
         res = _from_store(store, acc, weights, len(leaves))
     res.cov_norms = cov
     res.timings = {"compute_s": compute_s, "kl_s": time.perf_counter() - t1}
+    res.repaired = [(d[0], d[2], d[3]) for d in repair]
     return res
 
 
@@ -491,6 +501,9 @@ def run_cli(a) -> int:
     import time
 
     base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v)
+    kw = dict(chunk=a.chunk, block=a.block, store=a.out, store_curves=a.store_curves, quantity=a.quantity,
+              float32=a.float32, base=base, sigma=a.sigma, scheme=a.scheme, overwrite=a.force)
+    check_sweep(a.samples, a.seed, **kw)  # before connecting to a scheduler (which may take its 30 s timeout)
     client = None
     if a.scheduler:
         from distributed import Client
@@ -498,9 +511,7 @@ def run_cli(a) -> int:
         client = Client(a.scheduler)
     try:
         t0 = time.perf_counter()
-        r = sweep(a.samples, a.seed, chunk=a.chunk, block=a.block, client=client, store=a.out,
-                  store_curves=a.store_curves, quantity=a.quantity, float32=a.float32, base=base, sigma=a.sigma,
-                  scheme=a.scheme, overwrite=a.force, progress=not a.quiet)
+        r = sweep(a.samples, a.seed, client=client, progress=not a.quiet, **kw)
         el = time.perf_counter() - t0
     except KeyboardInterrupt:
         import sys
@@ -512,6 +523,7 @@ def run_cli(a) -> int:
             client.close()
     if not a.quiet:
         n_chunks, p = -(-r.n_samples // a.chunk), min(10, r.kl.rank)
-        print(f"swept {r.n_samples} configurations ({r.n_computed} of {n_chunks} chunks computed now) in {el:.1f} s; "
-              f"lambda_1 = {r.kl.eigenvalues[0]:.4g}, Err({p}) = {r.kl.err(p):.3g} -> {a.out}")
+        fixed = f", {len(r.repaired)} damaged block(s) of stored rows recomputed" if r.repaired else ""
+        print(f"swept {r.n_samples} configurations ({r.n_computed} of {n_chunks} chunks computed now{fixed}) in "
+              f"{el:.1f} s; lambda_1 = {r.kl.eigenvalues[0]:.4g}, Err({p}) = {r.kl.err(p):.3g} -> {a.out}")
     return 0

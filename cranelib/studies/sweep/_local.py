@@ -1,0 +1,41 @@
+"""The sweep's own ``LocalCluster`` (imported only when one is started: it needs ``distributed``).
+
+Its workers ignore SIGINT. A Ctrl-C in the terminal reaches every process of the group; the driver alone
+handles it (it stops the sweep, the completed chunks stay in the store), instead of every worker printing
+the traceback of its interrupted task around the driver's one line.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+
+from distributed import Client, LocalCluster
+from distributed.diagnostics.plugin import WorkerPlugin
+
+
+class IgnoreSigint(WorkerPlugin):
+    """Worker plugin: SIGINT ignored (set in the worker's main thread, where its event loop runs)."""
+
+    name = "cranelib-ignore-sigint"
+
+    def setup(self, worker):
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_client():
+    """``(client, cluster)``: one single-threaded worker process per core, SIGINT ignored by the workers
+    (inherited at their start, and set again by :class:`IgnoreSigint` in any worker a nanny restarts)."""
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None  # inherited by the spawned workers
+    try:
+        cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, signal.SIG_DFL if old is None else old)
+    client = Client(cluster)
+    client.register_plugin(IgnoreSigint())
+    return client, cluster
