@@ -87,6 +87,9 @@ def test_sample_is_per_block_not_sample_inputs():
     (dict(seed=-1), "seed = -1"), (dict(seed=True), "seed = True"), (dict(n_samples=0), "n_samples = 0"),
     (dict(chunk=30, block=20), "chunk = 30 .* multiple of block = 20"), (dict(quantity="strain"), "quantity = 'strain'"),
     (dict(store_curves=True), "store_curves = True needs a store"), (dict(sigma=1.5), "sigma"),
+    (dict(n_samples=1), r"n_samples = 1 is invalid; allowed range: n_samples >= 2"),
+    (dict(weights="simpson"), "weights = 'simpson' is invalid"),
+    (dict(base=cl.CraneParams(dt=0.5)), r"dt = 0.5 s is invalid: the fundamental girder period"),
 ])
 def test_bad_arguments_are_refused_before_any_work(kw, match):
     args = dict(n_samples=10, seed=1, chunk=20, block=10) | kw
@@ -313,3 +316,140 @@ def test_command_line_on_its_own_local_cluster(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     res = sw.open_sweep(out)
     assert res.curves.dtype == np.float32 and res.n_samples == 40 and "swept 40 configurations" in r.stdout
+
+
+# --------------------------------------------------------------------------- issue 23: nothing silently wrong
+def test_bad_store_or_model_is_refused_before_a_store_or_cluster_exists(tmp_path):
+    path = tmp_path / "s.zarr"
+    with pytest.raises(ValueError, match=r"dt = 0.5 s is invalid"):
+        sw.sweep(40, 3, client=object(), store=path, base=cl.CraneParams(dt=0.5), chunk=20, block=20)
+    assert not path.exists()  # nothing left behind to block the corrected command
+    with pytest.raises(FileNotFoundError, match="does not exist; create it first"):
+        sw.sweep(40, 3, client=object(), store=tmp_path / "no" / "s.zarr", chunk=20, block=20)
+
+
+def test_cli_checks_its_options_before_connecting_to_the_scheduler(tmp_path, capsys):
+    from cranelib.__main__ import main
+
+    t0 = time.perf_counter()  # 10.255.255.1 does not answer: connecting would wait for distributed's 30 s timeout
+    for bad, msg in ((["--samples", "1"], "n_samples = 1 is invalid"), (["--samples", "40", "--dt", "0.5"], "dt = 0.5 s"),
+                     (["--samples", "40", "--chunk", "30"], "chunk = 30 is invalid")):
+        rc = main(["sweep", *bad, "--out", str(tmp_path / "s.zarr"), "--block", "20", "--scheduler", "tcp://10.255.255.1:8786"])
+        assert rc == 2 and msg in capsys.readouterr().err
+    assert time.perf_counter() - t0 < 20 and not (tmp_path / "s.zarr").exists()
+
+
+def test_unused_store_of_other_settings_is_replaced_without_force(client, tmp_path):
+    from cranelib.studies.sweep import store as st
+
+    path = str(tmp_path / "s.zarr")
+    old = sw._make_plan(40, 9, 20, 20, "displacement", False, False, 0.1, "implicit", cl.CraneParams(dt=0.02))
+    st.prepare_store(path, old.settings(), old.base.n_steps + 1, old.base.t, False)  # created, no chunk completed
+    r = sw.sweep(40, 3, client=client, store=path, chunk=20, block=20)
+    assert r.n_computed == 2 and r.settings["seed"] == 3
+    with pytest.raises(FileExistsError, match=r"holds another sweep with 2 completed chunk\(s\) \(differs in seed\)"):
+        sw.sweep(40, 4, client=client, store=path, chunk=20, block=20)
+
+
+@pytest.mark.parametrize("store", [False, True])
+def test_n_samples_the_block_does_not_divide(client, tmp_path, store):
+    # 50 rows in blocks of 20 and chunks of 40: chunk 1 ends with a partial block of 10 rows
+    kw = dict(store=tmp_path / "p.zarr", store_curves=True) if store else {}
+    r = sw.sweep(50, 6, client=client, chunk=40, block=20, **kw)
+    plan = sw._make_plan(50, 6, 40, 20, "displacement", False, False, 0.1, "implicit", None)
+    X = np.concatenate([sw.block_inputs(plan, b) for b in range(plan.n_blocks)])
+    assert plan.n_blocks == 3 and X.shape == (50, 5)
+    assert np.array_equal(np.asarray(r.X[:]), X) and r.kl.n_samples == 50
+    direct = cl.simulate_batch(X)
+    assert np.array_equal(np.asarray(r.qoi[:]), cl.quantities(X, direct.displacement, direct.t).as_array())
+    one = cl.KLExpansion.fit(direct.displacement, direct.t)
+    np.testing.assert_allclose(r.kl.mean, one.mean, rtol=1e-12, atol=1e-16)
+    assert np.abs(r.kl.covariance - one.covariance).max() < 1e-12 * np.abs(one.covariance).max()
+    if store:
+        assert np.array_equal(r.curves[:], direct.displacement)
+
+
+def _chunk_file(path, array, block):
+    return path / array / "c" / str(block) / "0"
+
+
+@pytest.mark.parametrize("array, block, damage, why", [
+    ("qoi", 3, "delete", r"missing \(its Zarr chunk reads as the NaN fill value\)"),
+    ("X", 7, "garble", r"unreadable \(.*\)"),
+    ("curves", 0, "delete", r"missing \(.*\)"),
+])
+def test_a_damaged_chunk_is_named_on_open_and_recomputed_on_resume(client, reference, tmp_path, array, block, damage, why):
+    path = tmp_path / "s.zarr"
+    sw.sweep(200, 11, client=client, store=path, store_curves=True, **SMALL)
+    f = _chunk_file(path, array, block)
+    assert f.is_file()
+    if damage == "delete":
+        f.unlink()
+    else:
+        f.write_bytes(b"\x28\xb5\x2f\xfd" + bytes(range(256)) * 4)  # a zstd magic number, then garbage
+    rows = rf"rows {block * 20}\.\.{block * 20 + 19} \(block {block}\) are {why}"
+    with pytest.raises(ValueError, match=rf"^store = .* is damaged: array '{array}' {rows}; run the same sweep again"):
+        sw.open_sweep(path)
+    resumed = sw.sweep(200, 11, client=client, store=path, store_curves=True, **SMALL)
+    assert resumed.n_computed == 0 and resumed.repaired == [(array, block * 20, block * 20 + 19)]
+    _same(resumed, reference)
+    again = sw.open_sweep(path)
+    _same(again, reference)
+    np.testing.assert_array_equal(again.curves[:], cl.simulate_batch(reference.X).displacement)
+
+
+def test_cli_reports_the_recomputed_block(client, tmp_path, capsys):
+    from cranelib.__main__ import main
+
+    out = tmp_path / "cli.zarr"
+    args = ["sweep", "--samples", "40", "--seed", "3", "--out", str(out), "--chunk", "20", "--block", "20",
+            "--scheduler", client.scheduler.address]
+    assert main(args) == 0
+    _chunk_file(out, "qoi", 1).unlink()
+    capsys.readouterr()
+    assert main(args) == 0
+    assert "(0 of 2 chunks computed now, 1 damaged block(s) of stored rows recomputed)" in capsys.readouterr().out
+    assert np.all(np.isfinite(sw.open_sweep(out).qoi[:]))
+
+
+def test_full_disk_names_the_store_and_the_rows(tmp_path, monkeypatch):
+    import errno
+
+    from cranelib.studies.sweep import store as st
+
+    path = str(tmp_path / "s.zarr")
+    plan = sw._make_plan(40, 3, 20, 20, "displacement", False, False, 0.1, "implicit", None)
+    st.prepare_store(path, plan.settings(), plan.base.n_steps + 1, plan.base.t, False)
+
+    class Full:
+        def __getitem__(self, name):
+            return self
+
+        def __setitem__(self, key, value):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(st, "open_group", lambda store, mode: Full())
+    with pytest.raises(OSError, match=rf"^\[Errno 28\] no space left on the device of store = '{path}' while writing "
+                                      r"rows 20\.\.39 \(block 1\); the completed chunks are kept"):
+        sw._run_chunk(plan, 1, path, 1)
+
+
+@pytest.mark.slow
+def test_ctrl_c_of_the_command_line_prints_one_line(tmp_path):
+    out = tmp_path / "c.zarr"
+    p = subprocess.Popen([sys.executable, "-m", "cranelib", "sweep", "--samples", "4000", "--out", str(out), "--chunk",
+                          "200", "--block", "100", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and p.poll() is None and not (out.exists() and sw.completed_chunks(out).size):
+            time.sleep(0.05)
+        assert p.poll() is None, p.communicate()
+        os.killpg(p.pid, signal.SIGINT)  # what a terminal does on Ctrl-C: the whole process group
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert p.returncode == 130, err[-3000:]
+    assert lines == [f"interrupted; the completed chunks are kept in {str(out)!r}: run the same command to resume"], err[-3000:]

@@ -7,6 +7,7 @@ the traceback of its interrupted task around the driver's one line.
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import threading
@@ -31,8 +32,10 @@ def local_client():
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None  # inherited by the spawned workers
     try:
+        # logs at ERROR only: a stopped sweep's cancelled tasks are no news (the driver says what happened),
+        # and the dashboard on a free port (the default one may be taken by another cluster)
         cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0", silence_logs=logging.ERROR)
     finally:
         if main:
             signal.signal(signal.SIGINT, signal.SIG_DFL if old is None else old)
