@@ -15,6 +15,8 @@ import pytest
 
 import cranelib as cl
 from cranelib.__main__ import main
+from cranelib.studies import uq
+from cranelib.surrogate.regressors.base import check_training_data
 
 P0 = cl.CraneParams()
 X4 = cl.sample_inputs(4, seed=1)
@@ -133,6 +135,15 @@ CASES = [
     (cli, ("reproduce", "--seed", "-1"), CLIError, r"^exit 2: error: --seed = -1 is invalid"),
     (cli, ("reproduce", "--profile", "huge"), CLIError, r"^exit 2: cranelib reproduce: error: argument --profile: invalid choice: 'huge'"),
     (cli, ("reproduce", "--json", MISSING), CLIError, r"^exit 2: error: output folder .* does not exist"),
+    # ------------------------------------------------------------------------------- issue 23: the newer parts
+    (cli, ("sweep", "--samples", "1", "--out", OUT), CLIError, r"^exit 2: error: n_samples = 1 is invalid; allowed range: n_samples >= 2"),
+    (cli, ("sweep", "--samples", "40", "--dt", "0.5", "--out", OUT), CLIError, r"^exit 2: error: dt = 0.5 s is invalid"),
+    (cli, ("sweep", "--samples", "40", "--out", MISSING), CLIError, r"^exit 2: error: folder .* of store = .* does not exist"),
+    (uq.quantiles, (np.ones((50, 3)),), ValueError, r"^y has shape \(50, 3\); allowed: a 1-D sample of one quantity"),
+    (uq.exceedance, (np.r_[np.ones(9), np.nan], [0.5]), ValueError, r"^y\[9\] = nan is not finite"),
+    (uq.evaluate, (lambda Z: np.full((len(Z), 3), "x"), X4, np.arange(3.0)), ValueError, r"^model returned an array of dtype <U1"),
+    (check_training_data, (X4, np.ones((4, 2))), ValueError, r"^X has 4 training rows for 5 inputs; allowed: at least n_in \+ 1 = 6 rows$"),
+    (check_training_data, (np.vstack([X4, X4[:3]]), np.arange(14.0).reshape(7, 2)), ValueError, r"^X rows 0 and 4 are identical"),
 ]
 
 

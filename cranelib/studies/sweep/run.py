@@ -21,6 +21,8 @@ Store layout (a Zarr v3 group, a folder): ``X`` (n, 5) inputs, ``qoi`` (n, 4) wi
 ``float32=True``), all chunked by ``block`` rows and compressed with Zarr's default codec; the settings
 in the group attributes; and ``moments/``, the accumulators of the finished tree nodes, one small group
 per node named by its chunk range (see :mod:`cranelib.studies.sweep.store`): the record of completed chunks.
+The arrays' fill value is NaN, so that a lost Zarr chunk never reads as data; :func:`open_sweep` reads
+every block back and names a damaged one, a resumed sweep recomputes it.
 
 Example (on a running cluster; without ``client`` a ``LocalCluster`` is started here)::
 
@@ -323,8 +325,10 @@ def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, 
     store : str or os.PathLike, optional
         Zarr folder for inputs, QoIs, curves (if ``store_curves``) and the record of completed chunks,
         written by the workers: on a cluster of several machines it must be on a file system they share.
-        An existing store of the same settings is resumed (only missing chunks are computed); one of other
-        settings is refused unless ``overwrite``. Without a store the inputs and QoIs come back to the driver.
+        An existing store of the same settings is resumed (only missing chunks are computed, and the rows of
+        completed chunks are read back: a block whose Zarr chunk was lost or corrupted is recomputed); one of
+        other settings is refused unless ``overwrite`` (or none of its chunks was completed: then it is
+        replaced). Without a store the inputs and QoIs come back to the driver.
     store_curves : bool
         Also store the curves (n_samples x nt values; needs ``store``).
     quantity : {"displacement", "velocity", "acceleration", "theta"}
@@ -349,8 +353,15 @@ def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, 
     -------
     SweepResult
 
+    Everything that can be checked without a cluster is checked first (:func:`check_sweep`), before the
+    store is created or touched and before a cluster is started or used.
+
     Raises
     ------
+    ValueError, FileExistsError, FileNotFoundError
+        A bad argument or store (before any work).
+    OSError
+        A full disk, naming the store and the rows it was writing (the completed chunks are kept).
     SweepSimulationError
         A configuration failed (its global ``index`` and ``inputs`` are attributes); completed chunks stay
         in the store, and running the same sweep again resumes after fixing nothing else.
