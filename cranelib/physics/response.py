@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import __version__
 from .._io import atomic_write
+from .._io import describe_load_error
 from . import newmark
 from .checks import MODELS, _check_choice, _check_positions
 from .model import energy, mode_tables
@@ -189,7 +190,7 @@ class BatchResponse:
                 files = set(z.files)
                 data = {k: z[k] for k in files}
         except Exception as exc:  # noqa: BLE001 - a foreign file can fail in many ways
-            raise _not_batch(path, f"{type(exc).__name__}: {exc}") from None
+            raise _not_batch(path, describe_load_error(exc)) from None
         try:
             return cls._from_arrays(data)
         except (KeyError, TypeError, ValueError) as exc:

@@ -170,6 +170,20 @@ def _check_sizes(n_samples, n_heldout, p):
         raise ValueError(f"p = {p} is invalid; allowed range: p < n_samples - n_heldout = {n_samples - n_heldout}")
 
 
+def _check_names(regressors, profile, inputs, designs=()):
+    """Every regressor id, the profile and every design name, checked before anything is simulated."""
+    from ..inputs.designs import DESIGNS
+
+    if isinstance(regressors, str) or not len(regressors):
+        raise ValueError(f"regressors = {regressors!r} is invalid; allowed: a non-empty sequence of "
+                         f"{', '.join(map(repr, REGRESSOR_IDS))}")
+    for name in regressors:
+        regressor_options(name, profile, inputs)
+    for d in designs:
+        if d not in DESIGNS:
+            raise ValueError(f"design = {d!r} is invalid; allowed: {', '.join(map(repr, DESIGNS))}")
+
+
 def _streams(seed, r):
     """Three integer seeds (sample, hold-out, fit) of replicate ``r``."""
     return [int(s) for s in np.random.SeedSequence([int(seed), int(r)]).generate_state(3)]
@@ -186,6 +200,7 @@ def replicate_study(*, inputs: InputDistribution | None = None, setup: Compariso
     """
     inputs, setup = as_input_distribution(inputs), _setup(setup)
     n_replicates = as_positive_int("n_replicates", n_replicates)
+    _check_names(setup.regressors, setup.profile, inputs)
     _check_sizes(n_samples, n_heldout, setup.p)
     records = []
     for r in range(n_replicates):
@@ -208,6 +223,7 @@ def velocity_study(*, inputs: InputDistribution | None = None, setup: Comparison
     from ..kl.expansion import KLExpansion
 
     inputs, setup = as_input_distribution(inputs), _setup(setup)
+    _check_names(setup.regressors, setup.profile, inputs)
     _check_sizes(n_samples, n_heldout, 1)
     s_sample, s_hold, s_fit = _streams(seed, 0)
     X = inputs.sample(n_samples, s_sample)
@@ -228,6 +244,7 @@ def learning_curves(*, inputs: InputDistribution | None = None, setup: Compariso
     (the first ``n`` rows of the pool); sizes not above ``setup.p`` are skipped. Returns records with
     ``n_train``."""
     inputs, setup = as_input_distribution(inputs), _setup(setup)
+    _check_names(setup.regressors, setup.profile, inputs)
     sizes = sorted(as_positive_int("sizes", s, minimum=2) for s in sizes)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     records = []
@@ -251,6 +268,7 @@ def design_comparison(*, inputs: InputDistribution | None = None, setup: Compari
     (:meth:`cranelib.inputs.InputDistribution.sample`, ``width`` of the ``"wide"`` box in standard
     deviations). Returns records with ``design``."""
     inputs, setup = as_input_distribution(inputs), _setup(setup)
+    _check_names(setup.regressors, setup.profile, inputs, designs)
     as_positive_int("n_heldout", n_heldout, minimum=2)
     if as_positive_int("n_train", n_train) <= setup.p:
         raise ValueError(f"n_train = {n_train} is invalid; allowed range: n_train > p = {setup.p}")

@@ -29,7 +29,7 @@ import zlib
 
 import numpy as np
 
-from .._io import atomic_write
+from .._io import atomic_write, describe_load_error
 from ..kl.expansion import TruncatedKL
 from ..nn.network import ACTIVATIONS, MLP, MinMaxScaler
 from .regressors import REGRESSORS, ArrayReader, FormatError, LMMLPRegressor
@@ -109,7 +109,7 @@ def load(path, cls):
     except FormatError:
         raise
     except ValueError as exc:
-        raise FormatError(path, f"cannot be read as an npz archive of plain arrays ({exc})") from None
+        raise FormatError(path, f"cannot be read as an npz archive of plain arrays ({describe_load_error(exc)})") from None
     except (OSError, EOFError, zipfile.BadZipFile, zlib.error, KeyError, RuntimeError,
             NotImplementedError) as exc:
         raise FormatError(path, f"truncated or corrupted archive ({type(exc).__name__}: {exc})") from None

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from .base import ArrayReader, FormatError, Regressor
+from .base import ArrayReader, FormatError, Regressor, check_training_data
 from .gp import GPRegressor
 from .lm_mlp import DEFAULT_SPLIT, LMMLPRegressor
 from .lm_mlp_fast import FastLMMLPRegressor
@@ -66,6 +66,7 @@ def fit_on_rows(reg: Regressor, X, eta, split, seed, eigenvalues=None):
     ``uses_eigenvalues``. The record holds ``train_time_s`` and, for a trained network, its epochs, stop
     reason and restarts.
     """
+    X, eta = check_training_data(X, eta)
     Ns = X.shape[0]
     kw = {"seed": seed, "eigenvalues": eigenvalues} if reg.uses_eigenvalues else {"seed": seed}
     t0 = time.perf_counter()

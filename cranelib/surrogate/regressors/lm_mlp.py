@@ -16,7 +16,7 @@ from ...nn import (ACTIVATIONS, MLP, TRAINERS as _NN_TRAINERS, MinMaxScaler, Tra
                    run_restarts, split_sizes, trainer_config, trainer_defaults, usable_cores)
 from ...nn.training import RUN_OPTIONS
 from ..._validation import as_2d_finite, as_positive_int
-from .base import Regressor
+from .base import Regressor, check_training_data
 
 __all__ = ["LMMLPRegressor", "DEFAULT_SPLIT", "TRAINERS"]
 
@@ -143,10 +143,7 @@ class LMMLPRegressor(Regressor):
         ``seed`` seeds the divisions and the initial weights (two independent streams of
         ``numpy.random.SeedSequence(seed)``); the same seed reproduces the fit exactly.
         """
-        X = as_2d_finite("X", X)
-        eta = as_2d_finite("eta", eta)
-        if X.shape[0] != eta.shape[0]:
-            raise ValueError(f"eta has {eta.shape[0]} rows but X has {X.shape[0]}; they must match")
+        X, eta = check_training_data(X, eta)
         Ns = X.shape[0]
         split_sizes(Ns, split)
         net = MLP(n_in=X.shape[1], n_out=eta.shape[1], hidden=self.hidden, activation=self.activation)

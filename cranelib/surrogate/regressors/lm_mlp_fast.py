@@ -28,7 +28,7 @@ import numpy as np
 from ..._validation import as_2d_finite, as_positive_int, as_real
 from ...nn import (FAST_LM_STOP, MLP, FastLMSettings, TrainingData, run_restarts, torch_threads, train_lm_fast,
                    usable_cores)
-from .base import Regressor, standardize_fit
+from .base import Regressor, check_training_data, standardize_fit
 
 __all__ = ["FastLMMLPRegressor"]
 
@@ -98,10 +98,7 @@ class FastLMMLPRegressor(Regressor):
 
     def fit(self, X, eta, *, seed=None, eigenvalues=None) -> "FastLMMLPRegressor":
         """Train on all rows of ``(X, eta)``; ``eigenvalues`` (shape ``(p,)``, positive) weight the coordinates."""
-        X = as_2d_finite("X", X)
-        eta = as_2d_finite("eta", eta)
-        if X.shape[0] != eta.shape[0]:
-            raise ValueError(f"eta has {eta.shape[0]} rows but X has {X.shape[0]}; they must match")
+        X, eta = check_training_data(X, eta)
         self.x_mean, self.x_std = standardize_fit(X, "X")
         self.y_mean, std = standardize_fit(eta, "eta")
         weights = np.ones(eta.shape[1])
