@@ -117,12 +117,12 @@ def dask_costs(client, nt: int, n_tasks: int = 400) -> dict:
 
 
 def run(n: int, chunk: int, block: int, client, peer: bool = True, one_max: int = 20_000) -> dict:
-    plan = sw._make_plan(n, 2023, chunk, block, "displacement", False, False, 0.1, "implicit", None)
+    plan = sw._make_plan(n, 2023, sw.SweepSetup(chunk=chunk, block=block), cl.InputDistribution())
     t_one = one_batch(plan) if peer and n <= one_max else float("nan")
     t_peer, t_sim, kl = in_process(plan) if peer else (float("nan"), float("nan"), None)
     with PeakRSS() as mem:
         t0 = time.perf_counter()
-        r = sw.sweep(n, 2023, chunk=chunk, block=block, client=client)
+        r = sw.sweep(n, 2023, setup=sw.SweepSetup(chunk=chunk, block=block), client=client)
         t_total = time.perf_counter() - t0
     t_sweep, t_eig = r.timings["compute_s"], r.timings["kl_s"]
     workers = client.run(_worker_peak)
@@ -156,7 +156,7 @@ def main():
     cluster = LocalCluster(n_workers=os.cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(cluster)
     try:
-        sw.sweep(2 * a.block, 1, chunk=a.block, block=a.block, client=client)  # warm-up: workers load compiled code
+        sw.sweep(2 * a.block, 1, setup=sw.SweepSetup(chunk=a.block, block=a.block), client=client)  # warm-up: workers load compiled code
         cl.simulate_batch(cl.sample_inputs(10, 1))
         costs = dask_costs(client, cl.CraneParams().n_steps + 1)
         print(f"Dask: {costs['trivial_task_s'] * 1e3:.2f} ms per trivial task; moving one accumulator "

@@ -1,20 +1,27 @@
-"""Command line: ``python -m cranelib simulate ...`` and ``python -m cranelib reproduce ...``.
+"""Command line: ``python -m cranelib simulate | reproduce | reliability | sweep ...``.
 
-Installed as the ``cranelib`` console script too.
+Installed as the ``cranelib`` console script too. ``reproduce`` (the surrogate) and ``sweep`` (Dask, Zarr) import
+their extras only when they run, so that ``simulate`` works with the core install alone.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 import time
 
-import numpy as np
+from . import __version__
+from ._io import check_output_path, write_json_atomic
+from ._validation import as_positive_int, as_seed
+from .inputs import InputDistribution, sample_inputs
+from .physics import CraneParams, SimulationError, simulate_batch
+from .physics.response import CURVES
+from .physics.simulate import memory_guard
+from .studies.reliability import reliability
 
 
 def _add_model_options(ap):
-    from .physics.params import CraneParams
-
     d = CraneParams()
     ap.add_argument("--scheme", default="implicit", choices=["implicit", "paper"], help="Newmark scheme (default implicit)")
     ap.add_argument("--dt", type=float, default=d.dt, help=f"time step, s (default {d.dt})")
@@ -32,18 +39,10 @@ class _Parser(argparse.ArgumentParser):
 
 def _checked_common(a):
     """Check the options every command shares, before any work."""
-    from ._validation import as_seed
-
     a.seed = as_seed("--seed", a.seed)
 
 
 def cmd_simulate(a) -> int:
-    from ._validation import as_positive_int
-    from ._io import check_output_path
-    from .physics.params import CraneParams
-    from .inputs.sampling import sample_inputs
-    from .physics.simulate import memory_guard, simulate_batch
-
     _checked_common(a)
     samples = as_positive_int("--samples", a.samples)
     check_output_path(a.out, overwrite=a.force, flag="--force")  # before any work
@@ -51,7 +50,8 @@ def cmd_simulate(a) -> int:
     memory_guard("simulate", base, ns=samples)
     X = sample_inputs(samples, seed=a.seed, mean=base, sigma=a.sigma)
     t0 = time.perf_counter()
-    R = simulate_batch(X, base=base, scheme=a.scheme, progress=not a.quiet and samples >= 2000)
+    bar = not a.quiet and samples >= 2000 and importlib.util.find_spec("tqdm") is not None  # tqdm: the [progress] extra
+    R = simulate_batch(X, base=base, scheme=a.scheme, progress=bar)
     el = time.perf_counter() - t0
     R.save(a.out, overwrite=a.force, seed=a.seed, sigma=a.sigma, flag="--force")
     if not a.quiet:
@@ -60,8 +60,7 @@ def cmd_simulate(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-    from ._io import check_output_path, write_json_atomic
-    from .studies.reproduce import format_table, reproduce
+    from .studies.reproduce import format_table, reproduce  # the surrogate: the [surrogates] extra
 
     _checked_common(a)
     if a.json:
@@ -87,11 +86,6 @@ def _limit(text, base):
 
 
 def cmd_reliability(a) -> int:
-    from ._io import check_output_path, write_json_atomic
-    from .physics.params import CraneParams
-    from .inputs import InputDistribution
-    from .studies.reliability import reliability
-
     _checked_common(a)
     if a.json:
         check_output_path(a.json, overwrite=a.force, flag="--force")  # before any work
@@ -109,8 +103,54 @@ def cmd_reliability(a) -> int:
     return 0
 
 
+def _add_sweep_options(ap) -> None:
+    """The options of ``python -m cranelib sweep`` (the model options are added by the caller)."""
+    ap.add_argument("--samples", type=int, required=True, help="number of configurations")
+    ap.add_argument("--seed", type=int, default=2023, help="root seed (default 2023)")
+    ap.add_argument("--out", required=True, help="Zarr store (a folder); an existing one of the same settings is resumed")
+    ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster here)")
+    ap.add_argument("--chunk", type=int, default=20000, help="configurations per task (default 20000)")
+    ap.add_argument("--block", type=int, default=1000, help="configurations per generator and Zarr chunk (default 1000)")
+    ap.add_argument("--store-curves", action="store_true", help="store the curves too")
+    ap.add_argument("--float32", action="store_true", help="store the curves as float32")
+    ap.add_argument("--quantity", default="displacement", choices=CURVES, help="curves expanded (default displacement)")
+    ap.add_argument("--force", action="store_true", help="replace an existing store of other settings")
+    ap.add_argument("--quiet", action="store_true")
+
+
+def cmd_sweep(a) -> int:
+    """``python -m cranelib sweep``: every check before any store or cluster exists; a one-line summary."""
+    from .studies.sweep import SweepSetup, check_sweep, sweep  # Dask and Zarr: the [sweep] extra
+
+    inputs = InputDistribution(CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v), a.sigma)
+    setup = SweepSetup(chunk=a.chunk, block=a.block, quantity=a.quantity, store_curves=a.store_curves,
+                       float32=a.float32, scheme=a.scheme)
+    kw = dict(inputs=inputs, setup=setup, store=a.out, overwrite=a.force)
+    check_sweep(a.samples, a.seed, **kw)  # before connecting to a scheduler (which may take its 30 s timeout)
+    client = None
+    if a.scheduler:
+        from distributed import Client
+
+        client = Client(a.scheduler)
+    try:
+        t0 = time.perf_counter()
+        r = sweep(a.samples, a.seed, client=client, progress=not a.quiet, **kw)
+        el = time.perf_counter() - t0
+    except KeyboardInterrupt:
+        print(f"interrupted; the completed chunks are kept in {a.out!r}: run the same command to resume", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+    if not a.quiet:
+        n_chunks, p = -(-r.n_samples // a.chunk), min(10, r.kl.rank)
+        fixed = f", {len(r.repaired)} damaged block(s) of stored rows recomputed" if r.repaired else ""
+        print(f"swept {r.n_samples} configurations ({r.n_computed} of {n_chunks} chunks computed now{fixed}) in "
+              f"{el:.1f} s; lambda_1 = {r.kl.eigenvalues[0]:.4g}, Err({p}) = {r.kl.err(p):.3g} -> {a.out}")
+    return 0
+
+
 def main(argv=None) -> int:
-    from . import __version__
 
     ap = _Parser(prog="cranelib", description=__doc__.splitlines()[0])
     ap.add_argument("--version", action="version", version=f"cranelib {__version__}")
@@ -143,17 +183,14 @@ def main(argv=None) -> int:
     q.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     q.add_argument("--quiet", action="store_true")
     _add_model_options(q)
-    from .studies.sweep.run import add_cli_arguments, run_cli
-
     w = sub.add_parser("sweep", help="Monte Carlo sweep on a Dask cluster into a resumable Zarr store")
-    add_cli_arguments(w)
+    _add_sweep_options(w)
     _add_model_options(w)
     a = ap.parse_args(argv)
-    from .physics import SimulationError
 
     try:
         return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "reliability": cmd_reliability,
-                "sweep": run_cli}[a.cmd](a)
+                "sweep": cmd_sweep}[a.cmd](a)
     except (ValueError, OSError) as e:  # bad values, memory refused, existing/missing/unwritable output
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -147,8 +147,8 @@ def test_no_private_name_crosses_a_folder():
 
 #: folders whose import pulls a heavy third-party library (torch, dask, zarr, matplotlib, sympy): the only cranelib
 #: imports that may wait inside a function, so that e.g. the simulate command starts without torch
-DEFERRABLE = ("cranelib.surrogate", "cranelib.nn", "cranelib.studies.sweep", "cranelib.figures",
-              "cranelib.paper.derivation")
+DEFERRABLE = ("cranelib.surrogate", "cranelib.nn", "cranelib.studies.sweep", "cranelib.studies.reproduce",
+              "cranelib.figures", "cranelib.paper.derivation")
 
 
 def test_intra_package_imports_are_at_the_top():

@@ -49,6 +49,7 @@ def test_output_path_checked_before_any_work(tmp_path, monkeypatch, capsys):
         raise AssertionError("the simulation must not start")
 
     monkeypatch.setattr(simmod, "simulate_batch", boom)
+    monkeypatch.setattr(importlib.import_module("cranelib.__main__"), "simulate_batch", boom)  # the CLI's own name
     (tmp_path / "old.npz").write_bytes(b"old")
     assert main(["simulate", "--samples", "3", "--out", str(tmp_path / "old.npz")]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err

@@ -23,6 +23,15 @@ cloudpickle = pytest.importorskip("cloudpickle")
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the fault injection below runs on the workers
 
 SMALL = dict(chunk=40, block=20)  # 200 configurations: 5 chunks of 2 blocks
+SETUP_KEYS = {f.name for f in __import__("dataclasses").fields(sw.SweepSetup)}
+
+
+def run_sweep(n_samples, seed, **kw):
+    """``sw.sweep`` with the SweepSetup fields and the input distribution's base/sigma given flat."""
+    setup = sw.SweepSetup(**{k: kw.pop(k) for k in list(kw) if k in SETUP_KEYS})
+    if "base" in kw or "sigma" in kw:
+        kw["inputs"] = cl.InputDistribution(kw.pop("base", None) or cl.CraneParams(), kw.pop("sigma", 0.1))
+    return sw.sweep(n_samples, seed, setup=setup, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +46,7 @@ def client():
 @pytest.fixture(scope="module")
 def reference(client):
     """The uninterrupted, store-less sweep every other run is compared with."""
-    return sw.sweep(200, 11, client=client, **SMALL)
+    return run_sweep(200, 11, client=client, **SMALL)
 
 
 def _same(a, b):
@@ -76,7 +85,7 @@ def test_merge_equals_update_and_one_pass():
 
 
 def test_sample_is_per_block_not_sample_inputs():
-    plan = sw._make_plan(50, 4, 20, 10, "displacement", False, False, 0.1, "implicit", None)
+    plan = sw._make_plan(50, 4, sw.SweepSetup(chunk=20, block=10), cl.InputDistribution(cl.CraneParams(), 0.1))
     X = np.concatenate([sw.block_inputs(plan, b) for b in range(plan.n_blocks)])
     assert X.shape == (50, 5)
     assert np.array_equal(sw.block_inputs(plan, 2), cl.sample_inputs(10, np.random.default_rng(sw.block_seed(4, 2))))
@@ -94,7 +103,7 @@ def test_sample_is_per_block_not_sample_inputs():
 def test_bad_arguments_are_refused_before_any_work(kw, match):
     args = dict(n_samples=10, seed=1, chunk=20, block=10) | kw
     with pytest.raises(ValueError, match=match):
-        sw.sweep(args.pop("n_samples"), args.pop("seed"), client=object(), **args)
+        run_sweep(args.pop("n_samples"), args.pop("seed"), client=object(), **args)
 
 
 def test_simulation_error_pickles_with_index_and_inputs():
@@ -142,7 +151,7 @@ def test_sweep_figures():
 
 # --------------------------------------------------------------------------- on the cluster
 def test_kl_equals_one_shot_fit_on_the_stored_curves(client, reference, tmp_path, capsys):
-    r = sw.sweep(200, 11, client=client, store=tmp_path / "s.zarr", store_curves=True, progress=True,
+    r = run_sweep(200, 11, client=client, store=tmp_path / "s.zarr", store_curves=True, progress=True,
                  cov_norms=True, **SMALL)
     assert "100%" in capsys.readouterr().out  # Dask's progress bar
     curves = r.curves[:]
@@ -163,16 +172,16 @@ def test_kl_equals_one_shot_fit_on_the_stored_curves(client, reference, tmp_path
 
 
 def test_result_does_not_depend_on_chunk_size(client, reference):
-    r = sw.sweep(200, 11, client=client, chunk=100, block=20)
+    r = run_sweep(200, 11, client=client, chunk=100, block=20)
     assert np.array_equal(r.X, reference.X) and np.array_equal(r.qoi, reference.qoi)
     scale = np.abs(reference.kl.covariance).max()
     assert np.abs(r.kl.covariance - reference.kl.covariance).max() < 1e-13 * scale
-    other_seed = sw.sweep(40, 12, client=client, **SMALL)
+    other_seed = run_sweep(40, 12, client=client, **SMALL)
     assert not np.allclose(other_seed.X, reference.X[:40])
 
 
 def test_float32_store_and_other_quantity(client, tmp_path):
-    r = sw.sweep(40, 3, client=client, store=tmp_path / "f.zarr", store_curves=True, float32=True,
+    r = run_sweep(40, 3, client=client, store=tmp_path / "f.zarr", store_curves=True, float32=True,
                  quantity="velocity", chunk=20, block=20)
     assert r.curves.dtype == np.float32
     one = cl.KLExpansion.fit(r.curves[:].astype(np.float64), r.t)
@@ -183,16 +192,16 @@ def test_float32_store_and_other_quantity(client, tmp_path):
 
 def test_store_of_other_settings_is_refused(client, tmp_path):
     path = tmp_path / "s.zarr"
-    sw.sweep(40, 3, client=client, store=path, chunk=20, block=20)
+    run_sweep(40, 3, client=client, store=path, chunk=20, block=20)
     with pytest.raises(FileExistsError, match="differs in seed"):
-        sw.sweep(40, 4, client=client, store=path, chunk=20, block=20)
-    again = sw.sweep(40, 3, client=client, store=path, chunk=20, block=20)
+        run_sweep(40, 4, client=client, store=path, chunk=20, block=20)
+    again = run_sweep(40, 3, client=client, store=path, chunk=20, block=20)
     assert again.n_computed == 0  # finished store: nothing recomputed
     other = tmp_path / "notes"
     other.mkdir()
     (other / "keep.txt").write_text("x")
     with pytest.raises(FileExistsError, match="not a cranelib sweep store"):
-        sw.sweep(40, 3, client=client, store=other, chunk=20, block=20, overwrite=True)
+        run_sweep(40, 3, client=client, store=other, chunk=20, block=20, overwrite=True)
     assert (other / "keep.txt").exists()
 
 
@@ -221,18 +230,18 @@ def _remove_failure():
 
 
 def test_failing_chunk_reports_configuration_keeps_completed_chunks_and_resumes(client, reference, tmp_path):
-    plan = sw._make_plan(200, 11, 40, 20, "displacement", False, False, 0.1, "implicit", None)
+    plan = sw._make_plan(200, 11, sw.SweepSetup(chunk=40, block=20), cl.InputDistribution(cl.CraneParams(), 0.1))
     target = sw.block_inputs(plan, 6)[10]  # global row 130, in chunk 3 of 5
     path = tmp_path / "s.zarr"
     client.run(_inject_failure, float(target[0]))
     try:
         with pytest.raises(cl.SimulationError, match=r"configuration 130 .*4 of 5 chunks are complete") as info:
-            sw.sweep(200, 11, client=client, store=path, **SMALL)
+            run_sweep(200, 11, client=client, store=path, **SMALL)
     finally:
         client.run(_remove_failure)
     assert info.value.index == 130 and info.value.inputs["EI"] == target[0]
     assert np.array_equal(sw.completed_chunks(path), [0, 1, 2, 4])
-    resumed = sw.sweep(200, 11, client=client, store=path, **SMALL)  # the interrupted sweep, resumed
+    resumed = run_sweep(200, 11, client=client, store=path, **SMALL)  # the interrupted sweep, resumed
     assert resumed.n_computed == 1
     _same(resumed, reference)
 
@@ -240,7 +249,7 @@ def test_failing_chunk_reports_configuration_keeps_completed_chunks_and_resumes(
 @pytest.mark.slow
 def test_killed_driver_then_resume_equals_uninterrupted_run(client, reference, tmp_path):
     path = tmp_path / "s.zarr"
-    code = (f"import cranelib.studies.sweep.run as s; s.sweep(200, 11, store={str(path)!r}, chunk=40, block=20)")
+    code = (f"import cranelib.studies.sweep.run as s; s.sweep(200, 11, store={str(path)!r}, setup=s.SweepSetup(chunk=40, block=20))")
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
     try:
         deadline = time.monotonic() + 120
@@ -256,7 +265,7 @@ def test_killed_driver_then_resume_equals_uninterrupted_run(client, reference, t
     if done == 5:
         pytest.skip("the sweep finished before it could be interrupted (machine too fast for this size)")
     assert done >= 1
-    resumed = sw.sweep(200, 11, client=client, store=path, **SMALL)
+    resumed = run_sweep(200, 11, client=client, store=path, **SMALL)
     assert resumed.n_computed == 5 - done
     _same(resumed, reference)
 
@@ -266,10 +275,10 @@ def test_worker_killed_mid_sweep_gives_the_identical_result():
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     c = distributed.Client(cluster)
     try:
-        ref = sw.sweep(2000, 5, client=c, chunk=200, block=100)
+        ref = run_sweep(2000, 5, client=c, chunk=200, block=100)
         pids = c.run(os.getpid)  # {worker address: process id}
         out = {}
-        th = threading.Thread(target=lambda: out.setdefault("r", sw.sweep(2000, 5, client=c, chunk=200, block=100)))
+        th = threading.Thread(target=lambda: out.setdefault("r", run_sweep(2000, 5, client=c, chunk=200, block=100)))
         th.start()
         busy, deadline = [], time.monotonic() + 60
         while time.monotonic() < deadline and not busy:
@@ -318,10 +327,10 @@ def test_command_line_on_its_own_local_cluster(tmp_path):
 def test_bad_store_or_model_is_refused_before_a_store_or_cluster_exists(tmp_path):
     path = tmp_path / "s.zarr"
     with pytest.raises(ValueError, match=r"dt = 0.5 s is invalid"):
-        sw.sweep(40, 3, client=object(), store=path, base=cl.CraneParams(dt=0.5), chunk=20, block=20)
+        run_sweep(40, 3, client=object(), store=path, base=cl.CraneParams(dt=0.5), chunk=20, block=20)
     assert not path.exists()  # nothing left behind to block the corrected command
     with pytest.raises(FileNotFoundError, match="does not exist; create it first"):
-        sw.sweep(40, 3, client=object(), store=tmp_path / "no" / "s.zarr", chunk=20, block=20)
+        run_sweep(40, 3, client=object(), store=tmp_path / "no" / "s.zarr", chunk=20, block=20)
 
 
 def test_cli_checks_its_options_before_connecting_to_the_scheduler(tmp_path, capsys):
@@ -339,20 +348,20 @@ def test_unused_store_of_other_settings_is_replaced_without_force(client, tmp_pa
     from cranelib.studies.sweep import store as st
 
     path = str(tmp_path / "s.zarr")
-    old = sw._make_plan(40, 9, 20, 20, "displacement", False, False, 0.1, "implicit", cl.CraneParams(dt=0.02))
+    old = sw._make_plan(40, 9, sw.SweepSetup(chunk=20, block=20), cl.InputDistribution(cl.CraneParams(dt=0.02), 0.1))
     st.prepare_store(path, old.settings(), old.base.n_steps + 1, old.base.t, False)  # created, no chunk completed
-    r = sw.sweep(40, 3, client=client, store=path, chunk=20, block=20)
+    r = run_sweep(40, 3, client=client, store=path, chunk=20, block=20)
     assert r.n_computed == 2 and r.settings["seed"] == 3
     with pytest.raises(FileExistsError, match=r"holds another sweep with 2 completed chunk\(s\) \(differs in seed\)"):
-        sw.sweep(40, 4, client=client, store=path, chunk=20, block=20)
+        run_sweep(40, 4, client=client, store=path, chunk=20, block=20)
 
 
 @pytest.mark.parametrize("store", [False, True])
 def test_n_samples_the_block_does_not_divide(client, tmp_path, store):
     # 50 rows in blocks of 20 and chunks of 40: chunk 1 ends with a partial block of 10 rows
     kw = dict(store=tmp_path / "p.zarr", store_curves=True) if store else {}
-    r = sw.sweep(50, 6, client=client, chunk=40, block=20, **kw)
-    plan = sw._make_plan(50, 6, 40, 20, "displacement", False, False, 0.1, "implicit", None)
+    r = run_sweep(50, 6, client=client, chunk=40, block=20, **kw)
+    plan = sw._make_plan(50, 6, sw.SweepSetup(chunk=40, block=20), cl.InputDistribution(cl.CraneParams(), 0.1))
     X = np.concatenate([sw.block_inputs(plan, b) for b in range(plan.n_blocks)])
     assert plan.n_blocks == 3 and X.shape == (50, 5)
     assert np.array_equal(np.asarray(r.X[:]), X) and r.kl.n_samples == 50
@@ -376,7 +385,7 @@ def _chunk_file(path, array, block):
 ])
 def test_a_damaged_chunk_is_named_on_open_and_recomputed_on_resume(client, reference, tmp_path, array, block, damage, why):
     path = tmp_path / "s.zarr"
-    sw.sweep(200, 11, client=client, store=path, store_curves=True, **SMALL)
+    run_sweep(200, 11, client=client, store=path, store_curves=True, **SMALL)
     f = _chunk_file(path, array, block)
     assert f.is_file()
     if damage == "delete":
@@ -386,7 +395,7 @@ def test_a_damaged_chunk_is_named_on_open_and_recomputed_on_resume(client, refer
     rows = rf"rows {block * 20}\.\.{block * 20 + 19} \(block {block}\) are {why}"
     with pytest.raises(ValueError, match=rf"^store = .* is damaged: array '{array}' {rows}; run the same sweep again"):
         sw.open_sweep(path)
-    resumed = sw.sweep(200, 11, client=client, store=path, store_curves=True, **SMALL)
+    resumed = run_sweep(200, 11, client=client, store=path, store_curves=True, **SMALL)
     assert resumed.n_computed == 0 and resumed.repaired == [(array, block * 20, block * 20 + 19)]
     _same(resumed, reference)
     again = sw.open_sweep(path)
@@ -414,7 +423,7 @@ def test_full_disk_names_the_store_and_the_rows(tmp_path, monkeypatch):
     from cranelib.studies.sweep import store as st
 
     path = str(tmp_path / "s.zarr")
-    plan = sw._make_plan(40, 3, 20, 20, "displacement", False, False, 0.1, "implicit", None)
+    plan = sw._make_plan(40, 3, sw.SweepSetup(chunk=20, block=20), cl.InputDistribution(cl.CraneParams(), 0.1))
     st.prepare_store(path, plan.settings(), plan.base.n_steps + 1, plan.base.t, False)
 
     class Full:

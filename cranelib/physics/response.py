@@ -19,12 +19,14 @@ from .checks import MODELS, _check_choice, _check_positions
 from .model import energy, mode_tables
 from .params import INPUT_NAMES, CraneParams
 
-__all__ = ["Response", "BatchResponse", "BATCH_FORMAT", "BATCH_FORMAT_VERSION"]
+__all__ = ["Response", "BatchResponse", "BATCH_FORMAT", "BATCH_FORMAT_VERSION", "CURVES"]
 
 #: Format id and version of the batch files written by :meth:`BatchResponse.save`.
 BATCH_FORMAT = "cranelib.batch"
 BATCH_FORMAT_VERSION = 1
-_BATCH_ARRAYS = ("X", "t", "displacement", "velocity", "acceleration", "theta")
+#: The curves of a batch: midspan deflection (m), velocity (m/s), acceleration (m/s²), swing angle (rad).
+CURVES = ("displacement", "velocity", "acceleration", "theta")
+_BATCH_ARRAYS = ("X", "t", *CURVES)
 
 
 @dataclass(frozen=True)

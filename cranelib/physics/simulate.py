@@ -35,6 +35,7 @@ from .checks import (
     _check_positions, _check_resolution, _check_validity, _periods, _validity_problems
 )
 from .response import BatchResponse, Response
+from .. import _validation  # looked up at call time: tests stand in for the machine's memory
 
 
 #: Newton tolerances of the implicit scheme (relative to the state, absolute in m or rad).
@@ -72,10 +73,8 @@ def memory_guard(what, p: CraneParams, ns=None, n_curves=4):
     need = tables + ns * (per_row + 8.0 * 7)
     if need < MEMORY_CHECK_ABOVE:
         return
-    from .._validation import MEMORY_FRACTION, available_memory_bytes
-
-    avail = available_memory_bytes()
-    k = int((MEMORY_FRACTION * avail - tables) // per_row) if avail else 0
+    avail = _validation.available_memory_bytes()
+    k = int((_validation.MEMORY_FRACTION * avail - tables) // per_row) if avail else 0
     advice = (f"simulate X in chunks of at most {k} rows (simulate_batch(X[i:i + {k}]) for i in "
               f"range(0, {ns}, {k})), use fewer samples, or a larger dt" if k >= 1 else
               "even one sample does not fit: use a larger dt, a faster trolley (larger v) or fewer n_modes")

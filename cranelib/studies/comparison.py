@@ -30,6 +30,10 @@ from ..inputs import InputDistribution, as_input_distribution
 from ..kl import metrics
 from .._validation import as_positive_int
 from ..physics.params import INPUT_NAMES
+from ..physics.simulate import simulate_batch
+from ..kl.expansion import KLExpansion
+from .reproduce import check_heldout
+from ..inputs.designs import DESIGNS
 
 __all__ = ["REGRESSOR_IDS", "ComparisonSetup", "regressor_options", "score", "replicate_study", "velocity_study",
            "learning_curves",
@@ -110,8 +114,6 @@ def regressor_options(name: str, profile: str = "paper", inputs: InputDistributi
 
 
 def _simulate(X, base, scheme, output="displacement"):
-    from ..physics.simulate import simulate_batch
-
     R = simulate_batch(X, base=base, scheme=scheme)
     return getattr(R, output), R.t
 
@@ -149,7 +151,6 @@ def _fit_and_score(name, train, t, held, seed, inputs, setup, kl=None):
 def _fit_all(train, t, held, seed, inputs, setup, extra, records, progress):
     """Every regressor of ``setup`` on one training set ``(X, curves)`` (one KL fit shared), scored on the
     held-out ``(X, curves)``; records appended."""
-    from ..kl.expansion import KLExpansion
     from ..surrogate.regressors.base import one_blas_thread
 
     with one_blas_thread():  # small dense problems: one BLAS thread is faster on a shared machine
@@ -163,8 +164,6 @@ def _fit_all(train, t, held, seed, inputs, setup, extra, records, progress):
 
 
 def _check_sizes(n_samples, n_heldout, p):
-    from .reproduce import check_heldout
-
     check_heldout(as_positive_int("n_samples", n_samples), as_positive_int("n_heldout", n_heldout))
     if n_samples - n_heldout <= p:
         raise ValueError(f"p = {p} is invalid; allowed range: p < n_samples - n_heldout = {n_samples - n_heldout}")
@@ -172,8 +171,6 @@ def _check_sizes(n_samples, n_heldout, p):
 
 def _check_names(regressors, profile, inputs, designs=()):
     """Every regressor id, the profile and every design name, checked before anything is simulated."""
-    from ..inputs.designs import DESIGNS
-
     if isinstance(regressors, str) or not len(regressors):
         raise ValueError(f"regressors = {regressors!r} is invalid; allowed: a non-empty sequence of "
                          f"{', '.join(map(repr, REGRESSOR_IDS))}")
@@ -220,8 +217,6 @@ def velocity_study(*, inputs: InputDistribution | None = None, setup: Comparison
     order with ``Err(p) < tol`` of the training curves' KL expansion. Uses the Monte Carlo sample and
     hold-out of replicate 0 of :func:`replicate_study` with the same ``inputs`` and ``seed``. Returns
     ``(records, p)``; errors in m/s."""
-    from ..kl.expansion import KLExpansion
-
     inputs, setup = as_input_distribution(inputs), _setup(setup)
     _check_names(setup.regressors, setup.profile, inputs)
     _check_sizes(n_samples, n_heldout, 1)

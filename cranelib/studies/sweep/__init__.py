@@ -10,7 +10,8 @@ from ..._validation import require
 for _module in ("dask", "distributed", "zarr"):
     require(_module, "sweep", "cranelib.studies.sweep")
 
-from .run import QUANTITIES, SweepResult, SweepSimulationError, block_inputs, block_seed, completed_chunks, open_sweep, sweep
+from .run import (QUANTITIES, SweepResult, SweepSetup, SweepSimulationError, block_inputs, block_seed, check_sweep,
+                  completed_chunks, open_sweep, sweep)
 
-__all__ = ["sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
+__all__ = ["SweepSetup", "check_sweep", "sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
            "SweepSimulationError", "QUANTITIES"]

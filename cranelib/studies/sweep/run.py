@@ -46,17 +46,22 @@ from . import store as _st
 from ..._validation import as_positive_int, as_real, check_memory
 from .result import SweepResult, _acc_of, _from_store, _kl_from, open_sweep
 from .store import FORMAT, completed_chunks
-from ...kl.covariance import MomentAccumulator
+from ...inputs import InputDistribution, as_input_distribution
+from ...kl.covariance import MomentAccumulator, quadrature_weights
 from ...kl.expansion import KLExpansion
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import QOI_NAMES
 from ...physics import SimulationError
+from ...physics.response import CURVES
+from ...inputs.sampling import sample_inputs
+from ...physics.simulate import simulate_batch
+from ...physics.qoi import quantities
 
-__all__ = ["sweep", "check_sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
+__all__ = ["SweepSetup", "check_sweep", "sweep", "open_sweep", "completed_chunks", "block_seed", "block_inputs", "SweepResult",
            "SweepSimulationError", "QUANTITIES"]
 
 #: Response fields a sweep can expand (attributes of :class:`cranelib.BatchResponse`).
-QUANTITIES = ("displacement", "velocity", "acceleration", "theta")
+QUANTITIES = CURVES
 
 
 class SweepSimulationError(SimulationError):
@@ -111,8 +116,6 @@ def block_seed(seed: int, b: int) -> np.random.SeedSequence:
 
 def block_inputs(plan: _Plan, b: int) -> np.ndarray:
     """Inputs ``(rows, 5)`` of block ``b`` of a sweep (its own generator, see the module docstring)."""
-    from ...inputs.sampling import sample_inputs
-
     r0 = b * plan.block
     n = min(plan.block, plan.n_samples - r0)
     rng = np.random.default_rng(block_seed(plan.seed, b))
@@ -121,8 +124,6 @@ def block_inputs(plan: _Plan, b: int) -> np.ndarray:
 
 # --------------------------------------------------------------------------- tasks (run on the workers)
 def _simulate_block(plan: _Plan, b: int, X: np.ndarray):
-    from ...physics.simulate import simulate_batch
-
     try:
         return simulate_batch(X, base=plan.base, scheme=plan.scheme)
     except SimulationError as exc:
@@ -145,7 +146,6 @@ def _run_chunk(plan: _Plan, k: int, store: str | None, threads: int, plan_norms:
     ``plan_norms``: also ``acc.prefix_norms``, ``||C(Ns)||_F`` after each of its blocks)."""
     import numba
 
-    from ...physics.qoi import quantities
 
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     r0, r1 = plan.rows(k)
@@ -189,7 +189,6 @@ def _rewrite_blocks(plan: _Plan, store: str, blocks, threads: int) -> list:
     already in the tree). The rows are a pure function of the seed: the same numbers as the lost ones."""
     import numba
 
-    from ...physics.qoi import quantities
 
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     group = _st.open_group(store, "r+")
@@ -275,51 +274,17 @@ def _build_tree(plan: _Plan, store: str | None, threads: int, token: str, norms:
 
 
 # --------------------------------------------------------------------------- the driver
-def _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base) -> _Plan:
-    n_samples = as_positive_int("n_samples", n_samples)
-    if n_samples < 2:
-        raise ValueError(f"n_samples = {n_samples!r} is invalid; allowed range: n_samples >= 2 (the KL expansion "
-                         "needs at least 2 curves)")
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed = {seed!r} is invalid; allowed: an integer >= 0")
-    block = as_positive_int("block", block)
-    chunk = as_positive_int("chunk", chunk)
-    if chunk % block:
-        raise ValueError(f"chunk = {chunk!r} is invalid; allowed: a multiple of block = {block}")
-    if quantity not in QUANTITIES:
-        raise ValueError(f"quantity = {quantity!r} is invalid; allowed: {', '.join(QUANTITIES)}")
-    if scheme not in ("implicit", "paper"):
-        raise ValueError(f"scheme = {scheme!r} is invalid; allowed: 'implicit', 'paper'")
-    if base is not None and not isinstance(base, CraneParams):
-        raise ValueError(f"base = {base!r} is invalid; allowed: a CraneParams or None")
-    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
-    return _Plan(n_samples, int(seed), chunk, block, quantity, bool(store_curves), bool(float32), float(sigma),
-                 scheme, CraneParams() if base is None else base)
-
-
-def _local_client():
-    from ._local import local_client
-
-    return local_client()
-
-
-def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, store_curves=False,
-          quantity="displacement", float32=False, base=None, sigma=0.1, scheme="implicit", weights="trapezoid",
-          overwrite=False, progress=False, threads_per_task=1, cov_norms=False) -> SweepResult:
-    """Monte Carlo sweep of ``n_samples`` configurations on a Dask cluster, with a streaming KL expansion.
+@dataclasses.dataclass(frozen=True)
+class SweepSetup:
+    """How a sweep is cut, simulated and kept (checked by :func:`check_sweep`).
 
     Parameters
     ----------
-    n_samples : int
-        Number of configurations (>= 1).
-    seed : int
-        Root seed (>= 0); block ``b`` uses ``SeedSequence(seed).spawn(...)[b]`` (see :func:`block_seed`).
-    chunk : int
-        Configurations per task (a multiple of ``block``). Larger chunks: fewer tasks and accumulators
-        (each ``nt² x 8`` bytes on the wire), coarser load balance and resume granularity.
-    block : int
-        Configurations per generator, per ``simulate_batch`` call and per Zarr chunk (bounds the worker
-        memory). The sample depends on it; it is recorded in the store.
+    inputs : InputDistribution, optional
+        The random inputs and their base configuration (default the paper's).
+    setup : SweepSetup, optional
+        Chunks, blocks, the quantity expanded, what is stored, the scheme, the quadrature weights, threads
+        (default :class:`SweepSetup`).
     client : dask.distributed.Client, optional
         Where to run. Default: a ``LocalCluster`` on this machine (one worker process per core, one
         thread each), closed at the end.
@@ -330,23 +295,10 @@ def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, 
         completed chunks are read back: a block whose Zarr chunk was lost or corrupted is recomputed); one of
         other settings is refused unless ``overwrite`` (or none of its chunks was completed: then it is
         replaced). Without a store the inputs and QoIs come back to the driver.
-    store_curves : bool
-        Also store the curves (n_samples x nt values; needs ``store``).
-    quantity : {"displacement", "velocity", "acceleration", "theta"}
-        The curves expanded (midspan deflection m, velocity m/s, acceleration m/s², swing angle rad). The
-        QoIs always come from the displacement.
-    float32 : bool
-        Store the curves as float32 (the moments are always accumulated in float64).
-    base, sigma, scheme
-        As in :func:`cranelib.sample_inputs` (``mean=base``) and :func:`cranelib.simulate_batch`.
-    weights : {"trapezoid", "none", None} or array_like
-        Quadrature weights of the KL expansion (:class:`cranelib.KLExpansion`).
     overwrite : bool
         Replace an existing sweep store of other settings (or restart one of the same settings).
     progress : bool
         Show Dask's progress bar.
-    threads_per_task : int
-        numba threads of each task's ``simulate_batch`` (1: one per worker thread).
     cov_norms : bool
         Also return ``||C(Ns)||_F`` along the way (see :class:`SweepResult`), computed on the workers.
 
@@ -367,10 +319,8 @@ def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, 
         A configuration failed (its global ``index`` and ``inputs`` are attributes); completed chunks stay
         in the store, and running the same sweep again resumes after fixing nothing else.
     """
-    plan, threads, store = check_sweep(n_samples, seed, chunk=chunk, block=block, store=store,
-                                       store_curves=store_curves, quantity=quantity, float32=float32, base=base,
-                                       sigma=sigma, scheme=scheme, weights=weights, overwrite=overwrite,
-                                       threads_per_task=threads_per_task)
+    plan, threads, store = check_sweep(n_samples, seed, inputs=inputs, setup=setup, store=store, overwrite=overwrite)
+    weights = (setup or SweepSetup()).weights
     repair = []
     if store is not None:
         resuming = _st.prepare_store(store, plan.settings(), plan.base.n_steps + 1, plan.base.t, overwrite)
@@ -387,18 +337,20 @@ def sweep(n_samples, seed, *, chunk=20000, block=1000, client=None, store=None, 
             cluster.close()
 
 
-def check_sweep(n_samples, seed, *, chunk=20000, block=1000, store=None, store_curves=False, quantity="displacement",
-                float32=False, base=None, sigma=0.1, scheme="implicit", weights="trapezoid", overwrite=False,
-                threads_per_task=1):
+def check_sweep(n_samples, seed, *, inputs: InputDistribution | None = None, setup: SweepSetup | None = None,
+                store=None, overwrite=False):
     """Every check of :func:`sweep` that needs no cluster (arguments as there), before a store or a cluster
     exists: the arguments, the quadrature weights, the memory (without a store), the store (another sweep's,
     a missing folder) and the model (the time step against the stiffest and the shortest-rope
     configurations of the sample, simulated here). Returns ``(plan, threads_per_task, absolute store or None)``."""
-    from ...kl.covariance import quadrature_weights
-
-    plan = _make_plan(n_samples, seed, chunk, block, quantity, store_curves, float32, sigma, scheme, base)
-    threads = as_positive_int("threads_per_task", threads_per_task)
-    if store_curves and store is None:
+    inputs = as_input_distribution(inputs)
+    setup = SweepSetup() if setup is None else setup
+    if not isinstance(setup, SweepSetup):
+        raise ValueError(f"setup = {setup!r} is invalid; allowed: a SweepSetup or None")
+    plan = _make_plan(n_samples, seed, setup, inputs)
+    threads = as_positive_int("threads_per_task", setup.threads_per_task)
+    weights = setup.weights
+    if plan.store_curves and store is None:
         raise ValueError("store_curves = True needs a store (store=None keeps nothing but inputs and QoIs)")
     quadrature_weights(plan.base.t, weights)
     if store is None:
@@ -417,8 +369,6 @@ def _check_model(plan: _Plan) -> None:
     a time step too coarse for them (the ``ValueError`` of ``simulate_batch``) stops the sweep before any
     store or worker exists. A configuration that fails to simulate is left to the sweep, which reports it
     with its index and keeps the chunks that complete."""
-    from ...physics.simulate import simulate_batch
-
     best = {}
     for b in range(plan.n_blocks):
         X = block_inputs(plan, b)
@@ -493,49 +443,3 @@ def _execute(plan, client, store, weights, show_progress, threads, norms, repair
 
 
 # --------------------------------------------------------------------------- command line
-def add_cli_arguments(ap) -> None:
-    """The options of ``python -m cranelib sweep`` (the model options are added by the caller)."""
-    ap.add_argument("--samples", type=int, required=True, help="number of configurations")
-    ap.add_argument("--seed", type=int, default=2023, help="root seed (default 2023)")
-    ap.add_argument("--out", required=True, help="Zarr store (a folder); an existing one of the same settings is resumed")
-    ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster here)")
-    ap.add_argument("--chunk", type=int, default=20000, help="configurations per task (default 20000)")
-    ap.add_argument("--block", type=int, default=1000, help="configurations per generator and Zarr chunk (default 1000)")
-    ap.add_argument("--store-curves", action="store_true", help="store the curves too")
-    ap.add_argument("--float32", action="store_true", help="store the curves as float32")
-    ap.add_argument("--quantity", default="displacement", choices=QUANTITIES, help="curves expanded (default displacement)")
-    ap.add_argument("--force", action="store_true", help="replace an existing store of other settings")
-    ap.add_argument("--quiet", action="store_true")
-
-
-def run_cli(a) -> int:
-    """Run ``python -m cranelib sweep`` from parsed options; print a one-line summary."""
-    import time
-
-    base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v)
-    kw = dict(chunk=a.chunk, block=a.block, store=a.out, store_curves=a.store_curves, quantity=a.quantity,
-              float32=a.float32, base=base, sigma=a.sigma, scheme=a.scheme, overwrite=a.force)
-    check_sweep(a.samples, a.seed, **kw)  # before connecting to a scheduler (which may take its 30 s timeout)
-    client = None
-    if a.scheduler:
-        from distributed import Client
-
-        client = Client(a.scheduler)
-    try:
-        t0 = time.perf_counter()
-        r = sweep(a.samples, a.seed, client=client, progress=not a.quiet, **kw)
-        el = time.perf_counter() - t0
-    except KeyboardInterrupt:
-        import sys
-
-        print(f"interrupted; the completed chunks are kept in {a.out!r}: run the same command to resume", file=sys.stderr)
-        return 130
-    finally:
-        if client is not None:
-            client.close()
-    if not a.quiet:
-        n_chunks, p = -(-r.n_samples // a.chunk), min(10, r.kl.rank)
-        fixed = f", {len(r.repaired)} damaged block(s) of stored rows recomputed" if r.repaired else ""
-        print(f"swept {r.n_samples} configurations ({r.n_computed} of {n_chunks} chunks computed now{fixed}) in "
-              f"{el:.1f} s; lambda_1 = {r.kl.eigenvalues[0]:.4g}, Err({p}) = {r.kl.err(p):.3g} -> {a.out}")
-    return 0
