@@ -8,7 +8,7 @@ from _npz import rewrite_npz
 import pytest
 
 from cranelib.surrogate.regressors import REGRESSORS, GPRegressor, LMMLPRegressor, PCERegressor, make_regressor
-from cranelib.surrogate.surrogate import ExtrapolationWarning, Surrogate
+from cranelib.surrogate.surrogate import FORMAT_VERSION, ExtrapolationWarning, Surrogate
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])
 STD = 0.1 * MEANS
@@ -129,7 +129,7 @@ def test_load_rejects_bad_regressor_arrays(surrogates, name, tmp_path):
              "missing": ({}, (reg_keys[0],), f"missing key '{reg_keys[0]}'"),
              "nan": ({floats[0]: np.full_like(np.load(good)[floats[0]], np.nan)}, (), "NaN or inf"),
              "domain": ({}, ("domain_min",), "missing key 'domain_min'"),
-             "version": (dict(format_version=np.array(3)), (), "format_version 3")}
+             "version": (dict(format_version=np.array(FORMAT_VERSION + 1)), (), f"format_version {FORMAT_VERSION + 1}")}
     for case, (changes, drop, msg) in cases.items():
         bad = _rewrite(good, tmp_path / f"{case}.npz", drop=drop, **changes)
         with pytest.raises(ValueError, match="not a cranelib surrogate file: .*" + msg):

@@ -1,20 +1,23 @@
 """The surrogate file format: a plain ``.npz`` of numeric and string arrays (no pickle), version checked.
 
-Keys (format version 2, one layout for every regressor): ``format`` (str ``"cranelib-surrogate"``),
+Keys (format version 3, one layout for every regressor): ``format`` (str ``"cranelib-surrogate"``),
 ``format_version`` (int), ``regressor`` (str id, :data:`cranelib.surrogate.regressors.REGRESSORS`), ``n_in``,
 ``p``, ``input_names`` (str array), ``domain_min``/``domain_max`` (the training inputs' range), the KL keys
 ``t``, ``kl_weights``, ``kl_mean``, ``kl_eigenvalues`` (all), ``kl_eigenfunctions`` ``(nt, p)``, ``kl_rank``;
 the regressor's own arrays as ``reg_<name>`` (see its ``to_arrays``; for ``"lm-mlp"``: ``reg_hidden``,
 ``reg_activation``, ``reg_theta``, ``reg_x_min`` ... ``reg_eta_max``); optionally ``train_time_s``, the
 training record of a network (``best_epoch``, ``n_epochs``, ``stop_reason``, ``trainer``, ``restart_index``,
-``restart_val_mse``, ``history_*``) and the split ``split_train``/``split_val``/``split_test``. Only the
+``restart_val_mse``, ``history_*``) and the split ``split_train``/``split_val``/``split_test``; ``target`` (str,
+:data:`cranelib.surrogate.target.TARGETS`: what the KL describes) and the target's own arrays as ``target_<name>``
+(``target_coefficient`` = ``g L³ / 48`` of ``"static"``). Only the
 registered regressors can be saved (a user's own ``Regressor`` subclass is refused with a ``ValueError``:
 the file could not be read back).
 
 Version 1 files (cranelib up to commit 79575bd) are read too, and predict bit-identically: the network
 layout of ``"lm-mlp"`` (no ``regressor`` key in the oldest; ``hidden``, ``activation`` code 0 sigmoid / 1 tanh,
 ``weight_k`` ``(n_{k+1}, n_k)`` and ``bias_k`` per layer, ``x_min``/``x_max``/``eta_min``/``eta_max``), and
-the regressor layout of the others (version 2's without the training record).
+the regressor layout of the others (version 2's without the training record). Version 2 is version 3
+without the target keys. Files of versions 1 and 2 load with ``target = "curve"``, the only one they knew.
 
 Reading checks every key, dtype, shape and value and refuses anything else with one
 :class:`~cranelib.surrogate.regressors.FormatError`, ``"not a cranelib surrogate file: <path>: <why>"``;
@@ -33,6 +36,7 @@ from .._io import atomic_write
 from ..kl.expansion import TruncatedKL
 from ..nn.network import ACTIVATIONS, MLP, MinMaxScaler
 from .regressors import REGRESSORS, ArrayReader, FormatError, LMMLPRegressor
+from .target import TARGETS, StaticTarget
 
 __all__ = ["FORMAT_ID", "FORMAT_VERSION", "READ_VERSIONS", "FormatError", "save", "load", "to_arrays",
            "from_arrays"]
@@ -40,9 +44,9 @@ __all__ = ["FORMAT_ID", "FORMAT_VERSION", "READ_VERSIONS", "FormatError", "save"
 #: Identifier stored in every surrogate file (key ``format``).
 FORMAT_ID = "cranelib-surrogate"
 #: Version of the file layout written (key ``format_version``).
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 #: Versions read.
-READ_VERSIONS = (1, 2)
+READ_VERSIONS = (1, 2, 3)
 
 _ACT_NAMES = {code: name for name, code in ACTIVATIONS.items()}
 _RECORD_TEXT = ("stop_reason", "trainer")
@@ -55,7 +59,7 @@ def save(sur, path, overwrite: bool = False) -> None:
 
 
 def to_arrays(sur) -> dict:
-    """Every array of the version-2 layout (see the module docstring) for surrogate ``sur``."""
+    """Every array of the version-3 layout (see the module docstring) for surrogate ``sur``."""
     reg = sur.regressor
     if REGRESSORS.get(reg.name) is not type(reg):
         raise ValueError(f"regressor {reg.name!r} ({type(reg).__name__}) cannot be saved; allowed: "
@@ -67,7 +71,9 @@ def to_arrays(sur) -> dict:
          "domain_min": sur.domain[0], "domain_max": sur.domain[1],
          "t": tk.t, "kl_weights": tk.weights, "kl_mean": tk.mean, "kl_eigenvalues": tk.eigenvalues,
          "kl_eigenfunctions": np.ascontiguousarray(tk.eigenfunctions[:, : sur.p]),
-         "kl_rank": np.array(tk.rank, dtype=np.int64)}
+         "kl_rank": np.array(tk.rank, dtype=np.int64), "target": np.array(sur.target.name)}
+    for key, val in sur.target.to_arrays().items():
+        a[f"target_{key}"] = np.array(val, dtype=np.float64)
     for key, val in reg.to_arrays().items():
         val = np.asarray(val)
         if val.dtype == object:
@@ -145,7 +151,25 @@ def from_arrays(path, d: dict, cls):
         reg = REGRESSORS[reg_id].from_arrays(r.sub("reg_"))
         _probe(r, reg, reg_id, domain[0], p)
     record = _read_record(r)
-    return cls(reg, tkl, p, domain, input_names=names, split_indices=_read_split(r), record=record)
+    target = _read_target(r, ver, n_in)
+    return cls(reg, tkl, p, domain, input_names=names, split_indices=_read_split(r), record=record, target=target)
+
+
+def _read_target(r: ArrayReader, ver: int, n_in: int):
+    """The stored target (``"curve"`` for versions 1 and 2, which had no other)."""
+    if ver < 3:
+        return TARGETS["curve"]()
+    name = r.text("target", allowed=TARGETS)
+    if name == "static":
+        c = float(r.positive("target_coefficient", ()))
+        target = StaticTarget(coefficient=c)
+    else:
+        target = TARGETS[name]()
+    try:
+        target.check_inputs(n_in)
+    except ValueError as exc:
+        r.reraise(exc, "the stored target does not fit the inputs")
+    return target
 
 
 def _probe(r: ArrayReader, reg, reg_id, lo, p):

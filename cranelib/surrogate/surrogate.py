@@ -33,6 +33,7 @@ from .fileformat import FORMAT_ID, FORMAT_VERSION  # noqa: F401  (re-exported)
 from .fileformat import load as _load
 from .fileformat import save as _save
 from .regressors import Regressor, check_split, fit_on_rows, make_regressor
+from .target import CurveTarget, Target, make_target
 
 __all__ = ["Surrogate", "TruncatedKL", "ExtrapolationWarning"]
 
@@ -85,6 +86,9 @@ class Surrogate:
     record : dict, optional
         Training record: ``train_time_s``, and for a network ``history``, ``best_epoch``, ``n_epochs``,
         ``stop_reason``, ``trainer``, ``restart_index``, ``restart_val_mse``.
+    target : cranelib.surrogate.target.Target, optional
+        What ``kl`` and ``regressor`` describe (:mod:`cranelib.surrogate.target`): default the curves
+        themselves (:class:`~cranelib.surrogate.target.CurveTarget`).
 
     Attributes
     ----------
@@ -93,6 +97,8 @@ class Surrogate:
         The fitted regressor (``regressor.name`` its id; for the networks ``regressor.net``, ``regressor.theta``).
     domain : (ndarray, ndarray)
     kl : KLExpansion or TruncatedKL
+    target : cranelib.surrogate.target.Target
+        ``target.name`` is ``"curve"`` or ``"static"`` (the curves divided by their static deflection).
     train_result : TrainResult or None
         The kept training run of a network fitted in this session (``None`` after :meth:`load`).
     history : dict of ndarray
@@ -110,7 +116,7 @@ class Surrogate:
     """
 
     def __init__(self, regressor: Regressor, kl, p: int, domain, input_names=None, split_indices=None,
-                 record: dict | None = None):
+                 record: dict | None = None, target: Target | None = None):
         self.regressor = regressor
         self.p = int(p)
         lo, hi = (np.array(d, dtype=np.float64).reshape(-1) for d in domain)
@@ -124,6 +130,8 @@ class Surrogate:
         if len(input_names) != self.n_in:
             raise ValueError(f"input_names has {len(input_names)} entries, expected n_in = {self.n_in}")
         self.input_names = input_names
+        self.target = CurveTarget() if target is None else make_target(target)
+        self.target.check_inputs(self.n_in)
         self.train_result = getattr(regressor, "train_result", None)
         rec = dict(record or {})
         self.history: dict = rec.get("history", {})
@@ -179,7 +187,8 @@ class Surrogate:
         return self.regressor.predict_into(Xa, out)
 
     def predict_eta(self, X, *, warn: bool = True) -> np.ndarray:
-        """Reduced coordinates predicted by the regressor (de-normalized).
+        """Reduced coordinates predicted by the regressor (de-normalized): of the curves, or with
+        ``target = "static"`` of the curves divided by their static deflection.
 
         Parameters
         ----------
@@ -203,7 +212,8 @@ class Surrogate:
         """Response curves ``mean + sum_i sqrt(lambda_i) eta_i(X) phi_i`` (Eq. 13) for inputs ``X`` (as in
         :meth:`predict_eta`), shape ``(n, nt)`` or ``(nt,)`` on the grid :attr:`t`.
 
-        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))``; for the networks numpy only, no torch call.
+        Equal (to rounding) to ``kl.reconstruct(predict_eta(X))`` (times the target's scale ``s(X)`` with
+        ``target = "static"``); for the networks numpy only, no torch call.
         Inputs outside the training domain give an :class:`ExtrapolationWarning` unless ``warn=False``.
         """
         Xa, single = self._check_X(X)
@@ -213,6 +223,9 @@ class Surrogate:
         eta1[:, self.p] = 1.0
         self._eta(Xa, out=eta1[:, : self.p])
         out = eta1 @ self._recon
+        s = self.target.scale(Xa)
+        if s is not None:
+            out *= s[:, None]
         return out[0] if single else out
 
     def sobol_indices(self):
@@ -226,6 +239,9 @@ class Surrogate:
         """
         if not hasattr(self.regressor, "sobol_indices"):
             raise ValueError(f"regressor = {self.regressor.name!r} has no Sobol indices; allowed: 'pce'")
+        if self.target.scale(np.ones((1, self.n_in))) is not None:
+            raise ValueError(f"target = {self.target.name!r}: the chaos describes the scaled curve, not the curve; "
+                             "allowed: target = 'curve'")
         return self.regressor.sobol_indices(self._recon[: self.p])
 
     @property
@@ -240,7 +256,7 @@ class Surrogate:
     # ------------------------------------------------------------------ fit
     @classmethod
     def fit(cls, X, curves, t, p: int = 10, *, regressor="lm-mlp-fast", regressor_options=None, split=None,
-            seed=2023, kl_weights="trapezoid", input_names=None, kl=None) -> "Surrogate":
+            seed=2023, kl_weights="trapezoid", input_names=None, kl=None, target="curve") -> "Surrogate":
         """Fit the KL expansion and train the regressor of its coordinates.
 
         Parameters
@@ -275,7 +291,14 @@ class Surrogate:
             Column names of ``X`` (the crane's: :data:`cranelib.INPUT_NAMES`); default ``x0, x1, ...``.
         kl : KLExpansion, optional
             The expansion already fitted on exactly these ``curves`` (with these ``kl_weights``), to share one
-            fit between several regressors; checked by its sample count, grid and mean curve.
+            fit between several regressors; checked by its sample count, grid and mean curve (with
+            ``target = "static"``: fitted on the scaled curves).
+        target : {"curve", "static"} or cranelib.surrogate.target.Target
+            What the KL expansion and the regressor learn (:mod:`cranelib.surrogate.target`). ``"curve"``
+            (default): the curves, as the paper. ``"static"``: each curve divided by its configuration's
+            static midspan deflection ``(m_c + m_p) g L³ / (48 EI)`` (the paper's ``L`` and ``g``;
+            ``StaticTarget(base)`` for another girder), the prediction multiplied back; needs the crane's
+            five input columns.
 
         Returns
         -------
@@ -287,6 +310,7 @@ class Surrogate:
         the split. Normalizations use the training rows only.
         """
         reg = make_regressor(regressor, regressor_options)
+        target = make_target(target)
         X = as_2d_finite("X", X)
         curves = as_2d_finite("curves", curves)
         if curves.shape[0] != X.shape[0]:
@@ -296,6 +320,10 @@ class Surrogate:
         Ns = X.shape[0]
         p = as_positive_int("p", p)
         check_split(reg, Ns, split)
+        target.check_inputs(X.shape[1])
+        s = target.scale(X)
+        if s is not None:
+            curves = curves / s[:, None]
         kl = _kl_for(kl, curves, t, kl_weights)
         if p > kl.rank:
             raise ValueError(
@@ -305,7 +333,7 @@ class Surrogate:
         eta = kl.transform(curves, p)
         idx, rows, record = fit_on_rows(reg, X, eta, split, seed, eigenvalues=kl.eigenvalues[:p])
         return cls(reg, kl, p, (X[rows].min(axis=0), X[rows].max(axis=0)), input_names=input_names,
-                   split_indices=idx, record=record)
+                   split_indices=idx, record=record, target=target)
 
     def best_mse(self, units: str = "eta") -> dict:
         """MSE at the best epoch for the train / val / test rows (NaN for an empty set).
@@ -346,7 +374,7 @@ class Surrogate:
             (curve units) of the predicted curves (all points pooled, :mod:`cranelib.kl.metrics`); ``split``: :func:`cranelib.kl.metrics.error_split`
             into KL truncation (reference vs its p-term projection) and network regression
             (projection vs prediction); ``eta_mse`` and ``eta_r2``: of the predicted vs the
-            projected reduced coordinates; ``eta_mse_per_mode`` (shape ``(p,)``) and
+            projected reduced coordinates (of the scaled curves with ``target = "static"``); ``eta_mse_per_mode`` (shape ``(p,)``) and
             ``mode_error_share`` (shape ``(p,)``, sums to 1): each KL coordinate's part of the network error.
         """
         from ..kl import metrics
@@ -358,8 +386,11 @@ class Surrogate:
         if C.shape[0] != Xa.shape[0]:
             raise ValueError(f"curves has {C.shape[0]} rows but X has {Xa.shape[0]}; they must match")
         pred = self.predict(Xa, warn=False)
-        eta_ref = self._tkl.transform(C, self.p)
+        s = self.target.scale(Xa)
+        eta_ref = self._tkl.transform(C if s is None else C / s[:, None], self.p)
         proj = self._tkl.reconstruct(eta_ref)
+        if s is not None:
+            proj = proj * s[:, None]
         eta_pred = self.predict_eta(Xa, warn=False)
         return {
             "r2": metrics.r2_score(C, pred),
@@ -402,11 +433,12 @@ class Surrogate:
         cranelib.surrogate.FormatError
             (a ``ValueError``) ``"not a cranelib surrogate file: ..."`` for anything else that is wrong: not an
             npz archive, truncated or corrupted, pickled content, members that are not arrays, wrong format id
-            or version, missing keys, inconsistent shapes, non-finite values. Files of format versions 1 and 2
-            are read.
+            or version, missing keys, inconsistent shapes, non-finite values. Files of format versions 1, 2
+            and 3 are read (1 and 2 as ``target = "curve"``).
         """
         return _load(path, cls)
 
     def __repr__(self):
         tr = f", best_epoch={self.best_epoch}" if self.best_epoch is not None else ""
-        return f"Surrogate({self.regressor.name}, n_in={self.n_in}, p={self.p}, nt={self.nt}{tr})"
+        tg = "" if self.target.name == "curve" else f", target={self.target.name!r}"
+        return f"Surrogate({self.regressor.name}, n_in={self.n_in}, p={self.p}, nt={self.nt}{tg}{tr})"
