@@ -161,3 +161,94 @@ def test_bad_ensemble_options_are_one_line_errors(data):
                     (dict(calibration=0.01), r"^calibration = 0.01 of 60 rows gives 1 rows")):
         with pytest.raises(ValueError, match=msg):
             Ensemble.fit(X, C, t, p=1, regressor="rbf", **kw)
+
+
+# ------------------------------------------------------------------------------ the tail study
+def test_ball_design_fills_the_ball_and_features_are_one_to_one():
+    from cranelib.studies.comparison import distances
+    from cranelib.studies.tails import ball_design, physical_features
+
+    X = ball_design(400, 3, 5.0)
+    d = distances(X)
+    assert d.max() <= 5.0 + 1e-9 and np.mean(d > 4.0) > 0.5  # uniform in volume: most points near the shell
+    assert np.array_equal(X, ball_design(400, 3, 5.0))
+    F = physical_features(X)
+    L = CraneParams().L
+    assert np.allclose(L ** 3 / (48 * F[:, 0]), X[:, 0], rtol=1e-12)
+    assert np.allclose(F[:, 2] * F[:, 3], X[:, 3], rtol=1e-12)
+    with pytest.raises(ValueError, match=r"^radius = 12.0 is invalid"):
+        ball_design(10, 0, 12.0)
+
+
+@pytest.fixture(scope="module")
+def study():
+    from dataclasses import replace
+
+    from cranelib.studies import tails
+
+    s = replace(tails.QUICK, n_replicates=2, n_train=80, n_heldout=30, n_direct=600, n_surrogate=1200, n_directions=4)
+    fast = dict(regressor="rbf")
+    vs = [tails.Variant("curve-rbf", **fast), tails.Variant("static-rbf", target="static", **fast),
+          tails.Variant("static-ens", target="static", regressor="mlp-lbfgs", n_members=3, calibration=0.2,
+                        regressor_options=dict(hidden=(8,), max_iter=100))]
+    return tails.tail_study(vs, s, seed=5)
+
+
+def test_tail_study_reports_every_measure_against_the_direct_solver(study):
+    from cranelib.studies import tails
+
+    assert [(r.variant, r.replicate) for r in study.records] == [
+        (v, k) for k in range(2) for v in ("curve-rbf", "static-rbf", "static-ens")]
+    for r in study.records:
+        assert 0.99 < r.r2 <= 1 and r.r2_fluctuation <= r.r2
+        assert r.radii.tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0] and r.err_max.shape == (6,)
+        assert np.all(r.err_median <= r.err_max)
+        assert r.limits.size == 8 and r.inside.dtype == bool and 0 <= r.n_inside <= 8
+        qd, qs = r.quantiles["u_max"]["direct"], r.quantiles["u_max"]["surrogate"]
+        assert qd.n == 600 and qs.n == 1200
+        assert r.q999_inside == bool(qd.lo[-1] <= qs.value[-1] <= qd.hi[-1])
+        assert np.array_equal(r.inside, (r.exc_surrogate.p >= r.exc_direct.lo) & (r.exc_surrogate.p <= r.exc_direct.hi))
+        assert 0 <= r.ks_daf <= 1 and 0 <= r.ks_u <= 1
+        assert (r.band_coverage is None) == (r.variant != "static-ens")
+    # the scaled target on the same data and regressor: far closer in u_max out to 5 sigma
+    cur, sta = (np.median([r.err_max[-1] for r in study.by_variant(v)]) for v in ("curve-rbf", "static-rbf"))
+    assert sta < cur / 2
+    summ = tails.summarize(study)
+    assert set(summ) == {"curve-rbf", "static-rbf", "static-ens", "_direct"}
+    assert set(summ["static-rbf"]["targets"]) == {"exceedance", "q999", "ks_daf", "all"}
+    ens = study.by_variant("static-ens")
+    assert summ["static-ens"]["band_coverage"] == float(np.median([r.band_coverage for r in ens]))
+
+
+def test_tail_study_band_coverage_is_measured_on_the_heldout_curves(study):
+    """Refit one ensemble variant exactly as the study does and recount its coverage on the held-out curves."""
+    from cranelib.inputs.sampling import sample_inputs
+    from cranelib.physics.simulate import simulate_batch
+    from cranelib.studies import tails
+    from cranelib.studies.comparison import _streams
+
+    v = study.variants["static-ens"]
+    s = study.settings
+    s_design, s_held, s_fit = _streams(5, 1)
+    Xtr = sample_inputs(s.n_train, s_design)
+    R = simulate_batch(Xtr)
+    model = tails._fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams())
+    Xh = sample_inputs(s.n_heldout, s_held)
+    Ch = simulate_batch(Xh).displacement
+    assert model.fitted.coverage(Xh, Ch) == study.by_variant("static-ens")[1].band_coverage
+
+
+def test_bad_tail_study_options_are_one_line_errors():
+    from dataclasses import replace
+
+    from cranelib.studies import tails
+
+    for v, msg in (("nope", r"^variants entry 'nope' is invalid; allowed: 'paper'"),
+                   (tails.Variant("x", target="quasi"), r"^target = 'quasi' is invalid"),
+                   (tails.Variant("x", design="grid"), r"^design = 'grid' is invalid; allowed: 'random'"),
+                   (tails.Variant("x", features="log"), r"^features = 'log' is invalid"),
+                   (tails.Variant("x", n_members=0), r"^n_members = 0 is invalid")):
+        with pytest.raises(ValueError, match=msg):
+            tails.tail_study([v], tails.QUICK)
+    with pytest.raises(ValueError, match=r"^n_direct = 5000 is invalid; allowed range: 2 <= n_direct <= n_surrogate"):
+        tails.tail_study(["paper"], replace(tails.QUICK, n_direct=5000))

@@ -3,5 +3,7 @@
 - :mod:`.reproduce`: the paper's pipeline and its claims;
 - :mod:`.comparison`: the regressors side by side (chapter 10);
 - :mod:`.uq`: uncertainty quantification with the solver or a surrogate (chapter 11);
+- :mod:`.tails`: surrogate variants (physics-scaled target, inputs, designs, ensembles) measured against the
+  direct solver in the tails (issue 19);
 - :mod:`.sweep`: the Dask Monte Carlo sweep, its Zarr store and KL study (chapter 12).
 """

@@ -1,6 +1,8 @@
 """The surrogate: a truncated KL basis plus one regressor of its coordinates.
 
 - :mod:`.surrogate`: :class:`Surrogate` (fit, predict, save, load) and :class:`ExtrapolationWarning`;
+- :mod:`.target`: what the KL expansion describes: the curves, or the curves divided by their static deflection;
+- :mod:`.ensemble`: :class:`Ensemble`, several seeds of a surrogate with a calibrated pointwise band;
 - :mod:`.fileformat`: the safe ``.npz`` file format of a surrogate;
 - :mod:`.regressors`: the interchangeable regressors (``lm-mlp-fast``, ``lm-mlp``, ``mlp-lbfgs``, ``gp``,
   ``pce``, ``rbf``) behind one protocol.
@@ -12,5 +14,8 @@ require("torch", "surrogates", "cranelib.surrogate")
 
 from .surrogate import ExtrapolationWarning, Surrogate
 from .regressors import REGRESSORS, FormatError, Regressor, make_regressor
+from .target import TARGETS, StaticTarget
+from .ensemble import Ensemble
 
-__all__ = ["Surrogate", "ExtrapolationWarning", "FormatError", "REGRESSORS", "Regressor", "make_regressor"]
+__all__ = ["Surrogate", "ExtrapolationWarning", "FormatError", "REGRESSORS", "Regressor", "make_regressor",
+           "TARGETS", "StaticTarget", "Ensemble"]
