@@ -33,8 +33,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import as_positive_int, as_real
+from ..inputs.designs import DESIGNS, design_inputs, design_unit
+from ..inputs.sampling import sample_inputs
 from ..kl import metrics
 from ..physics.params import INPUT_NAMES, CraneParams
+from ..physics.qoi import quantities
+from ..physics.simulate import simulate_batch
+from .comparison import _streams
+from .uq.distribution import DEFAULT_LEVELS, exceedance, ks_distance, quantiles
+from .uq.models import evaluate
+from .uq.study import KS_AGREE, tail_limits
 
 __all__ = ["Variant", "VARIANTS", "TailSettings", "QUICK", "FULL", "TailRecord", "TailStudy", "tail_study",
            "ball_design", "physical_features", "targets_met", "summarize"]
@@ -50,8 +58,6 @@ def ball_design(n: int, seed, radius: float = 5.0, *, mean: CraneParams | None =
     of freedom), which fills the ball evenly. ``radius * sigma < 1`` keeps every input positive.
     """
     from scipy.stats import chi2, norm
-
-    from ..inputs.designs import design_unit
 
     n = as_positive_int("n", n)
     sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
@@ -97,7 +103,6 @@ class Variant:
     calibration: float = 0.1
 
     def check(self):
-        from ..inputs.designs import DESIGNS
         from ..surrogate.target import make_target
 
         make_target(self.target)
@@ -243,8 +248,6 @@ def _fit(variant: Variant, X, C, t, seed, base) -> _Model:
 
 
 def _design(variant: Variant, n, seed, base):
-    from ..inputs.designs import design_inputs
-
     if variant.design == "ball":
         return ball_design(n, seed, variant.width, mean=base)
     return design_inputs(n, seed, variant.design, mean=base, width=variant.width)
@@ -259,8 +262,6 @@ def _rays(n_directions, radii, seed, base):
 
 
 def _rel_err_u(model, X, u_ref, t, base):
-    from ..physics.qoi import quantities
-
     u = quantities(X, model(X), t, base=base).u_max
     return np.abs(u - u_ref) / np.abs(u_ref)
 
@@ -290,14 +291,6 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
     -------
     TailStudy
     """
-    from ..inputs.sampling import sample_inputs
-    from ..physics.qoi import quantities
-    from ..physics.simulate import simulate_batch
-    from .comparison import _streams
-    from .uq.distribution import DEFAULT_LEVELS, exceedance, ks_distance, quantiles
-    from .uq.models import evaluate
-    from .uq.study import tail_limits
-
     base = base or CraneParams()
     vs = {}
     for v in variants:
@@ -368,8 +361,6 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
 def targets_met(rec: TailRecord) -> dict:
     """The issue's three targets for one record: ``exceedance`` (all limits inside the direct interval),
     ``q999`` (the 99.9 % quantile of ``u_max`` inside the direct interval), ``ks_daf`` (below 0.01)."""
-    from .uq.study import KS_AGREE
-
     return {"exceedance": bool(np.all(rec.inside)), "q999": rec.q999_inside, "ks_daf": rec.ks_daf < KS_AGREE}
 
 
