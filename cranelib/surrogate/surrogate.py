@@ -17,6 +17,11 @@ others (``"mlp-lbfgs"``, ``"gp"``, ``"pce"``, ``"rbf"``) replace steps 2–4 by 
 inputs) raise an :class:`ExtrapolationWarning` naming the columns; :meth:`Surrogate.outside_domain`
 gives the flags.
 
+With ``target="static"`` (:mod:`cranelib.surrogate.target`) steps 1–5 work on each curve divided by its
+configuration's static midspan deflection ``(m_c + m_p) g L³ / (48 EI)``, and the prediction is multiplied
+back; the default ``target="curve"`` is the paper's surrogate, unchanged. :class:`cranelib.surrogate.Ensemble`
+gives a prediction with a calibrated band from several seeds.
+
 A fitted surrogate is saved to a plain ``.npz`` file that holds only numeric and string arrays
 (no pickle); see :meth:`Surrogate.save` for the format.
 """
