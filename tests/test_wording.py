@@ -460,3 +460,18 @@ def test_ch11_reliability_verdict_both_sides():
     assert "agrees with direct importance sampling at its limit (" in ch11.reliability_verdict([(0.3, d, good)])
     assert ch11.reliability_sentence([(0.3, d, good)]).startswith("Active learning agrees") and \
         ch11.reliability_sentence([(0.3, d, good)]).endswith(".")
+
+
+def test_ch11_tails_sentence_both_sides():
+    from cranelib.book.chapters import ch11_uq as ch11
+
+    def row(fewest, q999, ks, err):
+        return {"n_inside": {"fewest": fewest, "of": 8}, "targets": {"q999": q999}, "ks_daf": {"worst": ks},
+                "max_rel_err_mc": {"worst": err}}
+
+    s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.22), "static": row(8, 1.0, 0.023, 0.02)})
+    assert "at 8 of 8 limits (on the curves themselves: 4 of 8)" in s and "99.9 % quantile inside" in s
+    assert "falls from 22 % to 2 %" in s and "0.023 from the direct one, still above the bound" in s
+    s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.02), "static": row(7, 0.5, 0.008, 0.03)})
+    assert "99.9 % quantile outside" in s and "below the bound of 0.01" in s and "at 7 of 8 limits" in s
+    assert "rises from 2 % to 3 %" in s

@@ -15,6 +15,7 @@ n_cov_points: 12
   rare_n_direct: 1000
   rare_n_surrogate: 4000
   rel_limits: [0.35]
+  tail_directions: 6
 12_scale:
   n_sweep: 2000
   sweep_chunk: 400

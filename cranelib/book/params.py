@@ -154,6 +154,8 @@ SPECS: dict[str, Spec] = {
     "rare_p": _S("float", "FORM probability of the rare limit", 0, 0.01, lo_open=True),
     "rare_n_direct": _S("int", "importance-sampling budget of the direct solver", 100, 1_000_000),
     "rare_n_surrogate": _S("int", "importance-sampling budget of the surrogate", 100, 10_000_000),
+    "tail_replicates": _S("int", "replicates of the tail study (new training designs and fits)", 1, 50),
+    "tail_directions": _S("int", "directions of the tail study's error-against-distance check", 1, 1000),
     "rel_limits": _S("floats", "deflection limits of the reliability comparison, m", 0, 10, lo_open=True, min_len=1),
     "rel_halfwidth": _S("float", "relative half-width asked of each reliability estimate", 0, 1, lo_open=True),
     "rel_max_direct": _S("int", "direct-run budget of active learning", 50, 100_000),

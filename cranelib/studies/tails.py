@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import as_positive_int, as_real
-from ..inputs.designs import DESIGNS, design_inputs, design_unit
+from ..inputs.designs import DESIGNS, design_unit
+from ..inputs.sampling import design_inputs
 from ..inputs.sampling import sample_inputs
 from ..kl import metrics
 from ..physics.params import INPUT_NAMES, CraneParams

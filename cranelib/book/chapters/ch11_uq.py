@@ -165,3 +165,40 @@ def reliability_rows(rows, fmt=str) -> list:
                     f"{fmt(a.prob)} [{fmt(a.lo)}, {fmt(a.hi)}]", f"{a.n_direct:,}",
                     f"{round(a.check_agreement * a.n_check)} of {a.n_check}"])
     return out
+
+
+def tails_sentence(summary: dict) -> str:
+    """What dividing the curves by their static deflection changes (``summary``: :func:`cranelib.studies.tails.summarize`
+    of the variants ``paper`` and ``static``), in one sentence of the verdict box."""
+    a, b = summary["paper"], summary["static"]
+    n_of = b["n_inside"]["of"]
+
+    def inside(row):
+        return f"{row['n_inside']['fewest']:g} of {n_of}"
+
+    q = "inside" if b["targets"]["q999"] == 1.0 else "outside"
+    ks = b["ks_daf"]["worst"]
+    ks_words = "below" if ks < 0.01 else "still above"
+    ea, eb = a["max_rel_err_mc"]["worst"], b["max_rel_err_mc"]["worst"]
+    moves = "falls" if eb < ea else "rises" if eb > ea else "stays"
+    return (f"With the curves divided by their static deflection before the KL, the surrogate's exceedance lies "
+            f"inside the direct interval at {inside(b)} limits (on the curves themselves: {inside(a)}), its 99.9 % "
+            f"quantile {q} the direct interval, and its largest error in the peak deflection {moves} from "
+            f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one, "
+            f"{ks_words} the bound of 0.01.")
+
+
+def tails_rows(summary: dict) -> list:
+    """Table rows of the tail study: per variant the fluctuation R², the largest relative error of the peak
+    deflection over the direct Monte Carlo inputs, the limits inside the direct interval, the 99.9 % quantile and
+    the DAF's Kolmogorov–Smirnov distance (worst over the replicates)."""
+    names = {"paper": "curves (the default surrogate)", "static": "curves / static deflection"}
+    d = summary["_direct"]
+    rows = []
+    for key, label in names.items():
+        r = summary[key]
+        rows.append([label, f"{r['r2_fluctuation']['worst']:.5f}", f"{100 * r['max_rel_err_mc']['worst']:.3g} %",
+                     f"{r['n_inside']['fewest']} of {r['n_inside']['of']}", f"{r['q999_mm']:.1f}",
+                     f"{r['ks_daf']['worst']:.3g}"])
+    rows.append(["direct solver", "", "", "", f"{d['q999_mm']:.1f} [{d['q999_lo_mm']:.1f}, {d['q999_hi_mm']:.1f}]", ""])
+    return rows

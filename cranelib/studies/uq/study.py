@@ -20,11 +20,7 @@ from .rare import along_ray, importance_sampling, limit_for_probability
 
 __all__ = ["outside_box", "MCComparison", "compare_monte_carlo", "tail_limits", "quantile_rows", "quiet",
            "sobol_agreement", "first_departure", "max_index_difference", "RareCheck", "rare_check",
-           "same_ranking", "KS_AGREE", "RANK_FLOOR", "KS_DAF_BOUND", "OutsideDirect", "outside_direct"]
-
-#: The largest Kolmogorov–Smirnov distance between the surrogate's and the direct DAF distributions that issue 19
-#: accepts (the DAF is a ratio near 1: its distribution is a sharp test of the surrogate's shape).
-KS_DAF_BOUND = 0.01
+           "same_ranking", "KS_AGREE", "RANK_FLOOR", "OutsideDirect", "outside_direct"]
 
 
 def outside_box(X, X_train) -> np.ndarray:
@@ -232,9 +228,10 @@ class OutsideDirect:
 
 
 def outside_direct(mc: MCComparison, rare_direct=None, rare_surrogate=None,
-                   ks_daf_bound: float = KS_DAF_BOUND) -> OutsideDirect:
+                   ks_daf_bound: float | None = None) -> OutsideDirect:
     """Every place where ``mc``'s surrogate answers leave the direct intervals (exceedance at each limit, each
     quantile of u_max and DAF) and, given the two rare-limit estimates (``.pf``, ``.lo``, ``.hi``), the rare limit."""
+    ks_daf_bound = KS_AGREE if ks_daf_bound is None else ks_daf_bound  # the DAF's distributions agree below it
     e, es = mc.exc_direct, mc.exc_surrogate
     limits = tuple(float(u) for u, p, lo, hi in zip(mc.limits, es.p, e.lo, e.hi) if not lo <= p <= hi)
     qs = []
