@@ -41,7 +41,7 @@ from cranelib.studies.reliability import reliability  # noqa: E402
 
 
 def row(r, ref):
-    d = {"prob": r.prob, "lo": r.lo, "hi": r.hi, "n_direct": r.n_direct, "seconds": r.seconds}
+    d = {"prob": float(r.prob), "lo": float(r.lo), "hi": float(r.hi), "n_direct": int(r.n_direct), "seconds": float(r.seconds)}
     if ref is not None:
         d["error_vs_reference"] = r.prob / ref - 1
     return d
@@ -96,7 +96,8 @@ def uqpy_akmcs(limit, budget, population, seed, n_estimate=1_000_000):
     from cranelib.studies.uq.distribution import clopper_pearson
 
     lo, hi = clopper_pearson(k, n_estimate, 0.95)
-    return {"prob": p, "lo": lo, "hi": hi, "n_direct": int(ak.samples.shape[0]), "seconds": time.perf_counter() - t0,
+    return {"prob": float(p), "lo": float(np.squeeze(lo)), "hi": float(np.squeeze(hi)), "n_direct": int(ak.samples.shape[0]),
+            "seconds": time.perf_counter() - t0,
             "learning_population": int(population), "estimate_population": n_estimate}
 
 
@@ -121,6 +122,7 @@ def main(argv=None) -> int:
              "direct_runs_ratio_is_over_active": is10.n_direct / act.n_direct,
              "seconds_ratio_is_over_active": is10.seconds / act.seconds}
         rows.append(r)
+        sys.stdout.flush()
         print(f"limit {lim} m: reference P = {ref.prob:.4g} [{ref.lo:.4g}, {ref.hi:.4g}] ({ref.n_direct} runs)")
         print(f"  direct IS to 10 %: {is10.prob:.4g} ({is10.prob / ref.prob - 1:+.1%}), {is10.n_direct} runs, {is10.seconds:.1f} s")
         print(f"  active (ours):     {act.prob:.4g} ({act.prob / ref.prob - 1:+.1%}) [{act.lo:.4g}, {act.hi:.4g}], "
@@ -134,7 +136,7 @@ def main(argv=None) -> int:
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     out = os.path.join(HERE, "results", f"bench_reliability_{stamp}.json")
     write_json_atomic(out, {"benchmark": "reliability", "machine": machine(), "seed": a.seed, "rows": rows})
-    print(f"wrote {out}")
+    print(f"wrote {out}", flush=True)
     return 0
 
 

@@ -8,7 +8,8 @@ from _npz import rewrite_npz
 import pytest
 
 from cranelib.surrogate.regressors import REGRESSORS, GPRegressor, LMMLPRegressor, PCERegressor, make_regressor
-from cranelib.surrogate.surrogate import FORMAT_VERSION, ExtrapolationWarning, Surrogate
+from cranelib.surrogate import ExtrapolationWarning, Surrogate
+from cranelib.surrogate.fileformat import FORMAT_VERSION
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])
 STD = 0.1 * MEANS

@@ -280,6 +280,73 @@ class SweepSetup:
 
     Parameters
     ----------
+    chunk : int
+        Configurations per task (a multiple of ``block``). Larger chunks: fewer tasks and accumulators
+        (each ``nt² x 8`` bytes on the wire), coarser load balance and resume granularity.
+    block : int
+        Configurations per generator, per ``simulate_batch`` call and per Zarr chunk (bounds the worker
+        memory). The sample depends on it; it is recorded in the store.
+    quantity : {"displacement", "velocity", "acceleration", "theta"}
+        The curves expanded (midspan deflection m, velocity m/s, acceleration m/s², swing angle rad). The
+        QoIs always come from the displacement.
+    store_curves : bool
+        Also store the curves (n_samples x nt values; needs a store).
+    float32 : bool
+        Store the curves as float32 (the moments are always accumulated in float64).
+    scheme : {"implicit", "paper"}
+        Newmark scheme of :func:`cranelib.simulate_batch`.
+    weights : {"trapezoid", "none", None} or array_like
+        Quadrature weights of the KL expansion (:class:`cranelib.KLExpansion`).
+    threads_per_task : int
+        numba threads of each task's ``simulate_batch`` (1: one per worker thread).
+    """
+
+    chunk: int = 20000
+    block: int = 1000
+    quantity: str = "displacement"
+    store_curves: bool = False
+    float32: bool = False
+    scheme: str = "implicit"
+    weights: object = "trapezoid"
+    threads_per_task: int = 1
+
+
+def _make_plan(n_samples, seed, setup: SweepSetup, inputs) -> _Plan:
+    chunk, block, quantity, scheme = setup.chunk, setup.block, setup.quantity, setup.scheme
+    n_samples = as_positive_int("n_samples", n_samples)
+    if n_samples < 2:
+        raise ValueError(f"n_samples = {n_samples!r} is invalid; allowed range: n_samples >= 2 (the KL expansion "
+                         "needs at least 2 curves)")
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r} is invalid; allowed: an integer >= 0")
+    block = as_positive_int("block", block)
+    chunk = as_positive_int("chunk", chunk)
+    if chunk % block:
+        raise ValueError(f"chunk = {chunk!r} is invalid; allowed: a multiple of block = {block}")
+    if quantity not in QUANTITIES:
+        raise ValueError(f"quantity = {quantity!r} is invalid; allowed: {', '.join(QUANTITIES)}")
+    if scheme not in ("implicit", "paper"):
+        raise ValueError(f"scheme = {scheme!r} is invalid; allowed: 'implicit', 'paper'")
+    return _Plan(n_samples, int(seed), chunk, block, quantity, bool(setup.store_curves), bool(setup.float32),
+                 float(inputs.sigma), scheme, inputs.base)
+
+
+def _local_client():
+    from ._local import local_client  # distributed's LocalCluster, started only when no client is given
+
+    return local_client()
+
+
+def sweep(n_samples, seed, *, inputs: InputDistribution | None = None, setup: SweepSetup | None = None, store=None,
+          client=None, overwrite=False, progress=False, cov_norms=False) -> SweepResult:
+    """Monte Carlo sweep of ``n_samples`` configurations on a Dask cluster, with a streaming KL expansion.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of configurations (>= 2).
+    seed : int
+        Root seed (>= 0); block ``b`` uses ``SeedSequence(seed).spawn(...)[b]`` (see :func:`block_seed`).
     inputs : InputDistribution, optional
         The random inputs and their base configuration (default the paper's).
     setup : SweepSetup, optional
