@@ -109,6 +109,36 @@ def cmd_reliability(a) -> int:
     return 0
 
 
+def cmd_design(a) -> int:
+    from ._io import check_output_path, write_json_atomic
+    from .studies.design import DesignSettings, GirderFamily, Requirement, check_speeds, design
+
+    _checked_common(a)
+    if a.json:
+        check_output_path(a.json, overwrite=a.force, flag="--force")  # before any work
+    family = GirderFamily(sigma=a.sigma, s_range=(a.s_min, a.s_max))
+    speeds = check_speeds(a.speed, family)
+    req = Requirement(limit=_limit(a.limit, family.base), pf=a.pf, quantity=a.quantity)
+    r = design(speeds, req, family=family, seed=a.seed, settings=DesignSettings(max_train=a.max_train),
+               progress=not a.quiet)
+    unit = " m" if req.quantity == "u_max" else ""
+    print(f"lightest girder s*(v) meeting P({req.quantity} > {req.limit:.6g}{unit}) <= {req.pf:g}, verified by direct "
+          f"importance sampling ({100 * req.conf:g} % intervals):")
+    print(f"{'v m/s':>6} {'s_design':>9} {'m_b kg/m':>9} {'alpha':>6}  {'P at s_design':<27} {'P at 0.995 s_design':<27} "
+          "certified")
+    for d in r.designs:
+        x = d.verification
+        print(f"{d.v:6.3g} {d.s_design:9.5f} {d.mass:9.1f} {d.alpha:6.3f}  "
+              f"{f'{x.prob:.3g} [{x.lo:.3g}, {x.hi:.3g}]':<27} {f'{x.prob_check:.3g} [{x.lo_check:.3g}, {x.hi_check:.3g}]':<27} "
+              f"{'yes' if d.certified else 'no'}")
+    print(f"{r.n_direct} direct simulations ({r.n_train} to learn the surrogate, {r.n_verify} to verify) in "
+          f"{r.seconds:.1f} s")
+    if a.json:
+        write_json_atomic(a.json, {"speeds": list(speeds), **r.to_dict()}, overwrite=a.force, flag="--force")
+        print(f"wrote {a.json}")
+    return 0 if r.certified else 1
+
+
 def main(argv=None) -> int:
     from . import __version__
 
@@ -143,6 +173,21 @@ def main(argv=None) -> int:
     q.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     q.add_argument("--quiet", action="store_true")
     _add_model_options(q)
+    g = sub.add_parser("design", help="the lightest girder s*(v) meeting P(u_max > limit) <= pf at each trolley "
+                                      "speed (a surrogate over design and random inputs), verified by the solver")
+    g.add_argument("--speed", type=float, nargs="+", required=True, help="trolley speeds, m/s (0.2 to 3.0)")
+    g.add_argument("--limit", default="L/600", help="limit: metres (0.01) or a fraction of the span (L/600); "
+                                                    "dimensionless with --quantity daf (default L/600)")
+    g.add_argument("--pf", type=float, default=1e-3, help="target probability (default 1e-3)")
+    g.add_argument("--quantity", default="u_max", choices=["u_max", "daf"], help="default u_max")
+    g.add_argument("--s-min", type=float, default=0.5, help="smallest girder scale searched (default 0.5)")
+    g.add_argument("--s-max", type=float, default=4.0, help="largest girder scale searched (default 4)")
+    g.add_argument("--sigma", type=float, default=0.1, help="relative std of the random inputs (default 0.1)")
+    g.add_argument("--max-train", type=int, default=400, help="budget of the surrogate's solver runs (default 400)")
+    g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    g.add_argument("--json", help="write the designs to this JSON file")
+    g.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
+    g.add_argument("--quiet", action="store_true")
     from .studies.sweep.run import add_cli_arguments, run_cli
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep on a Dask cluster into a resumable Zarr store")
@@ -153,7 +198,7 @@ def main(argv=None) -> int:
 
     try:
         return {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "reliability": cmd_reliability,
-                "sweep": run_cli}[a.cmd](a)
+                "design": cmd_design, "sweep": run_cli}[a.cmd](a)
     except (ValueError, OSError) as e:  # bad values, memory refused, existing/missing/unwritable output
         print(f"error: {e}", file=sys.stderr)
         return 2

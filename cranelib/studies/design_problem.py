@@ -101,7 +101,11 @@ class GirderFamily:
 
     def check_speed(self, v, name: str = "v") -> float:
         lo, hi = self.v_range
-        return as_real(name, v, lo, hi, unit="m/s")
+        x = as_real(name, v, unit="m/s")
+        if not lo <= x <= hi:
+            raise ValueError(f"{name} = {v!r} m/s is invalid; allowed range: {lo:g} <= {name} <= {hi:g} m/s (the "
+                             "trolley speeds the girder family covers)")
+        return x
 
     def check_scale(self, s, name: str = "s") -> float:
         return as_real(name, s, 0.0, None, lo_open=True)
@@ -127,8 +131,11 @@ class GirderFamily:
         return np.all(np.atleast_2d(U) > -1.0 / self.sigma, axis=1)
 
     def u_static(self, s, U) -> np.ndarray:
-        """Static midspan deflection ``(m_c + m_p) g L³ / (48 EI)`` of the rows ``U``, m."""
-        return static_midspan_deflection(self.physical(s, U), self.base)
+        """Static midspan deflection ``(m_c + m_p) g L³ / (48 EI)`` of the rows ``U``, m (finite for every row: a
+        non-positive stiffness, ``z_1 <= -1/sigma``, counts as a tiny one; such rows carry no weight)."""
+        X = self.mean_inputs(s) * np.maximum(1.0 + self.sigma * np.atleast_2d(U), 1e-12)
+        b = self.base
+        return (X[:, 2] + X[:, 3]) * b.g * b.L ** 3 / (48.0 * X[:, 0])
 
     def mass(self, s) -> float:
         """Girder mass per metre ``163.2 s²``, kg/m."""

@@ -147,8 +147,8 @@ def _design_point(gfun, start, beta_t, h=1e-4):
     if start is None:
         g0, grad = val_grad(np.zeros(d))
         start = grad / max(np.linalg.norm(grad), 1e-12) * beta_t
-    res = optimize.minimize(lambda u: 0.5 * u @ u, start, jac=lambda u: u, method="SLSQP",
-                            constraints=[{"type": "eq", "fun": lambda u: val_grad(u)[0],
+    res = optimize.minimize(lambda u: 0.5 * u @ u, np.clip(start, -8, 8), jac=lambda u: u, method="SLSQP",
+                            bounds=[(-8.0, 8.0)] * d, constraints=[{"type": "eq", "fun": lambda u: val_grad(u)[0],
                                           "jac": lambda u: val_grad(u)[1][None]}],
                             options={"maxiter": 200, "ftol": 1e-10})
     if not res.success or abs(val_grad(res.x)[0]) > 1e-4:

@@ -1,0 +1,218 @@
+"""The girder design study (issue 20): the search on closed forms with exact answers, the verification, the peer,
+bad requests and the command line."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.stats import norm
+
+from cranelib.__main__ import main
+from cranelib.physics.params import CraneParams
+from cranelib.studies.design import (CHECK_RATIO, DesignSettings, GirderFamily, NoDesignError, Requirement,
+                                     Verification, brute_force, check_speeds, design, static_root, verify_design)
+from cranelib.studies.design import _secant
+
+FAM = GirderFamily()
+B = FAM.base
+K = B.g * B.L ** 3 / 48.0
+SMALL = DesignSettings(n_init=20, n_population=5000, n_block=1000, n_verify=8000)
+
+
+def _dyn(s, v):
+    """A speed- and stiffness-dependent amplification factor (a moving-load-like rise with v / s)."""
+    return 1.0 + 0.1 * v / s + 0.05 * math.sin(2.0 * v)
+
+
+def closed_model(X, params):
+    """``u_max = (m_c + m_p) g L³ / (48 EI) · D(s, v)``: ``u_max > limit`` is a normal linear limit state in z."""
+    s = (params.EI / B.EI) ** 0.25
+    return K * (X[:, 2] + X[:, 3]) / X[:, 0] * _dyn(s, params.v)
+
+
+def exact_p(s, v, limit=0.01, sigma=0.1):
+    """``P(k D (m_c + m_p) - limit EI > 0)`` with ``m_c, m_p, EI`` independent normals."""
+    d, EI = _dyn(s, v), B.EI * s ** 4
+    mean = K * d * (B.m_c + B.m_p) - limit * EI
+    sd = math.hypot(K * d * sigma * math.hypot(B.m_c, B.m_p), limit * sigma * EI)
+    return norm.cdf(mean / sd)
+
+
+def exact_root(v, pf=1e-3, limit=0.01):
+    return brentq(lambda s: math.log(exact_p(s, v, limit)) - math.log(pf), 1.0, 4.0, xtol=1e-13)
+
+
+# ----------------------------------------------------------------------------------------------- the problem
+def test_family_time_grid_covers_the_pass_with_small_steps():
+    for s, v in [(1.0, 0.2), (2.3, 0.7), (2.3, 1.3), (4.0, 3.0)]:
+        p = FAM.params(s, v)
+        assert p.EI == pytest.approx(4.5e4 * s ** 4) and p.m_b == pytest.approx(163.2 * s ** 2)
+        assert p.v == v and p.t[-1] == pytest.approx(B.L / v) and p.dt <= 0.01
+        assert (p.m_c, p.m_p, p.l) == (B.m_c, B.m_p, B.l)
+    assert FAM.mass(1.0) == pytest.approx(163.2) and FAM.f1(2.0) == pytest.approx(2 * FAM.f1(1.0))
+    assert FAM.alpha(1.0, 0.4) == pytest.approx(0.4 / (2 * FAM.f1(1.0) * 6.0))
+
+
+def test_static_root_is_exact_for_the_static_deflection():
+    req = Requirement()
+    s0 = static_root(FAM, req)
+    # the static deflection's limit state is the closed form with D = 1
+    d = K * (B.m_c + B.m_p) - req.limit * B.EI * s0 ** 4
+    sd = math.hypot(K * 0.1 * math.hypot(B.m_c, B.m_p), req.limit * 0.1 * B.EI * s0 ** 4)
+    assert norm.cdf(d / sd) == pytest.approx(1e-3, rel=1e-9)
+    assert math.isnan(static_root(FAM, Requirement(limit=1.2, quantity="daf")))
+
+
+# ----------------------------------------------------------------------------------------------- the search
+def test_design_finds_the_exact_root_of_a_closed_form_and_certifies_it():
+    speeds = (0.4, 3.0)
+    r = design(speeds, model=closed_model, seed=3, settings=DesignSettings(n_init=20, n_verify=8000))
+    assert r.accuracy["converged"] and r.certified
+    for d in r.designs:
+        s_star = exact_root(d.v)
+        # to the search's tolerance: the exact P at the found root inside the surrogate's interval, and
+        # the root within the 20 000-point population's sampling error (1.3 % on P, about 1.2e-4 on s)
+        assert d.p_root_lo <= exact_p(d.s_root, d.v) <= d.p_root_hi
+        assert d.s_root == pytest.approx(s_star, rel=3e-4)
+        assert d.s_design == pytest.approx(d.verification.s_design)
+        assert d.s_design == pytest.approx(d.s_root / math.sqrt(CHECK_RATIO)) or len(d.verifications) > 1
+        # the truth agrees with the certificates: feasible at s_design, not at 0.995 s_design
+        assert exact_p(d.s_design, d.v) <= 1e-3 < exact_p(CHECK_RATIO * d.s_design, d.v)
+        assert d.mass == pytest.approx(163.2 * d.s_design ** 2)
+    assert exact_root(3.0) > exact_root(0.4)  # the closed form's amplification grows with v: a heavier girder
+    assert r.n_direct == r.n_train + r.n_verify and r.n_train <= SMALL.max_train
+    assert r.accuracy["max_rel_error"] < 0.01
+    d = r.to_dict()
+    json.dumps(d)
+    assert d["certified"] is True and "surrogate" not in d and len(d["designs"]) == 2
+
+
+def test_design_of_the_amplification_factor():
+    """``DAF = D(s, v) exp(0.05 z_l)``: ``P(DAF > 1.3) = Phi((log D - log 1.3) / 0.05)``, exact root."""
+
+    def model(X, params):
+        s = (params.EI / B.EI) ** 0.25
+        z_l = (X[:, 4] / B.l - 1.0) / 0.1
+        return K * (X[:, 2] + X[:, 3]) / X[:, 0] * _dyn(s, params.v) * np.exp(0.05 * z_l)
+
+    v, limit = 3.0, 1.3
+    target = math.exp(math.log(limit) - 0.05 * norm.isf(1e-3))
+    s_star = brentq(lambda s: _dyn(s, v) - target, 0.5, 4.0, xtol=1e-13)
+    r = design([v], Requirement(limit=limit, quantity="daf"), model=model, seed=1, settings=SMALL)
+    d = r.designs[0]
+
+    def p_exact(s):
+        return norm.sf((math.log(limit) - math.log(_dyn(s, v))) / 0.05)
+
+    # P falls slowly with s here (d log P / d log s is about -8), so s is known to a few 0.1 %
+    assert d.p_root_lo <= p_exact(d.s_root) <= d.p_root_hi
+    assert d.s_root == pytest.approx(s_star, rel=5e-3)
+    for ver in d.verifications:  # the direct estimates hold the truth in their intervals
+        assert ver.lo <= p_exact(ver.s_design) <= ver.hi and ver.lo_check <= p_exact(ver.s_check) <= ver.hi_check
+
+
+def test_no_scale_in_the_range_meets_the_requirement():
+    with pytest.raises(NoDesignError, match=r"no girder scale s in \[0.5, 4\] meets .*static deflection alone needs"):
+        design([0.4], Requirement(limit=1e-4), model=closed_model)
+    fam = GirderFamily(s_range=(0.5, exact_root(3.0) * 0.99))  # the static root is inside, the dynamic one is not
+    with pytest.raises(NoDesignError, match=r"no girder scale s in \[0.5, .*\] meets the requirement at v = 3 m/s"):
+        design([3.0], family=fam, model=closed_model, settings=SMALL)
+    fam = GirderFamily(s_range=(exact_root(0.4) * 1.05, 4.0))
+    with pytest.raises(NoDesignError, match="every girder scale s in .* meets"):
+        design([0.4], family=fam, model=closed_model, settings=SMALL)
+
+
+# ----------------------------------------------------------------------------------------------- verification
+def test_verification_certifies_only_a_design_within_half_a_per_cent_of_the_lightest():
+    v = 1.5
+    s_star = exact_root(v)
+    good = verify_design(s_star / math.sqrt(CHECK_RATIO), v, model=closed_model, seed=2)
+    assert good.certified and good.hi <= 1e-3 < good.lo_check
+    assert good.n_direct == 2 * good.n_samples and good.s_check == pytest.approx(CHECK_RATIO * good.s_design)
+    heavy = verify_design(1.02 * s_star, v, model=closed_model, seed=2)  # feasible, but not the lightest
+    assert heavy.feasible and not heavy.lightest and not heavy.certified
+    light = verify_design(0.99 * s_star, v, model=closed_model, seed=2)  # infeasible
+    assert not light.feasible and not light.certified and light.lo > 1e-3
+
+
+def test_secant_moves_the_root_the_right_way():
+    def ver(s, p, pc):
+        return Verification(v=1.0, s_design=s, s_check=CHECK_RATIO * s, prob=p, lo=p, hi=p, prob_check=pc,
+                            lo_check=pc, hi_check=pc, n_samples=1, n_direct=2, feasible=False, lightest=False)
+
+    # log P linear in log s: the secant is exact
+    slope = -100.0
+    P = lambda s: 1e-3 * (s / 2.0) ** slope  # noqa: E731
+    assert _secant(ver(2.1, P(2.1), P(CHECK_RATIO * 2.1)), 1e-3) == pytest.approx(2.0, rel=1e-12)
+    assert _secant(ver(2.0, 0.0, 0.0), 1e-3) < CHECK_RATIO * 2.0  # nothing fails anywhere: lighter
+    assert _secant(ver(2.0, 0.5, 0.5), 1e-3) > 2.0  # everything fails: heavier
+
+
+def test_brute_force_peer_brackets_the_exact_root():
+    v = 0.4
+    (b,) = brute_force([v], model=closed_model, seed=0, n_samples=2000)
+    s_star = exact_root(v)
+    assert b.certified and s_star <= b.s_design <= s_star / CHECK_RATIO
+    assert b.n_direct == b.n_form + b.steps * b.n_samples and b.steps >= 5
+    json.dumps(b.to_dict())
+
+
+# ----------------------------------------------------------------------------------------------- bad requests
+@pytest.mark.parametrize("kw, message", [
+    (dict(pf=0.0), "pf = 0.0 is invalid; allowed range: 0.0 < pf < 1.0"),
+    (dict(pf=1.0), "pf = 1.0 is invalid"),
+    (dict(pf=1e-20), "pf = 1e-20 is invalid; allowed range: 6.2e-16 <= pf < 1"),
+    (dict(limit=0.0), "limit = 0.0 is invalid; allowed range: 0.0 < limit"),
+    (dict(limit=-0.01), "limit = -0.01 is invalid"),
+    (dict(limit=float("nan")), "limit = nan m is invalid"),
+    (dict(quantity="peak"), "quantity = 'peak' is invalid; allowed: 'u_max', 'daf'"),
+])
+def test_bad_requirement(kw, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")) as e:
+        Requirement(**kw)
+    assert "\n" not in str(e.value)
+
+
+def test_bad_speeds_and_family():
+    with pytest.raises(ValueError, match=r"speed = 3.5 m/s is invalid; allowed range: 0.2 <= speed <= 3 m/s"):
+        check_speeds([0.4, 3.5], FAM)
+    with pytest.raises(ValueError, match="speed = 0.1 m/s is invalid"):
+        design([0.1], model=closed_model)
+    with pytest.raises(ValueError, match=r"speeds = \[\] is invalid"):
+        check_speeds([], FAM)
+    with pytest.raises(ValueError, match=r"s_range = \(0.5, 99.0\) is invalid; allowed: an upper end <= 6.9"):
+        GirderFamily(s_range=(0.5, 99.0))
+    with pytest.raises(ValueError, match="v_range = .* is invalid"):
+        GirderFamily(v_range=(3.0, 0.2))
+    with pytest.raises(ValueError, match="n_population = 10 is invalid"):
+        DesignSettings(n_population=10)
+    with pytest.raises(ValueError, match="v = 5 m/s is invalid"):
+        FAM.params(2.0, 5)
+    assert isinstance(FAM.base, CraneParams)
+
+
+# ----------------------------------------------------------------------------------------------- command line
+@pytest.mark.parametrize("args, message", [
+    (["--speed", "3.5"], "error: speed = 3.5 m/s is invalid; allowed range: 0.2 <= speed <= 3 m/s"),
+    (["--speed", "0.4", "--pf", "1.5"], "error: pf = 1.5 is invalid; allowed range: 0.0 < pf < 1.0"),
+    (["--speed", "0.4", "--limit", "-1"], "error: limit = -1.0 is invalid; allowed range: 0.0 < limit"),
+    (["--speed", "0.4", "--limit", "L/60000"], "error: no girder scale s in [0.5, 4] meets P(u_max > 0.0001 m)"),
+    (["--speed", "0.4", "--limit", "abc"], "error: --limit = 'abc' is invalid"),
+    (["--speed", "0.4", "--s-max", "99"], "error: s_range = (0.5, 99.0) is invalid"),
+])
+def test_cli_one_line_errors(capsys, args, message):
+    assert main(["design", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1
+
+
+def test_cli_refuses_to_overwrite_before_any_work(tmp_path, capsys):
+    out = tmp_path / "d.json"
+    out.write_text("{}")
+    assert main(["design", "--speed", "0.4", "--json", str(out)]) == 2
+    assert "already exists; refusing to overwrite it (pass --force" in capsys.readouterr().err
+    assert out.read_text() == "{}"
