@@ -29,3 +29,10 @@ n_cov_points: 12
   cmp_design_heldout: 30
   cmp_design_replicates: 1
   cmp_settings: quick
+13_design:
+  design_speeds: [0.4, 3.0]
+  design_population: 5000
+  design_max_train: 120
+  design_peer_speeds: [0.4]
+  design_peer_samples: 1000
+  design_n_heldout: 40

@@ -155,6 +155,15 @@ SPECS: dict[str, Spec] = {
     "rare_n_direct": _S("int", "importance-sampling budget of the direct solver", 100, 1_000_000),
     "rare_n_surrogate": _S("int", "importance-sampling budget of the surrogate", 100, 10_000_000),
     # chapter 12 (sweeps beyond one machine): specs added by the sweep work go here
+    # chapter 13
+    "design_speeds": _S("floats", "trolley speeds of the trade-off curve, m/s (0.2 to 3.0)", 0.2, 3.0, min_len=1),
+    "design_span_ratio": _S("float", "deflection limit L/n: n (issue 20: 600)", 1, 100_000),
+    "design_pf": _S("float", "target probability of exceeding the limit (issue 20: 1e-3)", 0, 0.5, lo_open=True),
+    "design_population": _S("int", "importance-sampling population of each speed's surrogate estimate", 1000, 1_000_000),
+    "design_max_train": _S("int", "budget of the surrogate's solver runs", 20, 10_000),
+    "design_peer_speeds": _S("floats", "speeds at which the brute-force bisection is run, m/s", 0.2, 3.0, min_len=1),
+    "design_peer_samples": _S("int", "importance-sampling draws per bisection step of the peer", 100, 1_000_000),
+    "design_n_heldout": _S("int", "held-out solver runs of the surrogate's accuracy check", 10, 100_000),
     "n_sweep": _S("int", "curves of the large Dask sweep (chapter 12)", 200, 100_000_000),
     "sweep_chunk": _S("int", "configurations per Dask task of the sweep (a multiple of sweep_block)", 10, 1_000_000),
     "sweep_block": _S("int", "configurations per generator, simulate_batch call and Zarr chunk of the sweep", 10, 100_000),

@@ -3,7 +3,8 @@
 - :mod:`.paper`: the paper's figures and the verification plots (chapters 1–9);
 - :mod:`.surrogates`: the regressors side by side (chapter 10);
 - :mod:`.uq`: uncertainty quantification (chapter 11);
-- :mod:`.sweep`: the sweep at scale (chapter 12).
+- :mod:`.sweep`: the sweep at scale (chapter 12);
+- :mod:`.design`: the girder design under uncertainty (chapter 13).
 """
 
 try:  # figures import nothing of cranelib, not even its missing-extra helper: the same one-line message by hand

@@ -5,7 +5,8 @@ wording from the numbers it states (tested on both sides of each threshold in ``
 - :mod:`.ch05_training`: the trainer's stated defaults, the testing rows' labels, the verdict;
 - :mod:`.ch10_surrogates`: the comparison's sentences, selections of its records and its tables;
 - :mod:`.ch11_uq`: the UQ chapter's sentences and parameter checks;
-- :mod:`.ch12_scale`: the words of the sweep-against-small-sample comparison.
+- :mod:`.ch12_scale`: the words of the sweep-against-small-sample comparison;
+- :mod:`.ch13_design`: the design chapter's sentences (cost, accuracy, certificates, the curve's physics).
 
 Sentences several chapters share are in :mod:`cranelib.book.wording`.
 """
