@@ -216,3 +216,15 @@ def test_cli_refuses_to_overwrite_before_any_work(tmp_path, capsys):
     assert main(["design", "--speed", "0.4", "--json", str(out)]) == 2
     assert "already exists; refusing to overwrite it (pass --force" in capsys.readouterr().err
     assert out.read_text() == "{}"
+
+
+@pytest.mark.slow
+def test_cli_designs_one_speed_on_the_solver_and_writes_its_record(tmp_path, capsys):
+    out = tmp_path / "d.json"
+    assert main(["design", "--speed", "0.4", "--limit", "L/600", "--pf", "1e-3", "--json", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "lightest girder s*(v) meeting P(u_max > 0.01 m) <= 0.001" in text and "yes" in text
+    rec = json.loads(out.read_text())
+    d = rec["designs"][0]
+    assert rec["speeds"] == [0.4] and rec["certified"] is True
+    assert 2.3 < d["s_design"] < 2.4 and d["verifications"][-1]["hi"] <= 1e-3 < d["verifications"][-1]["lo_check"]
