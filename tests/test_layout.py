@@ -153,7 +153,8 @@ DEFERRABLE = ("cranelib.surrogate", "cranelib.nn", "cranelib.studies.sweep", "cr
 
 def test_intra_package_imports_are_at_the_top():
     lazy = [f"{name}:{node.lineno} imports {tgt}" for name, tgt, _, node, top in EDGES
-            if not top and not tgt.startswith(DEFERRABLE) and _area_of_file(name) not in ("__init__",)]
+            if not top and not tgt.startswith(DEFERRABLE) and _area_of_file(name) not in ("__init__",)
+            and not (name == "cranelib.__main__" and tgt.startswith("cranelib.studies"))]  # a command's study
     assert not lazy, "cranelib imports inside functions (lazy imports are for heavy third-party libraries):\n" + \
         "\n".join(lazy)
 
