@@ -14,6 +14,7 @@ chapters:
   - file: book/10_surrogates
   - file: book/11_uq
   - file: book/12_scale
+  - file: book/explorer
   - file: book/execution
   - file: book/references
   - file: book/cite

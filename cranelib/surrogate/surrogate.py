@@ -29,6 +29,7 @@ import numpy as np
 
 from ..kl.expansion import KLExpansion, TruncatedKL
 from .._validation import as_2d_finite, as_positive_int
+from .browser import browser_json
 from .fileformat import FORMAT_ID, FORMAT_VERSION  # noqa: F401  (re-exported)
 from .fileformat import load as _load
 from .fileformat import save as _save
@@ -214,6 +215,31 @@ class Surrogate:
         self._eta(Xa, out=eta1[:, : self.p])
         out = eta1 @ self._recon
         return out[0] if single else out
+
+    def reconstruction_matrix(self) -> np.ndarray:
+        """``B`` of shape ``(p + 1, nt)``: rows ``sqrt(lambda_i) phi_i`` (``i < p``), then the mean curve, so that
+        ``predict(X) = [predict_eta(X), 1] @ B`` (Eq. 13). A copy."""
+        return self._recon.copy()
+
+    def export_json(self, path=None, *, overwrite: bool = False, **meta) -> str:
+        """This surrogate as JSON for a web page (networks only): :func:`cranelib.surrogate.browser.browser_json`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            File to write atomically; an existing one raises :class:`FileExistsError` unless ``overwrite``.
+        overwrite : bool
+            Replace an existing ``path``. Default False.
+        **meta
+            ``input_units``, ``defaults`` (the inputs the page starts from), ``curve_unit``.
+
+        Returns
+        -------
+        str
+            The JSON text; a page that evaluates it as the module docstring says reproduces
+            :meth:`predict` to rounding.
+        """
+        return browser_json(self, path, overwrite=overwrite, **meta)
 
     def sobol_indices(self):
         """Pointwise first-order and total Sobol indices of the predicted curve (``"pce"`` only).

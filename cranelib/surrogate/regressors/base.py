@@ -13,7 +13,8 @@ coordinates ``eta`` (unit variance each, :meth:`cranelib.kl.KLExpansion.transfor
 
 Optional: ``uses_split`` (it divides all rows itself and has ``split_indices``), ``uses_eigenvalues``
 (``fit`` takes the KL eigenvalues), ``predict_into(X, out)``; a trained network also has ``train_result``,
-``restart_index`` and ``restart_scores``.
+``restart_index`` and ``restart_scores``; a feed-forward network has ``network_parts()`` (its weights and
+the affine maps around them, for :mod:`cranelib.surrogate.browser`).
 """
 
 from __future__ import annotations
@@ -63,6 +64,25 @@ class Regressor:
     @classmethod
     def from_arrays(cls, reader: "ArrayReader") -> "Regressor":  # pragma: no cover - interface
         raise NotImplementedError
+
+    def network_parts(self) -> dict:
+        """The fitted network as plain arrays: ``eta = net((X - x_shift) / x_scale) * y_scale + y_shift``.
+
+        Returns
+        -------
+        dict
+            ``activation`` (``"sigmoid"`` or ``"tanh"``, every hidden layer; the output layer is linear),
+            ``layers`` (list of ``(W, b)``, ``W`` of shape ``(n_out, n_in)``: a layer maps ``z`` to
+            ``W @ z + b``), ``x_shift``, ``x_scale`` (shape ``(n_in,)``, input units) and ``y_shift``,
+            ``y_scale`` (shape ``(p,)``, units of the KL coordinates).
+
+        Raises
+        ------
+        ValueError
+            For a regressor that is not a feed-forward network (``gp``, ``pce``, ``rbf``) or is not fitted.
+        """
+        raise ValueError(f"regressor = {self.name!r} is not a feed-forward network; allowed: "
+                         "'lm-mlp-fast', 'lm-mlp', 'mlp-lbfgs'")
 
     def _check_fitted(self):
         if not getattr(self, "fitted_", False):

@@ -205,6 +205,14 @@ class LMMLPRegressor(Regressor):
     def predict_into(self, X, out) -> np.ndarray:
         return self.predict(X, out=out)
 
+    def network_parts(self) -> dict:
+        """The network between the Eq. 19 min–max maps (see :meth:`Regressor.network_parts`)."""
+        self._check_fitted()
+        layers = [(W.copy(), b.copy()) for W, b in self.net.unflatten(self.theta)]
+        return {"activation": self.activation, "layers": layers,
+                "x_shift": self._xmin.copy(), "x_scale": self._xrange.copy(), "y_shift": self._emin.copy(),
+                "y_scale": self._erange.copy()}
+
     def to_arrays(self) -> dict:
         """The network (``hidden``, ``activation``, flat ``theta``), the Eq. 19 ranges and the settings
         ``trainer`` and ``restarts`` (the trainer options are not stored: a loaded regressor predicts, and

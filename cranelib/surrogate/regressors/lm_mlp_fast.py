@@ -140,6 +140,14 @@ class FastLMMLPRegressor(Regressor):
         Z = (np.asarray(X, dtype=np.float64) - self.x_mean) / self.x_std
         return self.net.forward_numpy(self.theta, Z) * self.y_scale + self.y_mean
 
+    def network_parts(self) -> dict:
+        """The network between the standardization maps (see :meth:`Regressor.network_parts`)."""
+        self._check_fitted()
+        layers = [(W.copy(), b.copy()) for W, b in self.net.unflatten(self.theta)]
+        return {"activation": self.activation, "layers": layers,
+                "x_shift": self.x_mean.copy(), "x_scale": self.x_std.copy(), "y_shift": self.y_mean.copy(),
+                "y_scale": self.y_scale.copy()}
+
     def to_arrays(self) -> dict:
         self._check_fitted()
         return {"hidden": np.array(self.hidden, dtype=np.int64), "activation": np.array(self.activation),
