@@ -47,7 +47,13 @@ latex:
   use_jupyterbook_latex: false
 
 sphinx:
+  # the API reference (book/api.md): autodoc reads the numpydoc docstrings through napoleon
+  extra_extensions: [sphinx.ext.autodoc, sphinx.ext.autosummary, sphinx.ext.napoleon]
   config:
+    napoleon_google_docstring: false
+    napoleon_numpy_docstring: true
+    autodoc_member_order: bysource
+    autodoc_typehints: none   # the docstrings give every type, with its unit
     # MathJax 2.7 served from html/_static/mathjax (book/build.py copies Debian's libjs-mathjax there), with
     # the CommonHTML output: its inline boxes sit on the text baseline, as the theme's CSS expects
     mathjax_path: mathjax/MathJax.js?config=TeX-AMS_CHTML

@@ -15,6 +15,9 @@ chapters:
   - file: book/11_uq
   - file: book/12_scale
   - file: book/explorer
+  - file: book/get_code
+  - file: book/glossary
+  - file: book/api
   - file: book/execution
   - file: book/references
   - file: book/cite

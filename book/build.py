@@ -60,6 +60,7 @@ BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 
 sys.path.insert(0, str(ROOT))
+from cranelib.book.pages import write_get_code_page  # noqa: E402
 from cranelib.book.params import ParameterError, validate  # noqa: E402
 from cranelib._io import write_json_atomic  # noqa: E402
 from cranelib.studies.reproduce import PROFILES as RUN_PROFILES  # noqa: E402
@@ -71,7 +72,7 @@ class BuildError(RuntimeError):
 
 # --------------------------------------------------------------------------------- chapters
 #: Pages of ``_toc.yml`` the builder writes itself (after executing the chapters).
-GENERATED = ("book/execution",)
+GENERATED = ("book/execution", "book/get_code")
 
 
 def toc_chapters(toc_path: Path) -> list[str]:
@@ -129,8 +130,9 @@ def source_digest() -> str:
     build records it, so that a stale build can be told from a current one."""
     import hashlib
 
-    files = sorted([*ROOT.glob("cranelib/**/*.py"), *BOOK.glob("*.ipynb"), *PROFILES.glob("*.yaml"),
-                    *(BOOK / "_static").glob("*"), ROOT / "_config.yml", ROOT / "_toc.yml", Path(__file__)])
+    files = sorted([*ROOT.glob("cranelib/**/*.py"), *BOOK.glob("*.ipynb"), *BOOK.glob("*.md"), *BOOK.glob("*.bib"),
+                    *PROFILES.glob("*.yaml"), *(BOOK / "_static").glob("*"), ROOT / "_config.yml", ROOT / "_toc.yml",
+                    Path(__file__)])
     h = hashlib.sha1()
     for f in files:
         h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes() + b"\0")
@@ -521,6 +523,7 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
         finish_notebook(src_dir / f"{c}.ipynb")
     write_execution_page(src_dir, chapters, artifacts, {"profile": pname, "params_file": params_file,
                                                         "source_digest": source_digest()})
+    write_get_code_page(src_dir, chapters, ROOT / "_config.yml", pname, params_file)
     if only and len(run) < len(chapters):
         print("book: --only given; skipping the HTML build", flush=True)
         return build_dir

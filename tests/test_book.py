@@ -1,18 +1,15 @@
 """The whole book, built once with the quick profile into a temporary folder (a user's _build is untouched).
 
-Set ``CRANELIB_BOOK_DIR`` to reuse an existing quick build (a folder holding ``_build/``) instead.
+Set ``CRANELIB_BOOK_DIR`` to reuse an existing quick build (a folder holding ``_build/``) instead. The build
+(``quick_book``) and the headless browser (``browser``) are fixtures of ``tests/conftest.py``, shared with
+``tests/test_pages.py``.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import re
-import shutil
-import subprocess
 import sys
-import tempfile
-import time
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -29,26 +26,6 @@ CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
            "06_prediction": 2, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 6, "12_scale": 2}
-CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
-
-
-@pytest.fixture(scope="session")
-def quick_book(tmp_path_factory):
-    """Build the quick book once; return its ``_build`` folder."""
-    given = os.environ.get("CRANELIB_BOOK_DIR")
-    if given:  # a build made earlier may stand in only if it was made from exactly the current sources
-        info = json.loads((Path(given) / "_build" / "artifacts" / "build.json").read_text())
-        if info.get("source_digest") != build.source_digest():
-            pytest.fail(f"CRANELIB_BOOK_DIR={given} was built from other sources than the current ones "
-                        "(source digest differs); rebuild it or unset the variable")
-        return Path(given) / "_build"
-    out = tmp_path_factory.mktemp("book")
-    t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, str(ROOT / "book" / "build.py"), "--profile", "quick", "--output", str(out),
-                        "--jobs", "2"], capture_output=True, text=True, timeout=900)
-    if r.returncode != 0:
-        pytest.fail(f"quick book build failed ({time.perf_counter() - t0:.0f} s):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
-    return out / "_build"
 
 
 class _Imgs(HTMLParser):
@@ -146,34 +123,6 @@ const done = arguments[arguments.length - 1];
 if (!window.MathJax || !MathJax.Hub) { done("none"); return; }
 MathJax.Hub.Queue(function () { done("done"); });
 """
-
-
-@pytest.fixture(scope="module")
-def browser():
-    # the browser checks fail, not skip, when Chromium is missing: skipping needs an explicit request
-    missing = [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
-    if missing:
-        if os.environ.get("CRANELIB_SKIP_BROWSER") == "1":
-            pytest.skip(f"CRANELIB_SKIP_BROWSER=1 and {missing} missing")
-        pytest.fail(f"{missing} not installed (Debian chromium, chromium-driver; environment/system-deps.sh "
-                    "installs them); set CRANELIB_SKIP_BROWSER=1 to skip the browser checks on purpose")
-    import selenium  # noqa: F401  (pinned in environment/requirements.txt: its absence is a failure)
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    profile = tempfile.mkdtemp(prefix="cranelib-chromium-")
-    opts = webdriver.ChromeOptions()
-    for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-              "--disable-background-networking", "--disable-component-update", "--disable-sync",
-              "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=1280,1600"):
-        opts.add_argument(a)
-    opts.binary_location = str(CHROMIUM)
-    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
-    driver.set_script_timeout(60)
-    driver.set_page_load_timeout(60)
-    yield driver
-    driver.quit()
-    shutil.rmtree(profile, ignore_errors=True)
 
 
 @pytest.mark.parametrize("stem", CHAPTERS, ids=lambda s: Path(s).name)

@@ -66,9 +66,10 @@ class LMMLPRegressor(Regressor):
         ``mu``, ``lr``; see :func:`cranelib.nn.trainer_defaults`) and ``theta0``, ``record_params``,
         ``num_threads``, ``verbose``; the data, ``seed`` and ``target_scale`` are set by :meth:`fit`.
 
-    Attributes (after :meth:`fit`)
-    ------------------------------
+    Attributes
+    ----------
     net : MLP
+        The network (set by :meth:`fit`, as are the attributes below).
     theta : ndarray, shape (net.n_params,)
     x_scaler, eta_scaler : MinMaxScaler
         Eq. 19 ranges of the inputs and of ``eta`` on the training rows of the kept run.

@@ -1,0 +1,187 @@
+"""The pages after the chapters, in the quick book (fixtures ``quick_book`` and ``browser`` of tests/conftest.py):
+the surrogate explorer (its curve against ``Surrogate.predict`` in headless Chromium), "Get the code", the
+glossary, the API reference and "Cite", each at 1400 and 390 px.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "book"))
+import build  # noqa: E402  (book/build.py)
+
+pytestmark = pytest.mark.slow  # needs the built book
+
+#: The pages these tests check (the explorer is also a chapter of tests/test_book.py).
+PAGES = ["book/explorer", "book/get_code", "book/glossary", "book/api", "book/cite"]
+WAIT_MATHJAX = """
+const done = arguments[arguments.length - 1];
+if (!window.MathJax || !MathJax.Hub) { done("none"); return; }
+MathJax.Hub.Queue(function () { done("done"); });
+"""
+
+
+def _page(build_dir, stem):
+    return build_dir / "html" / f"{stem}.html"
+
+
+def _open(browser, build_dir, stem, width):
+    browser.set_window_size(width, 1600)
+    browser.get(_page(build_dir, stem).as_uri())
+    return browser.execute_async_script(WAIT_MATHJAX)
+
+
+def test_the_new_pages_are_in_the_toc_after_the_chapters():
+    pages = build.toc_pages(ROOT / "_toc.yml")
+    chapters = [p for p in pages if re.match(r"book/\d\d_", p)]
+    assert all(pages.index(p) > pages.index(chapters[-1]) for p in PAGES)
+    assert pages.index("book/api") < pages.index("book/execution") < pages.index("book/cite")
+
+
+@pytest.mark.parametrize("width", [1400, 390])
+@pytest.mark.parametrize("stem", PAGES, ids=lambda s: Path(s).name)
+def test_page_renders_and_fits_the_screen(quick_book, browser, stem, width):
+    state = _open(browser, quick_book, stem, width)
+    assert browser.title and "404" not in browser.title
+    n_math = browser.execute_script("return document.querySelectorAll('article span.math, article div.math').length;")
+    if n_math:
+        assert state == "done"
+        errors = browser.execute_script("return document.querySelectorAll('.MathJax_Error, merror').length;")
+        assert errors == 0, f"{errors} MathJax errors"
+        text = browser.find_element("css selector", "article").text
+        assert "$$" not in text and "\\(" not in text, "unrendered TeX left on the page"
+    sideways = browser.execute_script("return [document.documentElement.scrollWidth, document.documentElement.clientWidth];")
+    assert sideways[0] <= sideways[1] + 1, f"the page scrolls sideways at {width} px: {sideways}"
+    logs = [e for e in browser.get_log("browser") if e.get("level") == "SEVERE"]
+    assert not logs, f"console errors: {logs[:3]}"
+
+
+# --------------------------------------------------------------------------- the explorer
+SET_AND_TIME = """
+const api = CraneExplorer.instances[0], x = arguments[0];
+const t0 = performance.now();
+api.fields.forEach((f, j) => { f.number.value = x[j]; });
+api.fields[0].number.dispatchEvent(new Event('input'));
+api.root.getBoundingClientRect();  // the layout of the redrawn page is part of the update
+const ms = performance.now() - t0;
+return {ms, curve: api.curve ? Array.from(api.curve) : null, outside: api.outside,
+        status: api.root.querySelector('.ce-status').textContent};
+"""
+
+
+@pytest.fixture(scope="module")
+def surrogate(quick_book):
+    import cranelib as cl
+
+    return cl.Surrogate.load(quick_book / "artifacts" / "surrogate.npz")
+
+
+def test_explorer_uses_chapter_5s_surrogate(quick_book):
+    text = _page(quick_book, "book/explorer").read_text()
+    assert "loaded from the file chapter 5 saved" in text
+    assert "crane-explorer.js" in text and 'type="application/json"' in text
+
+
+def test_explorer_curve_equals_predict_for_20_random_inputs(quick_book, browser, surrogate):
+    _open(browser, quick_book, "book/explorer", 1400)
+    assert browser.execute_script("return CraneExplorer.instances.length;") == 1
+    lo, hi = surrogate.domain
+    pad = (hi - lo) / 4
+    X = np.random.default_rng(2023).uniform(np.maximum(lo - pad, lo / 2), hi + pad, size=(20, surrogate.n_in))
+    times, worst = [], 0.0
+    for x in X:
+        got = browser.execute_script(SET_AND_TIME, [repr(float(v)) for v in x])
+        ref = surrogate.predict(x, warn=False)
+        assert got["curve"] is not None, got["status"]
+        rel = np.max(np.abs(np.array(got["curve"]) - ref)) / np.max(np.abs(ref))
+        worst = max(worst, rel)
+        assert rel <= 1e-9, f"page curve differs from Surrogate.predict by {rel:.2e} (relative) at {x}"
+        flags = surrogate.outside_domain(x)
+        assert got["outside"] == [surrogate.input_names[j] for j in np.flatnonzero(flags)]
+        if flags.any():
+            assert "Outside the training range" in got["status"] and "extrapolates" in got["status"]
+        else:
+            assert got["status"].startswith("Inside the training range")
+        times.append(got["ms"])
+    assert any(surrogate.outside_domain(X).any(axis=1)) and not all(surrogate.outside_domain(X).any(axis=1))
+    assert np.median(times) < 16, f"an update takes {np.median(times):.1f} ms (median of 20; max {max(times):.1f})"
+    print(f"worst relative difference {worst:.2e}; update median {np.median(times):.2f} ms, max {max(times):.2f} ms")
+
+
+def test_explorer_refuses_a_bad_value_without_drawing(quick_book, browser):
+    _open(browser, quick_book, "book/explorer", 1400)
+    got = browser.execute_script(SET_AND_TIME, ["-1", "163.2", "", "97.9", "2"])
+    assert got["curve"] is None and "EI, m_c must be positive numbers" in got["status"]
+    d = browser.execute_script("return document.querySelector('.crane-explorer .ce-curve').getAttribute('d');")
+    assert d == ""
+
+
+def test_explorer_works_at_390_px(quick_book, browser, surrogate):
+    _open(browser, quick_book, "book/explorer", 390)
+    res = browser.execute_script("""
+        const r = document.querySelector('.crane-explorer'), box = r.getBoundingClientRect();
+        const parts = Array.from(r.querySelectorAll('.ce-field, .ce-plot, input'));
+        return {width: box.width, right: box.right, view: document.documentElement.clientWidth,
+                over: parts.filter(e => e.getBoundingClientRect().right > box.right + 1).length,
+                plot: r.querySelector('.ce-plot').getBoundingClientRect().width,
+                labels: Array.from(r.querySelectorAll('.ce-field label')).map(l => l.textContent)};""")
+    assert res["right"] <= res["view"] + 1 and res["over"] == 0, res
+    assert res["plot"] >= 0.9 * res["width"], res
+    assert res["labels"] == [f"{n} ({u})".replace("_", "") for n, u in zip(
+        surrogate.input_names, ["N·m²", "kg/m", "kg", "kg", "m"])]
+    x = (surrogate.domain[0] + surrogate.domain[1]) / 2
+    got = browser.execute_script(SET_AND_TIME, [repr(float(v)) for v in x])
+    ref = surrogate.predict(x, warn=False)
+    assert np.max(np.abs(np.array(got["curve"]) - ref)) <= 1e-9 * np.max(np.abs(ref))
+
+
+# --------------------------------------------------------------------------- the reader's path
+def test_get_code_page(quick_book):
+    text = _page(quick_book, "book/get_code").read_text()
+    readme = (ROOT / "README.md").read_text()
+    for cmd in ("make book", "make test"):
+        assert cmd in readme and cmd in text
+    assert "environment/requirements.txt" in text and "environment/system-deps.sh" in text
+    url = (yaml.safe_load((ROOT / "_config.yml").read_text()).get("repository") or {}).get("url") or ""
+    assert (f"git clone {url} cranelib" if url else "repository.url") in text
+    for stem in build.toc_chapters(ROOT / "_toc.yml"):
+        name = Path(stem).name
+        assert re.search(rf"<code[^>]*>(<span[^>]*>)?{name}(</span>)?</code></p></td>\s*<td[^>]*><p>[\d.]+ (s|min)",
+                         text), f"no run time for {name}"
+        assert f"--only {name}" in text
+
+
+def test_glossary_names_both_meanings_of_beta_and_phi(quick_book, browser):
+    _open(browser, quick_book, "book/glossary", 1400)
+    text = browser.find_element("css selector", "article").text
+    for what in ("Newmark", "reliability index", "mode shape", "KL eigenfunction", "N·m²", "kg/m", "m²·s"):
+        assert what in text, what
+    rows = browser.execute_script("return document.querySelectorAll('article table tbody tr').length;")
+    assert rows >= 60
+
+
+def test_api_reference_documents_the_public_library(quick_book):
+    import cranelib as cl
+
+    text = _page(quick_book, "book/api").read_text()
+    for name in set(cl.__all__) - {"__version__", "INPUT_NAMES", "INPUT_UNITS"}:
+        assert re.search(rf'id="cranelib\.\w+\.{name}"', text), f"cl.{name} is not documented"
+    for target in ("cranelib.surrogate.Surrogate.export_json", "cranelib.surrogate.browser.evaluate",
+                   "cranelib.studies.reliability.reliability", "cranelib.studies.uq.sobol_indices"):
+        assert f'id="{target}"' in text, target
+    index = (quick_book / "html" / "genindex.html").read_text()
+    assert "CraneParams" in index and "export_json" in index
+
+
+def test_cite_page_has_bibtex_for_the_paper_and_the_companion(quick_book):
+    text = _page(quick_book, "book/cite").read_text()
+    assert "@article{trinh2023" in re.sub(r"<[^>]+>", "", text)
+    assert "@software{cranelib2026" in re.sub(r"<[^>]+>", "", text)
+    assert "CITATION.cff" in text
