@@ -90,3 +90,29 @@ def test_citation_cff_is_valid_cff_1_2():
     for ref in cff["references"]:
         assert set(("type", "title", "authors")) <= set(ref)
         assert "doi" not in ref or DOI.match(ref["doi"]), ref["doi"]
+
+
+# --------------------------------------------------------------------------- the "Get the code" page
+def test_get_code_page_text_on_both_sides():
+    from cranelib.book import pages
+
+    assert [pages.duration(s) for s in (0.5, 8.23, 42.4, 150, 3700)] == ["0.5 s", "8.2 s", "42 s", "2 min", "1 h 02 min"]
+    text = pages.get_code_page("https://example.org/cranelib.git", {"00_intro": 3.2, "05_training": 1234.0,
+                                                                    "explorer": None}, "paper", "my.yaml")
+    assert "git clone https://example.org/cranelib.git cranelib" in text and "make book" in text and "make test" in text
+    assert "| `05_training` | 21 min | `python book/build.py --profile paper --params my.yaml --only 05_training` |" in text
+    assert "| `explorer` | not run in this build |" in text and "the paper profile's times" in text
+    quick = pages.get_code_page("", {"00_intro": 3.2}, "quick")
+    assert "names no repository" in quick and "<repository URL>" in quick and "`quick` profile's times" in quick
+
+
+def test_repository_url_is_read_from_the_config(tmp_path):
+    from cranelib.book import pages
+
+    cfg = tmp_path / "_config.yml"
+    cfg.write_text("repository:\n  url: https://example.org/x\n")
+    assert pages.repository_url(cfg) == "https://example.org/x"
+    cfg.write_text("title: t\n")
+    assert pages.repository_url(cfg) == ""
+    assert pages.repository_url(ROOT / "_config.yml") == (yaml.safe_load((ROOT / "_config.yml").read_text())
+                                                          .get("repository") or {}).get("url", "")

@@ -5,8 +5,10 @@
 # environment/system-deps.sh installs libjs-mathjax, chromium and chromium-driver there with apt-get.
 # The executed-notebook cache is the builder's artifacts folder (_build/artifacts: the Monte Carlo data and
 # the trained surrogate, each stored with the settings it was made with): an exact hit restores the files
-# of the same sources; otherwise the newest earlier cache is restored and book/build.py reuses a file only
-# where its settings match the current ones, rebuilding the rest.
+# of the same sources; otherwise the newest cache made with the same solver, sampler and pinned environment
+# (cranelib/physics, cranelib/inputs, environment/requirements.txt) is restored, and book/build.py reuses a
+# file only where its settings match the current ones, rebuilding the rest. A change of the solver or the
+# environment starts from an empty cache, so that no number of an older solver reaches the published book.
 name: book
 
 on:
@@ -47,9 +49,9 @@ jobs:
         uses: actions/cache@v5
         with:
           path: _build/artifacts
-          key: book-artifacts-${{ runner.os }}-${{ hashFiles('cranelib/**/*.py', 'book/**', '_config.yml', '_toc.yml', 'environment/requirements.txt') }}
+          key: book-artifacts-${{ runner.os }}-${{ hashFiles('cranelib/physics/**', 'cranelib/inputs/**', 'environment/requirements.txt') }}-${{ hashFiles('cranelib/**', 'book/**', '_config.yml', '_toc.yml') }}
           restore-keys: |
-            book-artifacts-${{ runner.os }}-
+            book-artifacts-${{ runner.os }}-${{ hashFiles('cranelib/physics/**', 'cranelib/inputs/**', 'environment/requirements.txt') }}-
 
       - name: make book (the paper profile)
         run: make book
