@@ -96,7 +96,8 @@ def test_citation_cff_is_valid_cff_1_2():
 def test_get_code_page_text_on_both_sides():
     from cranelib.book import pages
 
-    assert [pages.duration(s) for s in (0.5, 8.23, 42.4, 150, 3700)] == ["0.5 s", "8.2 s", "42 s", "2 min", "1 h 02 min"]
+    assert [pages.duration(s) for s in (0.5, 6.97, 8.23, 42.4, 150, 3700)] == ["0.5 s", "7.0 s", "8.2 s", "42 s", "2 min",
+                                                                                  "1 h 02 min"]
     text = pages.get_code_page("https://example.org/cranelib.git", {"00_intro": 3.2, "05_training": 1234.0,
                                                                     "explorer": None}, "paper", "my.yaml")
     assert "git clone https://example.org/cranelib.git cranelib" in text and "make book" in text and "make test" in text

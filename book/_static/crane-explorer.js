@@ -62,7 +62,7 @@
 
   // ------------------------------------------------------------------ the page
   const SVG = "http://www.w3.org/2000/svg";
-  const W = 640, H = 340, M = {l: 56, r: 12, t: 12, b: 40};
+  const M = {l: 54, r: 10, t: 10, b: 38};
 
   function el(tag, attrs, parent, ns) {
     const e = ns ? document.createElementNS(SVG, tag) : document.createElement(tag);
@@ -81,7 +81,20 @@
     }
     const t = times(model), scale = model.curve_unit === "m" ? 1e3 : 1;  // plotted in mm
     const unit = model.curve_unit === "m" ? "mm" : (model.curve_unit || "");
+    // one drawing unit = one pixel of the page at mounting (12 px labels on a phone as on a desktop)
+    const W = Math.round(Math.max(300, Math.min(640, root.clientWidth || 640))), H = Math.round(Math.min(340, 0.62 * W));
     root.textContent = "";
+    // the curve first, the inputs below it
+    const view = el("div", {class: "ce-view"}, root);
+    const status = el("p", {class: "ce-status", role: "status", "aria-live": "polite"}, view);
+    const svg = el("svg", {viewBox: "0 0 " + W + " " + H, class: "ce-plot", role: "img",
+                           "aria-label": "predicted midspan deflection against time"}, view, true);
+    const axes = el("g", {}, svg, true);
+    const meanPath = el("path", {class: "ce-mean", fill: "none"}, svg, true);
+    const path = el("path", {class: "ce-curve", fill: "none"}, svg, true);
+    const legend = el("p", {class: "ce-legend"}, view);
+    legend.innerHTML = '<span class="ce-key ce-key-curve"></span> predicted for these inputs &nbsp; ' +
+                       '<span class="ce-key ce-key-mean"></span> mean of the training curves';
     const form = el("div", {class: "ce-inputs"}, root);
     const fields = model.inputs.map((inp, j) => {
       const box = el("div", {class: "ce-field"}, form);
@@ -99,15 +112,6 @@
       number.addEventListener("input", () => { if (isFinite(parseFloat(number.value))) slider.value = number.value; update(); });
       return {box, slider, number, inp};
     });
-    const status = el("p", {class: "ce-status", role: "status", "aria-live": "polite"}, root);
-    const svg = el("svg", {viewBox: "0 0 " + W + " " + H, class: "ce-plot", role: "img",
-                           "aria-label": "predicted midspan deflection against time"}, root, true);
-    const axes = el("g", {}, svg, true);
-    const meanPath = el("path", {class: "ce-mean", fill: "none"}, svg, true);
-    const path = el("path", {class: "ce-curve", fill: "none"}, svg, true);
-    const legend = el("p", {class: "ce-legend"}, root);
-    legend.innerHTML = '<span class="ce-key ce-key-curve"></span> predicted for these inputs &nbsp; ' +
-                       '<span class="ce-key ce-key-mean"></span> mean of the training curves';
     const save = el("button", {type: "button", class: "ce-save"}, root);
     save.textContent = "Download this model (JSON, " + Math.round(script.textContent.length / 1000) + " kB)";
     save.addEventListener("click", () => {  // the very text the page runs, from the page itself
@@ -134,12 +138,12 @@
     function drawAxes() {
       axes.textContent = "";
       el("rect", {x: M.l, y: M.t, width: W - M.l - M.r, height: H - M.t - M.b, class: "ce-frame"}, axes, true);
-      const ys = niceStep(ymax - ymin, 5);
+      const ys = niceStep(ymax - ymin, W < 500 ? 4 : 5);
       for (let v = Math.ceil(ymin / ys) * ys; v <= ymax + 1e-12; v += ys) {
         el("line", {x1: M.l, x2: W - M.r, y1: sy(v), y2: sy(v), class: "ce-grid"}, axes, true);
         el("text", {x: M.l - 6, y: sy(v) + 4, "text-anchor": "end"}, axes, true).textContent = fmt(v, 3);
       }
-      const xs = niceStep(tmax - tmin, 6);
+      const xs = niceStep(tmax - tmin, W < 500 ? 4 : 6);
       for (let v = Math.ceil(tmin / xs) * xs; v <= tmax + 1e-12; v += xs) {
         el("line", {x1: sx(v), x2: sx(v), y1: M.t, y2: H - M.b, class: "ce-grid"}, axes, true);
         el("text", {x: sx(v), y: H - M.b + 16, "text-anchor": "middle"}, axes, true).textContent = fmt(v, 3);

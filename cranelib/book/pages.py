@@ -13,10 +13,10 @@ __all__ = ["duration", "chapter_durations", "repository_url", "get_code_page", "
 
 
 def duration(seconds: float) -> str:
-    """A run time in words: ``"8.2 s"``, ``"14 min"``, ``"1 h 05 min"``."""
+    """A run time in words: ``"8.2 s"``, ``"42 s"``, ``"14 min"``, ``"1 h 05 min"``."""
     s = float(seconds)
     if s < 100:
-        return f"{s:.2g} s" if s < 10 else f"{s:.0f} s"
+        return f"{s:.1f} s" if s < 10 else f"{s:.0f} s"
     m = round(s / 60)
     return f"{m} min" if m < 60 else f"{m // 60} h {m % 60:02d} min"
 

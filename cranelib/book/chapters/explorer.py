@@ -55,7 +55,7 @@ def verdict(rel: float, n: int, size_bytes: int, regressor: str) -> str:
     """One line: whether the exported model reproduces ``Surrogate.predict`` to :data:`TOLERANCE`."""
     kb = f"{size_bytes / 1000:.0f} kB"
     if rel <= TOLERANCE:
-        return (f"The page's model ({regressor}, {kb} of JSON) reproduces `Surrogate.predict` at {n} random inputs "
+        return (f"The page's model ({regressor}, {kb} of JSON) reproduces Surrogate.predict at {n} random inputs "
                 f"to {fmt_sci(rel, 1)} of the largest deflection, within the {fmt_sci(TOLERANCE, 0)} asked.")
-    return (f"The page's model ({regressor}, {kb} of JSON) differs from `Surrogate.predict` by {fmt_sci(rel, 1)} of "
+    return (f"The page's model ({regressor}, {kb} of JSON) differs from Surrogate.predict by {fmt_sci(rel, 1)} of "
             f"the largest deflection at {n} random inputs, more than the {fmt_sci(TOLERANCE, 0)} asked.")
