@@ -59,9 +59,12 @@ def test_page_renders_and_fits_the_screen(quick_book, browser, stem, width):
         assert "$$" not in text and "\\(" not in text, "unrendered TeX left on the page"
     sideways = browser.execute_script("return [document.documentElement.scrollWidth, document.documentElement.clientWidth];")
     assert sideways[0] <= sideways[1] + 1, f"the page scrolls sideways at {width} px: {sideways}"
-    # the theme's THEBE_JS_URL redeclaration is on every page of the book (issue 22, a configuration matter
-    # outside these pages); any other console error fails
-    logs = [e for e in browser.get_log("browser") if e.get("level") == "SEVERE" and "THEBE_JS_URL" not in e["message"]]
+    # two messages of the theme's own scripts are on every page of the book, whatever its content: the
+    # THEBE_JS_URL redeclaration (issue 22) and pydata-sphinx-theme's "invalid theme mode" on a fresh browser
+    # profile; any other console error fails
+    known = ("THEBE_JS_URL", "Got invalid theme mode")
+    logs = [e for e in browser.get_log("browser")
+            if e.get("level") == "SEVERE" and not any(k in e["message"] for k in known)]
     assert not logs, f"console errors: {logs[:3]}"
 
 
