@@ -81,11 +81,13 @@ def get_code_page(url: str, durations: dict, profile: str, params_file: str | No
 ```bash
 {clone}
 cd cranelib
-make book     # creates .venv, installs the pinned environment, executes every chapter, builds _build/html
-make test     # the whole test suite in the same environment
+make book    # the book, in _build/html
+make test    # the test suite
 ```
 
-These are the two commands of the repository's `README.md`; both need Python 3.11 and the package index.
+These are the two commands of the repository's `README.md`: the first creates `.venv`, installs the pinned
+environment, executes every chapter and builds the HTML; the second runs the whole test suite in the same
+environment. Both need Python 3.11 and the package index.
 Everything Python is pinned in `environment/requirements.txt` (installed into `.venv`, with the library
 itself from `pyproject.toml`); `environment/system-deps.sh` installs the few Debian packages the book needs
 (a local MathJax, and headless Chromium for the tests). `make book PROFILE=quick` is the small, fast build;
