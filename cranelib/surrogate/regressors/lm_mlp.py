@@ -66,9 +66,10 @@ class LMMLPRegressor(Regressor):
         ``mu``, ``lr``; see :func:`cranelib.nn.trainer_defaults`) and ``theta0``, ``record_params``,
         ``num_threads``, ``verbose``; the data, ``seed`` and ``target_scale`` are set by :meth:`fit`.
 
-    Attributes (after :meth:`fit`)
-    ------------------------------
+    Attributes
+    ----------
     net : MLP
+        The network (set by :meth:`fit`, as are the attributes below).
     theta : ndarray, shape (net.n_params,)
     x_scaler, eta_scaler : MinMaxScaler
         Eq. 19 ranges of the inputs and of ``eta`` on the training rows of the kept run.
@@ -201,6 +202,14 @@ class LMMLPRegressor(Regressor):
 
     def predict_into(self, X, out) -> np.ndarray:
         return self.predict(X, out=out)
+
+    def network_parts(self) -> dict:
+        """The network between the Eq. 19 min–max maps (see :meth:`Regressor.network_parts`)."""
+        self._check_fitted()
+        layers = [(W.copy(), b.copy()) for W, b in self.net.unflatten(self.theta)]
+        return {"activation": self.activation, "layers": layers,
+                "x_shift": self._xmin.copy(), "x_scale": self._xrange.copy(), "y_shift": self._emin.copy(),
+                "y_scale": self._erange.copy()}
 
     def to_arrays(self) -> dict:
         """The network (``hidden``, ``activation``, flat ``theta``), the Eq. 19 ranges and the settings
