@@ -282,7 +282,8 @@ def test_surrogate_refuses_duplicated_rows_before_its_split(name):
     # copies of a row on both sides of the train/test division made the paper network's test MSE optimistic
     X = inputs(60, 22)
     X = np.vstack([X, X[:20]])
-    kw = dict(epochs=2, hidden=(4,)) if name == "lm-mlp" else dict(split=(0.7, 0.15, 0.15))
+    kw = (dict(regressor_options=dict(epochs=2, hidden=(4,))) if name == "lm-mlp"
+          else dict(split=(0.7, 0.15, 0.15)))
     with pytest.raises(ValueError, match=r"^X rows 0 and 60 are identical \(20 duplicated row\(s\) in all\)"):
         Surrogate.fit(X, curves_of(X), T, p=2, regressor=name, seed=1, **kw)
 

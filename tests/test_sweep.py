@@ -219,6 +219,7 @@ def _inject_failure(target_ei):
         return orig(X, *a, **k)
 
     sm.simulate_batch = failing
+    sys.modules["cranelib.studies.sweep.run"].simulate_batch = failing  # the sweep's own name of it
 
 
 def _remove_failure():
@@ -226,6 +227,7 @@ def _remove_failure():
 
     if hasattr(sm, "_test_original"):
         sm.simulate_batch = sm._test_original
+        sys.modules["cranelib.studies.sweep.run"].simulate_batch = sm._test_original
         del sm._test_original
 
 

@@ -165,11 +165,12 @@ def test_bad_ensemble_options_are_one_line_errors(data):
 
 # ------------------------------------------------------------------------------ the tail study
 def test_ball_design_fills_the_ball_and_features_are_one_to_one():
-    from cranelib.studies.comparison import distances
     from cranelib.studies.tails import ball_design, physical_features
 
     X = ball_design(400, 3, 5.0)
-    d = distances(X)
+    from cranelib.inputs import InputDistribution
+
+    d = InputDistribution().distance(X)
     assert d.max() <= 5.0 + 1e-9 and np.mean(d > 4.0) > 0.5  # uniform in volume: most points near the shell
     assert np.array_equal(X, ball_design(400, 3, 5.0))
     F = physical_features(X)

@@ -320,7 +320,8 @@ def test_importance_sampling_runs_exactly_the_budget_it_reports():
                         u_lim=0.2 + 0.02 * beta)
     for n_max, block in ((2500, 1000), (3000, 1000), (700, 1000)):
         rows.clear()
-        r = uq.importance_sampling(counted, t, dp, 1, n_max=n_max, block=block, cov_target=1e-9)  # never stops early
+        r = uq.importance_sampling(counted, t, dp, 1, n_max=n_max, block=block,
+                                   setup=uq.UQSetup(cov_target=1e-9))  # never stops early
         assert r.n_runs == sum(rows) <= n_max, (n_max, block, r.n_runs, sum(rows))
         assert r.n_runs > n_max - min(block, n_max)  # whole blocks: all of the budget but a partial block
 

@@ -71,6 +71,9 @@ class ComparisonSetup:
     overrides: dict | None = None
 
     def __post_init__(self):
+        if isinstance(self.regressors, str) or not len(self.regressors):
+            raise ValueError(f"regressors = {self.regressors!r} is invalid; allowed: a non-empty sequence of "
+                             f"{', '.join(map(repr, REGRESSOR_IDS))}")
         object.__setattr__(self, "regressors", tuple(self.regressors))
         object.__setattr__(self, "p", as_positive_int("p", self.p))
         if self.profile not in ("paper", "quick"):
