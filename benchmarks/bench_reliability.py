@@ -135,7 +135,8 @@ def main(argv=None) -> int:
             print(f"  UQpy AK-MCS:       {peer['skipped']}")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     out = os.path.join(HERE, "results", f"bench_reliability_{stamp}.json")
-    write_json_atomic(out, {"benchmark": "reliability", "machine": machine(), "seed": a.seed, "rows": rows})
+    write_json_atomic(out, {"benchmark": "reliability", "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+                            "machine": machine(), "seed": a.seed, "rows": rows})
     print(f"wrote {out}", flush=True)
     return 0
 

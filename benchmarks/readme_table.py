@@ -127,11 +127,31 @@ def _simulation(rec: dict) -> list[str]:
     return rows
 
 
+def _reliability(rec: dict) -> list[str]:
+    rows = []
+    for r in rec["rows"]:
+        ref, dis, act, peer = r["reference"], r["direct_is_10pc"], r["active"], r["uqpy_akmcs"]
+        p = (f"UQpy AK-MCS, same {peer['n_direct']} runs: {peer['error_vs_reference']:+.1%}, {_t(peer['seconds'])}"
+             if "prob" in peer else f"UQpy: {peer.get('skipped', 'not run')}")
+        rows.append(f"| P(u_max > {r['limit']:g} m) = {ref['prob']:.3g} (reference: direct IS, {ref['n_direct']:,} runs) "
+                    f"| active learning {act['error_vs_reference']:+.1%} with {act['n_direct']} direct runs, "
+                    f"{_t(act['seconds'])} | direct IS to 10 %: {dis['n_direct']:,} runs, {_t(dis['seconds'])} "
+                    f"({r['direct_runs_ratio_is_over_active']:.0f}x the runs); {p} | |")
+    return rows
+
+
+def _date_of(path: Path) -> str:
+    """``YYYY-MM-DD`` of a record named ``<prefix>_<YYYYMMDDTHHMMSSZ>.json`` (records without a date field)."""
+    stamp = path.stem.rsplit("_", 1)[-1]
+    return f"{stamp[:4]}-{stamp[4:6]}-{stamp[6:8]}"
+
+
 #: record file (or the newest ``<prefix>_*.json``) -> (script, rows, machine normaliser)
 RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation, _machine_uq),
              "bench_surrogates_*.json": ("`benchmarks/bench_surrogates.py`", _surrogates, _machine_uq),
              "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq),
-             "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq)}
+             "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq),
+             "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:
@@ -147,6 +167,7 @@ def render() -> str:
         if path is None:
             continue
         rec = json.loads(path.read_text())
+        rec.setdefault("date", _date_of(path))
         names = [path.name]
         if fn is _sweep:  # every sweep record: sizes are run separately (the largest without a peer)
             paths = sorted(RESULTS.glob(pattern))
