@@ -8,10 +8,16 @@ as the reproduce pipeline does), the rest (950 by default) train every method. C
   our faster LM, one run of at most 80 epochs), ``lm-mlp`` (the paper's network and training, MATLAB
   ``trainlm`` rules, 3 restarts, 1000 epochs), ``mlp-lbfgs``, ``gp``, ``pce``, ``rbf`` with the paper-profile
   settings of :func:`cranelib.studies.comparison.regressor_options`;
-* peers, set up as their users would: scikit-learn ``PCA(10)`` + ``StandardScaler`` + ``MLPRegressor``
-  ((10,)*4, tanh, L-BFGS, ``max_iter=2000``); scikit-learn ``PCA(10)`` + ``GaussianProcessRegressor`` (one
-  anisotropic RBF kernel for all scores, ``normalize_y=True``, 2 optimizer restarts) on standardized
-  inputs; scipy ``RBFInterpolator`` (thin-plate spline) straight from standardized inputs to the curves.
+* peers, each with the set-up a competent user would choose (issue 21): scikit-learn ``PCA(10)`` +
+  ``MLPRegressor`` ((10,)*4, tanh, L-BFGS, ``max_iter=2000``) on ``StandardScaler``-ed inputs, the PCA scores
+  centred and divided by *one* scale (the first score's standard deviation, :class:`_OneScale`) so that the
+  network's squared loss weights each score by its variance, as the curves' error does (per-score
+  standardization, used before, weights the 10th score, 2e-4 of the variance, like the first: fluctuation R²
+  0.979 instead of about 0.9995); scikit-learn ``PCA(10)`` + ``GaussianProcessRegressor`` (one anisotropic
+  RBF kernel for all scores, the scores scaled by the same one scale instead of ``normalize_y=True``, whose
+  per-score scaling lets the small scores drive the shared kernel; 2 optimizer restarts) on standardized
+  inputs; scipy ``RBFInterpolator`` (thin-plate spline, its default) straight from standardized inputs to the
+  curves (an interpolant: no scores to scale).
 
 Reported per method: held-out R² (the paper's, ``cranelib.kl.metrics.r2_score``) and fluctuation R²
 (``r2_fluctuation``), max |error| (mm), fit wall time (curves to predictor, including the KL / PCA fit),
@@ -62,6 +68,22 @@ class _Peer:
         self.train_time_s = train_time_s
 
 
+class _OneScale:
+    """Centre the PCA scores and divide all of them by one number, the standard deviation of the first score:
+    the scores keep their relative sizes, so a loss summed over them weights each by its variance (as the
+    curves' own squared error does), instead of weighting the 10th score (2e-4 of the variance) like the first."""
+
+    def fit(self, S):
+        self.mean, self.scale = S.mean(axis=0), S[:, 0].std()
+        return self
+
+    def transform(self, S):
+        return (S - self.mean) / self.scale
+
+    def inverse_transform(self, S):
+        return S * self.scale + self.mean
+
+
 def peer_sklearn_mlp(X, C, seed):
     from sklearn.decomposition import PCA
     from sklearn.neural_network import MLPRegressor
@@ -71,7 +93,7 @@ def peer_sklearn_mlp(X, C, seed):
     pca = PCA(n_components=10).fit(C)
     net = make_pipeline(StandardScaler(), MLPRegressor(hidden_layer_sizes=(10,) * 4, activation="tanh", solver="lbfgs",
                                                        max_iter=2000, random_state=seed))
-    ys = StandardScaler().fit(pca.transform(C))
+    ys = _OneScale().fit(pca.transform(C))
     t0 = time.perf_counter()
     net.fit(X, ys.transform(pca.transform(C)))
     return _Peer(lambda Xn: pca.inverse_transform(ys.inverse_transform(net.predict(Xn))), time.perf_counter() - t0)
@@ -85,11 +107,13 @@ def peer_sklearn_gp(X, C, seed):
 
     pca = PCA(n_components=10).fit(C)
     xs = StandardScaler().fit(X)
+    ys = _OneScale().fit(pca.transform(C))
     kern = ConstantKernel() * RBF(np.ones(X.shape[1]), (1e-2, 1e3)) + WhiteKernel(1e-5, (1e-10, 1e-1))
-    gp = GaussianProcessRegressor(kern, normalize_y=True, n_restarts_optimizer=2, random_state=seed)
+    gp = GaussianProcessRegressor(kern, normalize_y=False, n_restarts_optimizer=2, random_state=seed)
     t0 = time.perf_counter()
-    gp.fit(xs.transform(X), pca.transform(C))
-    return _Peer(lambda Xn: pca.inverse_transform(gp.predict(xs.transform(Xn))), time.perf_counter() - t0)
+    gp.fit(xs.transform(X), ys.transform(pca.transform(C)))
+    return _Peer(lambda Xn: pca.inverse_transform(ys.inverse_transform(gp.predict(xs.transform(Xn)))),
+                 time.perf_counter() - t0)
 
 
 def peer_scipy_rbf(X, C, seed):
@@ -184,6 +208,9 @@ def main():
     info["load_average_end"] = list(os.getloadavg())
     now = datetime.datetime.now(datetime.timezone.utc)
     res = {"benchmark": "bench_surrogates", "date": now.isoformat(timespec="seconds"), "machine": info,
+           "peers": {"sklearn PCA+MLPRegressor (tanh, lbfgs)": "PCA(10) scores centred, one scale (std of score 1); inputs StandardScaler; (10,)*4 tanh lbfgs max_iter 2000",
+                     "sklearn PCA+GaussianProcessRegressor": "PCA(10) scores centred, one scale (std of score 1), normalize_y=False; inputs standardized; C*RBF(aniso)+White, 2 restarts",
+                     "scipy RBFInterpolator on curves": "thin-plate spline on standardized inputs, curves directly"},
            "settings": {"samples": a.samples, "heldout": a.heldout, "seed": a.seed, "p": 10, "profile": profile,
                         "sizes": a.sizes or [len(tr)], "repeats": a.repeats},
            "runs": rows}

@@ -20,7 +20,7 @@ def expected():
 
 def test_old_gp_file_loads_and_predicts_bit_identically(expected):
     with np.load(OLD, allow_pickle=False) as f:
-        assert "reg_start" not in f.files  # written before the start key existed
+        assert "reg_start_code" not in f.files  # written before the start key existed
     s = Surrogate.load(OLD)
     assert s.regressor.name == "gp" and s.p == 2 and s.n_in == 5
     np.testing.assert_array_equal(s.predict(expected["X"], warn=False), expected["predict"])

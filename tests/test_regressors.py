@@ -304,3 +304,33 @@ def test_pce_leave_one_out_error_is_brute_force_leave_one_out():
     best = np.where(loo[2] < loo[1], 2, 1)
     np.testing.assert_array_equal(r.degrees, best)
     np.testing.assert_allclose(r.loo_error, np.minimum(loo[1], loo[2]), rtol=1e-8)
+
+
+def test_gp_shared_start_refines_each_coordinate_from_one_shared_kernel(tmp_path):
+    """start="shared": one kernel for all coordinates, then each coordinate's own from it; as accurate as the
+    default on the smooth function, seeded, each coordinate's likelihood at least the shared kernel's, and
+    saved and re-loaded with its start."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    from cranelib.surrogate.regressors.gp import _fit_kernel, _kernel
+
+    X = inputs(150, 0)
+    g = GPRegressor(n_restarts_optimizer=0, max_iter=100, start="shared").fit(X, fn(X), seed=0)
+    Xt = inputs(300, 1, clip=2.0)
+    rel = np.sqrt(np.mean((g.predict(Xt) - fn(Xt)) ** 2, axis=0)) / fn(Xt).std(axis=0)
+    assert np.all(rel < REL_RMSE["gp"]), rel
+    again = GPRegressor(n_restarts_optimizer=0, max_iter=100, start="shared").fit(X, fn(X), seed=0)
+    np.testing.assert_array_equal(g.thetas, again.thetas)
+    Z, Y = (X - g.x_mean) / g.x_std, (fn(X) - g.y_mean) / g.y_std
+    shared, _ = _fit_kernel(_kernel(5, g.nu, g.length_scale_bounds, g.noise_bounds), Z, Y, 0, 0, 100)
+    for j in range(2):
+        lml = GaussianProcessRegressor(shared, optimizer=None).fit(Z, Y[:, j]).log_marginal_likelihood
+        assert lml(g.thetas[j]) >= lml(shared.theta) - 1e-9
+    s = Surrogate.fit(X, np.column_stack([fn(X), fn(X) @ [[1.0], [2.0]]]), np.linspace(0, 1, 3), p=2, regressor="gp",
+                      regressor_options=dict(n_restarts_optimizer=0, max_iter=30, start="shared"), seed=1)
+    s.save(tmp_path / "gp.npz")
+    s2 = Surrogate.load(tmp_path / "gp.npz")
+    assert s2.regressor.start == "shared"
+    np.testing.assert_array_equal(s2.predict(Xt, warn=False), s.predict(Xt, warn=False))
+    with pytest.raises(ValueError, match="start = 'fast' is invalid; allowed: 'default', 'shared'"):
+        GPRegressor(start="fast")

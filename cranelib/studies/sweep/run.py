@@ -123,14 +123,20 @@ def block_inputs(plan: _Plan, b: int) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- tasks (run on the workers)
+def _outputs(plan: _Plan) -> tuple:
+    """The curves a block needs: the expanded quantity, the displacement (the QoIs) and theta (the model's
+    validity check of ``simulate_batch``); the others are never written."""
+    return tuple(dict.fromkeys((plan.quantity, "displacement", "theta")))
+
+
 def _simulate_block(plan: _Plan, b: int, X: np.ndarray):
     try:
-        return simulate_batch(X, base=plan.base, scheme=plan.scheme)
+        return simulate_batch(X, base=plan.base, scheme=plan.scheme, outputs=_outputs(plan))
     except SimulationError as exc:
         first = exc
     for i in range(X.shape[0]):  # locate the first failing configuration of the block
         try:
-            simulate_batch(X[i:i + 1], base=plan.base, scheme=plan.scheme)
+            simulate_batch(X[i:i + 1], base=plan.base, scheme=plan.scheme, outputs=_outputs(plan))
         except SimulationError as exc:
             gi = b * plan.block + i
             inputs = dict(zip(INPUT_NAMES, X[i].tolist()))

@@ -7,6 +7,14 @@ starts drawn from the bounds). Bounds: signal variance ``1e-2 .. 1e4``, length s
 (standardized input units), noise ``noise_bounds``. A length scale at its lower bound means the mode
 is fitted as noise; :attr:`GPRegressor.at_bound` lists them.
 
+Starts (``start``): ``"default"`` optimizes every coordinate from scikit-learn's start (all
+hyper-parameters 1, the noise 1e-5) plus ``n_restarts_optimizer`` random starts; ``"shared"`` first fits one
+kernel shared by all coordinates (the summed log marginal likelihood of the standardized coordinates, one
+Cholesky factor per step for all of them, with the ``n_restarts_optimizer`` extra starts), then refines
+each coordinate's own kernel from it, a single L-BFGS-B start of at most ``max_iter`` iterations: each
+coordinate's likelihood is at least that of the shared kernel, and the refinements start close to their
+optimum, so the fit costs about two optimizations instead of ``p x (1 + n_restarts_optimizer)``.
+
 Predictions use the posterior mean ``k(x, X) @ alpha`` with the fitted kernel rebuilt from its
 log-hyper-parameters, so a saved and re-loaded regressor predicts bit-identically.
 """
@@ -24,6 +32,7 @@ __all__ = ["GPRegressor"]
 
 _AMPLITUDE_BOUNDS = (1e-2, 1e4)  # signal variance, standardized target units
 _NUS = (0.5, 1.5, 2.5, np.inf)  # saved as their index (key reg_nu_code)
+_STARTS = ("default", "shared")  # saved as their index (key reg_start_code; absent in older files: "default")
 
 
 def _kernel(d, nu, ls_bounds, noise_bounds):
@@ -31,6 +40,30 @@ def _kernel(d, nu, ls_bounds, noise_bounds):
 
     return (ConstantKernel(1.0, _AMPLITUDE_BOUNDS) * Matern(length_scale=np.ones(d), length_scale_bounds=ls_bounds, nu=nu)
             + WhiteKernel(1e-5, noise_bounds))
+
+
+def _fit_kernel(kernel, Z, y, restarts, seed, max_iter):
+    """scikit-learn's fit of ``kernel``'s hyper-parameters to ``(Z, y)`` (``y`` of shape (n,) or (n, k): one kernel
+    for the k targets), from the kernel's own start plus ``restarts`` random ones; returns ``(fitted kernel,
+    every start converged)``."""
+    import scipy.optimize
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    status = []
+
+    def optimizer(obj_func, initial_theta, bounds):
+        res = scipy.optimize.minimize(obj_func, initial_theta, method="L-BFGS-B", jac=True, bounds=bounds,
+                                      options={"maxiter": max_iter})
+        status.append(res.success)
+        return res.x, res.fun
+
+    gp = GaussianProcessRegressor(kernel, optimizer=optimizer, normalize_y=False, n_restarts_optimizer=restarts,
+                                  random_state=seed)
+    with warnings.catch_warnings(), one_blas_thread():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # bounds reached: reported by at_bound
+        gp.fit(Z, y)
+    return gp.kernel_, all(status)
 
 
 class GPRegressor(Regressor):
@@ -53,12 +86,15 @@ class GPRegressor(Regressor):
         Fit the hyper-parameters on this many training rows (a seeded random subset; >= 10), then
         condition the GP on every row with them: the marginal likelihood costs ``O(n³)`` per optimizer
         step. Default None: all rows.
+    start : {"default", "shared"}
+        Where each coordinate's optimizer starts (see the module docstring). Default ``"default"``
+        (files written before this option load with it).
     """
 
     name = "gp"
 
     def __init__(self, nu=2.5, n_restarts_optimizer=1, length_scale_bounds=(1e-2, 1e3), noise_bounds=(1e-8, 1e-1),
-                 max_iter=200, hyper_rows=None):
+                 max_iter=200, hyper_rows=None, start="default"):
         if nu not in (0.5, 1.5, 2.5, np.inf):
             raise ValueError(f"nu = {nu!r} is invalid; allowed: 0.5, 1.5, 2.5, inf")
         self.nu = float(nu)
@@ -70,13 +106,13 @@ class GPRegressor(Regressor):
                 raise ValueError(f"{nm} = ({lo}, {hi}) is invalid; allowed: 0 < low < high < inf")
         self.max_iter = as_positive_int("max_iter", max_iter)
         self.hyper_rows = None if hyper_rows is None else as_positive_int("hyper_rows", hyper_rows, minimum=10)
+        if start not in _STARTS:
+            raise ValueError(f"start = {start!r} is invalid; allowed: {', '.join(map(repr, _STARTS))}")
+        self.start = start
         self.fitted_ = False
 
     def fit(self, X, eta, *, seed=None) -> "GPRegressor":
         import scipy.linalg
-        import scipy.optimize
-        from sklearn.exceptions import ConvergenceWarning
-        from sklearn.gaussian_process import GaussianProcessRegressor
 
         X, eta = check_training_data(X, eta)
         Z, Y = standardized_pair(self, X, eta)
@@ -88,26 +124,19 @@ class GPRegressor(Regressor):
                else np.sort(np.random.default_rng(ss_rows).choice(n, self.hyper_rows, replace=False)))
         thetas, alphas = [], []
         self.not_converged = []   # coordinates whose optimizer warned (a bound reached or no convergence)
+        kernel0 = _kernel(X.shape[1], self.nu, self.length_scale_bounds, self.noise_bounds)
+        restarts = self.n_restarts_optimizer
+        if self.start == "shared":  # one kernel for all coordinates, the start of each coordinate's own
+            kernel0, ok = _fit_kernel(kernel0, Z[sub], Y[sub], restarts, int(rngs[0]), self.max_iter)
+            self.shared_converged = ok
+            restarts = 0
         for j in range(eta.shape[1]):
-            status = []
-
-            def optimizer(obj_func, initial_theta, bounds):
-                res = scipy.optimize.minimize(obj_func, initial_theta, method="L-BFGS-B", jac=True, bounds=bounds,
-                                              options={"maxiter": self.max_iter})
-                status.append(res.success)
-                return res.x, res.fun
-
-            gp = GaussianProcessRegressor(_kernel(X.shape[1], self.nu, self.length_scale_bounds, self.noise_bounds),
-                                          optimizer=optimizer, normalize_y=False,
-                                          n_restarts_optimizer=self.n_restarts_optimizer, random_state=int(rngs[j]))
-            with warnings.catch_warnings(), one_blas_thread():
-                warnings.simplefilter("ignore", ConvergenceWarning)  # bounds reached: reported by at_bound
-                gp.fit(Z[sub], Y[sub, j])
-                if not all(status):
-                    self.not_converged.append(j)
-                thetas.append(gp.kernel_.theta)
-                # condition on every row with the fitted hyper-parameters (white noise on the diagonal)
-                alphas.append(scipy.linalg.cho_solve(scipy.linalg.cho_factor(gp.kernel_(Z), lower=True), Y[:, j]))
+            kern, ok = _fit_kernel(kernel0, Z[sub], Y[sub, j], restarts, int(rngs[j]), self.max_iter)
+            if not ok:
+                self.not_converged.append(j)
+            thetas.append(kern.theta)
+            with one_blas_thread():  # condition on every row with the fitted hyper-parameters (white noise on the diagonal)
+                alphas.append(scipy.linalg.cho_solve(scipy.linalg.cho_factor(kern(Z), lower=True), Y[:, j]))
         self.Z_train = Z
         self.thetas = np.array(thetas)
         self.alpha = np.array(alphas).T
@@ -140,6 +169,7 @@ class GPRegressor(Regressor):
         self._check_fitted()
         return {"nu_code": np.array(_NUS.index(self.nu)), "n_restarts_optimizer": np.array(self.n_restarts_optimizer),
                 "max_iter": np.array(self.max_iter), "hyper_rows": np.array(self.hyper_rows or 0),
+                "start_code": np.array(_STARTS.index(self.start)),
                 "length_scale_bounds": np.array(self.length_scale_bounds),
                 "noise_bounds": np.array(self.noise_bounds), "x_mean": self.x_mean, "x_std": self.x_std,
                 "y_mean": self.y_mean, "y_std": self.y_std, "Z_train": self.Z_train, "thetas": self.thetas,
@@ -152,7 +182,8 @@ class GPRegressor(Regressor):
             self = cls(nu=nu, n_restarts_optimizer=r.integer("n_restarts_optimizer", 0),
                        length_scale_bounds=tuple(r.positive("length_scale_bounds", (2,))),
                        noise_bounds=tuple(r.positive("noise_bounds", (2,))), max_iter=r.integer("max_iter", 1),
-                       hyper_rows=r.integer("hyper_rows", 0) or None)
+                       hyper_rows=r.integer("hyper_rows", 0) or None,
+                       start=_STARTS[r.integer("start_code", 0, len(_STARTS) - 1)] if r.has("start_code") else "default")
         except ValueError as exc:
             r.reraise(exc, "invalid GP settings")
         Z = r.floats("Z_train", ndim=2)
