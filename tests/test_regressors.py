@@ -312,7 +312,7 @@ def test_gp_shared_start_refines_each_coordinate_from_one_shared_kernel(tmp_path
     saved and re-loaded with its start."""
     from sklearn.gaussian_process import GaussianProcessRegressor
 
-    from cranelib.surrogate.regressors.gp import _fit_kernel, _kernel
+    from cranelib.surrogate.regressors.gp import _kernel
 
     X = inputs(150, 0)
     g = GPRegressor(n_restarts_optimizer=0, max_iter=100, start="shared").fit(X, fn(X), seed=0)
@@ -322,10 +322,11 @@ def test_gp_shared_start_refines_each_coordinate_from_one_shared_kernel(tmp_path
     again = GPRegressor(n_restarts_optimizer=0, max_iter=100, start="shared").fit(X, fn(X), seed=0)
     np.testing.assert_array_equal(g.thetas, again.thetas)
     Z, Y = (X - g.x_mean) / g.x_std, (fn(X) - g.y_mean) / g.y_std
-    shared, _ = _fit_kernel(_kernel(5, g.nu, g.length_scale_bounds, g.noise_bounds), Z, Y, 0, 0, 100)
-    for j in range(2):
-        lml = GaussianProcessRegressor(shared, optimizer=None).fit(Z, Y[:, j]).log_marginal_likelihood
-        assert lml(g.thetas[j]) >= lml(shared.theta) - 1e-9
+    kern = _kernel(5, g.nu, g.length_scale_bounds, g.noise_bounds)
+    for j in range(2):  # scikit-learn's own likelihood: each coordinate's kernel at least as likely as the shared one
+        lml = GaussianProcessRegressor(kern, optimizer=None).fit(Z, Y[:, j]).log_marginal_likelihood
+        assert lml(g.thetas[j]) >= lml(g.shared_theta) - 1e-9
+        assert not np.array_equal(g.thetas[j], g.shared_theta)
     s = Surrogate.fit(X, np.column_stack([fn(X), fn(X) @ [[1.0], [2.0]]]), np.linspace(0, 1, 3), p=2, regressor="gp",
                       regressor_options=dict(n_restarts_optimizer=0, max_iter=30, start="shared"), seed=1)
     s.save(tmp_path / "gp.npz")
@@ -334,3 +335,22 @@ def test_gp_shared_start_refines_each_coordinate_from_one_shared_kernel(tmp_path
     np.testing.assert_array_equal(s2.predict(Xt, warn=False), s.predict(Xt, warn=False))
     with pytest.raises(ValueError, match="start = 'fast' is invalid; allowed: 'default', 'shared'"):
         GPRegressor(start="fast")
+
+
+def test_gp_fast_likelihood_is_scikit_learns():
+    """The shared start's likelihood and gradient equal scikit-learn's (every nu, one and two targets)."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    from cranelib.surrogate.regressors.gp import _Likelihood, _kernel
+
+    rng = np.random.default_rng(0)
+    Z = rng.normal(size=(40, 5))
+    Y = np.column_stack([np.sin(Z[:, 0]) + Z[:, 1] * Z[:, 2], Z[:, 3] ** 2]) + 0.01 * rng.normal(size=(40, 2))
+    theta = np.log([1.3, 0.7, 1.9, 2.5, 0.9, 3.0, 1e-3])
+    for nu in (0.5, 1.5, 2.5, np.inf):
+        for y in (Y, Y[:, 0]):
+            gp = GaussianProcessRegressor(_kernel(5, nu, (1e-2, 1e3), (1e-8, 1e-1)), optimizer=None).fit(Z, y)
+            ref, gref = gp.log_marginal_likelihood(theta, eval_gradient=True)
+            neg, gneg = _Likelihood(Z, y, nu)(theta)
+            np.testing.assert_allclose(-neg, ref, rtol=1e-12)
+            np.testing.assert_allclose(-gneg, gref, rtol=1e-10, atol=1e-12 * np.abs(gref).max())

@@ -91,9 +91,9 @@ def regressor_options(name: str, profile: str = "paper", inputs: InputDistributi
     ``lm-mlp-fast``: the defaults (1 run, at most 80 epochs; quick: 40 epochs); ``lm-mlp``: the paper's
     network and training, 3 restarts (in threads on the usable cores), 1000 epochs (quick: 1 restart,
     100 epochs); ``pce``: on
-    the true input distribution (``inputs``, default the paper's ``N(mean_i, (0.1 mean_i)²)``); ``gp``: 2 optimizer starts, 200 iterations,
-    hyper-parameters on 300 rows
-    (quick: 1 start, 40); ``mlp-lbfgs``: 2000 iterations (quick: 300); ``rbf``: defaults.
+    the true input distribution (``inputs``, default the paper's ``N(mean_i, (0.1 mean_i)²)``); ``gp``: its default shared start (one kernel for
+    all coordinates from 2 optimizer starts, then each coordinate's own from it), 200 iterations,
+    hyper-parameters on 300 rows (quick: 1 start, 40); ``mlp-lbfgs``: 2000 iterations (quick: 300); ``rbf``: defaults.
     """
     if profile not in ("paper", "quick"):
         raise ValueError(f"profile = {profile!r} is invalid; allowed: 'paper', 'quick'")

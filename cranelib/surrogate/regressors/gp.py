@@ -66,6 +66,82 @@ def _fit_kernel(kernel, Z, y, restarts, seed, max_iter):
     return gp.kernel_, all(status)
 
 
+class _Likelihood:
+    """Negative log marginal likelihood of ``C * Matern(nu, one length scale per input) + White`` and its
+    gradient in the log-hyper-parameters ``theta = [log C, log l_1..l_d, log noise]`` (scikit-learn's order and
+    bounds), for targets ``Y`` of shape (n, k) sharing the kernel (the k likelihoods summed). The same
+    function as scikit-learn's ``log_marginal_likelihood`` (with its ``alpha = 1e-10`` jitter), computed from
+    the squared input differences once per fit and one ``n x n`` gradient weight per step instead of an
+    ``n x n x (d + 2)`` kernel-gradient tensor: many times faster."""
+
+    def __init__(self, Z, Y, nu):
+        n, d = Z.shape
+        self.D = ((Z[:, None, :] - Z[None, :, :]) ** 2).reshape(n * n, d)  # squared differences, one row per pair
+        self.Y = Y.reshape(Y.shape[0], -1)
+        self.nu = nu
+        self.n, self.k = self.Y.shape
+
+    def _shape(self, r):
+        """``f(r)`` and ``g(r) = -f'(r) / r`` of the Matérn correlation (``g = 0`` at ``r = 0`` for nu = 0.5)."""
+        nu = self.nu
+        if nu == 0.5:
+            e = np.exp(-r)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                g = np.where(r > 0, e / r, 0.0)
+            return e, g
+        if nu == 1.5:
+            e = np.exp(-np.sqrt(3.0) * r)
+            return (1.0 + np.sqrt(3.0) * r) * e, 3.0 * e
+        if nu == 2.5:
+            e = np.exp(-np.sqrt(5.0) * r)
+            return (1.0 + np.sqrt(5.0) * r + 5.0 / 3.0 * r * r) * e, 5.0 / 3.0 * (1.0 + np.sqrt(5.0) * r) * e
+        e = np.exp(-0.5 * r * r)
+        return e, e
+
+    def __call__(self, theta):
+        """``(-log marginal likelihood, its gradient)`` at ``theta``; ``(inf, 0)`` where K is not positive definite."""
+        import scipy.linalg
+        import scipy.linalg.lapack
+
+        c, ls2, noise = np.exp(theta[0]), np.exp(2.0 * theta[1:-1]), np.exp(theta[-1])
+        n = self.n
+        r = np.sqrt(self.D @ (1.0 / ls2)).reshape(n, n)
+        f, g = self._shape(r)
+        K = c * f
+        K.flat[::n + 1] += noise + 1e-10
+        L, info = scipy.linalg.lapack.dpotrf(K, lower=1, clean=1)
+        if info != 0:
+            return np.inf, np.zeros_like(theta)
+        alpha = scipy.linalg.cho_solve((L, True), self.Y)
+        lml = (-0.5 * np.einsum("ik,ik->", self.Y, alpha) - self.k * np.log(np.diag(L)).sum()
+               - 0.5 * n * self.k * np.log(2.0 * np.pi))
+        Kinv, info = scipy.linalg.lapack.dpotri(L, lower=1)  # lower triangle of K^-1
+        Kinv = np.tril(Kinv) + np.tril(Kinv, -1).T
+        W = alpha @ alpha.T
+        W -= self.k * Kinv
+        grad = np.empty_like(theta)
+        grad[0] = 0.5 * c * np.einsum("ij,ij->", W, f)
+        grad[1:-1] = 0.5 * c * ((W * g).reshape(-1) @ self.D) / ls2
+        grad[-1] = 0.5 * noise * np.trace(W)
+        return -lml, -grad
+
+
+def _fit_theta(lik, theta0, bounds, restarts, rng, max_iter):
+    """L-BFGS-B on ``lik`` from ``theta0`` and ``restarts`` starts drawn uniformly in the log-bounds; the best
+    ``(theta, every start converged)``."""
+    import scipy.optimize
+
+    starts = [np.asarray(theta0, dtype=np.float64)] + [rng.uniform(bounds[:, 0], bounds[:, 1]) for _ in range(restarts)]
+    best, ok = None, True
+    for th in starts:
+        res = scipy.optimize.minimize(lik, th, method="L-BFGS-B", jac=True, bounds=bounds,
+                                      options={"maxiter": max_iter})
+        ok &= bool(res.success)
+        if best is None or res.fun < best.fun:
+            best = res
+    return best.x, ok
+
+
 class GPRegressor(Regressor):
     """One scikit-learn GP per KL coordinate.
 
@@ -86,15 +162,16 @@ class GPRegressor(Regressor):
         Fit the hyper-parameters on this many training rows (a seeded random subset; >= 10), then
         condition the GP on every row with them: the marginal likelihood costs ``O(n³)`` per optimizer
         step. Default None: all rows.
-    start : {"default", "shared"}
-        Where each coordinate's optimizer starts (see the module docstring). Default ``"default"``
-        (files written before this option load with it).
+    start : {"shared", "default"}
+        Where each coordinate's optimizer starts (see the module docstring). Default ``"shared"`` (issue 21:
+        at 950 curves and 300 hyper rows the same held-out R² as ``"default"`` to 1e-8, several times faster);
+        files written before this option load with ``"default"``, the start they were fitted with.
     """
 
     name = "gp"
 
     def __init__(self, nu=2.5, n_restarts_optimizer=1, length_scale_bounds=(1e-2, 1e3), noise_bounds=(1e-8, 1e-1),
-                 max_iter=200, hyper_rows=None, start="default"):
+                 max_iter=200, hyper_rows=None, start="shared"):
         if nu not in (0.5, 1.5, 2.5, np.inf):
             raise ValueError(f"nu = {nu!r} is invalid; allowed: 0.5, 1.5, 2.5, inf")
         self.nu = float(nu)
@@ -125,16 +202,16 @@ class GPRegressor(Regressor):
         thetas, alphas = [], []
         self.not_converged = []   # coordinates whose optimizer warned (a bound reached or no convergence)
         kernel0 = _kernel(X.shape[1], self.nu, self.length_scale_bounds, self.noise_bounds)
-        restarts = self.n_restarts_optimizer
-        if self.start == "shared":  # one kernel for all coordinates, the start of each coordinate's own
-            kernel0, ok = _fit_kernel(kernel0, Z[sub], Y[sub], restarts, int(rngs[0]), self.max_iter)
-            self.shared_converged = ok
-            restarts = 0
+        if self.start == "shared":
+            thetas, ok_all = self._shared_thetas(kernel0, Z[sub], Y[sub], rngs)
         for j in range(eta.shape[1]):
-            kern, ok = _fit_kernel(kernel0, Z[sub], Y[sub, j], restarts, int(rngs[j]), self.max_iter)
+            if self.start == "shared":
+                kern, ok = kernel0.clone_with_theta(thetas[j]), ok_all[j]
+            else:
+                kern, ok = _fit_kernel(kernel0, Z[sub], Y[sub, j], self.n_restarts_optimizer, int(rngs[j]), self.max_iter)
+                thetas.append(kern.theta)
             if not ok:
                 self.not_converged.append(j)
-            thetas.append(kern.theta)
             with one_blas_thread():  # condition on every row with the fitted hyper-parameters (white noise on the diagonal)
                 alphas.append(scipy.linalg.cho_solve(scipy.linalg.cho_factor(kern(Z), lower=True), Y[:, j]))
         self.Z_train = Z
@@ -143,6 +220,18 @@ class GPRegressor(Regressor):
         self.fitted_ = True
         self._build()
         return self
+
+    def _shared_thetas(self, kernel0, Z, Y, rngs):
+        """start="shared": one kernel for all coordinates (``n_restarts_optimizer`` extra starts), then each
+        coordinate's own from it (one start); returns (thetas, converged per coordinate)."""
+        bounds = kernel0.bounds
+        with one_blas_thread():
+            shared, ok0 = _fit_theta(_Likelihood(Z, Y, self.nu), kernel0.theta, bounds, self.n_restarts_optimizer,
+                                     np.random.default_rng(int(rngs[0])), self.max_iter)
+            self.shared_theta = shared
+            out = [_fit_theta(_Likelihood(Z, Y[:, j], self.nu), shared, bounds, 0, None, self.max_iter)
+                   for j in range(Y.shape[1])]
+        return [th for th, _ in out], [ok0 and ok for _, ok in out]
 
     def _build(self):
         base = _kernel(self.Z_train.shape[1], self.nu, self.length_scale_bounds, self.noise_bounds)
