@@ -1,0 +1,219 @@
+"""The sweep's covariance accumulation against the machine's BLAS and a streaming low-rank sketch (issue 21).
+
+Same process, one BLAS thread and one numba thread (as in a sweep worker), on the sweep's own curves
+(``simulate_batch`` of the paper's inputs, nt = 1501). Measured:
+
+* per 1000-curve block: today's :meth:`cranelib.kl.covariance.MomentAccumulator.update` (``xc.T @ xc``, which NumPy
+  runs as a BLAS ``dsyrk`` and mirrors), the same product as a general ``gemm`` (a copy breaks NumPy's
+  ``A.T @ A`` detection) and an in-place ``scipy.linalg.blas.dsyrk`` into a reused scratch matrix with the Chan
+  update fused (:class:`InPlace`, bit-identical to today's, kept here only as a measurement);
+* Frequent Directions (:class:`FrequentDirections`, Liberty 2013; the sketch of the centred, quadrature-weighted
+  curves, block means merged by Chan's update, the trace kept exactly) with ``ell`` directions: time per block and
+  the largest relative difference of ``Err(p)``, p = 1..20, from the exact accumulation;
+* ``--blocks n``: the sweep's block work (simulate, accumulate, QoIs) for ``n`` blocks, today's (all four curves
+  kept) against the new one (only the displacement and theta), alternating block by block.
+
+Run: ``python benchmarks/bench_covariance.py [--blocks 20] [--fd-blocks 10]``; the record goes to
+``benchmarks/results/bench_covariance_<UTC time>.json`` with the machine and its load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import time
+
+import numpy as np
+import scipy.linalg.blas
+
+import cranelib as cl
+from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
+from cranelib._io import write_json_atomic
+from cranelib.kl import KLExpansion
+from cranelib.kl.covariance import MomentAccumulator, quadrature_weights
+
+
+class InPlace(MomentAccumulator):
+    """``dsyrk`` (lower triangle) into a reused Fortran scratch, then ``m2 += S + outer(delta, delta k)`` in one
+    NumPy pass over a reused buffer: the same bits as today's update."""
+
+    def update(self, x):
+        nb = x.shape[0]
+        mean_b = x.mean(axis=0)
+        xc = x - mean_b
+        if getattr(self, "_s", None) is None:
+            self._s = np.empty((self.nt, self.nt), order="F")
+            self._o = np.empty((self.nt, self.nt))
+        s = scipy.linalg.blas.dsyrk(1.0, xc.T, beta=0.0, c=self._s, trans=0, lower=1, overwrite_c=1)
+        full = np.tril(s) + np.tril(s, -1).T  # NumPy mirrors the lower triangle too
+        if self.n == 0:
+            self.n, self.mean, self.m2 = nb, mean_b, full
+            return
+        na = self.n
+        n = na + nb
+        delta = mean_b - self.mean
+        np.multiply.outer(delta, delta * (na * nb / n), out=self._o)
+        full += self._o
+        self.m2 += full
+        self.mean = self.mean + delta * (nb / n)
+        self.n = n
+
+
+class FrequentDirections:
+    """Frequent Directions sketch (``ell`` rows kept, shrunk every ``ell`` new rows) of centred weighted curves."""
+
+    def __init__(self, nt, ell, sqrt_w):
+        self.ell, self.s = ell, sqrt_w
+        self.S, self.n, self.mean, self.trace = np.zeros((0, nt)), 0, np.zeros(nt), 0.0
+
+    def _push(self, rows):
+        S = np.vstack([self.S, rows])
+        if S.shape[0] <= 2 * self.ell:
+            self.S = S
+            return
+        lam, V = np.linalg.eigh(S @ S.T)
+        lam, V = lam[::-1], V[:, ::-1]
+        k = self.ell
+        scale = np.sqrt(np.maximum(lam[:k] - lam[k], 0.0) / np.maximum(lam[:k], 1e-300))
+        self.S = (V[:, :k] * scale).T @ S
+
+    def update(self, x):
+        nb = x.shape[0]
+        mb = x.mean(axis=0)
+        xc = (x - mb) * self.s
+        self.trace += float(np.einsum("ij,ij->", xc, xc))
+        if self.n:
+            na, n = self.n, self.n + nb
+            d = np.sqrt(na * nb / n) * (mb - self.mean) * self.s
+            self.trace += float(d @ d)
+            self._push(d[None, :])
+            self.mean, self.n = self.mean + (mb - self.mean) * (nb / n), n
+        else:
+            self.n, self.mean = nb, mb
+        for i in range(0, nb, self.ell):
+            self._push(xc[i:i + self.ell])
+
+    def err(self, ps):
+        lam = np.linalg.eigvalsh(self.S @ self.S.T)[::-1]
+        return np.array([(self.trace - lam[:p].sum()) / self.trace for p in ps])
+
+
+def _best(f, k=5):
+    out = []
+    for _ in range(k):
+        t0 = time.perf_counter()
+        f()
+        out.append(time.perf_counter() - t0)
+    return min(out)
+
+
+def per_block(x) -> dict:
+    nt = x.shape[1]
+    xc = x - x.mean(axis=0)
+    res = {"numpy_xcT_xc_s": [], "gemm_s": [], "today_update_s": [], "inplace_update_s": []}
+    a, b = MomentAccumulator(nt), InPlace(nt)
+    a.update(x)
+    b.update(x)
+    for _ in range(5):  # alternating
+        res["numpy_xcT_xc_s"].append(_best(lambda: xc.T @ xc, 1))
+        res["gemm_s"].append(_best(lambda: xc.T @ xc.copy(), 1))
+        res["today_update_s"].append(_best(lambda: a.update(x), 1))
+        res["inplace_update_s"].append(_best(lambda: b.update(x), 1))
+    out = {k: min(v) for k, v in res.items()}
+    out["inplace_bit_identical"] = bool(np.array_equal(a.m2, b.m2) and np.array_equal(a.mean, b.mean))
+    out["gflops_syrk"] = x.shape[0] * nt * nt / out["numpy_xcT_xc_s"] / 1e9
+    print(f"per 1000-curve block: xc.T @ xc {out['numpy_xcT_xc_s']:.3f} s ({out['gflops_syrk']:.1f} GFlop/s), "
+          f"as gemm {out['gemm_s']:.3f} s; update today {out['today_update_s']:.3f} s, in-place dsyrk "
+          f"{out['inplace_update_s']:.3f} s (bit-identical: {out['inplace_bit_identical']})", flush=True)
+    return out
+
+
+def sketches(blocks, t, ells=(32, 64, 128, 200)) -> list:
+    s = np.sqrt(quadrature_weights(t))
+    ps = np.arange(1, 21)
+    acc = MomentAccumulator(t.size)
+    t0 = time.perf_counter()
+    for x in blocks:
+        acc.update(x)
+    t_exact = (time.perf_counter() - t0) / len(blocks)
+    exact = KLExpansion.from_moments(acc, t).err(ps)
+    rows = [{"method": "exact (MomentAccumulator)", "s_per_block": t_exact, "max_rel_err_diff_p_le_20": 0.0}]
+    for ell in ells:
+        fd = FrequentDirections(t.size, ell, s)
+        t0 = time.perf_counter()
+        for x in blocks:
+            fd.update(x)
+        tf = (time.perf_counter() - t0) / len(blocks)
+        rel = np.abs(fd.err(ps) - exact) / exact
+        rows.append({"method": f"Frequent Directions, ell = {ell}", "s_per_block": tf,
+                     "max_rel_err_diff_p_le_20": float(rel.max()), "at_p": int(ps[rel.argmax()])})
+    for r in rows:
+        print(f"{r['method']:32s} {r['s_per_block']:.3f} s per block, exact/this {t_exact / r['s_per_block']:.2f}x, "
+              f"max |Err(p) - exact| / exact over p <= 20: {r['max_rel_err_diff_p_le_20']:.1e}", flush=True)
+    return {"err_exact": exact.tolist(), "n_curves": 1000 * len(blocks), "rows": rows}
+
+
+def block_loop(n_blocks) -> dict:
+    base = cl.CraneParams()
+    seeds = np.random.SeedSequence(2023).spawn(n_blocks)  # the sweep's block generators (block_seed)
+    outs = {"today": ("displacement", "velocity", "acceleration", "theta"), "new": ("displacement", "theta")}
+    acc = {k: MomentAccumulator(base.n_steps + 1) for k in outs}
+    tim = {k: {"simulate_s": 0.0, "covariance_s": 0.0, "qoi_s": 0.0, "cpu_s": 0.0} for k in outs}
+    for b in range(n_blocks):
+        X = cl.sample_inputs(1000, np.random.default_rng(seeds[b]))
+        for k in (("today", "new") if b % 2 == 0 else ("new", "today")):
+            c0, t0 = time.process_time(), time.perf_counter()
+            R = cl.simulate_batch(X, base=base, outputs=outs[k])
+            t1 = time.perf_counter()
+            acc[k].update(R.displacement)
+            t2 = time.perf_counter()
+            cl.quantities(X, R.displacement, R.t, base=base)
+            t3 = time.perf_counter()
+            v = tim[k]
+            v["simulate_s"] += t1 - t0
+            v["covariance_s"] += t2 - t1
+            v["qoi_s"] += t3 - t2
+            v["cpu_s"] += time.process_time() - c0
+    n = 1000 * n_blocks
+    for k, v in tim.items():
+        v["wall_s"] = v["simulate_s"] + v["covariance_s"] + v["qoi_s"]
+        v["per_s"] = n / v["wall_s"]
+        print(f"block loop {k:5s} ({', '.join(outs[k])}): {v['per_s']:.0f} configurations/s ({n / v['cpu_s']:.0f}/s of "
+              f"CPU); simulate {v['simulate_s']:.1f} s, covariance {v['covariance_s']:.1f} s, QoIs {v['qoi_s']:.1f} s",
+              flush=True)
+    ratio = tim["today"]["wall_s"] / tim["new"]["wall_s"]
+    print(f"throughput new / today: {ratio:.3f} (wall), {tim['today']['cpu_s'] / tim['new']['cpu_s']:.3f} (CPU)")
+    return {"n_configurations": n, "outputs": outs, "times": tim, "ratio_new_over_today": ratio,
+            "moments_identical": bool(np.array_equal(acc["today"].m2, acc["new"].m2))}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--blocks", type=int, default=20, help="blocks of the block-loop comparison (0: skip)")
+    ap.add_argument("--fd-blocks", type=int, default=10, help="blocks of curves for the sketch comparison")
+    ap.add_argument("--no-json", action="store_true")
+    a = ap.parse_args()
+    import numba
+    from threadpoolctl import threadpool_limits
+
+    numba.set_num_threads(1)
+    info = machine()
+    t = cl.CraneParams().t
+    with threadpool_limits(limits=1):
+        blocks = [cl.simulate_batch(cl.sample_inputs(1000, seed=100 + b), outputs=("displacement",)).displacement
+                  for b in range(a.fd_blocks)]
+        res = {"per_block": per_block(blocks[0]), "sketches": sketches(blocks, t)}
+        if a.blocks:
+            res["block_loop"] = block_loop(a.blocks)
+    info["load_average_end"] = list(os.getloadavg())
+    now = datetime.datetime.now(datetime.timezone.utc)
+    rec = {"benchmark": "bench_covariance", "date": now.isoformat(timespec="seconds"), "machine": info, **res}
+    if not a.no_json:
+        folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+        os.makedirs(folder, exist_ok=True)
+        print("wrote", write_json_atomic(os.path.join(folder, f"bench_covariance_{now:%Y%m%dT%H%M%SZ}.json"), rec))
+
+
+if __name__ == "__main__":
+    main()
