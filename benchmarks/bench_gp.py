@@ -5,12 +5,13 @@ Data: ``cl.sample_inputs(1000, seed=2023)``, ``cl.simulate_batch``, the 50 held-
 regressor="gp")`` on the other 950 curves. Variants: ``start="default"`` (today's fit before issue 21: every KL
 coordinate optimized by scikit-learn from its default start plus one random restart) and ``start="shared"``
 (one kernel for all coordinates, fitted with our likelihood, 2 starts, then each coordinate refined from it),
-each with the paper profile's hyper-parameters on 300 rows and (``--all-rows``) on all 950 rows. BLAS on one
+each with the paper profile's hyper-parameters on 300 rows and (``--all-rows``, ``--default-all-rows``) on all 950
+rows (the default's all-rows fit, the one of issue 21's "12 minutes", runs once). BLAS on one
 thread. Reported: wall and CPU time (``time.process_time``: on this shared 2-core machine the CPU time is the
 load-robust measure) of the whole fit (KL included), held-out R² and fluctuation R², predict time for 1000
 configurations. The variants run in turn, ``--repeats`` rounds, the best of each kept.
 
-Run: ``python benchmarks/bench_gp.py [--repeats 2] [--all-rows]``; the record goes to
+Run: ``python benchmarks/bench_gp.py [--repeats 2] [--all-rows] [--default-all-rows]``; the record goes to
 ``benchmarks/results/bench_gp_<UTC time>.json`` with the machine and its load.
 """
 
@@ -35,7 +36,9 @@ from cranelib.surrogate.surrogate import Surrogate
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=2)
-    ap.add_argument("--all-rows", action="store_true", help="also the hyper-parameters on all 950 rows")
+    ap.add_argument("--all-rows", action="store_true", help="also the shared start on all 950 rows")
+    ap.add_argument("--default-all-rows", action="store_true",
+                    help="also today's default start on all 950 rows (about 30 minutes on a loaded machine: once)")
     ap.add_argument("--no-json", action="store_true")
     a = ap.parse_args()
     from threadpoolctl import threadpool_limits
@@ -47,9 +50,10 @@ def main():
     X1000 = cl.sample_inputs(1000, seed=2025)
     variants = {f"{start}, hyper_rows=300": dict(n_restarts_optimizer=1, max_iter=200, hyper_rows=300, start=start)
                 for start in ("default", "shared")}
-    if a.all_rows:
-        variants.update({f"{start}, all rows": dict(n_restarts_optimizer=1, max_iter=200, start=start)
-                         for start in ("shared", "default")})
+    if a.all_rows or a.default_all_rows:
+        variants["shared, all rows"] = dict(n_restarts_optimizer=1, max_iter=200, start="shared")
+    if a.default_all_rows:
+        variants["default, all rows"] = dict(n_restarts_optimizer=1, max_iter=200, start="default")
     rows = {k: None for k in variants}
     for rep in range(a.repeats):
         for label, opts in variants.items():

@@ -13,11 +13,12 @@ as the reproduce pipeline does), the rest (950 by default) train every method. C
   centred and divided by *one* scale (the first score's standard deviation, :class:`_OneScale`) so that the
   network's squared loss weights each score by its variance, as the curves' error does (per-score
   standardization, used before, weights the 10th score, 2e-4 of the variance, like the first: fluctuation R²
-  0.979 instead of about 0.9995); scikit-learn ``PCA(10)`` + ``GaussianProcessRegressor`` (one anisotropic
-  RBF kernel for all scores, the scores scaled by the same one scale instead of ``normalize_y=True``, whose
-  per-score scaling lets the small scores drive the shared kernel; 2 optimizer restarts) on standardized
-  inputs; scipy ``RBFInterpolator`` (thin-plate spline, its default) straight from standardized inputs to the
-  curves (an interpolant: no scores to scale).
+  0.979 before, 0.9974 with one scale in the record of 2026-12-16); scikit-learn ``PCA(10)`` +
+  ``GaussianProcessRegressor`` (one anisotropic RBF kernel for all scores, ``normalize_y=True``, 2 optimizer
+  restarts) on standardized inputs: here the per-score scaling is the better of the two, fluctuation R²
+  0.99731 against 0.99721 with the MLP's one scale (the GP's prediction of each score does not depend on
+  the score's scale, only the shared kernel's fit does); scipy ``RBFInterpolator`` (thin-plate spline, its
+  default) straight from standardized inputs to the curves (an interpolant: no scores to scale).
 
 Reported per method: held-out R² (the paper's, ``cranelib.kl.metrics.r2_score``) and fluctuation R²
 (``r2_fluctuation``), max |error| (mm), fit wall time (curves to predictor, including the KL / PCA fit),
@@ -107,13 +108,11 @@ def peer_sklearn_gp(X, C, seed):
 
     pca = PCA(n_components=10).fit(C)
     xs = StandardScaler().fit(X)
-    ys = _OneScale().fit(pca.transform(C))
     kern = ConstantKernel() * RBF(np.ones(X.shape[1]), (1e-2, 1e3)) + WhiteKernel(1e-5, (1e-10, 1e-1))
-    gp = GaussianProcessRegressor(kern, normalize_y=False, n_restarts_optimizer=2, random_state=seed)
+    gp = GaussianProcessRegressor(kern, normalize_y=True, n_restarts_optimizer=2, random_state=seed)
     t0 = time.perf_counter()
-    gp.fit(xs.transform(X), ys.transform(pca.transform(C)))
-    return _Peer(lambda Xn: pca.inverse_transform(ys.inverse_transform(gp.predict(xs.transform(Xn)))),
-                 time.perf_counter() - t0)
+    gp.fit(xs.transform(X), pca.transform(C))
+    return _Peer(lambda Xn: pca.inverse_transform(gp.predict(xs.transform(Xn))), time.perf_counter() - t0)
 
 
 def peer_scipy_rbf(X, C, seed):
@@ -209,7 +208,7 @@ def main():
     now = datetime.datetime.now(datetime.timezone.utc)
     res = {"benchmark": "bench_surrogates", "date": now.isoformat(timespec="seconds"), "machine": info,
            "peers": {"sklearn PCA+MLPRegressor (tanh, lbfgs)": "PCA(10) scores centred, one scale (std of score 1); inputs StandardScaler; (10,)*4 tanh lbfgs max_iter 2000",
-                     "sklearn PCA+GaussianProcessRegressor": "PCA(10) scores centred, one scale (std of score 1), normalize_y=False; inputs standardized; C*RBF(aniso)+White, 2 restarts",
+                     "sklearn PCA+GaussianProcessRegressor": "PCA(10) scores, normalize_y=True (per score; one scale measured 1e-4 worse in fluctuation R²); inputs standardized; C*RBF(aniso)+White, 2 restarts",
                      "scipy RBFInterpolator on curves": "thin-plate spline on standardized inputs, curves directly"},
            "settings": {"samples": a.samples, "heldout": a.heldout, "seed": a.seed, "p": 10, "profile": profile,
                         "sizes": a.sizes or [len(tr)], "repeats": a.repeats},
