@@ -13,10 +13,10 @@ as the reproduce pipeline does), the rest (950 by default) train every method. C
   centred and divided by *one* scale (the first score's standard deviation, :class:`_OneScale`) so that the
   network's squared loss weights each score by its variance, as the curves' error does (per-score
   standardization, used before, weights the 10th score, 2e-4 of the variance, like the first: fluctuation R²
-  0.979 before, 0.9974 with one scale in the record of 2026-12-16); scikit-learn ``PCA(10)`` +
+  0.979 before, 0.9979 with one scale in the record 20261216T193535Z); scikit-learn ``PCA(10)`` +
   ``GaussianProcessRegressor`` (one anisotropic RBF kernel for all scores, ``normalize_y=True``, 2 optimizer
   restarts) on standardized inputs: here the per-score scaling is the better of the two, fluctuation R²
-  0.99731 against 0.99721 with the MLP's one scale (the GP's prediction of each score does not depend on
+  0.99731 against 0.99721 with the MLP's one scale (a run of 2026-12-16 with that set-up, not kept) (the GP's prediction of each score does not depend on
   the score's scale, only the shared kernel's fit does); scipy ``RBFInterpolator`` (thin-plate spline, its
   default) straight from standardized inputs to the curves (an interpolant: no scores to scale).
 
