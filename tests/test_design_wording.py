@@ -43,6 +43,9 @@ def test_inertia_wording_and_verdict():
     assert ch.inertia_wording(1.04, 1.0) == "adds 4 % to it"
     assert ch.inertia_wording(0.96, 1.0) == "takes 4 % off it"
     v = ch.verdict(2, 2, "4.8 times fewer direct runs than", 893.9, 947.9, 0.4, 3.0)
-    assert v == ("every one of the 2 designs is certified by direct simulation; the lightest girder goes from 894 kg/m "
+    assert v == ("Every one of the 2 designs is certified by direct simulation; the lightest girder goes from 894 kg/m "
                  "at 0.4 m/s to 948 kg/m at 3 m/s, and the surrogate route took 4.8 times fewer direct runs than "
                  "bisection on the solver.")
+    v = ch.verdict(1, 2, "4.8 times fewer direct runs than", 893.9, 947.9, 0.4, 3.0, ch.time_wording(73.5, 32.6))
+    assert v.startswith("1 of the 2 designs is certified") and v.endswith("bisection on the solver and more wall "
+                                                                           "time than it.")

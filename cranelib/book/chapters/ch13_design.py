@@ -70,8 +70,11 @@ def inertia_wording(daf_mass: float, daf_force: float) -> str:
 
 
 def verdict(n_certified: int, n: int, cost: str, mass_first: float, mass_last: float, v_first: float,
-            v_last: float) -> str:
-    """The "In short" verdict: the certificates, the mass from the slowest to the fastest speed, the cost."""
-    return (f"{certified_wording(n_certified, n)} by direct simulation; the lightest girder goes from "
+            v_last: float, time_words: str | None = None) -> str:
+    """The "In short" verdict: the certificates, the mass from the slowest to the fastest speed, the cost in direct
+    runs and (``time_words`` of :func:`time_wording`) in wall time."""
+    c = certified_wording(n_certified, n)
+    t = f" and {time_words} it" if time_words else ""
+    return (f"{c[0].upper() + c[1:]} by direct simulation; the lightest girder goes from "
             f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s, and the surrogate "
-            f"route took {cost} bisection on the solver.")
+            f"route took {cost} bisection on the solver{t}.")
