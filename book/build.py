@@ -16,6 +16,13 @@ Parameters
     its spec in ``cranelib.book.params.SPECS``, stops the build before anything runs. The builder
     itself sets ``artifacts_dir``, ``surrogate_path``, ``results_path`` and ``profile``.
 
+Cache
+    A chapter is executed only when its key changed: its code cells, its resolved parameters, the cranelib
+    sources it depends on, the environment (Python, the lock, installed versions) or the artifacts of other
+    chapters it reads (:mod:`cranelib.book.nbcache`). Otherwise the executed notebook of ``cache/`` is reused,
+    with the current markdown spliced in (a prose edit executes nothing). The build prints one line per
+    chapter: ``executed (why)`` or ``reused``. ``--no-cache`` executes every chapter (and refreshes the cache).
+
 Layout (all under ``<output>/_build``, ``<output>`` = the repository root by default)
     ``html/``       the book (open ``html/index.html``)
     ``src/``        the executed notebooks and the configuration Jupyter Book renders
@@ -23,6 +30,8 @@ Layout (all under ``<output>/_build``, ``<output>`` = the repository root by def
                     (``surrogate.npz`` from chapter 5, read by chapter 6), timings and the reproduce
                     results (``results.json``, written by chapter 8); ``build.json`` records the
                     parameters of every chapter
+    ``cache/``      the executed-notebook cache: ``<chapter>/<key>/`` with ``notebook.ipynb``, ``entry.json``
+                    (the key's parts) and the artifacts the chapter produced for others
     ``logs/``       one papermill log per chapter, ``sphinx.log`` and ``sphinx-warnings.log``
 
 MathJax
@@ -58,8 +67,11 @@ MATHJAX_DEFAULT = Path("/usr/share/javascript/mathjax")
 BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
 #: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
+#: The artifacts behind each of those parameters: part of a consumer's cache key, kept with the producer's entry.
+ARTIFACT_FILES = {"surrogate_path": ("surrogate.npz", "surrogate.npz.json"), "results_path": ("results.json",)}
 
 sys.path.insert(0, str(ROOT))
+from cranelib.book.nbcache import BuildCache  # noqa: E402
 from cranelib.book.params import ParameterError, validate  # noqa: E402
 from cranelib._io import write_json_atomic  # noqa: E402
 from cranelib.studies.reproduce import PROFILES as RUN_PROFILES  # noqa: E402
@@ -281,24 +293,33 @@ def _failure_summary(log: Path) -> str:
 
 def finish_notebook(path: Path) -> None:
     """Hide papermill's injected-parameters cell in the rendered page; refuse error outputs."""
-    nb = nbformat.read(path, as_version=4)
+    nb = check_notebook(path)
     for cell in nb.cells:
         tags = cell.metadata.setdefault("tags", [])
         if "injected-parameters" in tags and "remove-cell" not in tags:
             tags.append("remove-cell")
-        for out in cell.get("outputs", []):
-            if out.get("output_type") == "error":
-                raise BuildError(f"{path}: a cell raised {out.get('ename')}: {out.get('evalue')}")
     nbformat.write(nb, path)
 
 
-def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: Path, cwd: Path, jobs: int) -> dict:
-    """Run the chapters, ``jobs`` at a time, respecting the producer -> consumer order."""
+def check_notebook(path: Path):
+    """The executed notebook at ``path``; raise BuildError if a cell has an error output."""
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        for out in cell.get("outputs", []):
+            if out.get("output_type") == "error":
+                raise BuildError(f"{path}: a cell raised {out.get('ename')}: {out.get('evalue')}")
+    return nb
+
+
+def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: Path, cwd: Path, jobs: int,
+            cache: BuildCache | None = None) -> dict:
+    """Run the chapters, ``jobs`` at a time, respecting the producer -> consumer order; with a ``cache``, a
+    chapter whose key matches a cached run is reused instead (its time is 0 in the returned timings)."""
     needs = {}
     for stem in chapters:
         needs[stem] = {s for k, prod in PRODUCERS.items() if k in params[stem]
                        for s in chapters if Path(s).name == prod and s != stem}
-    timings, done, running = {}, set(), {}
+    timings, done, running, keys = {}, set(), {}, {}
     todo = list(chapters)
     live = jobs == 1
     try:
@@ -307,26 +328,50 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
         bar = tqdm(total=len(chapters), desc="chapters", unit="ch", disable=live, file=sys.stdout)
     except ImportError:  # pragma: no cover
         bar = None
+
+    def say(msg):
+        if bar is not None and not live:
+            bar.write(msg)
+            bar.update(1)
+        else:
+            print(msg, flush=True)
+
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         while todo or running:
+            ready = [s for s in todo if needs[s] <= done]
+            for stem in ready:  # reuse first: it frees the consumers early
+                if stem in keys:
+                    continue
+                key, why = (None, "no cache") if cache is None else cache.reuse_or_key(stem, params[stem], src_dir)
+                if key is None and cache is not None:
+                    todo.remove(stem)
+                    done.add(stem)
+                    timings[stem] = 0.0
+                    say(f"  {stem}: {why}")
+                    continue
+                keys[stem] = (key, why)
+            if any(needs[s] <= done and s not in keys for s in todo):
+                continue  # a reuse made more chapters ready
             for stem in [s for s in todo if needs[s] <= done][: max(0, jobs - len(running))]:
                 todo.remove(stem)
                 if live:
-                    print(f"[{len(done) + len(running) + 1}/{len(chapters)}] executing {stem}", flush=True)
+                    print(f"[{len(done) + len(running) + 1}/{len(chapters)}] executing {stem} "
+                          f"({keys[stem][1]})", flush=True)
                 running[pool.submit(run_chapter, stem, params[stem], src_dir, logs, cwd, live)] = stem
             if not running:
+                if not todo:
+                    break
                 raise BuildError(f"cannot order the chapters (dependency cycle among {todo})")
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for fut in finished:
                 stem = running.pop(fut)
                 timings[stem] = fut.result()  # re-raises BuildError
+                key, why = keys.pop(stem)
+                if cache is not None and key is not None:
+                    check_notebook(src_dir / f"{stem}.ipynb")  # a run with an error output is never stored
+                    cache.store(key, src_dir / f"{stem}.ipynb", params[stem], timings[stem])
                 done.add(stem)
-                msg = f"  {stem}: {timings[stem]:.1f} s"
-                if bar is not None and not live:
-                    bar.write(msg)
-                    bar.update(1)
-                else:
-                    print(msg, flush=True)
+                say(f"  {stem}: executed in {timings[stem]:.1f} s ({why})")
     if bar is not None:
         bar.close()
     return timings
@@ -409,8 +454,11 @@ def write_execution_page(src_dir: Path, chapters: list[str], artifacts: Path, in
     rows = []
     for c in chapters:
         nb_path = src_dir / f"{c}.ipynb"
-        pm = nbformat.read(nb_path, as_version=4).metadata.get("papermill", {}) if nb_path.is_file() else {}
+        meta = nbformat.read(nb_path, as_version=4).metadata if nb_path.is_file() else {}
+        pm = meta.get("papermill", {})
         status = ("failed" if pm.get("exception") else "ok") if pm else "not executed in this build"
+        if meta.get("cranelib_cache", {}).get("reused") and status == "ok":
+            status = f"ok (reused: run of {str(pm.get('start_time', ''))[:16].replace('T', ' ')} UTC, same key)"
         dur = f"{pm['duration']:.1f} s" if isinstance(pm.get("duration"), (int, float)) else "–"
         name = Path(c).name
         link = f"{{download}}`{name}.ipynb <{name}.ipynb>`" if nb_path.is_file() else "–"
@@ -482,7 +530,7 @@ def check_only(only, chapters: list[str]) -> None:
 
 
 def build(profile: str, params_file: str | None = None, output: str | None = None, jobs: int = 2,
-          only: list[str] | None = None) -> Path:
+          only: list[str] | None = None, use_cache: bool = True) -> Path:
     t_start = time.perf_counter()
     out_root = Path(output).resolve() if output else ROOT
     chapters = toc_chapters(ROOT / "_toc.yml")
@@ -530,9 +578,12 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
             if k in declared[name]:
                 p[k] = v
         params[c] = p
-    write_json_atomic(artifacts / "build.json", (
-        {"profile": pname, "profile_file": str(ppath), "params_file": params_file, "source_digest": source_digest(),
-         "chapters": {Path(c).name: params[c] for c in chapters}}), overwrite=True)
+    record = {"profile": pname, "profile_file": str(ppath), "params_file": params_file,
+              "source_digest": source_digest(), "chapters": {Path(c).name: params[c] for c in chapters}}
+    write_json_atomic(artifacts / "build.json", record, overwrite=True)
+    cache = BuildCache(build_dir / "cache", repo=ROOT, build_dir=build_dir, artifacts=artifacts, record=record,
+                       producers=PRODUCERS, artifact_files=ARTIFACT_FILES, reuse=use_cache)
+    cache.store_.remove_stale()
     for f in ("_config.yml", "_toc.yml"):
         shutil.copy2(ROOT / f, src_dir / f)
     if (BOOK / "_static").is_dir():  # style sheet (Jupyter Book adds every .css in the source's _static)
@@ -544,7 +595,8 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     run = [c for c in chapters if not only or Path(c).name in only or c in only]
     print(f"book: profile {pname}" + (f" + {params_file}" if params_file else "") +
           f", {len(run)} chapter(s), output {build_dir}", flush=True)
-    timings = execute(run, params, src_dir, logs, artifacts, jobs)
+    timings = execute(run, params, src_dir, logs, artifacts, jobs,
+                      cache=cache)
     for c in run:
         finish_notebook(src_dir / f"{c}.ipynb")
     write_execution_page(src_dir, chapters, artifacts, {"profile": pname, "params_file": params_file,
@@ -556,7 +608,9 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     copy_mathjax(mathjax, build_dir / "html")
     total = time.perf_counter() - t_start
     write_json_atomic(logs / "timings.json", {"chapters": timings, "html": t_html, "total": total}, overwrite=True)
-    print(f"book: executed {len(run)} chapters in {sum(timings.values()):.1f} s, HTML in {t_html:.1f} s, "
+    n_reused = sum(1 for c in run if timings.get(c) == 0.0)
+    print(f"book: executed {len(run) - n_reused} chapters in {sum(timings.values()):.1f} s, reused {n_reused} from "
+          f"{build_dir / 'cache'}, HTML in {t_html:.1f} s, "
           f"total {total:.1f} s\nbook: open {build_dir / 'html' / 'index.html'}", flush=True)
     return build_dir
 
@@ -570,11 +624,13 @@ def main(argv=None) -> int:
                     help="chapters executed at once (default 2, or $BOOK_JOBS); with 1 every chapter's output, "
                          "progress bars included, is streamed to the terminal, otherwise it goes to _build/logs")
     ap.add_argument("--only", nargs="+", default=None, help="execute only these chapters (no HTML)")
+    ap.add_argument("--no-cache", action="store_true",
+                    help="execute every chapter even where its cached run matches (the cache is refreshed)")
     a = ap.parse_args(argv)
     if a.params == "":
         a.params = None
     try:
-        build(a.profile, a.params, a.output, max(1, a.jobs), a.only)
+        build(a.profile, a.params, a.output, max(1, a.jobs), a.only, use_cache=not a.no_cache)
     except BuildError as exc:
         print(f"book: error: {exc}", file=sys.stderr)
         return 1

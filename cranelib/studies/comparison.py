@@ -15,13 +15,21 @@ fitted ``surrogate``.
 Seeds: replicate ``r`` of a study seeded ``seed`` draws everything from
 ``numpy.random.SeedSequence([seed, r])``: its Monte Carlo sample, its hold-out, and the regressor's
 division and initial weights. The same seed gives the same records (timings aside).
+
+Processes: with ``ComparisonSetup(jobs=n)`` the replicates of :func:`replicate_study`, :func:`learning_curves`
+and :func:`design_comparison` run in ``n`` worker processes (``"spawn"`` context; each replicate seeded as
+above, so the records are the same as with ``jobs=1``, in the same order; ``progress`` is then called per
+finished replicate).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import multiprocessing
 import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,6 +70,9 @@ class ComparisonSetup:
         Time integration scheme of the simulations (:func:`cranelib.simulate_batch`).
     overrides : dict, optional
         ``{regressor id: Surrogate.fit keyword arguments}`` replacing those of :func:`regressor_options`.
+    jobs : int or "auto"
+        Worker processes running the replicates side by side (>= 1; ``"auto"``: the usable cores). The
+        records do not depend on it (see the module docstring).
     """
 
     regressors: tuple = REGRESSOR_IDS
@@ -69,12 +80,23 @@ class ComparisonSetup:
     profile: str = "paper"
     scheme: str = "implicit"
     overrides: dict | None = None
+    jobs: int | str = 1
 
     def __post_init__(self):
         object.__setattr__(self, "regressors", tuple(self.regressors))
         object.__setattr__(self, "p", as_positive_int("p", self.p))
         if self.profile not in ("paper", "quick"):
             raise ValueError(f"profile = {self.profile!r} is invalid; allowed: 'paper', 'quick'")
+        if self.jobs != "auto":
+            object.__setattr__(self, "jobs", as_positive_int("jobs", self.jobs))
+
+    def n_jobs(self, n_tasks: int) -> int:
+        """Worker processes for ``n_tasks`` replicates: ``jobs`` (``"auto"``: the usable cores), at most ``n_tasks``."""
+        if self.jobs == "auto":
+            from ..nn.training.threads import usable_cores
+
+            return max(1, min(usable_cores(), n_tasks))
+        return max(1, min(self.jobs, n_tasks))
 
 
 def _setup(setup) -> ComparisonSetup:
@@ -186,6 +208,43 @@ def _streams(seed, r):
     return [int(s) for s in np.random.SeedSequence([int(seed), int(r)]).generate_state(3)]
 
 
+def _worker_start():
+    """In a worker process: one numba thread for the simulations (the processes share the cores; a
+    configuration's response does not depend on the thread count)."""
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def _run_replicates(task, n_replicates, setup, progress) -> list:
+    """``task(r, progress)`` (a picklable callable returning replicate ``r``'s records) for every replicate, in
+    ``setup.n_jobs`` worker processes or, with one, in order here; records in replicate order."""
+    jobs = setup.n_jobs(n_replicates)
+    if jobs == 1:
+        return [rec for r in range(n_replicates) for rec in task(r, progress)]
+    done = {}
+    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_start) as pool:
+        futures = {pool.submit(task, r, None): r for r in range(n_replicates)}
+        for fut in as_completed(futures):
+            done[futures[fut]] = fut.result()
+            for rec in done[futures[fut]] if progress else ():
+                progress(rec)
+    return [rec for r in range(n_replicates) for rec in done[r]]
+
+
+def _replicate(r, progress, *, inputs, setup, n_samples, n_heldout, seed):
+    """Replicate ``r`` of :func:`replicate_study`."""
+    s_sample, s_hold, s_fit = _streams(seed, r)
+    X = inputs.sample(n_samples, s_sample)
+    C, t = _simulate(X, inputs.base, setup.scheme)
+    held = np.random.default_rng(s_hold).permutation(n_samples)[:n_heldout]
+    train = np.setdiff1d(np.arange(n_samples), held)
+    records = []
+    _fit_all((X[train], C[train]), t, (X[held], C[held]), s_fit, inputs, setup,
+             dict(replicate=r, n_train=len(train), design="random"), records, progress)
+    return records
+
+
 def replicate_study(*, inputs: InputDistribution | None = None, setup: ComparisonSetup | None = None,
                     n_replicates=20, n_samples=1000, n_heldout=50, seed=2023, progress=None) -> list:
     """The paper's pipeline repeated: per replicate a new Monte Carlo sample of ``n_samples`` from ``inputs``
@@ -199,16 +258,9 @@ def replicate_study(*, inputs: InputDistribution | None = None, setup: Compariso
     n_replicates = as_positive_int("n_replicates", n_replicates)
     _check_names(setup.regressors, setup.profile, inputs)
     _check_sizes(n_samples, n_heldout, setup.p)
-    records = []
-    for r in range(n_replicates):
-        s_sample, s_hold, s_fit = _streams(seed, r)
-        X = inputs.sample(n_samples, s_sample)
-        C, t = _simulate(X, inputs.base, setup.scheme)
-        held = np.random.default_rng(s_hold).permutation(n_samples)[:n_heldout]
-        train = np.setdiff1d(np.arange(n_samples), held)
-        _fit_all((X[train], C[train]), t, (X[held], C[held]), s_fit, inputs, setup,
-                 dict(replicate=r, n_train=len(train), design="random"), records, progress)
-    return records
+    task = functools.partial(_replicate, inputs=inputs, setup=setup, n_samples=n_samples, n_heldout=n_heldout,
+                             seed=seed)
+    return _run_replicates(task, n_replicates, setup, progress)
 
 
 def velocity_study(*, inputs: InputDistribution | None = None, setup: ComparisonSetup | None = None,
@@ -242,16 +294,22 @@ def learning_curves(*, inputs: InputDistribution | None = None, setup: Compariso
     _check_names(setup.regressors, setup.profile, inputs)
     sizes = sorted(as_positive_int("sizes", s, minimum=2) for s in sizes)
     as_positive_int("n_heldout", n_heldout, minimum=2)
+    task = functools.partial(_learning_replicate, inputs=inputs, setup=setup, sizes=sizes, n_heldout=n_heldout,
+                             seed=seed)
+    return _run_replicates(task, as_positive_int("n_replicates", n_replicates), setup, progress)
+
+
+def _learning_replicate(r, progress, *, inputs, setup, sizes, n_heldout, seed):
+    """Replicate ``r`` of :func:`learning_curves`."""
+    s_sample, _, s_fit = _streams(seed, r)
+    X = inputs.sample(sizes[-1] + n_heldout, s_sample)
+    C, t = _simulate(X, inputs.base, setup.scheme)
+    held = X[sizes[-1]:], C[sizes[-1]:]
     records = []
-    for r in range(as_positive_int("n_replicates", n_replicates)):
-        s_sample, _, s_fit = _streams(seed, r)
-        X = inputs.sample(sizes[-1] + n_heldout, s_sample)
-        C, t = _simulate(X, inputs.base, setup.scheme)
-        held = X[sizes[-1]:], C[sizes[-1]:]
-        for n in sizes:
-            if setup.p < n:
-                _fit_all((X[:n], C[:n]), t, held, s_fit, inputs, setup,
-                         dict(replicate=r, n_train=n, design="random"), records, progress)
+    for n in sizes:
+        if setup.p < n:
+            _fit_all((X[:n], C[:n]), t, held, s_fit, inputs, setup,
+                     dict(replicate=r, n_train=n, design="random"), records, progress)
     return records
 
 
@@ -270,14 +328,20 @@ def design_comparison(*, inputs: InputDistribution | None = None, setup: Compari
     s_held = int(np.random.SeedSequence([int(seed), 10 ** 6]).generate_state(1)[0])
     Xh = inputs.sample(n_heldout, s_held)
     Ch, t = _simulate(Xh, inputs.base, setup.scheme)
+    task = functools.partial(_design_replicate, inputs=inputs, setup=setup, designs=tuple(designs), n_train=n_train,
+                             held=(Xh, Ch), t=t, seed=seed, width=width)
+    return _run_replicates(task, as_positive_int("n_replicates", n_replicates), setup, progress)
+
+
+def _design_replicate(r, progress, *, inputs, setup, designs, n_train, held, t, seed, width):
+    """Replicate ``r`` of :func:`design_comparison` (every design)."""
+    s_sample, _, s_fit = _streams(seed, r)
     records = []
-    for r in range(as_positive_int("n_replicates", n_replicates)):
-        s_sample, _, s_fit = _streams(seed, r)
-        for design in designs:
-            X = inputs.sample(n_train, s_sample, design, width=width)
-            C, _ = _simulate(X, inputs.base, setup.scheme)
-            _fit_all((X, C), t, (Xh, Ch), s_fit, inputs, setup,
-                     dict(replicate=r, n_train=n_train, design=design), records, progress)
+    for design in designs:
+        X = inputs.sample(n_train, s_sample, design, width=width)
+        C, _ = _simulate(X, inputs.base, setup.scheme)
+        _fit_all((X, C), t, held, s_fit, inputs, setup,
+                 dict(replicate=r, n_train=n_train, design=design), records, progress)
     return records
 
 

@@ -1,0 +1,464 @@
+"""The executed-notebook cache of the book's builder (``book/build.py``): a chapter is executed again only
+when something its numbers depend on changed.
+
+A chapter's **key** is a SHA-256 over five parts, each a digest of its own:
+
+``code``
+    the source of every code cell, in order, and the kernel's name. Markdown (the prose) is *not* in the
+    key: a chapter whose code is unchanged is reused and its new markdown cells are spliced into the
+    cached run (:func:`splice`), so a prose edit executes nothing.
+``parameters``
+    the chapter's resolved parameters (profile, overlay and the builder-set paths, the build folder
+    written as ``<build>`` so that the key does not depend on where the build lives).
+``package``
+    every ``cranelib/**/*.py`` file (name and content), except the per-chapter sentence modules
+    ``cranelib/book/chapters/ch*.py``, of which only those the chapter imports count.
+``environment``
+    the Python version, the machine type, ``environment/requirements.txt`` (the lock) and the installed
+    versions of the packages the numbers depend on (:data:`ENV_PACKAGES`).
+``inputs``
+    the files of other chapters this one reads (:func:`input_files`): e.g. chapter 5's surrogate and results
+    for chapters 6, 8 and 11, and the build record (every chapter's parameters) for the introduction.
+
+Layout: ``<build>/_build/cache/<chapter>/<key[:20]>/`` holds ``entry.json`` (the key, its parts with the
+details needed to say what changed, the run's time), ``notebook.ipynb`` (the executed notebook) and
+``artifacts/`` (the files the chapter produces for others, e.g. ``surrogate.npz``, restored on reuse).
+An entry is built in a temporary folder (``.tmp-...``, every file written via :mod:`cranelib._io`) and
+published by one ``os.rename``: an interrupted build leaves no half-written entry, and its temporary folder
+is removed by the next build. The newest :data:`KEEP` entries of each chapter are kept (so that switching
+between profiles reuses both).
+
+The Monte Carlo data sets (``mc-<hash>.npz``) are not inputs here: each is a pure function of its settings
+(in the parameters) and of the package, and a chapter that does not find one simulates it.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+import json
+import os
+import platform
+import re
+import shutil
+import sys
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._io import atomic_write, write_json_atomic
+
+__all__ = ["CACHE_FORMAT", "KEEP", "ENV_PACKAGES", "ChapterKey", "Lookup", "NotebookCache", "BuildCache", "code_cells",
+           "chapter_modules", "package_manifest", "environment_record", "input_files", "digest", "splice",
+           "describe_changes"]
+
+#: Bumped when the layout of an entry or the meaning of a key part changes (every entry then misses).
+CACHE_FORMAT = 1
+#: Entries kept per chapter (newest first).
+KEEP = 4
+#: Installed packages whose versions are part of the environment part of the key.
+ENV_PACKAGES = ("numpy", "scipy", "numba", "llvmlite", "torch", "scikit-learn", "SALib", "openturns", "chaospy",
+                "dask", "distributed", "zarr", "matplotlib", "sympy", "papermill", "ipykernel", "myst-nb")
+#: A name of a per-chapter sentence module: any mention counts (an import, ``ch.``-style use, a comment), so
+#: that no import form is missed; a mention of a module that does not exist is ignored.
+_CHAPTER_MODULE = re.compile(r"\b(ch\d\d_\w+)")
+
+
+def digest(obj) -> str:
+    """SHA-256 (hex) of ``obj`` as canonical JSON (sorted keys), or of ``bytes`` as given."""
+    data = obj if isinstance(obj, bytes) else json.dumps(obj, sort_keys=True, default=str).encode()
+    return hashlib.sha256(data).hexdigest()
+
+
+def _file_digest(path: Path) -> str | None:
+    if not path.is_file():
+        return None
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+# ----------------------------------------------------------------------------------- the key parts
+def code_cells(nb) -> list[str]:
+    """The sources of the code cells of notebook ``nb`` (an ``nbformat`` node), in order, without
+    papermill's injected-parameters cell."""
+    return [c.source for c in nb.cells
+            if c.cell_type == "code" and "injected-parameters" not in c.get("metadata", {}).get("tags", [])]
+
+
+def chapter_modules(sources: list[str], package_root: Path) -> list[str]:
+    """The per-chapter sentence modules (``cranelib/book/chapters/chNN_*.py``, relative paths) that the code
+    ``sources`` name, with those these name in turn (conservative: a mention counts as an import)."""
+    folder = Path(package_root) / "book" / "chapters"
+    todo = [m for s in sources for m in _CHAPTER_MODULE.findall(s)]
+    found: set[str] = set()
+    while todo:
+        name = todo.pop()
+        path = folder / f"{name}.py"
+        if name in found or not path.is_file():
+            continue
+        found.add(name)
+        todo += _CHAPTER_MODULE.findall(path.read_text())
+    return sorted(f"cranelib/book/chapters/{n}.py" for n in found)
+
+
+def package_manifest(package_root: Path, chapter_sources: list[str]) -> dict[str, str]:
+    """``{relative path: SHA-256}`` of the package files a chapter depends on (see the module docstring)."""
+    root = Path(package_root)
+    mine = set(chapter_modules(chapter_sources, root))
+    out = {}
+    for f in sorted(root.rglob("*.py")):
+        rel = f"cranelib/{f.relative_to(root).as_posix()}"
+        if rel.startswith("cranelib/book/chapters/ch") and rel not in mine:
+            continue
+        if "__pycache__" in rel:
+            continue
+        out[rel] = _file_digest(f)
+    return out
+
+
+def environment_record(lock: Path | None) -> dict:
+    """The interpreter, machine type, lock file digest and installed versions of :data:`ENV_PACKAGES`."""
+    from importlib import metadata
+
+    versions = {}
+    for name in ENV_PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return {"python": sys.version.split()[0], "machine": platform.machine(),
+            "lock": _file_digest(Path(lock)) if lock else None, "packages": versions}
+
+
+def input_files(params: dict, producers: dict[str, str], files: dict[str, tuple], stem: str) -> list[str]:
+    """Names of the artifacts ``stem`` reads that another chapter produces: for each parameter it declares
+    that names such a file (``producers``: parameter -> producing chapter; ``files``: parameter -> file
+    names), unless ``stem`` is the producer itself."""
+    out = []
+    for key, prod in producers.items():
+        if key in params and prod != stem:
+            out += list(files.get(key, ()))
+    return sorted(set(out))
+
+
+def _normalised(params: dict, build_dir: str) -> dict:
+    out = {}
+    for k, v in params.items():
+        if isinstance(v, str) and build_dir and (v == build_dir or v.startswith(build_dir + os.sep)):
+            v = "<build>" + v[len(build_dir):]
+        out[k] = v
+    return out
+
+
+@dataclass
+class ChapterKey:
+    """The key of one chapter and the records behind its parts (for :func:`describe_changes`)."""
+
+    stem: str
+    parts: dict            # part name -> digest
+    details: dict          # part name -> what was hashed (parameters, manifest, environment, inputs)
+    render: str            # digest of the markdown cells and the cells' tags (not in the key)
+
+    @property
+    def key(self) -> str:
+        return digest({"format": CACHE_FORMAT, **self.parts})
+
+    @classmethod
+    def of(cls, stem: str, nb, params: dict, *, build_dir: str, package_root: Path, lock: Path | None,
+           inputs: dict[str, str | None], environment: dict | None = None) -> "ChapterKey":
+        """The key of chapter ``stem`` (source notebook ``nb``) executed with ``params``; ``inputs``:
+        ``{artifact name: SHA-256 or None when absent}`` of the files it reads."""
+        code = code_cells(nb)
+        kernel = nb.metadata.get("kernelspec", {}).get("name")
+        manifest = package_manifest(package_root, code)
+        env = environment if environment is not None else environment_record(lock)
+        p = _normalised(params, build_dir)
+        details = {"parameters": p, "package": manifest, "environment": env, "inputs": dict(inputs)}
+        parts = {"code": digest({"kernel": kernel, "cells": code}), "parameters": digest(p),
+                 "package": digest(manifest), "environment": digest(env), "inputs": digest(details["inputs"])}
+        render = digest([[c.cell_type, c.source if c.cell_type != "code" else "",
+                          c.get("metadata", {}).get("tags", [])] for c in nb.cells])
+        return cls(stem, parts, details, render)
+
+
+def _changed_keys(old: dict, new: dict) -> list[str]:
+    return sorted(k for k in set(old) | set(new) if old.get(k, "<absent>") != new.get(k, "<absent>"))
+
+
+def describe_changes(old: dict | None, new: ChapterKey) -> str:
+    """Why ``new`` misses: the parts that differ from the newest earlier entry ``old`` (its ``entry.json``), in
+    words, e.g. ``"parameters changed (n_samples: 80 -> 100)"``; ``"no cached run"`` without one."""
+    if old is None:
+        return "no cached run"
+    if old.get("format") != CACHE_FORMAT:
+        return "the cache format changed"
+    reasons = []
+    op, od = old.get("parts", {}), old.get("details", {})
+    if op.get("code") != new.parts["code"]:
+        reasons.append("code cells changed")
+    if op.get("parameters") != new.parts["parameters"]:
+        a, b = od.get("parameters", {}), new.details["parameters"]
+        ch = [f"{k}: {a.get(k, '(default)')!r} -> {b.get(k, '(default)')!r}" for k in _changed_keys(a, b)]
+        reasons.append("parameters changed (" + ", ".join(ch[:4]) + (", ..." if len(ch) > 4 else "") + ")")
+    if op.get("package") != new.parts["package"]:
+        ch = _changed_keys(od.get("package", {}), new.details["package"])
+        reasons.append("cranelib changed (" + ", ".join(ch[:3]) + (f" and {len(ch) - 3} more" if len(ch) > 3 else "")
+                       + ")")
+    if op.get("environment") != new.parts["environment"]:
+        a, b = od.get("environment", {}), new.details["environment"]
+        ch = [k for k in ("python", "machine", "lock") if a.get(k) != b.get(k)]
+        ch += [f"{k} {a.get('packages', {}).get(k)} -> {v}" for k, v in b["packages"].items()
+               if a.get("packages", {}).get(k) != v]
+        reasons.append("environment changed (" + ", ".join(ch[:4]) + ")")
+    if op.get("inputs") != new.parts["inputs"]:
+        ch = _changed_keys(od.get("inputs", {}), new.details["inputs"])
+        reasons.append("inputs changed (" + ", ".join(ch) + ")")
+    return "; ".join(reasons) or "the key changed"
+
+
+# ----------------------------------------------------------------------------------- splicing
+def splice(source, executed):
+    """The executed notebook ``executed`` (same code cells as ``source``) with the markdown and raw cells,
+    the cell ids and the cells' tags of ``source``: a prose edit without running anything.
+
+    Raises ValueError if the code cells differ (the key guards against that).
+    """
+    import copy
+
+    if code_cells(source) != code_cells(executed):
+        raise ValueError("the code cells of the cached run differ from the source; it cannot be reused")
+    runs = [c for c in executed.cells if c.cell_type == "code"]
+    out = copy.deepcopy(executed)
+    cells, i = [], 0
+    for cell in source.cells:
+        if cell.cell_type != "code":
+            cells.append(copy.deepcopy(cell))
+            continue
+        run = copy.deepcopy(runs[i])
+        i += 1
+        tags = list(cell.get("metadata", {}).get("tags", []))
+        run.metadata = copy.deepcopy(dict(cell.get("metadata", {})))
+        if "papermill" in runs[i - 1].metadata:
+            run.metadata["papermill"] = copy.deepcopy(runs[i - 1].metadata["papermill"])
+        run.metadata["tags"] = tags
+        if "id" in cell:
+            run["id"] = cell["id"]
+        cells.append(run)
+        # papermill's injected cell follows the parameters cell
+        if "parameters" in tags and i < len(runs) and "injected-parameters" in runs[i].metadata.get("tags", []):
+            cells.append(copy.deepcopy(runs[i]))
+            i += 1
+    out.cells = cells
+    return out
+
+
+# ----------------------------------------------------------------------------------- the store
+@dataclass
+class Lookup:
+    """Result of :meth:`NotebookCache.lookup`: ``entry`` (its folder) on a hit, else ``why`` it missed."""
+
+    hit: bool
+    entry: Path | None
+    why: str
+    prose_changed: bool = False
+    record: dict = field(default_factory=dict)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+class NotebookCache:
+    """Executed notebooks stored under ``root`` (``<build>/_build/cache``), keyed by :class:`ChapterKey`."""
+
+    def __init__(self, root):
+        self.root = Path(root)
+
+    def folder(self, stem: str) -> Path:
+        return self.root / Path(stem).name
+
+    def entry_path(self, key: ChapterKey) -> Path:
+        return self.folder(key.stem) / key.key[:20]
+
+    def entries(self, stem: str) -> list[tuple[Path, dict]]:
+        """Complete entries of chapter ``stem``, newest first."""
+        d = self.folder(stem)
+        out = []
+        for e in d.iterdir() if d.is_dir() else []:
+            if e.name.startswith(".") or not (e / "entry.json").is_file():
+                continue
+            try:
+                rec = json.loads((e / "entry.json").read_text())
+            except (OSError, ValueError):
+                continue
+            out.append((e, rec))
+        return sorted(out, key=lambda er: er[1].get("stored", ""), reverse=True)
+
+    def lookup(self, key: ChapterKey) -> Lookup:
+        """A hit when an entry with this key exists and holds its notebook; else the reason, from the newest
+        earlier entry of the chapter."""
+        e = self.entry_path(key)
+        if (e / "entry.json").is_file() and (e / "notebook.ipynb").is_file():
+            rec = json.loads((e / "entry.json").read_text())
+            if rec.get("key") == key.key:
+                return Lookup(True, e, "", rec.get("render") != key.render, rec)
+        earlier = self.entries(key.stem)
+        return Lookup(False, None, describe_changes(earlier[0][1] if earlier else None, key))
+
+    def store(self, key: ChapterKey, notebook: Path, artifacts: dict[str, Path], seconds: float) -> Path:
+        """Publish an entry: the executed ``notebook``, the produced ``artifacts`` (``{name: path}``) and
+        the key's record, built in a temporary folder and renamed into place (all or nothing)."""
+        d = self.folder(key.stem)
+        d.mkdir(parents=True, exist_ok=True)
+        final = self.entry_path(key)
+        tmp = d / f".tmp-{key.key[:20]}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        tmp.mkdir()
+        try:
+            _copy_atomic(notebook, tmp / "notebook.ipynb")
+            produced = {}
+            if artifacts:
+                (tmp / "artifacts").mkdir()
+            for name, path in sorted(artifacts.items()):
+                _copy_atomic(path, tmp / "artifacts" / name)
+                produced[name] = _file_digest(path)
+            now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")
+            write_json_atomic(tmp / "entry.json", {
+                "format": CACHE_FORMAT, "stem": key.stem, "key": key.key, "parts": key.parts,
+                "details": key.details, "render": key.render, "seconds": seconds, "stored": now,
+                "artifacts": produced})
+            if final.exists():  # an equal entry published meanwhile (or a damaged one): replace it
+                shutil.rmtree(final)
+            os.rename(tmp, final)
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+        self.prune(key.stem)
+        return final
+
+    def restore(self, entry: Path, source_nb, dest: Path, artifacts_dir: Path) -> list[str]:
+        """Write the cached notebook of ``entry`` to ``dest`` (the markdown of ``source_nb`` spliced in) and
+        put back its produced artifacts in ``artifacts_dir`` where they differ; returns the names restored."""
+        import nbformat
+
+        rec = json.loads((entry / "entry.json").read_text())
+        nb = splice(source_nb, nbformat.read(entry / "notebook.ipynb", as_version=4))
+        nb.metadata["cranelib_cache"] = {"reused": True, "key": rec["key"], "stored": rec.get("stored"),
+                                         "seconds": rec.get("seconds")}
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        text = nbformat.writes(nb)
+        atomic_write(dest, lambda fh: fh.write(text), overwrite=True, binary=False)
+        restored = []
+        for name, sha in sorted(rec.get("artifacts", {}).items()):
+            target = Path(artifacts_dir) / name
+            if _file_digest(target) != sha:
+                _copy_atomic(entry / "artifacts" / name, target)
+                restored.append(name)
+        return restored
+
+    def prune(self, stem: str, keep: int = KEEP) -> list[Path]:
+        """Remove all but the ``keep`` newest entries of ``stem``; returns the removed folders."""
+        old = [e for e, _ in self.entries(stem)[keep:]]
+        for e in old:
+            shutil.rmtree(e, ignore_errors=True)
+        return old
+
+    def remove_stale(self) -> list[Path]:
+        """Remove the temporary folders of interrupted stores (their process is gone)."""
+        removed = []
+        for d in self.root.glob("*/.tmp-*") if self.root.is_dir() else []:
+            m = re.match(r"^\.tmp-[0-9a-f]+-(\d+)-", d.name)
+            if m and int(m.group(1)) != os.getpid() and not _pid_alive(int(m.group(1))):
+                shutil.rmtree(d, ignore_errors=True)
+                removed.append(d)
+        return removed
+
+
+def _copy_atomic(src: Path, dst: Path) -> None:
+    def write(fh):
+        with open(src, "rb") as f:
+            shutil.copyfileobj(f, fh, 1 << 20)
+
+    atomic_write(dst, write, overwrite=True)
+
+
+class BuildCache:
+    """The builder's side of the cache: each chapter's key (with the artifacts it reads), reuse or the reason
+    to execute, and storing a run with the artifacts it produced.
+
+    Parameters
+    ----------
+    root : path
+        The cache folder (``<build>/_build/cache``).
+    repo : path
+        The repository: ``<repo>/<chapter>.ipynb`` are the sources, ``<repo>/cranelib`` the package and
+        ``<repo>/environment/requirements.txt`` the lock.
+    build_dir, artifacts : path
+        The build folder (``<build>/_build``) and the artifacts folder the chapters share.
+    record : dict
+        The build record (``build.json``): an input of the chapters calling ``build_info(`` (its
+        ``source_digest`` left out: the introduction does not show it).
+    producers, artifact_files : dict
+        Parameter -> the chapter producing its files, and parameter -> those files' names.
+    reuse : bool
+        False: execute every chapter (``--no-cache``), still storing the runs.
+    """
+
+    def __init__(self, root, *, repo, build_dir, artifacts, record: dict, producers: dict, artifact_files: dict,
+                 reuse: bool = True):
+        self.store_ = NotebookCache(root)
+        self.repo, self.build_dir, self.artifacts = Path(repo), Path(build_dir), Path(artifacts)
+        self.record = {k: v for k, v in record.items() if k != "source_digest"}
+        self.producers, self.artifact_files, self.reuse = dict(producers), dict(artifact_files), reuse
+        self.environment = environment_record(self.repo / "environment" / "requirements.txt")
+
+    def source(self, stem: str):
+        import nbformat
+
+        return nbformat.read(self.repo / f"{stem}.ipynb", as_version=4)
+
+    def key(self, stem: str, params: dict) -> ChapterKey:
+        """The key of ``stem``; call it once the producers it waits for have finished (their files are inputs)."""
+        nb = self.source(stem)
+        name = Path(stem).name
+        inputs = {n: _file_digest(self.artifacts / n)
+                  for n in input_files(params, self.producers, self.artifact_files, name)}
+        if any("build_info(" in src for src in code_cells(nb)):
+            inputs["build.json"] = digest(self.record)
+        return ChapterKey.of(name, nb, params, build_dir=str(self.build_dir), package_root=self.repo / "cranelib",
+                             lock=None, inputs=inputs, environment=self.environment)
+
+    def produced(self, stem: str, params: dict) -> dict[str, Path]:
+        """The artifacts ``stem`` writes for other chapters (kept with its entry, restored on reuse)."""
+        name = Path(stem).name
+        return {n: self.artifacts / n for k, prod in self.producers.items() if prod == name and k in params
+                for n in self.artifact_files.get(k, ()) if (self.artifacts / n).is_file()}
+
+    def reuse_or_key(self, stem: str, params: dict, src_dir) -> tuple[ChapterKey | None, str]:
+        """``(None, "reused (...)")`` after restoring ``stem``'s cached run into ``src_dir`` (and its artifacts),
+        else ``(key, why it must be executed)``."""
+        key = self.key(stem, params)
+        if not self.reuse:
+            return key, "--no-cache: executed and stored"
+        look = self.store_.lookup(key)
+        if not look.hit:
+            return key, look.why
+        restored = self.store_.restore(look.entry, self.source(stem), Path(src_dir) / f"{stem}.ipynb", self.artifacts)
+        what = ["code, parameters, package, environment and inputs unchanged"]
+        if look.prose_changed:
+            what.append("prose changed: the current markdown spliced in")
+        if restored:
+            what.append(f"restored {', '.join(restored)}")
+        return None, f"reused (key {key.key[:12]}, run of {look.record.get('seconds', 0):.1f} s: {'; '.join(what)})"
+
+    def store(self, key: ChapterKey, notebook, params: dict, seconds: float) -> Path:
+        """Store the executed ``notebook`` of ``key.stem`` with the artifacts it produced."""
+        return self.store_.store(key, Path(notebook), self.produced(key.stem, params), seconds)
