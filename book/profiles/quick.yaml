@@ -30,3 +30,4 @@ n_cov_points: 12
   cmp_design_heldout: 30
   cmp_design_replicates: 1
   cmp_settings: quick
+  cmp_jobs: 1   # the quick replicates take seconds: starting worker processes would cost more

@@ -143,6 +143,8 @@ SPECS: dict[str, Spec] = {
     "cmp_design_replicates": _S("int", "replicates of the design comparison", 1, 100),
     "cmp_settings": _S("str", "regressor settings of the comparison (cranelib.studies.comparison.regressor_options)",
                        choices=("paper", "quick")),
+    "cmp_jobs": _S("int", "worker processes running the comparison's replicates side by side (the records do not "
+                   "depend on it)", 1, 256),
     # chapter 11 (uncertainty and sensitivity): specs added by the UQ work go here
     "n_uq_direct": _S("int", "direct simulations of the UQ Monte Carlo (the first of the surrogate's inputs)", 100, 10_000_000),
     "n_uq_surrogate": _S("int", "surrogate evaluations of the UQ Monte Carlo (>= n_uq_direct)", 100, 10_000_000),
