@@ -21,7 +21,8 @@ from ..studies.reproduce import (
     best_time, check_heldout, heldout_split, results_from_pipeline, run_pipeline, settings_from
 )
 from .artifacts import (ChapterSurrogate, artifact_path, build_info, build_table, load_surrogate, monte_carlo, read_json,
-                        results_for, save_surrogate, surrogate_for, surrogate_key, update_json, write_json)
+                        results_for, save_surrogate, surrogate_for, surrogate_key, update_json, write_json,
+                        cached_study)
 from .glue import (VERDICT_KEY, Stopwatch, aligned_sum, crane_table, derivation_latex, figure_png, fmt_sci, fmt_time, glue,
                    glue_all, glue_figure, glue_markdown, glue_paper, glue_text, markdown, plain, table, verdict_box)
 from .params import (SPECS, ParameterError, Spec, check, check_crane, check_split, declare, parameter_errors, start,
@@ -35,5 +36,5 @@ __all__ = [
     "write_json", "update_json", "monte_carlo", "build_info", "build_table", "surrogate_key", "save_surrogate",
     "load_surrogate", "scorecard_table", "scorecard_notes", "CLAIM_NOTES", "heldout_split", "check_heldout",
     "results_from_pipeline", "run_pipeline", "settings_from", "best_time", "verdict_box", "VERDICT_KEY",
-    "parameter_errors", "check_split", "ChapterSurrogate", "surrogate_for", "results_for",
+    "parameter_errors", "check_split", "ChapterSurrogate", "surrogate_for", "results_for", "cached_study",
 ]

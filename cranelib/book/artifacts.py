@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._io import write_json_atomic
+from ..studies.records import load_records, save_records, study_key
 from ..studies.reproduce import load_results, reproduce, run_pipeline
 from .glue import Stopwatch, plain, table
 from ..inputs.sampling import sample_inputs
@@ -20,7 +21,7 @@ from ..physics import BatchResponse, simulate_batch
 
 __all__ = ["artifact_path", "read_json", "write_json", "update_json", "monte_carlo", "build_info",
            "build_table", "surrogate_key", "save_surrogate", "load_surrogate", "ChapterSurrogate",
-           "surrogate_for", "results_for"]
+           "surrogate_for", "results_for", "cached_study"]
 
 
 def artifact_path(artifacts_dir: str, name: str) -> Path | None:
@@ -154,3 +155,23 @@ def results_for(results_path, profile: str, seed: int, *, progress: bool = True)
     if results_path:
         write_json(results_path, results)
     return results, f"computed here by `cranelib.studies.reproduce(profile={profile!r})`"
+
+
+def cached_study(study, artifacts_dir: str, **arguments):
+    """``study(**arguments)`` (a study of :mod:`cranelib.studies.comparison`), or its records read back from
+    ``artifacts_dir/study-<name>-<hash>.npz`` when that file was written with the same key
+    (:func:`~cranelib.studies.records.study_key`: the arguments, the package sources, the numerical
+    packages' versions); the result is then saved there. Without an ``artifacts_dir`` it simply runs. A study
+    returning ``(records, value)`` (the velocity study) is stored and returned the same way."""
+    key = study_key(study.__name__, **arguments)
+    digest = hashlib.sha1(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:12]
+    path = artifact_path(artifacts_dir, f"study-{study.__name__}-{digest}.npz")
+    if path is not None:
+        got = load_records(path, key)
+        if got is not None:
+            return got[0] if got[1] is None else got
+    out = study(**arguments)
+    if path is not None:
+        records, extra = (out if isinstance(out, tuple) else (out, None))
+        save_records(path, records, key, extra)
+    return out
