@@ -28,8 +28,9 @@ Layout (all under ``<output>/_build``, ``<output>`` = the repository root by def
     ``src/``        the executed notebooks and the configuration Jupyter Book renders
     ``artifacts/``  files chapters pass along: the Monte Carlo data set, the trained surrogate
                     (``surrogate.npz`` from chapter 5, read by chapter 6), timings and the reproduce
-                    results (``results.json``, written by chapter 8); ``build.json`` records the
-                    parameters of every chapter
+                    results (``results.json``, written by chapter 8), chapter 10's study records
+                    (``study-<name>-<hash>.npz``, reused when their inputs match); ``build.json`` records
+                    the parameters of every chapter
     ``cache/``      the executed-notebook cache: ``<chapter>/<key>/`` with ``notebook.ipynb``, ``entry.json``
                     (the key's parts) and the artifacts the chapter produced for others
     ``logs/``       one papermill log per chapter, ``sphinx.log`` and ``sphinx-warnings.log``
