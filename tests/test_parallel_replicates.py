@@ -59,3 +59,16 @@ def test_bad_jobs_is_refused(jobs):
 def test_jobs_never_exceed_the_replicates():
     assert cmp.ComparisonSetup(jobs=8).n_jobs(3) == 3 and cmp.ComparisonSetup(jobs=2).n_jobs(1) == 1
     assert 1 <= cmp.ComparisonSetup(jobs="auto").n_jobs(100) <= 100
+
+
+def test_an_unguarded_script_gets_a_clear_message(tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text("from cranelib.studies import comparison as cmp\n"
+                      "cmp.replicate_study(setup=cmp.ComparisonSetup(p=3, profile='quick', regressors=('rbf',), jobs=2),"
+                      " n_replicates=2, n_samples=40, n_heldout=10)\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert r.returncode != 0
+    assert "guard its code with `if __name__ == \"__main__\":`, or use jobs=1" in r.stderr.splitlines()[-1]

@@ -30,6 +30,7 @@ import multiprocessing
 import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numpy as np
@@ -223,12 +224,18 @@ def _run_replicates(task, n_replicates, setup, progress) -> list:
     if jobs == 1:
         return [rec for r in range(n_replicates) for rec in task(r, progress)]
     done = {}
-    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_start) as pool:
-        futures = {pool.submit(task, r, None): r for r in range(n_replicates)}
-        for fut in as_completed(futures):
-            done[futures[fut]] = fut.result()
-            for rec in done[futures[fut]] if progress else ():
-                progress(rec)
+    try:
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=_worker_start) as pool:
+            futures = {pool.submit(task, r, None): r for r in range(n_replicates)}
+            for fut in as_completed(futures):
+                done[futures[fut]] = fut.result()
+                for rec in done[futures[fut]] if progress else ():
+                    progress(rec)
+    except BrokenProcessPool as exc:
+        raise RuntimeError(f"jobs = {setup.jobs!r}: a worker process died or could not start ({exc}). Spawned "
+                           "workers import the main script: guard its code with `if __name__ == \"__main__\":`, "
+                           "or use jobs=1") from None
     return [rec for r in range(n_replicates) for rec in done[r]]
 
 
