@@ -23,7 +23,7 @@ def _same(seq, par):
                 continue
             va, vb = a[k], b[k]
             if isinstance(va, np.ndarray) or isinstance(va, (float, np.floating)):
-                np.testing.assert_array_equal(np.asarray(va), np.asarray(vb), err_msg=k)  # NaN == NaN here
+                np.testing.assert_array_equal(np.asarray(va), np.asarray(vb), err_msg=f"{a['regressor']}: {k}")
             else:
                 assert va == vb, k
         X = a["heldout_X"]
@@ -31,6 +31,13 @@ def _same(seq, par):
 
 
 def test_parallel_replicates_equal_sequential_ones_bit_for_bit():
+    import torch
+
+    # a process that has set torch's thread count (as a restart run on one thread does) rounds some kernels
+    # differently from a fresh one: the replicates must not depend on that history
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    torch.set_num_threads(old)
     kw = dict(n_replicates=3, n_samples=40, n_heldout=10, seed=7)
     seq = cmp.replicate_study(setup=TINY, **kw)
     seen = []

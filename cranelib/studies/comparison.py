@@ -209,12 +209,24 @@ def _streams(seed, r):
     return [int(s) for s in np.random.SeedSequence([int(seed), int(r)]).generate_state(3)]
 
 
-def _worker_start():
+def _worker_start(torch_threads: int):
     """In a worker process: one numba thread for the simulations (the processes share the cores; a
-    configuration's response does not depend on the thread count)."""
+    configuration's response does not depend on the thread count) and the parent's torch thread count."""
     import numba
+    import torch
 
     numba.set_num_threads(1)
+    torch.set_num_threads(torch_threads)
+
+
+def _same_torch_state():
+    """Set torch's intra-op thread count to its current value at the start of every replicate. A process that
+    has never set it computes some kernels with other rounding (about 1e-13 relative) than one that has
+    (e.g. after a restart run on one thread): this makes a replicate's numbers independent of what ran
+    before it in the process, so that worker processes and the sequential run agree bit for bit."""
+    import torch
+
+    torch.set_num_threads(torch.get_num_threads())
 
 
 def _run_replicates(task, n_replicates, setup, progress) -> list:
@@ -225,8 +237,10 @@ def _run_replicates(task, n_replicates, setup, progress) -> list:
         return [rec for r in range(n_replicates) for rec in task(r, progress)]
     done = {}
     try:
-        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
-                                 initializer=_worker_start) as pool:
+        import torch
+
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_start,
+                                 initargs=(torch.get_num_threads(),)) as pool:
             futures = {pool.submit(task, r, None): r for r in range(n_replicates)}
             for fut in as_completed(futures):
                 done[futures[fut]] = fut.result()
@@ -241,6 +255,7 @@ def _run_replicates(task, n_replicates, setup, progress) -> list:
 
 def _replicate(r, progress, *, inputs, setup, n_samples, n_heldout, seed):
     """Replicate ``r`` of :func:`replicate_study`."""
+    _same_torch_state()
     s_sample, s_hold, s_fit = _streams(seed, r)
     X = inputs.sample(n_samples, s_sample)
     C, t = _simulate(X, inputs.base, setup.scheme)
@@ -308,6 +323,7 @@ def learning_curves(*, inputs: InputDistribution | None = None, setup: Compariso
 
 def _learning_replicate(r, progress, *, inputs, setup, sizes, n_heldout, seed):
     """Replicate ``r`` of :func:`learning_curves`."""
+    _same_torch_state()
     s_sample, _, s_fit = _streams(seed, r)
     X = inputs.sample(sizes[-1] + n_heldout, s_sample)
     C, t = _simulate(X, inputs.base, setup.scheme)
@@ -342,6 +358,7 @@ def design_comparison(*, inputs: InputDistribution | None = None, setup: Compari
 
 def _design_replicate(r, progress, *, inputs, setup, designs, n_train, held, t, seed, width):
     """Replicate ``r`` of :func:`design_comparison` (every design)."""
+    _same_torch_state()
     s_sample, _, s_fit = _streams(seed, r)
     records = []
     for design in designs:
