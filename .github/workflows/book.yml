@@ -48,7 +48,9 @@ jobs:
       - name: Executed-notebook cache (the book's build artifacts)
         uses: actions/cache@v5
         with:
-          path: _build/artifacts
+          path: |
+            _build/artifacts
+            _build/cache
           key: book-artifacts-${{ runner.os }}-${{ hashFiles('cranelib/physics/**', 'cranelib/inputs/**', 'environment/requirements.txt') }}-${{ hashFiles('cranelib/**', 'book/**', '_config.yml', '_toc.yml') }}
           restore-keys: |
             book-artifacts-${{ runner.os }}-${{ hashFiles('cranelib/physics/**', 'cranelib/inputs/**', 'environment/requirements.txt') }}-
