@@ -55,7 +55,8 @@ def test_workflow_builds_tests_and_publishes_with_the_readme_commands():
     assert "make book" in readme and "make test" in readme
     uses = {s["uses"].split("@")[0]: s for s in build["steps"] if "uses" in s}
     caches = [s for s in build["steps"] if s.get("uses", "").startswith("actions/cache@")]
-    assert any(c["with"]["path"] == "_build/artifacts" and "restore-keys" in c["with"] for c in caches)
+    assert any({"_build/artifacts", "_build/cache"} <= set(c["with"]["path"].split()) and "restore-keys" in c["with"]
+               for c in caches)  # the build's artifacts and its executed-notebook cache, kept between runs
     upload = uses["actions/upload-pages-artifact"]
     assert upload["with"]["path"] == "_build/html" and "refs/heads/main" in upload["if"]
     assert deploy["needs"] == "build" and "refs/heads/main" in deploy["if"]
