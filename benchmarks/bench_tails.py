@@ -35,7 +35,10 @@ def record_row(r) -> dict:
             "p_surrogate": r.exc_surrogate.p.tolist(), "q999_mm": float(r.quantiles["u_max"]["surrogate"].value[-1] * 1e3),
             "q999_inside": r.q999_inside, "quantiles_u_mm": r.quantiles["u_max"]["surrogate"].value.tolist(),
             "quantiles_daf": r.quantiles["daf"]["surrogate"].value.tolist(), "band_coverage": r.band_coverage,
-            "band_scale": r.band_scale, "targets": tails.targets_met(r), "fit_s": r.fit_s}
+            "band_scale": r.band_scale, "band_coverage_u": r.band_coverage_u,
+            "band_coverage_u_by_radius": None if r.band_coverage_u_by_radius is None else r.band_coverage_u_by_radius.tolist(),
+            "ks_daf_paired": r.ks_daf_paired, "ks_daf_truncation": r.ks_daf_truncation,
+            "targets": tails.targets_met(r), "fit_s": r.fit_s}
 
 
 def main(argv=None) -> int:
@@ -59,9 +62,10 @@ def main(argv=None) -> int:
         rows.append(record_row(r))
         done.append(r)
         print(f"{r.variant:20s} rep {r.replicate:2d}: R2f {r.r2_fluctuation:.6f} max rel err {100 * r.max_rel_err_mc:.2f} % "
-              f"KS u {r.ks_u:.4f} DAF {r.ks_daf:.4f} inside {r.n_inside}/{r.inside.size} q999 "
+              f"KS u {r.ks_u:.4f} DAF {r.ks_daf:.4f} (paired {r.ks_daf_paired:.4f}, KL alone {r.ks_daf_truncation:.4f}) inside {r.n_inside}/{r.inside.size} q999 "
               f"{rows[-1]['q999_mm']:.1f} mm ({'in' if r.q999_inside else 'OUT'})"
-              + (f" band {100 * r.band_coverage:.1f} %" if r.band_coverage is not None else "")
+              + (f" band {100 * r.band_coverage:.1f} % (u_max {100 * r.band_coverage_u:.1f} %)"
+                 if r.band_coverage is not None else "")
               + f" fit {r.fit_s:.0f} s [{time.perf_counter() - t0:.0f} s]", flush=True)
         study = tails.TailStudy(records=list(done), settings=settings,
                                 variants={v: tails.VARIANTS[v] for v in a.variants})

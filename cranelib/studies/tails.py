@@ -16,7 +16,12 @@ sets and reports, per variant and replicate (:class:`TailRecord`):
   :func:`~cranelib.studies.uq.study.tail_limits` of the direct sample, against the direct Clopper–Pearson
   interval; the direct Monte Carlo is one sample (seed ``uq_seed``) shared by every variant and replicate,
   the surrogate evaluated on ``n_surrogate`` inputs whose first ``n_direct`` are the direct ones;
-* for an ensemble, the share of the held-out curve points inside its stated 95 % band.
+* the floor that the KL order alone sets: the KS distance of the DAF when every direct curve is replaced by its
+  own projection on the variant's first ``p`` KL eigenfunctions (exact coordinates, no regressor), and the KS
+  distance of the surrogate on the direct inputs alone (paired: no sampling noise between the two samples);
+* for a model with a band (an ensemble, or a ``gp`` surrogate), the share of the held-out curve points inside its
+  stated 95 % band, and the share of ``u_max`` inside the band's peak interval ``[max_t lo, max_t hi]`` on the
+  held-out inputs and at each Mahalanobis distance: does the band widen where the error grows?
 
 The issue's targets (:func:`targets_met`): every one of the 8 exceedances inside the direct interval, the
 99.9 % quantile of ``u_max`` inside the direct interval, and the DAF's KS distance below
@@ -125,6 +130,8 @@ VARIANTS = {v.name: v for v in (
     Variant("static-p20-lhs", target="static", p=20, design="lhs"),
     Variant("static-p20-ball5", target="static", p=20, design="ball", width=5.0),
     Variant("static-p20-ens5", target="static", p=20, n_members=5),
+    Variant("static-ens5", target="static", n_members=5),
+    Variant("static-p20-h20", target="static", p=20, regressor_options={"hidden": (20, 20, 20), "epochs": 200}),
 )}
 
 
@@ -159,8 +166,11 @@ class TailRecord:
     ``u_max`` at each Mahalanobis distance over the directions); ``max_rel_err_mc`` and ``median_rel_err_mc``
     (paired, over the direct Monte Carlo inputs); ``quantiles`` (``{"u_max"|"daf": {"direct"|"surrogate":
     QuantileTable}}``), ``ks_u``, ``ks_daf``; ``limits``, ``exc_direct``, ``exc_surrogate`` (Exceedance),
-    ``inside`` (bool per limit); ``q999_inside``; ``band_coverage`` (ensembles, else None), ``band_scale``;
-    ``fit_s``.
+    ``inside`` (bool per limit); ``q999_inside``; ``ks_daf_paired`` (the surrogate on the direct inputs only),
+    ``ks_daf_truncation`` (the direct curves through the variant's KL at order ``p``: the floor of any regressor);
+    ``band_coverage`` (share of held-out curve points in the stated band; models with a band, else None),
+    ``band_scale``, ``band_coverage_u`` (held-out ``u_max`` in the band's peak interval) and
+    ``band_coverage_u_by_radius`` (the same along the rays, per radius); ``fit_s``.
     """
 
     variant: str
@@ -183,6 +193,10 @@ class TailRecord:
     band_coverage: float | None
     band_scale: float | None
     fit_s: float
+    ks_daf_paired: float = float("nan")
+    ks_daf_truncation: float = float("nan")
+    band_coverage_u: float | None = None
+    band_coverage_u_by_radius: np.ndarray | None = None
 
     @property
     def n_inside(self) -> int:
@@ -218,8 +232,23 @@ class _Model:
         c = self.fitted.predict(self._inputs(X), warn=False)
         return c if self.scale is None else c * self.scale(np.asarray(X, dtype=np.float64))[:, None]
 
+    @property
+    def has_band(self) -> bool:
+        """An ensemble, or a surrogate whose regressor has a posterior (``gp``)."""
+        f = self.fitted
+        return hasattr(f, "members") or getattr(f.regressor, "predict_std", None) is not None
+
+    def kl_and_scale(self):
+        """``(kl, p, scale)``: the KL expansion the regressor's coordinates belong to, its order and the curves'
+        per-configuration scale (a callable of the raw inputs, or None)."""
+        from ..surrogate.target import make_target
+
+        sur = self.fitted.members[0] if hasattr(self.fitted, "members") else self.fitted
+        scale = self.scale if self.scale is not None else make_target(self.variant.target).scale
+        return sur.kl, sur.p, scale
+
     def band(self, X):
-        """``(mean, lo, hi)`` of an ensemble."""
+        """``(mean, lo, hi)`` of an ensemble or a ``gp`` surrogate."""
         m, lo, hi = self.fitted.predict(self._inputs(X), return_band=True, warn=False)
         if self.scale is not None:
             s = self.scale(np.asarray(X, dtype=np.float64))[:, None]
@@ -260,6 +289,26 @@ def _rays(n_directions, radii, seed, base):
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     mu = (base or CraneParams()).inputs()
     return np.vstack([mu * (1.0 + SIGMA * r * d) for r in radii])
+
+
+def _truncated_daf(model, C32, X, t, base, chunk: int = 10_000) -> np.ndarray:
+    """DAF of the curves ``C32`` (float32 rows, the direct ones) projected on the model's first ``p`` KL
+    eigenfunctions and reconstructed: the DAF a regressor with exact coordinates would give."""
+    kl, p, scale = model.kl_and_scale()
+    out = np.empty(C32.shape[0])
+    for a in range(0, C32.shape[0], chunk):
+        b = min(C32.shape[0], a + chunk)
+        C = C32[a:b].astype(np.float64)
+        s = scale(X[a:b])
+        rec = kl.reconstruct(kl.transform(C if s is None else C / s[:, None], p))
+        out[a:b] = quantities(X[a:b], rec if s is None else rec * s[:, None], t, base=base).daf
+    return out
+
+
+def _peak_band_coverage(model, X, u_ref):
+    """Share of ``u_ref`` inside ``[max_t lo, max_t hi]`` of the model's band at ``X`` (bools per row)."""
+    _, lo, hi = model.band(X)
+    return (u_ref >= lo.max(axis=1)) & (u_ref <= hi.max(axis=1))
 
 
 def _rel_err_u(model, X, u_ref, t, base):
@@ -312,7 +361,17 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
                       for a in range(0, S.n_surrogate, 10_000)])
     R0 = sim(X_mc[:2])
     t = R0.t
-    qd = evaluate(lambda X: sim(X).displacement, X_mc[: S.n_direct], t, base=base)
+    C_direct = np.empty((S.n_direct, t.size), dtype=np.float32)   # kept for the truncation floor
+    filled = [0]
+
+    def direct(X):
+        C = sim(X).displacement
+        C_direct[filled[0]: filled[0] + C.shape[0]] = C
+        filled[0] += C.shape[0]
+        return C
+
+    qd = evaluate(direct, X_mc[: S.n_direct], t, base=base)
+    X_direct = X_mc[: S.n_direct]
     limits = tail_limits(qd.u_max, p_min=S.p_min)
     exc_d = exceedance(qd.u_max, limits)
     Q_d = {k: quantiles(getattr(qd, k), DEFAULT_LEVELS) for k in ("u_max", "daf")}
@@ -321,6 +380,7 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
         s_design, s_held, s_fit = _streams(seed, r)
         Xh = sample_inputs(S.n_heldout, s_held, mean=base)
         Ch = sim(Xh).displacement
+        uh = quantities(Xh, Ch, t, base=base).u_max
         X_ray = _rays(S.n_directions, S.radii, s_held + 1, base)
         u_ray = quantities(X_ray, sim(X_ray).displacement, t, base=base).u_max
         cache = {}
@@ -339,11 +399,14 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
             exc_s = exceedance(qs.u_max, limits)
             Q = {k: {"direct": Q_d[k], "surrogate": quantiles(getattr(qs, k), DEFAULT_LEVELS)} for k in Q_d}
             rel = np.abs(qs.u_max[: S.n_direct] - qd.u_max) / np.abs(qd.u_max)
-            cov = scale = None
-            if v.n_members > 1:
+            cov = scale = cov_u = cov_u_r = None
+            if model.has_band:
                 m, lo, hi = model.band(Xh)
                 cov = float(np.mean((Ch >= lo) & (Ch <= hi)))
-                scale = model.fitted.scale
+                scale = float(getattr(model.fitted, "scale", None) or getattr(model.fitted, "band_scale", 1.0))
+                cov_u = float(np.mean(_peak_band_coverage(model, Xh, uh)))
+                cov_u_r = _peak_band_coverage(model, X_ray, u_ray).reshape(len(S.radii), S.n_directions).mean(axis=1)
+            daf_trunc = _truncated_daf(model, C_direct, X_direct, t, base)
             qu = Q["u_max"]
             rec = TailRecord(
                 variant=name, replicate=r, r2=metrics.r2_score(Ch, P), r2_fluctuation=metrics.r2_fluctuation(Ch, P),
@@ -352,7 +415,10 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
                 ks_u=ks_distance(qd.u_max, qs.u_max)[0], ks_daf=ks_distance(qd.daf, qs.daf)[0], limits=limits,
                 exc_direct=exc_d, exc_surrogate=exc_s, inside=(exc_s.p >= exc_d.lo) & (exc_s.p <= exc_d.hi),
                 q999_inside=bool(qu["direct"].lo[-1] <= qu["surrogate"].value[-1] <= qu["direct"].hi[-1]),
-                band_coverage=cov, band_scale=scale, fit_s=fit_s)
+                band_coverage=cov, band_scale=scale, fit_s=fit_s,
+                ks_daf_paired=ks_distance(qd.daf, qs.daf[: S.n_direct])[0],
+                ks_daf_truncation=ks_distance(qd.daf, daf_trunc)[0], band_coverage_u=cov_u,
+                band_coverage_u_by_radius=cov_u_r)
             records.append(rec)
             if progress:
                 progress(rec)
@@ -381,7 +447,8 @@ def summarize(study: TailStudy) -> dict:
             continue
         row = {}
         for k, worst in (("r2", np.min), ("r2_fluctuation", np.min), ("max_rel_err_mc", np.max),
-                         ("median_rel_err_mc", np.max), ("ks_u", np.max), ("ks_daf", np.max)):
+                         ("median_rel_err_mc", np.max), ("ks_u", np.max), ("ks_daf", np.max),
+                         ("ks_daf_paired", np.max), ("ks_daf_truncation", np.max)):
             vals = np.array([getattr(r, k) for r in rs], dtype=float)
             row[k] = {"median": float(np.median(vals)), "worst": float(worst(vals))}
         n_in = np.array([r.n_inside for r in rs])
@@ -392,6 +459,11 @@ def summarize(study: TailStudy) -> dict:
         row["targets"]["all"] = float(np.mean([all(m.values()) for m in met]))
         cov = [r.band_coverage for r in rs if r.band_coverage is not None]
         row["band_coverage"] = float(np.median(cov)) if cov else None
+        cov_u = [r.band_coverage_u for r in rs if r.band_coverage_u is not None]
+        row["band_coverage_u"] = float(np.median(cov_u)) if cov_u else None
+        cov_r = [r.band_coverage_u_by_radius for r in rs if r.band_coverage_u_by_radius is not None]
+        row["band_coverage_u_by_radius"] = (dict(zip(map(float, rs[0].radii), np.median(cov_r, axis=0).tolist()))
+                                            if cov_r else None)
         row["q999_mm"] = float(np.median([r.quantiles["u_max"]["surrogate"].value[-1] for r in rs]) * 1e3)
         row["fit_s"] = float(np.median([r.fit_s for r in rs]))
         row["n_replicates"] = len(rs)
