@@ -211,6 +211,12 @@ def test_tail_study_reports_every_measure_against_the_direct_solver(study):
         assert np.array_equal(r.inside, (r.exc_surrogate.p >= r.exc_direct.lo) & (r.exc_surrogate.p <= r.exc_direct.hi))
         assert 0 <= r.ks_daf <= 1 and 0 <= r.ks_u <= 1
         assert (r.band_coverage is None) == (r.variant != "static-ens")
+        assert (r.band_coverage_u is None) == (r.band_coverage_u_by_radius is None) == (r.variant != "static-ens")
+        if r.band_coverage_u is not None:
+            assert 0 <= r.band_coverage_u <= 1 and r.band_coverage_u_by_radius.shape == (6,)
+            assert np.all((0 <= r.band_coverage_u_by_radius) & (r.band_coverage_u_by_radius <= 1))
+        # the KS distances are of real samples: the paired one on the direct inputs, the KL floor on the direct curves
+        assert 0 < r.ks_daf_paired <= 1 and 0 < r.ks_daf_truncation <= 1
     # the scaled target on the same data and regressor: far closer in u_max out to 5 sigma
     cur, sta = (np.median([r.err_max[-1] for r in study.by_variant(v)]) for v in ("curve-rbf", "static-rbf"))
     assert sta < cur / 2
@@ -237,6 +243,50 @@ def test_tail_study_band_coverage_is_measured_on_the_heldout_curves(study):
     Xh = sample_inputs(s.n_heldout, s_held)
     Ch = simulate_batch(Xh).displacement
     assert model.fitted.coverage(Xh, Ch) == study.by_variant("static-ens")[1].band_coverage
+
+
+def test_truncation_floor_is_the_direct_curves_best_fit_in_the_variants_kl_basis():
+    """Recompute replicate 0's KL floor independently: the direct curves, scaled, fitted by weighted least squares
+    on the variant's first p eigenfunctions (not KLExpansion.transform), multiplied back; the KS of their DAF."""
+    from dataclasses import replace
+
+    from cranelib.inputs.sampling import sample_inputs
+    from cranelib.physics.qoi import quantities
+    from cranelib.physics.simulate import simulate_batch
+    from cranelib.studies import tails
+    from cranelib.studies.comparison import _streams
+    from cranelib.studies.uq.distribution import ks_distance
+    from cranelib.surrogate.target import StaticTarget
+
+    s = replace(tails.QUICK, n_replicates=1, n_train=40, n_heldout=10, n_direct=300, n_surrogate=300, n_directions=2)
+    v = tails.Variant("low", target="static", regressor="rbf", p=4)
+    rec, = tails.tail_study([v], s, seed=3, uq_seed=11).records
+    s_design, _, s_fit = _streams(3, 0)
+    Xtr = sample_inputs(s.n_train, s_design)
+    R = simulate_batch(Xtr)
+    kl = tails._fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams()).fitted.kl
+    X = sample_inputs(300, seed=np.random.default_rng(11))
+    C = simulate_batch(X).displacement.astype(np.float32).astype(np.float64)
+    sc = StaticTarget().scale(X)[:, None]
+    sw = np.sqrt(kl.weights)
+    A = sw[:, None] * kl.eigenfunctions[:, :4]
+    coef = np.linalg.lstsq(A, (sw * (C / sc - kl.mean)).T, rcond=None)[0]
+    fit = (kl.mean + (kl.eigenfunctions[:, :4] @ coef).T) * sc
+    daf = quantities(X, fit, R.t).daf
+    direct = quantities(X, simulate_batch(X).displacement, R.t).daf
+    assert rec.ks_daf_truncation == pytest.approx(ks_distance(direct, daf)[0], abs=1e-12)
+    assert rec.ks_daf_truncation > 0
+
+
+def test_peak_band_counts_a_peak_inside_max_lo_to_max_hi():
+    from cranelib.studies import tails
+
+    class Stub:
+        def band(self, X):
+            m = np.zeros((3, 4))
+            return m, m - 1.0, m + np.array([[1.0], [2.0], [3.0]])
+
+    assert tails._peak_band_coverage(Stub(), None, np.array([0.5, 2.5, -1.5])).tolist() == [True, False, False]
 
 
 def test_bad_tail_study_options_are_one_line_errors():
