@@ -215,7 +215,7 @@ def test_tail_study_reports_every_measure_against_the_direct_solver(study):
         if r.band_coverage_u is not None:
             assert 0 <= r.band_coverage_u <= 1 and r.band_coverage_u_by_radius.shape == (6,)
             assert np.all((0 <= r.band_coverage_u_by_radius) & (r.band_coverage_u_by_radius <= 1))
-        # the KS distances are of real samples: the paired one on the direct inputs, the KL floor on the direct curves
+        # the KS distances are of real samples: the paired one on the direct inputs, the KL order alone on the direct curves
         assert 0 < r.ks_daf_paired <= 1 and 0 < r.ks_daf_truncation <= 1
     # the scaled target on the same data and regressor: far closer in u_max out to 5 sigma
     cur, sta = (np.median([r.err_max[-1] for r in study.by_variant(v)]) for v in ("curve-rbf", "static-rbf"))
@@ -245,8 +245,8 @@ def test_tail_study_band_coverage_is_measured_on_the_heldout_curves(study):
     assert model.fitted.coverage(Xh, Ch) == study.by_variant("static-ens")[1].band_coverage
 
 
-def test_truncation_floor_is_the_direct_curves_best_fit_in_the_variants_kl_basis():
-    """Recompute replicate 0's KL floor independently: the direct curves, scaled, fitted by weighted least squares
+def test_kl_order_alone_is_the_direct_curves_best_fit_in_the_variants_kl_basis():
+    """Recompute replicate 0's KL-order-alone DAF distance independently: the direct curves, scaled, fitted by weighted least squares
     on the variant's first p eigenfunctions (not KLExpansion.transform), multiplied back; the KS of their DAF."""
     from dataclasses import replace
 
@@ -303,3 +303,33 @@ def test_bad_tail_study_options_are_one_line_errors():
             tails.tail_study([v], tails.QUICK)
     with pytest.raises(ValueError, match=r"^n_direct = 5000 is invalid; allowed range: 2 <= n_direct <= n_surrogate"):
         tails.tail_study(["paper"], replace(tails.QUICK, n_direct=5000))
+
+
+def test_band_check_counts_the_band_of_replicate_zero_and_refuses_a_model_without_one():
+    from dataclasses import replace
+
+    from cranelib.inputs.sampling import sample_inputs
+    from cranelib.physics.simulate import simulate_batch
+    from cranelib.studies import tails
+    from cranelib.studies.comparison import _streams
+
+    s = replace(tails.QUICK, n_train=80, n_heldout=30, n_directions=5)
+    v = tails.Variant("ens", target="static", regressor="mlp-lbfgs", n_members=3, calibration=0.2,
+                      regressor_options=dict(hidden=(8,), max_iter=100))
+    b = tails.band_check(v, s, seed=4)
+    assert b.variant == "ens" and b.level == 0.95 and b.scale > 0 and b.n_heldout == 30 and b.n_directions == 5
+    assert b.radii.tolist() == list(s.radii)
+    for a in (b.coverage_u_by_radius, b.half_width_by_radius, b.err_by_radius):
+        assert a.shape == (6,) and np.all(np.isfinite(a))
+    assert np.all(b.half_width_by_radius > 0) and np.all((0 <= b.coverage_u_by_radius) & (b.coverage_u_by_radius <= 1))
+    # recount on the held-out curves of replicate 0 with the same fit
+    s_design, s_held, s_fit = _streams(4, 0)
+    Xtr = sample_inputs(80, s_design)
+    R = simulate_batch(Xtr)
+    model = tails._fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams())
+    Xh = sample_inputs(30, s_held)
+    assert model.fitted.coverage(Xh, simulate_batch(Xh).displacement) == b.coverage
+    with pytest.raises(ValueError, match=r"^variant = 'paper' has no band; allowed: an ensemble"):
+        tails.band_check("paper", s)
+    with pytest.raises(ValueError, match=r"^variant = 'nope' is invalid; allowed: a name in VARIANTS or a Variant"):
+        tails.band_check("nope", s)

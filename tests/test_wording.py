@@ -568,16 +568,40 @@ def test_ch11_reliability_verdict_both_sides():
 def test_ch11_tails_sentence_both_sides():
     from cranelib.book.chapters import ch11_uq as ch11
 
-    def row(fewest, q999, ks, err):
+    def row(fewest, q999, ks, err, p=10, trunc=0.02):
         return {"n_inside": {"fewest": fewest, "of": 8}, "targets": {"q999": q999}, "ks_daf": {"worst": ks},
-                "max_rel_err_mc": {"worst": err}}
+                "max_rel_err_mc": {"worst": err}, "p": p, "ks_daf_truncation": {"worst": trunc}}
 
     s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.22), "static": row(8, 1.0, 0.023, 0.02)})
     assert "at 8 of 8 limits (on the curves themselves: 4 of 8)" in s and "99.9 % quantile inside" in s
-    assert "falls from 22 % to 2 %" in s and "0.023 from the direct one, still above the bound" in s
-    s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.02), "static": row(7, 0.5, 0.008, 0.03)})
-    assert "99.9 % quantile outside" in s and "below the bound of 0.01" in s and "at 7 of 8 limits" in s
-    assert "rises from 2 % to 3 %" in s
+    assert "falls from 22 % to 2 %" in s and "0.023 from the direct one, above the bound of 0.01" in s
+    assert "the KL order alone (10 coordinates, exact) puts it 0.02 away." in s and "wider network" not in s
+    s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.02), "static": row(7, 0.5, 0.008, 0.03),
+                             "static-p20-h20": row(6, 0.0, 0.012, 0.05, p=20, trunc=0.0063)})
+    assert "99.9 % quantile outside" in s and "0.008 from the direct one, below the bound of 0.01" in s
+    assert "at 7 of 8 limits" in s and "rises from 2 % to 3 %" in s
+    assert ("With 20 coordinates and a wider network the DAF distribution is 0.012 away, above the bound (the KL "
+            "order alone: 0.0063), the exceedance inside at 6 of 8 limits and the 99.9 % quantile outside the direct "
+            "interval.") in s
+
+
+def test_ch11_band_sentence_holds_fails_and_names_the_radii():
+    from cranelib.book.chapters import ch11_uq as ch11
+    from cranelib.studies.tails import BandCheck
+
+    def bc(cov, cov_r):
+        r = np.arange(6.0)
+        return BandCheck("e", 0.95, 1.5, cov, 0.956, r, np.asarray(cov_r), np.linspace(5e-4, 3e-3, 6),
+                         np.linspace(1e-4, 5e-4, 6), 500, 40, 1.0)
+
+    s = ch11.band_sentence(bc(0.946, [1, 1, 0.925, 1, 0.95, 1]))
+    assert s.startswith("The ensemble's stated 95 % band covers 94.6 % of the fresh curves' points (about as stated) "
+                        "and 95.6 % of their peaks; along the rays its half-width grows from 0.1 % to 0.3 %")
+    assert "covers at least 92.5 % of the peaks out to 5 sigma." in s
+    # two binomial s.e. of 40 directions below 95 %: 88.1 %; the radius at 0 (one point) is not counted
+    s = ch11.band_sentence(bc(0.90, [0.5, 1, 0.9, 0.875, 0.95, 0.80]))
+    assert "(less than stated)" in s and s.endswith("covers too few peaks at 3, 5 sigma (less than 88.1 %).")
+    assert "(more than stated)" in ch11.band_sentence(bc(0.99, [1] * 6))
 
 
 # ------------------------------------------------------------------ chapter 7 (cranelib.book.chapters.ch07_verification)

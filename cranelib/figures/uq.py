@@ -137,3 +137,27 @@ def fig_uq_ray(beta, u_direct, u_surrogate, u_lim, beta_edge=None):
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
     return fig
+
+
+def fig_uq_band(radii, half_width, err, coverage, level, n_directions):
+    """The stated band out along random directions: its peak half-width and the peak's error (relative, in %)
+    against the Mahalanobis distance (left), and the share of the direct peaks inside the band (right) with the
+    stated ``level`` and two binomial standard errors of ``n_directions`` below it."""
+    r = np.asarray(radii, dtype=float)
+    fig, (a, b) = _fig(1, 2, size=(9.0, 3.4))
+    a.semilogy(r, 100 * np.asarray(half_width), "o-", color=_SUR, label="band half-width")
+    a.semilogy(r, 100 * np.asarray(err), "s--", color=_DIR, label="error of the mean prediction")
+    a.set_xlabel("Mahalanobis distance from the mean inputs (sigma)")
+    a.set_ylabel("relative to the direct $u_{max}$ (%)")
+    a.grid(alpha=0.3, which="both")
+    a.legend(fontsize="small")
+    se = np.sqrt(level * (1 - level) / n_directions)
+    b.plot(r, 100 * np.asarray(coverage), "o-", color=_SUR, label="peaks inside the band")
+    b.axhline(100 * level, color="k", lw=0.8, ls=":", label=f"stated {100 * level:g} %")
+    b.axhspan(100 * (level - 2 * se), 100 * level, color="0.85", label="within two binomial s.e.")
+    b.set_ylim(min(100 * (level - 3 * se), 100 * float(np.min(coverage)) - 2), 101)
+    b.set_xlabel("Mahalanobis distance from the mean inputs (sigma)")
+    b.set_ylabel("coverage (%)")
+    b.grid(alpha=0.3)
+    b.legend(fontsize="small", loc="lower left")
+    return fig

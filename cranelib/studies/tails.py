@@ -16,7 +16,7 @@ sets and reports, per variant and replicate (:class:`TailRecord`):
   :func:`~cranelib.studies.uq.study.tail_limits` of the direct sample, against the direct Clopper–Pearson
   interval; the direct Monte Carlo is one sample (seed ``uq_seed``) shared by every variant and replicate,
   the surrogate evaluated on ``n_surrogate`` inputs whose first ``n_direct`` are the direct ones;
-* the floor that the KL order alone sets: the KS distance of the DAF when every direct curve is replaced by its
+* what the KL order alone costs: the KS distance of the DAF when every direct curve is replaced by its
   own projection on the variant's first ``p`` KL eigenfunctions (exact coordinates, no regressor), and the KS
   distance of the surrogate on the direct inputs alone (paired: no sampling noise between the two samples);
 * for a model with a band (an ensemble, or a ``gp`` surrogate), the share of the held-out curve points inside its
@@ -51,7 +51,7 @@ from .uq.models import evaluate
 from .uq.study import KS_AGREE, tail_limits
 
 __all__ = ["Variant", "VARIANTS", "TailSettings", "QUICK", "FULL", "TailRecord", "TailStudy", "tail_study",
-           "ball_design", "physical_features", "targets_met", "summarize"]
+           "ball_design", "physical_features", "targets_met", "summarize", "BandCheck", "band_check"]
 
 SIGMA = 0.1
 
@@ -167,7 +167,8 @@ class TailRecord:
     (paired, over the direct Monte Carlo inputs); ``quantiles`` (``{"u_max"|"daf": {"direct"|"surrogate":
     QuantileTable}}``), ``ks_u``, ``ks_daf``; ``limits``, ``exc_direct``, ``exc_surrogate`` (Exceedance),
     ``inside`` (bool per limit); ``q999_inside``; ``ks_daf_paired`` (the surrogate on the direct inputs only),
-    ``ks_daf_truncation`` (the direct curves through the variant's KL at order ``p``: the floor of any regressor);
+    ``ks_daf_truncation`` (the direct curves through the variant's KL at order ``p``: a regressor without error; not a
+    lower bound, since a regressor's errors can offset the truncation's);
     ``band_coverage`` (share of held-out curve points in the stated band; models with a band, else None),
     ``band_scale``, ``band_coverage_u`` (held-out ``u_max`` in the band's peak interval) and
     ``band_coverage_u_by_radius`` (the same along the rays, per radius); ``fit_s``.
@@ -361,7 +362,7 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
                       for a in range(0, S.n_surrogate, 10_000)])
     R0 = sim(X_mc[:2])
     t = R0.t
-    C_direct = np.empty((S.n_direct, t.size), dtype=np.float32)   # kept for the truncation floor
+    C_direct = np.empty((S.n_direct, t.size), dtype=np.float32)   # kept for the KL order's own DAF error
     filled = [0]
 
     def direct(X):
@@ -425,6 +426,77 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
     return TailStudy(records=records, settings=S, variants=vs)
 
 
+@dataclass
+class BandCheck:
+    """Does the stated band of a model hold, on fresh inputs and out to 5 sigma? (:func:`band_check`)
+
+    ``level`` the stated coverage, ``scale`` the band scale fitted on the calibration rows; ``coverage`` the
+    share of the held-out curve points inside the band, ``coverage_u`` of the held-out ``u_max`` inside the
+    peak interval ``[max_t lo, max_t hi]``; per Mahalanobis distance ``radii``: ``coverage_u_by_radius`` (over
+    the directions), ``half_width_by_radius`` (median half-width of the peak interval relative to the
+    direct ``u_max``) and ``err_by_radius`` (median relative error of the predicted ``u_max``); ``n_heldout``,
+    ``n_directions``, ``fit_s``.
+    """
+
+    variant: str
+    level: float
+    scale: float
+    coverage: float
+    coverage_u: float
+    radii: np.ndarray
+    coverage_u_by_radius: np.ndarray
+    half_width_by_radius: np.ndarray
+    err_by_radius: np.ndarray
+    n_heldout: int
+    n_directions: int
+    fit_s: float
+
+
+def band_check(variant="static-ens5", settings: TailSettings = QUICK, *, seed: int = 2023,
+               base: CraneParams | None = None, scheme: str = "implicit") -> BandCheck:
+    """Fit a model with a band (an ensemble variant, or a ``gp`` one) as replicate 0 of :func:`tail_study`
+    would, and count its stated band on fresh configurations and along random directions out to 5 sigma.
+
+    Cheaper than :func:`tail_study` (no Monte Carlo of 10⁶ evaluations): ``settings`` gives ``n_train``,
+    ``n_heldout``, ``radii`` and ``n_directions``. Seeds as :func:`tail_study` (replicate 0 of ``seed``).
+    """
+    v = VARIANTS[variant] if isinstance(variant, str) and variant in VARIANTS else variant
+    if not isinstance(v, Variant):
+        raise ValueError(f"variant = {variant!r} is invalid; allowed: a name in VARIANTS or a Variant")
+    v.check()
+    base = base or CraneParams()
+    S = settings
+    sim = lambda X: simulate_batch(X, base=base, scheme=scheme)  # noqa: E731
+    s_design, s_held, s_fit = _streams(seed, 0)
+    Xtr = _design(v, S.n_train, s_design, base)
+    Rtr = sim(Xtr)
+    t = Rtr.t
+    t0 = time.perf_counter()
+    model = _fit(v, Xtr, Rtr.displacement, t, s_fit, base)
+    fit_s = time.perf_counter() - t0
+    if not model.has_band:
+        raise ValueError(f"variant = {v.name!r} has no band; allowed: an ensemble (n_members > 1) or regressor 'gp'")
+    Xh = sample_inputs(S.n_heldout, s_held, mean=base)
+    Ch = sim(Xh).displacement
+    uh = quantities(Xh, Ch, t, base=base).u_max
+    _, lo, hi = model.band(Xh)
+    X_ray = _rays(S.n_directions, S.radii, s_held + 1, base)
+    u_ray = quantities(X_ray, sim(X_ray).displacement, t, base=base).u_max
+    m, lo_r, hi_r = model.band(X_ray)
+    shape = (len(S.radii), S.n_directions)
+    inside = _peak_band_coverage(model, X_ray, u_ray).reshape(shape)
+    half = (0.5 * (hi_r.max(axis=1) - lo_r.max(axis=1)) / u_ray).reshape(shape)
+    err = (np.abs(quantities(X_ray, m, t, base=base).u_max - u_ray) / u_ray).reshape(shape)
+    f = model.fitted
+    return BandCheck(variant=v.name, level=float(getattr(f, "level", None) or getattr(f, "band_level", None) or 0.95),
+                     scale=float(getattr(f, "scale", None) or getattr(f, "band_scale", 1.0)),
+                     coverage=float(np.mean((Ch >= lo) & (Ch <= hi))),
+                     coverage_u=float(np.mean(_peak_band_coverage(model, Xh, uh))),
+                     radii=np.asarray(S.radii, dtype=float), coverage_u_by_radius=inside.mean(axis=1),
+                     half_width_by_radius=np.median(half, axis=1), err_by_radius=np.median(err, axis=1),
+                     n_heldout=S.n_heldout, n_directions=S.n_directions, fit_s=fit_s)
+
+
 def targets_met(rec: TailRecord) -> dict:
     """The issue's three targets for one record: ``exceedance`` (all limits inside the direct interval),
     ``q999`` (the 99.9 % quantile of ``u_max`` inside the direct interval), ``ks_daf`` (below 0.01)."""
@@ -438,7 +510,9 @@ def summarize(study: TailStudy) -> dict:
     ``ks_daf`` (each ``{"median", "worst"}``), ``n_inside`` (median and fewest limits inside, of 8),
     ``err_max_by_radius`` (median over replicates of the worst relative error at each radius), ``targets``
     (share of replicates meeting each target of :func:`targets_met`), ``band_coverage`` (median, ensembles),
-    ``q999_mm`` (median of the surrogate's 99.9 % quantile, mm), ``fit_s`` (median).
+    ``q999_mm`` (median of the surrogate's 99.9 % quantile, mm), ``fit_s`` (median); ``ks_daf_paired`` and
+    ``ks_daf_truncation`` as ``ks_daf``; ``band_coverage_u`` (median) and ``band_coverage_u_by_radius`` (median per
+    radius); the variant's ``p`` and ``hidden`` (its regressor's hidden layers when set, else None).
     """
     out = {}
     for name in study.variants:
@@ -467,6 +541,8 @@ def summarize(study: TailStudy) -> dict:
         row["q999_mm"] = float(np.median([r.quantiles["u_max"]["surrogate"].value[-1] for r in rs]) * 1e3)
         row["fit_s"] = float(np.median([r.fit_s for r in rs]))
         row["n_replicates"] = len(rs)
+        v = study.variants[name]
+        row["p"], row["hidden"] = v.p, tuple(v.regressor_options.get("hidden", ())) or None
         out[name] = row
     qd = study.records[0].quantiles["u_max"]["direct"] if study.records else None
     if qd is not None:

@@ -12,7 +12,7 @@ from ..params import parameter_errors
 
 __all__ = ["interval_verdict", "interaction_wording", "peak_wording", "rare_wording", "estimate_wording",
            "departure_wording", "summary_wording", "speed_regime_wording", "faster_wording", "check_parameters",
-           "sobol_wording", "tail_summary"]
+           "sobol_wording", "tail_summary", "TAIL_VARIANTS", "tails_sentence", "tails_rows", "band_sentence"]
 
 
 def interval_verdict(value: float, lo: float, hi: float) -> str:
@@ -170,38 +170,81 @@ def reliability_rows(rows, fmt=str) -> list:
     return out
 
 
+#: The tail study's variants in the chapter, with their labels (``cranelib.studies.tails.VARIANTS``).
+TAIL_VARIANTS = {"paper": "curves (the default surrogate)", "static": "curves / static deflection",
+                 "static-p20-h20": "curves / static deflection, 20 coordinates, wider network"}
+
+
+def _ks_words(ks: float) -> str:
+    return "below" if ks < KS_AGREE else "above"
+
+
 def tails_sentence(summary: dict) -> str:
-    """What dividing the curves by their static deflection changes (``summary``: :func:`cranelib.studies.tails.summarize`
-    of the variants ``paper`` and ``static``), in one sentence of the verdict box."""
+    """What dividing the curves by their static deflection changes, and what the KL order costs the DAF
+    (``summary``: :func:`cranelib.studies.tails.summarize` of :data:`TAIL_VARIANTS`), in sentences of the verdict box."""
     a, b = summary["paper"], summary["static"]
     n_of = b["n_inside"]["of"]
 
     def inside(row):
         return f"{row['n_inside']['fewest']:g} of {n_of}"
 
-    q = "inside" if b["targets"]["q999"] == 1.0 else "outside"
+    def q(row):
+        return "inside" if row["targets"]["q999"] == 1.0 else "outside"
+
     ks = b["ks_daf"]["worst"]
-    ks_words = "below" if ks < 0.01 else "still above"
     ea, eb = a["max_rel_err_mc"]["worst"], b["max_rel_err_mc"]["worst"]
     moves = "falls" if eb < ea else "rises" if eb > ea else "stays"
-    return (f"With the curves divided by their static deflection before the KL, the surrogate's exceedance lies "
-            f"inside the direct interval at {inside(b)} limits (on the curves themselves: {inside(a)}), its 99.9 % "
-            f"quantile {q} the direct interval, and its largest error in the peak deflection {moves} from "
-            f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one, "
-            f"{ks_words} the bound of 0.01.")
+    out = (f"With the curves divided by their static deflection before the KL, the surrogate's exceedance lies "
+           f"inside the direct interval at {inside(b)} limits (on the curves themselves: {inside(a)}), its 99.9 % "
+           f"quantile {q(b)} the direct interval, and its largest error in the peak deflection {moves} from "
+           f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one, "
+           f"{_ks_words(ks)} the bound of {KS_AGREE:g}, and the KL order alone ({b['p']} coordinates, exact) puts it "
+           f"{b['ks_daf_truncation']['worst']:.3g} away.")
+    c = summary.get("static-p20-h20")
+    if c is not None:
+        kc = c["ks_daf"]["worst"]
+        out += (f" With {c['p']} coordinates and a wider network the DAF distribution is {kc:.3g} away, "
+                f"{_ks_words(kc)} the bound (the KL order alone: {c['ks_daf_truncation']['worst']:.3g}), the "
+                f"exceedance inside at {inside(c)} limits and the 99.9 % quantile {q(c)} the direct interval.")
+    return out
+
+
+def band_sentence(bc) -> str:
+    """Whether an ensemble's stated band holds on fresh configurations and out along the rays (``bc``: a
+    :class:`cranelib.studies.tails.BandCheck`). Fresh inputs: "about as stated" within 2 points of the level;
+    a radius covers too few peaks when its share is more than two binomial standard errors of its directions
+    below the level."""
+    lv = bc.level
+    words = ("about as stated" if abs(bc.coverage - lv) <= 0.02 else
+             "less than stated" if bc.coverage < lv else "more than stated")
+    se = np.sqrt(lv * (1 - lv) / bc.n_directions)
+    r = bc.radii[1:] if bc.radii.size > 1 and bc.radii[0] == 0 else bc.radii
+    cov = bc.coverage_u_by_radius[-r.size:]
+    low = [f"{x:g}" for x, c in zip(r, cov) if c < lv - 2 * se]
+    head = (f"The ensemble's stated {100 * lv:g} % band covers {100 * bc.coverage:.3g} % of the fresh curves' points "
+            f"({words}) and {100 * bc.coverage_u:.3g} % of their peaks")
+    if low:
+        return head + (f"; along the rays it covers too few peaks at {', '.join(low)} sigma (less than "
+                       f"{100 * (lv - 2 * se):.3g} %).")
+    return head + (f"; along the rays its half-width grows from {100 * bc.half_width_by_radius[-r.size]:.2g} % to "
+                   f"{100 * bc.half_width_by_radius[-1]:.2g} % of the peak as the error grows from "
+                   f"{100 * bc.err_by_radius[-r.size]:.2g} % to {100 * bc.err_by_radius[-1]:.2g} %, and it covers at "
+                   f"least {100 * cov.min():.3g} % of the peaks out to {r[-1]:g} sigma.")
 
 
 def tails_rows(summary: dict) -> list:
-    """Table rows of the tail study: per variant the fluctuation R², the largest relative error of the peak
-    deflection over the direct Monte Carlo inputs, the limits inside the direct interval, the 99.9 % quantile and
-    the DAF's Kolmogorov–Smirnov distance (worst over the replicates)."""
-    names = {"paper": "curves (the default surrogate)", "static": "curves / static deflection"}
+    """Table rows of the tail study: per variant of :data:`TAIL_VARIANTS` the KL order, the fluctuation R², the
+    largest relative error of the peak deflection over the direct Monte Carlo inputs, the limits inside the direct
+    interval, the 99.9 % quantile, the DAF's Kolmogorov–Smirnov distance and that of the KL order alone (exact coordinates)
+    (worst over the replicates)."""
     d = summary["_direct"]
     rows = []
-    for key, label in names.items():
+    for key, label in TAIL_VARIANTS.items():
+        if key not in summary:
+            continue
         r = summary[key]
-        rows.append([label, f"{r['r2_fluctuation']['worst']:.5f}", f"{100 * r['max_rel_err_mc']['worst']:.3g} %",
+        rows.append([label, f"{r['p']}", f"{r['r2_fluctuation']['worst']:.5f}", f"{100 * r['max_rel_err_mc']['worst']:.3g} %",
                      f"{r['n_inside']['fewest']} of {r['n_inside']['of']}", f"{r['q999_mm']:.1f}",
-                     f"{r['ks_daf']['worst']:.3g}"])
-    rows.append(["direct solver", "", "", "", f"{d['q999_mm']:.1f} [{d['q999_lo_mm']:.1f}, {d['q999_hi_mm']:.1f}]", ""])
+                     f"{r['ks_daf']['worst']:.3g}", f"{r['ks_daf_truncation']['worst']:.3g}"])
+    rows.append(["direct solver", "", "", "", "", f"{d['q999_mm']:.1f} [{d['q999_lo_mm']:.1f}, {d['q999_hi_mm']:.1f}]", "", ""])
     return rows
