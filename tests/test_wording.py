@@ -598,6 +598,9 @@ def test_ch11_band_sentence_holds_fails_and_names_the_radii():
     assert s.startswith("The ensemble's stated 95 % band covers 94.6 % of the fresh curves' points (about as stated) "
                         "and 95.6 % of their peaks; along the rays its half-width grows from 0.1 % to 0.3 %")
     assert "covers at least 92.5 % of the peaks out to 5 sigma." in s
+    assert "covers every peak out to 5 sigma." in ch11.band_sentence(bc(0.946, [1] * 6))
+    assert ch11.band_scale_words(1.52) == "widens the members' spread 1.52 times"
+    assert ch11.band_scale_words(0.823) == "narrows the members' spread to 0.823 of itself"
     # two binomial s.e. of 40 directions below 95 %: 88.1 %; the radius at 0 (one point) is not counted
     s = ch11.band_sentence(bc(0.90, [0.5, 1, 0.9, 0.875, 0.95, 0.80]))
     assert "(less than stated)" in s and s.endswith("covers too few peaks at 3, 5 sigma (less than 88.1 %).")
@@ -818,6 +821,24 @@ def test_learned_uq_finding_both_sides():
          "tail_summary": "in the rare tail it held up here, and only the check shows that"}
     assert "within the 0.01 taken as agreement" in L.uq_finding(v)
     assert "beyond the 0.01 taken as agreement" in L.uq_finding({**v, "ks_u": 0.02})
+
+
+def test_learned_tails_finding_from_the_chapters_clauses():
+    from cranelib.book import learned as L
+    from cranelib.book.chapters import ch11_uq as ch11
+    from cranelib.studies.tails import BandCheck
+
+    def row(ks, p):
+        return {"n_inside": {"fewest": 8, "of": 8}, "ks_daf": {"worst": ks}, "p": p}
+
+    short = ch11.tails_short({"static": row(0.023, 10), "static-p20-h20": row(0.0073, 20)})
+    assert short == ("dividing the curves by their static deflection puts the exceedance inside the direct interval at "
+                     "8 of 8 limits; the DAF distribution lies 0.023 from the direct one with 10 KL coordinates, "
+                     "0.0073 from the direct one with 20 KL coordinates (agreement: below 0.01)")
+    bc = BandCheck("e", 0.95, 1.5, 0.946, 0.956, np.arange(6.0), np.ones(6), np.ones(6), np.ones(6), 500, 40, 1.0)
+    f = L.tails_finding({"tails_short": short, "band_short": ch11.band_short(bc)})
+    assert f.startswith("In the tails, dividing the curves") and f.endswith(
+        "an ensemble's stated 95 % band covers 94.6 % of fresh curves' points and 95.6 % of their peaks.")
 
 
 def test_learned_girder_finding_and_the_chapters_own_sentences():

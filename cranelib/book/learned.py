@@ -117,6 +117,11 @@ def uq_finding(v: dict) -> str:
             f"indices {v['sobol_verdict']}; {v['tail_summary']}.")
 
 
+def tails_finding(v: dict) -> str:
+    """The surrogate in the tails (chapter 11: ``tails_short``, and the ensemble's ``band_short``)."""
+    return _sentence(f"in the tails, {v['tails_short']}; {v['band_short']}")
+
+
 def reliability_finding(v: dict) -> str:
     """Active learning against direct importance sampling (chapter 11: ``rel_verdict``, the chapter's sentence)."""
     return _sentence(v["rel_verdict"])
@@ -142,6 +147,7 @@ FINDINGS = [
     ("The paper's R²", "10_surrogates", replicates_finding),
     ("Training design", "10_surrogates", design_finding),
     ("Uncertainty", "11_uq", uq_finding),
+    ("Tails", "11_uq", tails_finding),
     ("Rare events", "11_uq", reliability_finding),
     ("Scale", "12_scale", scale_finding),
     ("Design", "13_design", girder_finding),

@@ -12,7 +12,7 @@ from ..params import parameter_errors
 
 __all__ = ["interval_verdict", "interaction_wording", "peak_wording", "rare_wording", "estimate_wording",
            "departure_wording", "summary_wording", "speed_regime_wording", "faster_wording", "check_parameters",
-           "sobol_wording", "tail_summary", "TAIL_VARIANTS", "tails_sentence", "tails_rows", "band_sentence"]
+           "sobol_wording", "tail_summary", "TAIL_VARIANTS", "tails_sentence", "tails_rows", "band_sentence", "tails_short", "band_scale_words", "band_short"]
 
 
 def interval_verdict(value: float, lo: float, hi: float) -> str:
@@ -209,6 +209,18 @@ def tails_sentence(summary: dict) -> str:
     return out
 
 
+def tails_short(summary: dict) -> str:
+    """The tail study in one clause for the "What we learned" page: limits inside with the scaled target, and the
+    DAF's distance with each KL order measured."""
+    b = summary["static"]
+    parts = [f"dividing the curves by their static deflection puts the exceedance inside the direct interval at "
+             f"{b['n_inside']['fewest']:g} of {b['n_inside']['of']} limits"]
+    ks = [(summary[k]["p"], summary[k]["ks_daf"]["worst"]) for k in ("static", "static-p20-h20") if k in summary]
+    parts.append("the DAF distribution lies " + ", ".join(f"{d:.3g} from the direct one with {p} KL coordinates"
+                                                       for p, d in ks) + f" (agreement: below {KS_AGREE:g})")
+    return "; ".join(parts)
+
+
 def band_sentence(bc) -> str:
     """Whether an ensemble's stated band holds on fresh configurations and out along the rays (``bc``: a
     :class:`cranelib.studies.tails.BandCheck`). Fresh inputs: "about as stated" within 2 points of the level;
@@ -226,10 +238,31 @@ def band_sentence(bc) -> str:
     if low:
         return head + (f"; along the rays it covers too few peaks at {', '.join(low)} sigma (less than "
                        f"{100 * (lv - 2 * se):.3g} %).")
-    return head + (f"; along the rays its half-width grows from {100 * bc.half_width_by_radius[-r.size]:.2g} % to "
-                   f"{100 * bc.half_width_by_radius[-1]:.2g} % of the peak as the error grows from "
-                   f"{100 * bc.err_by_radius[-r.size]:.2g} % to {100 * bc.err_by_radius[-1]:.2g} %, and it covers at "
-                   f"least {100 * cov.min():.3g} % of the peaks out to {r[-1]:g} sigma.")
+    hw, er = bc.half_width_by_radius[-r.size:], bc.err_by_radius[-r.size:]
+
+    def moves(x):
+        return "grows" if x[-1] > x[0] else "shrinks" if x[-1] < x[0] else "stays"
+
+    covers = ("every peak" if cov.min() >= 1.0 else f"at least {100 * cov.min():.3g} % of the peaks")
+    return head + (f"; along the rays its half-width {moves(hw)} from {100 * hw[0]:.2g} % to {100 * hw[-1]:.2g} % of the "
+                   f"peak as the error {moves(er)} from {100 * er[0]:.2g} % to {100 * er[-1]:.2g} %, and it covers "
+                   f"{covers} out to {r[-1]:g} sigma.")
+
+
+def band_short(bc) -> str:
+    """The band check in one clause for the "What we learned" page."""
+    return (f"an ensemble's stated {100 * bc.level:g} % band covers {100 * bc.coverage:.3g} % of fresh curves' points "
+            f"and {100 * bc.coverage_u:.3g} % of their peaks")
+
+
+def band_scale_words(scale: float) -> str:
+    """What the calibration did to the members' spread: ``"widens ... 1.52 times"`` or ``"narrows ... to 0.823 of
+    itself"``."""
+    if scale > 1:
+        return f"widens the members' spread {scale:.3g} times"
+    if scale < 1:
+        return f"narrows the members' spread to {scale:.3g} of itself"
+    return "keeps the members' spread as it is"
 
 
 def tails_rows(summary: dict) -> list:
