@@ -4,7 +4,9 @@ Each variant (``--variants``, default every one of ``tails.VARIANTS``) is built 
 (default 20) of 950 curves and measured as chapter 11 measures the paper's surrogate: 10⁵ direct and 10⁶
 surrogate Monte Carlo runs of u_max and DAF (one direct sample, seed 11, shared), quantile tables, KS distances,
 the exceedance at the 8 tail limits against the direct interval; plus held-out R², the error against the
-Mahalanobis distance out to 5 sigma and, for ensembles, the coverage of the stated 95 % band. ``--quick`` uses
+Mahalanobis distance out to 5 sigma, the DAF's KS distance on the direct inputs alone (paired) and with the
+direct curves through the variant's own KL at its order (the KL order's part), and, for models with a band, the
+coverage of the stated 95 % band (curve points, and peaks on held-out inputs and along the rays). ``--quick`` uses
 ``tails.QUICK``'s sizes. The record (``benchmarks/results/bench_tails_<UTC time>.json``) is rewritten after
 every replicate, so an interrupted run keeps what it finished.
 

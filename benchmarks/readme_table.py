@@ -140,6 +140,27 @@ def _reliability(rec: dict) -> list[str]:
     return rows
 
 
+def _tails(rec: dict) -> list[str]:
+    """One row per variant of every tail-study record (a later record replaces a variant's earlier rows)."""
+    by = {}
+    for r in rec["records"]:
+        for name, row in (r.get("summary") or {}).items():
+            if not name.startswith("_"):
+                by[name] = row
+    rows = []
+    for name, row in by.items():
+        ks, tg = row["ks_daf"], row["targets"]
+        alone = row.get("ks_daf_truncation")
+        alone = f", KL order alone {alone['median']:.3g}" if alone else ""
+        band = row.get("band_coverage")
+        band = f"; stated 95 % band covers {100 * band:.1f} % of held-out curve points" if band is not None else ""
+        rows.append(f"| tails: `{name}` on {row['n_replicates']} replicates of 950 curves | DAF KS median "
+                    f"{ks['median']:.3g}, worst {ks['worst']:.3g}{alone}; below 0.01 in {100 * tg['ks_daf']:.0f} %, all 8 "
+                    f"limits inside in {100 * tg['exceedance']:.0f} %, 99.9 % quantile inside in {100 * tg['q999']:.0f} % "
+                    f"of replicates{band} | the direct solver, 10⁵ runs (seed 11) | |")
+    return rows
+
+
 def _date_of(path: Path) -> str:
     """``YYYY-MM-DD`` of a record named ``<prefix>_<YYYYMMDDTHHMMSSZ>.json`` (records without a date field)."""
     stamp = path.stem.rsplit("_", 1)[-1]
@@ -151,7 +172,8 @@ RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation
              "bench_surrogates_*.json": ("`benchmarks/bench_surrogates.py`", _surrogates, _machine_uq),
              "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq),
              "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq),
-             "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq)}
+             "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq),
+             "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:
@@ -169,7 +191,7 @@ def render() -> str:
         rec = json.loads(path.read_text())
         rec.setdefault("date", _date_of(path))
         names = [path.name]
-        if fn is _sweep:  # every sweep record: sizes are run separately (the largest without a peer)
+        if fn in (_sweep, _tails):  # every sweep / tail record: sizes are run separately (the largest without a peer)
             paths = sorted(RESULTS.glob(pattern))
             rec = dict(rec, records=[json.loads(p.read_text()) for p in paths])
             names = [p.name for p in paths]

@@ -577,7 +577,7 @@ def test_ch11_tails_sentence_both_sides():
     assert "falls from 22 % to 2 %" in s and "0.023 from the direct one, above the bound of 0.01" in s
     assert "the KL order alone (10 coordinates, exact) puts it 0.02 away." in s and "wider network" not in s
     s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.02), "static": row(7, 0.5, 0.008, 0.03),
-                             "static-p20-h20": row(6, 0.0, 0.012, 0.05, p=20, trunc=0.0063)})
+                             "static-p20-wide": row(6, 0.0, 0.012, 0.05, p=20, trunc=0.0063)})
     assert "99.9 % quantile outside" in s and "0.008 from the direct one, below the bound of 0.01" in s
     assert "at 7 of 8 limits" in s and "rises from 2 % to 3 %" in s
     assert ("With 20 coordinates and a wider network the DAF distribution is 0.012 away, above the bound (the KL "
@@ -831,7 +831,7 @@ def test_learned_tails_finding_from_the_chapters_clauses():
     def row(ks, p):
         return {"n_inside": {"fewest": 8, "of": 8}, "ks_daf": {"worst": ks}, "p": p}
 
-    short = ch11.tails_short({"static": row(0.023, 10), "static-p20-h20": row(0.0073, 20)})
+    short = ch11.tails_short({"static": row(0.023, 10), "static-p20-wide": row(0.0073, 20)})
     assert short == ("dividing the curves by their static deflection puts the exceedance inside the direct interval at "
                      "8 of 8 limits; the DAF distribution lies 0.023 from the direct one with 10 KL coordinates, "
                      "0.0073 from the direct one with 20 KL coordinates (agreement: below 0.01)")

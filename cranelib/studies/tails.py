@@ -132,6 +132,9 @@ VARIANTS = {v.name: v for v in (
     Variant("static-p20-ens5", target="static", p=20, n_members=5),
     Variant("static-ens5", target="static", n_members=5),
     Variant("static-p20-h20", target="static", p=20, regressor_options={"hidden": (20, 20, 20), "epochs": 200}),
+    # the same with 3 restarts (the lowest validation error kept): one run in four of the above stops in a poor fit
+    Variant("static-p20-wide", target="static", p=20,
+            regressor_options={"hidden": (20, 20, 20), "epochs": 200, "restarts": 3}),
 )}
 
 

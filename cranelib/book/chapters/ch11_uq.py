@@ -171,8 +171,7 @@ def reliability_rows(rows, fmt=str) -> list:
 
 
 #: The tail study's variants in the chapter, with their labels (``cranelib.studies.tails.VARIANTS``).
-TAIL_VARIANTS = {"paper": "curves (the default surrogate)", "static": "curves / static deflection",
-                 "static-p20-h20": "curves / static deflection, 20 coordinates, wider network"}
+TAIL_VARIANTS = {"paper": "curves (default)", "static": "curves / static", "static-p20-wide": "curves / static, wider network"}
 
 
 def _ks_words(ks: float) -> str:
@@ -200,7 +199,7 @@ def tails_sentence(summary: dict) -> str:
            f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one, "
            f"{_ks_words(ks)} the bound of {KS_AGREE:g}, and the KL order alone ({b['p']} coordinates, exact) puts it "
            f"{b['ks_daf_truncation']['worst']:.3g} away.")
-    c = summary.get("static-p20-h20")
+    c = summary.get("static-p20-wide")
     if c is not None:
         kc = c["ks_daf"]["worst"]
         out += (f" With {c['p']} coordinates and a wider network the DAF distribution is {kc:.3g} away, "
@@ -215,7 +214,7 @@ def tails_short(summary: dict) -> str:
     b = summary["static"]
     parts = [f"dividing the curves by their static deflection puts the exceedance inside the direct interval at "
              f"{b['n_inside']['fewest']:g} of {b['n_inside']['of']} limits"]
-    ks = [(summary[k]["p"], summary[k]["ks_daf"]["worst"]) for k in ("static", "static-p20-h20") if k in summary]
+    ks = [(summary[k]["p"], summary[k]["ks_daf"]["worst"]) for k in ("static", "static-p20-wide") if k in summary]
     parts.append("the DAF distribution lies " + ", ".join(f"{d:.3g} from the direct one with {p} KL coordinates"
                                                        for p, d in ks) + f" (agreement: below {KS_AGREE:g})")
     return "; ".join(parts)
