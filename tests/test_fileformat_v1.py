@@ -1,5 +1,5 @@
 """Surrogate files written by cranelib before format version 2 (commit 79575bd, tests/data/make_surrogate_v1.py)
-still load and predict bit-identically; the version-1 reader still refuses broken version-1 files."""
+still load and predict as they did (to BLAS rounding on another CPU, bit for bit on one); the version-1 reader still refuses broken version-1 files."""
 
 import os
 
@@ -17,6 +17,13 @@ def v1(name):
     return os.path.join(DATA, f"surrogate_v1_{name}.npz")
 
 
+
+def assert_as_stored(actual, stored):
+    """The stored predictions were computed on another CPU: BLAS picks its kernels (and with them the order of
+    its sums) by CPU, so the last bits may differ there (seen: 2e-16 relative on AMD EPYC for files written on
+    an Intel Xeon). Equal to 1e-12 relative of the largest value; on the writing machine they are identical."""
+    np.testing.assert_allclose(actual, stored, rtol=1e-12, atol=1e-12 * float(np.max(np.abs(stored))))
+
 @pytest.fixture(scope="module")
 def expected():
     with np.load(os.path.join(DATA, "surrogate_v1_expected.npz"), allow_pickle=False) as f:
@@ -24,13 +31,13 @@ def expected():
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_version_1_files_load_and_predict_bit_identically(name, expected):
+def test_version_1_files_load_and_predict_as_stored(name, expected):
     with np.load(v1(name), allow_pickle=False) as f:
         assert int(f["format_version"]) == 1 and os.path.getsize(v1(name)) < 200_000
     s = Surrogate.load(v1(name))
     assert s.regressor.name == name and s.p == 2 and s.n_in == 5
-    np.testing.assert_array_equal(s.predict(expected["X"], warn=False), expected[f"{name}_predict"])
-    np.testing.assert_array_equal(s.predict_eta(expected["X"], warn=False), expected[f"{name}_predict_eta"])
+    assert_as_stored(s.predict(expected["X"], warn=False), expected[f"{name}_predict"])
+    assert_as_stored(s.predict_eta(expected["X"], warn=False), expected[f"{name}_predict_eta"])
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -38,7 +45,9 @@ def test_version_1_file_resaved_keeps_its_predictions(name, expected, tmp_path):
     s = Surrogate.load(v1(name))
     s.save(tmp_path / "again.npz")
     s2 = Surrogate.load(tmp_path / "again.npz")
-    np.testing.assert_array_equal(s2.predict(expected["X"], warn=False), expected[f"{name}_predict"])
+    assert_as_stored(s2.predict(expected["X"], warn=False), expected[f"{name}_predict"])
+    # on one machine, the resaved file predicts bit for bit as the file it came from
+    np.testing.assert_array_equal(s2.predict(expected["X"], warn=False), s.predict(expected["X"], warn=False))
     assert s2.train_time_s == s.train_time_s and (s2.split_indices is None) == (s.split_indices is None)
     assert (s.split_indices is None) == (name == "lm-mlp-fast")
     for k in ("train", "val", "test") if s.split_indices is not None else ():
@@ -58,7 +67,7 @@ def test_version_1_network_file_without_regressor_key_is_lm_mlp(expected, tmp_pa
     old = rewrite_npz(v1("lm-mlp"), tmp_path / "old.npz", drop=("regressor",))
     s = Surrogate.load(old)
     assert s.regressor.name == "lm-mlp"
-    np.testing.assert_array_equal(s.predict(expected["X"], warn=False), expected["lm-mlp_predict"])
+    assert_as_stored(s.predict(expected["X"], warn=False), expected["lm-mlp_predict"])
 
 
 def test_version_1_reader_refuses_broken_network_files(tmp_path):
