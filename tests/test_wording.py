@@ -392,9 +392,9 @@ def test_ch12_time_table_and_words():
     assert ch12.time_words(T2) == "simulation (inputs and simulate_batch) is the largest share of the workers' time (35%)"
     assert ch12.time_words({**T, "simulate_s": 0.5, "store_s": 7.0}).startswith("storage (Zarr rows and moment nodes) takes most")
     tab = ch12.time_table(T)
-    assert "| simulation (inputs and simulate_batch) | workers, summed over tasks | 6\u00a0s | 60% |" in tab
+    assert "| simulation (inputs and simulate_batch) | workers | 6\u00a0s | 60% |" in tab
     assert "| eigen-solve (Eq. 10, the sweep's KL) | driver | 500\u00a0ms | – |" in tab
-    assert "| quantities of interest | workers, summed over tasks | 40\u00a0ms | < 1% |" in ch12.time_table({**T, "qoi_s": 0.04})
+    assert "| quantities of interest | workers | 40\u00a0ms | < 1% |" in ch12.time_table({**T, "qoi_s": 0.04})
     assert "| 0\u00a0ms | 0% |" in ch12.time_table({**T, "qoi_s": 0.0})
     with pytest.raises(ValueError, match="phases with some measured time"):
         ch12.time_words(dict.fromkeys(T, 0.0))
