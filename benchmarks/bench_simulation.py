@@ -18,7 +18,10 @@ deflection alone, the peak alone), with their agreement. Each side is also timed
 time (``time.thread_time``), the number least disturbed by other processes on a shared machine. What bounds
 the kernel is estimated from a count of its floating-point operations (:data:`FLOPS_PER_MODE`) against the
 core's peak without fused multiply-add (4 doubles x 2 ports per cycle at the clock /proc/cpuinfo reports),
-and from its output writes (bytes per second); both are in the record.
+and from its output writes (bytes per second); both are in the record, with what was measured: the cost
+of the library's sin/cos (``kernel="lanes"`` minus ``kernel="lanes_fast"``, the inline vectorized sin/cos)
+and of the four curves (curves minus peak only), per configuration-step on one thread, and the time per
+step a 3x speed-up over the reference would need.
 
 Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3] [--out FILE]``; the results
 go to ``benchmarks/results/simulation.json`` (replaced on every run: it is this benchmark's own record,
@@ -103,8 +106,8 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 #: Floating-point operations per mode and configuration-step, counted in the kernels' lane loops: the
 #: paper's step (3 passes over the modes) and the output sums; the implicit step's predictor and final
-#: pass, and per Newton iteration. Scalar work per step (the 2 x 2 solve, sin and cos: about 60 flops and
-#: 12 ns for a sin-cos pair on this machine) comes on top.
+#: pass, and per Newton iteration. Scalar work per step (the 2 x 2 solve: about 60 flops; one sin-cos
+#: pair per step, per Newton iteration in the implicit scheme, measured as lanes minus lanes_fast) comes on top.
 FLOPS_PER_MODE = {"paper": 14 + 12 + 9 + 6, "implicit_fixed": 14 + 4 + 6, "implicit_per_newton": 19 + 7}
 
 
@@ -120,7 +123,8 @@ def kernels(X, p, repeat):
     """Lanes against reference, alternating, best of ``repeat``: wall time (all threads) and one-thread CPU time."""
     import numba
 
-    cases = [(scheme, kernel, outputs) for scheme in ("paper", "implicit") for kernel in ("reference", "lanes")
+    cases = [(scheme, kernel, outputs) for scheme in ("paper", "implicit")
+             for kernel in ("reference", "lanes", "lanes_fast")
              for outputs in ((S_CURVES, "displacement", "peak") if kernel == "lanes" else (S_CURVES,))]
     for scheme, kernel, outputs in cases:  # warm-up
         cl.simulate_batch(X[:4], base=p, scheme=scheme, kernel=kernel, outputs=outputs)
@@ -141,10 +145,10 @@ def kernels(X, p, repeat):
             finally:
                 numba.set_num_threads(threads)
     R = {(s, k): cl.simulate_batch(X, base=p, scheme=s, kernel=k) for s in ("paper", "implicit")
-         for k in ("reference", "lanes")}
-    agree = {s: max(float(np.max(np.abs(getattr(R[s, "lanes"], q) - getattr(R[s, "reference"], q))
-                               / np.max(np.abs(getattr(R[s, "reference"], q))))) for q in S_CURVES)
-             for s in ("paper", "implicit")}
+         for k in ("reference", "lanes", "lanes_fast")}
+    agree = {f"{s}/{k}": max(float(np.max(np.abs(getattr(R[s, k], q) - getattr(R[s, "reference"], q))
+                                         / np.max(np.abs(getattr(R[s, "reference"], q))))) for q in S_CURVES)
+             for s in ("paper", "implicit") for k in ("lanes", "lanes_fast")}
     return wall, cpu, agree
 
 
@@ -217,7 +221,9 @@ def main(argv=None):
     ratios = {s: {"wall": wall[s, "reference", S_CURVES] / wall[s, "lanes", S_CURVES],
                   "cpu_one_thread": cpu[s, "reference", S_CURVES] / cpu[s, "lanes", S_CURVES],
                   "wall_displacement_only": wall[s, "reference", S_CURVES] / wall[s, "lanes", "displacement"],
-                  "wall_peak_only": wall[s, "reference", S_CURVES] / wall[s, "lanes", "peak"]}
+                  "wall_peak_only": wall[s, "reference", S_CURVES] / wall[s, "lanes", "peak"],
+                  "wall_fast_sincos": wall[s, "reference", S_CURVES] / wall[s, "lanes_fast", S_CURVES],
+                  "cpu_one_thread_fast_sincos": cpu[s, "reference", S_CURVES] / cpu[s, "lanes_fast", S_CURVES]}
               for s in ("paper", "implicit")}
     hz = _clock_hz()
     peak_flops = 8.0 * hz  # AVX2, 4 doubles x 2 ports, no FMA (no fastmath, no contraction)
@@ -228,11 +234,31 @@ def main(argv=None):
              "paper_flop_bound_ns": flops / peak_flops * 1e9,
              "paper_fraction_of_flop_peak": flops / ns_step / peak_flops,
              "output_bytes_per_config_step": 4 * 8,
-             "output_write_gb_per_s": 32.0 / ns_step / 1e9, "sincos_ns_per_call": 12.0}
+             "output_write_gb_per_s": 32.0 / ns_step / 1e9}
+    # measured, not assumed: the library's sin-cos pairs (lanes minus lanes_fast, same work otherwise), the
+    # four curves' writes including the first touch of fresh output memory (curves minus peak only)
+    per_step = {k: v / (nt - 1) * 1e9 for k, v in cpu.items()}
+    for s_ in ("paper", "implicit"):
+        bound[f"{s_}_ns_per_config_step_one_thread"] = per_step[s_, "lanes", S_CURVES]
+        bound[f"{s_}_fast_sincos_ns_per_config_step_one_thread"] = per_step[s_, "lanes_fast", S_CURVES]
+        bound[f"{s_}_reference_ns_per_config_step_one_thread"] = per_step[s_, "reference", S_CURVES]
+        bound[f"{s_}_library_sincos_ns_per_config_step"] = (per_step[s_, "lanes", S_CURVES]
+                                                          - per_step[s_, "lanes_fast", S_CURVES])
+        bound[f"{s_}_four_curves_ns_per_config_step"] = (per_step[s_, "lanes", S_CURVES]
+                                                        - per_step[s_, "lanes", "peak"])
+        bound[f"{s_}_needed_for_3x_ns_per_config_step"] = per_step[s_, "reference", S_CURVES] / 3.0
+    bound["what_bounds_it"] = (
+        "not the flops (paper: ~40 % of the no-FMA peak counted at 8 flops/cycle; this core runs AVX-512, so less): "
+        "(1) writing the four curves, mostly the first touch of fresh output memory (page faults; the "
+        "reference pays the same), (2) the scalar per-lane part of the output/check pass, (3) the library's "
+        "sin/cos (scalar calls; the inline polynomial of lanes_fast removes them but is not bit for bit, "
+        "and both schemes amplify its 1-ulp differences to 1e-12..1e-10 relative, as much as a 1-ulp change "
+        "of EI does), (4) the lane loops' accumulations through memory (store-to-load forwarding per mode)")
     print(f"paper scheme, lanes, one thread: {ns_step * 1e9:.1f} ns per configuration-step for ~{flops} flops: "
           f"{flops / ns_step / 1e9:.2f} GFlop/s = {bound['paper_fraction_of_flop_peak']:.0%} of the core's "
           f"{peak_flops / 1e9:.0f} GFlop/s (no FMA) at {hz / 1e9:.2f} GHz; the bound would be "
-          f"{bound['paper_flop_bound_ns']:.0f} ns + ~12 ns for the scalar sin-cos pair; outputs "
+          f"{bound['paper_flop_bound_ns']:.0f} ns + {bound['paper_library_sincos_ns_per_config_step']:.1f} ns "
+          f"measured for the library's sin-cos pair; outputs "
           f"{bound['output_write_gb_per_s']:.2f} GB/s (far from memory bandwidth)")
     print(f"lanes / reference agreement (max relative difference of the curves): {agree}")
     print(f"speed-up lanes over reference: {ratios}")

@@ -2,14 +2,18 @@
 
 Same numbers bit for bit (hence within the required 1e-12 relative), the same status codes and failure
 steps per configuration, on random batches of both schemes whose sizes are and are not multiples of the
-lane count, with failing configurations among good ones, in every output mode.
+lane count, with failing configurations among good ones, in every output mode. The opt-in inline sin/cos
+(``exact=0``, ``kernel="lanes_fast"``): within 1 ulp of math.sin/cos, and curves no further from the
+reference than the reference moves itself under a one-ulp change of EI.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
 
 import numpy as np
+from numba import njit
 import pytest
 
 import cranelib as cl
@@ -29,7 +33,7 @@ def _reference(X, p, scheme, newton=None, model="moving_mass"):
     return outs, st, fs
 
 
-def _lanes(X, p, scheme, keep=31, newton=None, model="moving_mass"):
+def _lanes(X, p, scheme, keep=31, newton=None, model="moving_mass", exact=1):
     c = S._prepare(p, None, None, "implicit", model)
     ns, nt = X.shape[0], c.PH.shape[0]
     outs = tuple(np.full((ns, nt), np.nan) if keep & (1 << k) else np.empty((1, 1)) for k in range(4))
@@ -37,7 +41,7 @@ def _lanes(X, p, scheme, keep=31, newton=None, model="moving_mass"):
     last = np.full((ns, 4), np.nan)
     st, fs = np.full(ns, -1, np.int64), np.full(ns, -1, np.int64)
     lanes.integrate_lanes(S._f64(X), S._shared(p, model), scheme, c.tables, newton or S._newton(), keep, outs, peak,
-                          last, st, fs, W)
+                          last, st, fs, W, exact)
     return outs, peak, last, st, fs
 
 
@@ -125,6 +129,10 @@ def test_simulate_batch_kernels_and_outputs():
         Rp = cl.simulate_batch(X, scheme=scheme, model=model, outputs="peak", kernel="reference")
         np.testing.assert_array_equal(Rp.u_max, q.u_max)
         assert Rp.displacement is None
+        Rf = cl.simulate_batch(X, scheme=scheme, model=model, kernel="lanes_fast")
+        for k in S.CURVES:
+            a = getattr(Rr, k)
+            assert np.all(np.abs(getattr(Rf, k) - a) <= 1e-10 * np.max(np.abs(a), axis=1, keepdims=True))
 
 
 def test_simulate_batch_failure_message_is_the_same_with_either_kernel():
@@ -162,7 +170,73 @@ def test_the_lane_loops_are_vectorized():
     st = np.zeros(3, np.int64)
     block(0, np.int64(W), X, S._shared(P0, "moving_mass"), 1, c.tables, S._newton(), 31,
           tuple(np.empty((3, c.PH.shape[0])) for _ in range(4)), (np.empty(3), np.empty(3, np.int64)),
-          np.empty((3, 4)), st, st.copy())
+          np.empty((3, 4)), st, st.copy(), 0)
     ir = block.inspect_llvm(block.signatures[0])
-    assert ir.count("fmul <4 x double>") + ir.count("fmul <2 x double>") > 50
+    assert sum(ir.count(f"fmul <{w} x double>") for w in (2, 4, 8)) > 50  # SSE2, AVX2 or AVX-512
     assert " fast " not in ir and "contract" not in ir  # no fastmath, no fused multiply-add
+
+
+def _ulps(got, ref):
+    return np.abs(got - ref) / np.spacing(np.abs(ref))
+
+
+@njit
+def _both(x, s, c, s0, c0):
+    for i in range(x.shape[0]):
+        s[i], c[i] = lanes.sincos(x[i])
+        s0[i] = math.sin(x[i])
+        c0[i] = math.cos(x[i])
+
+
+def test_inline_sincos_is_within_one_ulp_of_the_library():
+    rng = np.random.default_rng(7)
+    near = np.array([k * math.pi / 2 + d for k in range(-6, 7) for d in (0.0, 1e-15, -1e-15, 1e-9, -1e-9)])
+    for hi in (1e-3, math.pi / 3, 0.5 * math.pi, 10.0, lanes.SINCOS_RANGE):
+        x = rng.uniform(-hi, hi, 200_000)
+        x = np.concatenate([x, near, np.nextafter(near, 9.0), np.nextafter(near, -9.0), [0.0, -0.0, 1e-300]])
+        s, c, s0, c0 = (np.empty_like(x) for _ in range(4))
+        _both(x, s, c, s0, c0)
+        assert _ulps(s, s0).max() <= 1.0 and _ulps(c, c0).max() <= 1.0
+        assert np.mean(s == s0) > 0.9 and np.mean(c == c0) > 0.9
+        if hi <= 1e-3:  # small angles (the sampled swings stay near 0.01 rad): mostly the library's bits
+            assert np.all(s[:200_000] == s0[:200_000]) and np.all(c[:200_000] == c0[:200_000])
+
+
+@njit
+def _lsc(th, exact):
+    sn, cs = np.empty_like(th), np.empty_like(th)
+    lanes._lsincos(th, sn, cs, exact)
+    return sn, cs
+
+
+def test_lanes_beyond_the_inline_range_call_the_library():
+    th = np.array([0.1, -2e5, np.inf, np.nan, 1e300, 0.3] + [0.2] * (W - 6))
+    sn, cs = _lsc(th, 0)
+    sn0, cs0 = _lsc(th, 1)
+    far = ~(np.abs(th) <= lanes.SINCOS_RANGE)
+    np.testing.assert_array_equal(sn[far], sn0[far])
+    np.testing.assert_array_equal(cs[far], cs0[far])
+    assert _ulps(sn[~far], sn0[~far]).max() <= 1.0 and _ulps(cs[~far], cs0[~far]).max() <= 1.0
+
+
+@pytest.mark.parametrize("scheme", [0, 1])
+@pytest.mark.parametrize("dtheta0", [0.0, 0.5, 2.5])  # swings of 0.01, 0.4 and up to 1.55 rad
+def test_inline_sincos_moves_the_curves_no_more_than_one_ulp_of_an_input(scheme, dtheta0):
+    p = P0.replace(dtheta0=dtheta0)
+    if dtheta0 == 0.0:
+        X = cl.sample_inputs(W + 5, seed=21)
+    else:
+        X = np.tile(P0.inputs(), (W + 3, 1))
+        X[:, 4] = np.linspace(1.0, 6.0, X.shape[0])
+    ref, st, fs = _reference(X, p, scheme)
+    got, _, _, st2, fs2 = _lanes(X, p, scheme, exact=0)
+    np.testing.assert_array_equal(st2, st)
+    np.testing.assert_array_equal(fs2, fs)
+    Xp = X.copy()
+    Xp[:, 0] *= 1.0 + 2.0**-52  # EI one ulp up: how far the reference moves by itself
+    pert, stp, _ = _reference(Xp, p, scheme)
+    ok = (st == 0) & (stp == 0)
+    assert ok.sum() >= 10
+    for a, b, c in zip(ref, got, pert):
+        scale = np.max(np.abs(a[ok]), axis=1, keepdims=True)
+        assert np.max(np.abs(b[ok] - a[ok]) / scale) <= 4.0 * max(np.max(np.abs(c[ok] - a[ok]) / scale), 1e-13)

@@ -9,12 +9,30 @@ operations for each, which LLVM turns into SIMD instructions (``<4 x double>`` o
 Same numbers as the reference kernels, bit for bit: each lane performs exactly the operations of
 :func:`cranelib.physics.newmark.integrate_batch` for its configuration, in the same order (the lanes are
 side by side, nothing is summed across them, and there is no ``fastmath``: no reassociation and no
-fused multiply-add). ``sin`` and ``cos`` are evaluated lane by lane with the same scalar library calls.
+fused multiply-add). ``sin`` and ``cos`` are evaluated lane by lane with the same scalar library calls
+(``exact=1``, the default). ``exact=0`` (``simulate_batch(kernel="lanes_fast")``) evaluates them with
+:func:`sincos` instead, inline arithmetic that stays vectorized, within 1 ulp of the library (bit for bit
+in about 97 % of arguments, in all below 1e-3 rad); it is *not* bit for bit, and both schemes carry a
+1-ulp difference forward: on the sampled configurations (swings near 0.01 rad) the implicit scheme's
+curves came out identical and the paper scheme's within 1e-12 (deflection, swing) to 2e-10 (acceleration)
+relative, on large swings (0.4 to 1.5 rad) the implicit scheme's within 1e-12 to 9e-12, in each case
+no further than the reference's own curves move under a one-ulp change of ``EI`` (tested).
 Where the reference stops a configuration (a failed check, Newton not converged) the lane is frozen
 (it writes nothing more) while the others go on; the implicit scheme's Newton loop runs until every
 live lane has converged or ``maxit`` is reached, a converged lane's state being held (a masked update),
 so each lane takes exactly the iterations the reference takes. The last block of a batch whose size is
 not a multiple of :data:`LANES` is padded with copies of its last row, which write nothing.
+
+Where the time goes (measured on one thread, AMD EPYC with AVX-512 at 2.25 GHz, 10 modes, 1501 samples, per
+configuration-step; ``benchmarks/bench_simulation.py`` records it): the reference 75 to 80 ns (paper) and
+about 157 ns (implicit); the lanes 42 and 65 ns, of which the library's sin-cos pairs (scalar calls,
+one per step in the paper scheme, one per Newton iteration in the implicit scheme) cost about 8 and 20 ns
+(what ``exact=0`` saves), the four curves about 14 ns, mostly the first touch of the freshly allocated
+output memory (page faults, which the reference pays too: 11 ns when the outputs are fresh against
+pre-touched ones) and the scalar per-lane part of :func:`_lrecord`. Of the remaining lane loops the
+accumulations (``phA[i] += ...`` per mode) go through memory, one store-to-load forwarding per mode. A
+3x speed-up over the reference (26 ns paper, 53 ns implicit) is therefore out of reach while the
+outputs are four fresh curves and the numbers stay bit for bit.
 
 The block's working arrays live on the stack (:func:`_stack`, one ``alloca`` each): LLVM then knows they
 do not overlap each other or the tables, which is what lets it vectorize without run-time overlap
@@ -68,6 +86,83 @@ def _stack(rows, cols):
 
 
 # ------------------------------------------------------------------------------------------------------
+# sin and cos without a library call, so that the lane loops that need them stay vectorized. The
+# reduction and the kernels are those of musl (fdlibm): x = k pi/2 + (y0 + y1), k rounded to nearest,
+# pi/2 in three pieces (Cody-Waite, 118 bits; exact products for |k| < 2^20), then minimax polynomials
+# on [-pi/4, pi/4] with the tail y1 folded in; the quadrant picks and signs by selects. Measured against
+# math.sin/math.cos (tests/test_lanes.py): at most 1 ulp off anywhere the reduction holds (|x| <= SINCOS_RANGE),
+# bit for bit equal in about 97 % of the arguments. Beyond SINCOS_RANGE (and for inf, NaN) the library is called.
+# ------------------------------------------------------------------------------------------------------
+
+#: Largest ``|x|`` (rad) the inline sin/cos reduces itself; beyond it (never inside the model's range) math.sin/cos.
+SINCOS_RANGE = 1.0e5
+_INVPIO2 = 6.36619772367581382433e-01
+_TOINT = 6755399441055744.0  # 1.5 * 2^52: (y + _TOINT) - _TOINT rounds y to the nearest integer (|y| < 2^51)
+_PIO2_1 = 1.57079632673412561417e+00  # the first 33 bits of pi/2
+_PIO2_2 = 6.07710050630396597660e-11  # the next 33 bits
+_PIO2_2T = 2.02226624879595063154e-21  # pi/2 - _PIO2_1 - _PIO2_2
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+
+
+@njit(cache=True, _nrt=False, inline="always", error_model="numpy")
+def sincos(x):
+    """``(sin x, cos x)`` in plain arithmetic (no call, no branch: vectorizable), within 1 ulp of libm.
+
+    Valid for ``|x| <= SINCOS_RANGE`` (rad); the lanes call the library beyond it.
+    """
+    fn = (x * _INVPIO2 + _TOINT) - _TOINT  # the nearest multiple of pi/2
+    r = x - fn * _PIO2_1  # exact
+    w = fn * _PIO2_2  # exact
+    t = r
+    r = t - w
+    w = fn * _PIO2_2T - ((t - r) - w)
+    y0 = r - w  # x - fn pi/2 = y0 + y1, |y0| <= pi/4
+    y1 = (r - y0) - w
+    j = fn - 4.0 * ((fn * 0.25 + _TOINT) - _TOINT)  # the quadrant, in {-2, -1, 0, 1, 2}
+    z = y0 * y0
+    zz = z * z
+    rs = _S2 + z * (_S3 + z * _S4) + z * zz * (_S5 + z * _S6)
+    v = z * y0
+    s = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * _S1)
+    rc = z * (_C1 + z * (_C2 + z * _C3)) + zz * zz * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    wc = 1.0 - hz
+    c = wc + (((1.0 - wc) - hz) + (z * rc - y0 * y1))
+    odd = abs(j) == 1.0
+    sn = c if odd else s
+    cs = s if odd else c
+    sn = -sn if (j == 2.0 or j == -2.0 or j == -1.0) else sn
+    cs = -cs if (j == 1.0 or j == 2.0 or j == -2.0) else cs
+    return sn, cs
+
+
+@njit(cache=True, _nrt=False, inline="always", error_model="numpy")
+def _lsincos(th, sn, cs, exact):
+    """``sn[i], cs[i] = sin, cos(th[i])`` for every lane: the library's (``exact``) or :func:`sincos`."""
+    W = th.shape[0]
+    if exact:
+        for i in range(W):
+            sn[i] = math.sin(th[i])
+            cs[i] = math.cos(th[i])
+        return
+    n_far = 0
+    for i in range(W):
+        s_, c_ = sincos(th[i])
+        sn[i] = s_
+        cs[i] = c_
+        n_far += not (abs(th[i]) <= SINCOS_RANGE)
+    if n_far != 0:
+        for i in range(W):
+            if not (abs(th[i]) <= SINCOS_RANGE):
+                sn[i] = math.sin(th[i])
+                cs[i] = math.cos(th[i])
+
+
+
+# ------------------------------------------------------------------------------------------------------
 # Inside a block of W lanes:
 #   lp = (m_p, l, hb, mcp, mpl, wh, limit)          (W,) each: per-lane constants (see newmark's `con`)
 #   ls = (th, dth, ddth, alive, t0, ..., t9)       (W,) each: swing state, 1.0/0.0 alive flag, scratch
@@ -92,9 +187,8 @@ def _lstep_paper(n, lp, ls, lv, sh, tables):
     m = n - 1
     xd = XD[m]
     xdd = XDD[m]
+    _lsincos(th, sn, cs, sh[4])
     for i in range(W):
-        sn[i] = math.sin(th[i])
-        cs[i] = math.cos(th[i])
         sinc[i] = 1.0 - th[i] * th[i] / 6.0 if abs(th[i]) < 1e-4 else sn[i] / th[i]
     for i in range(W):
         A_th[i] = a0 * th[i] + a2 * dth[i] + a3 * ddth[i]
@@ -165,6 +259,7 @@ def _lnewton_update(n, act, lp, ls, lv, sh, tables, kin):
     A_th, B_th, hp, a11 = ls[7], ls[8], ls[9], ls[10]
     s1, s2, s3, t1 = ls[4], ls[5], ls[6], ls[11]
     d_th, dmax, qmax, tot = ls[13], ls[14], ls[15], ls[12]
+    snv, csv = ls[16], ls[17]
     k, dinv, q, dq, ddq, A, B = lv[0], lv[1], lv[2], lv[3], lv[4], lv[5], lv[6]
     g, e, H = sh[0], sh[1], sh[3]
     a, PH, DPH, DDPH = tables[0], tables[2], tables[3], tables[4]
@@ -190,12 +285,13 @@ def _lnewton_update(n, act, lp, ls, lv, sh, tables, kin):
             s2[i] += dphn * (2.0 * xd * dqj + xdd * q[j, i])
             s3[i] += ddphn * q[j, i]
             t1[i] += hj * dinv[j, i] * (hb[i] * ddqj + k[j, i] * q[j, i])
+    _lsincos(th, snv, csv, sh[4])
     for i in range(W):
         ddth = a0 * th[i] - A_th[i]
         dth = B_th[i] + a7 * ddth
         wdd = s1[i] + s2[i] + c2 * s3[i]
-        sn = math.sin(th[i])
-        cs = math.cos(th[i])
+        sn = snv[i]
+        cs = csv[i]
         load = e * (mcp[i] * wdd - mpl[i] * (ddth * sn + dth * dth * cs)) - mcp[i] * g
         R_th = mpl[i] * (l[i] * ddth - e * wdd * sn + g * sn + xdd * cs)
         s_ = mpl[i] * (l[i] * a0 - e * wdd * cs + g * cs - xdd * sn)
@@ -342,18 +438,18 @@ def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail
 
 
 @njit(cache=True, error_model="numpy")
-def _block(i0, W, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step):
+def _block(i0, W, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step, exact):
     """Integrate rows ``i0 .. i0 + W - 1`` of ``X`` (those below ``len(X)``) in lockstep."""
     ns = X.shape[0]
     a, k_unit = tables[0], tables[1]
     nt, N = tables[2].shape
     L, g, th0, dth0, e = shared
     lpa = _stack(7, W)
-    lsa = _stack(16, W)
+    lsa = _stack(18, W)
     Ha = _stack(1, N)
     lp = (lpa[0], lpa[1], lpa[2], lpa[3], lpa[4], lpa[5], lpa[6])
     ls = (lsa[0], lsa[1], lsa[2], lsa[3], lsa[4], lsa[5], lsa[6], lsa[7], lsa[8], lsa[9], lsa[10], lsa[11],
-          lsa[12], lsa[13], lsa[14], lsa[15])
+          lsa[12], lsa[13], lsa[14], lsa[15], lsa[16], lsa[17])
     # one alloca per modal vector: LLVM can then tell them apart (offsets of N rows inside one would not)
     lv = (_stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W),
           _stack(N, W))
@@ -379,7 +475,7 @@ def _block(i0, W, X, shared, scheme, tables, newton, keep, outs, peak, last, sta
         for j in range(N):
             for v in range(5):
                 lv[v][j, i] = work[v][j]
-    sh = (g, e, a[7] / GAMMA, Ha[0])
+    sh = (g, e, a[7] / GAMMA, Ha[0], exact)
     alive = ls[3]
     for n in range(nt):
         if n > 0:
@@ -403,7 +499,8 @@ def _block(i0, W, X, shared, scheme, tables, newton, keep, outs, peak, last, sta
 
 
 @njit(cache=True, parallel=True)
-def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step, lanes):
+def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step, lanes,
+                    exact=1):
     """Integrate every row of ``X = [EI, m_b, m_c, m_p, l]`` (shape ``(ns, 5)``), :data:`LANES` at a time.
 
     The arguments are those of :func:`cranelib.physics.newmark.integrate_batch` plus ``keep`` (bit mask
@@ -413,4 +510,5 @@ def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, s
     ns = X.shape[0]
     nb = (ns + lanes - 1) // lanes
     for b in prange(nb):
-        _block(b * lanes, lanes, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step)
+        _block(b * lanes, lanes, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step,
+               exact)

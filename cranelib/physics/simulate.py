@@ -363,7 +363,7 @@ def validate_inputs(X) -> np.ndarray:
 
 #: The curves :func:`simulate_batch` can keep (its default ``outputs``), and its kernels.
 CURVES = ("displacement", "velocity", "acceleration", "theta")
-KERNELS = {"lanes": 0, "reference": 1}
+KERNELS = {"lanes": 0, "reference": 1, "lanes_fast": 2}
 
 
 def _check_outputs(outputs) -> int:
@@ -396,10 +396,15 @@ def _chunks(ns, row_work, cap):
         rows = max(1, min(cap, 4 * n, int(rate * CHUNK_SECONDS)))
 
 
+def _exact_sincos(kernel: str) -> int:
+    """0 for ``"lanes_fast"`` (the lanes kernel's inline sin/cos), else 1 (the library's: bit for bit)."""
+    return int(kernel != "lanes_fast")
+
+
 def _run_chunked(X, shared, code, tables, run, cap, progress):
     """Run the batch kernel over ``X`` in chunks of about :data:`CHUNK_SECONDS` (at most ``cap`` rows).
 
-    ``run = (kernel, keep, outs, peak, last, status, fail)``: ``kernel`` ``"lanes"`` or ``"reference"``; the
+    ``run = (kernel, keep, outs, peak, last, status, fail)``: ``kernel`` a name of :data:`KERNELS`; the
     reference writes all four curves (``keep``, ``peak`` and ``last`` are the lanes kernel's). Between
     chunks Python gets control back, so a Ctrl-C (KeyboardInterrupt) takes effect there.
     """
@@ -423,7 +428,8 @@ def _run_chunked(X, shared, code, tables, run, cap, progress):
                             fail[s0:s1])
             else:
                 _run_kernel(lanes.integrate_lanes, X[s0:s1], shared, code, tables, newton, keep, part,
-                            (peak[0][s0:s1], peak[1][s0:s1]), last[s0:s1], status[s0:s1], fail[s0:s1], lanes.LANES)
+                            (peak[0][s0:s1], peak[1][s0:s1]), last[s0:s1], status[s0:s1], fail[s0:s1], lanes.LANES,
+                            _exact_sincos(kernel))
             if bar is not None:
                 bar.update(s1 - s0)
             try:
@@ -467,16 +473,20 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
         each ``(ns, nt)``) and ``"peak"`` (``u_max`` and ``t_max`` per row, without any curve). Default:
         the four curves. A curve not asked for is never written (``None`` in the result), so
         ``("displacement",)`` or ``("peak",)`` needs a quarter or none of the curves' memory.
-    kernel : {"lanes", "reference"}
+    kernel : {"lanes", "reference", "lanes_fast"}
         ``"lanes"`` (default): :mod:`cranelib.physics.lanes`, :data:`cranelib.physics.lanes.LANES`
         configurations per SIMD block, the same numbers bit for bit (tested); ``"reference"``:
         :func:`cranelib.physics.newmark.integrate_batch`, one configuration at a time, always the four
-        curves. More than :data:`cranelib.physics.lanes.MAX_MODES` modes always use the reference.
+        curves; ``"lanes_fast"``: the lanes with an inline vectorized sin/cos (within 1 ulp of the
+        library's, :func:`cranelib.physics.lanes.sincos`), not bit for bit: the curves move as much as
+        the reference's own move under a one-ulp change of an input (up to ~1e-11 relative in velocity
+        and acceleration, ~1e-12 in deflection and swing; see :mod:`cranelib.physics.lanes`). More than
+        :data:`cranelib.physics.lanes.MAX_MODES` modes always use the reference.
 
     Returns
     -------
     BatchResponse
-        Row ``i`` equals ``simulate(base.with_inputs(X[i]))`` exactly.
+        Row ``i`` equals ``simulate(base.with_inputs(X[i]))`` exactly (except with ``"lanes_fast"``).
 
     Raises
     ------
@@ -493,7 +503,7 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     _check_call(p, trolley, x, scheme, model)
     keep = _check_outputs(outputs)
     _check_choice("kernel", kernel, KERNELS)
-    if kernel == "lanes" and p.n_modes > lanes.MAX_MODES:
+    if kernel != "reference" and p.n_modes > lanes.MAX_MODES:
         kernel = "reference"
     n_curves = 4 if kernel == "reference" else sum(1 for k in CURVES if keep & lanes.KEEP_BITS[k])
     shape = np.shape(X)
