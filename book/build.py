@@ -67,6 +67,11 @@ MATHJAX_DEFAULT = Path("/usr/share/javascript/mathjax")
 #: Parameters the builder sets itself (a profile may not).
 BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
 #: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
+#: The chapters that run longest in the paper profile (measured 2026-12-16 on 2 cores: 10_surrogates 600 s,
+#: 12_scale 138 s, 11_uq 130 s, 13_design 73 s; every other chapter under 40 s), in seconds: with no earlier build's
+#: times at hand, the ready chapters start longest first, so that the longest is not left to start last. Only the
+#: order changes, never a chapter's numbers.
+EXPECTED_SECONDS = {"10_surrogates": 600.0, "12_scale": 138.0, "11_uq": 130.0, "13_design": 73.0}
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 #: The artifacts behind each of those parameters: part of a consumer's cache key, kept with the producer's entry.
 ARTIFACT_FILES = {"surrogate_path": ("surrogate.npz", "surrogate.npz.json"), "results_path": ("results.json",)}
@@ -337,6 +342,21 @@ def check_notebook(path: Path):
     return nb
 
 
+def expected_seconds(chapters: list[str], logs: Path) -> dict:
+    """Each chapter's expected run time, s: its time in the last build that executed it (``logs/timings.json``),
+    else :data:`EXPECTED_SECONDS`, else 0."""
+    last = {}
+    try:
+        last = json.loads((logs / "timings.json").read_text()).get("chapters", {})
+    except (OSError, ValueError, AttributeError):
+        pass
+    out = {}
+    for c in chapters:
+        t = last.get(c)
+        out[c] = float(t) if isinstance(t, (int, float)) and t > 0 else EXPECTED_SECONDS.get(Path(c).name, 0.0)
+    return out
+
+
 def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: Path, cwd: Path, jobs: int,
             cache: BuildCache | None = None) -> dict:
     """Run the chapters, ``jobs`` at a time, respecting the producer -> consumer order; with a ``cache``, a
@@ -346,7 +366,8 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
         needs[stem] = {s for k, prod in PRODUCERS.items() if k in params[stem]
                        for s in chapters if Path(s).name == prod and s != stem}
     timings, done, running, keys = {}, set(), {}, {}
-    todo = list(chapters)
+    expected = expected_seconds(chapters, logs)
+    todo = sorted(chapters, key=lambda c: -expected[c])  # longest first among the ready ones (a stable sort)
     live = jobs == 1
     try:
         from tqdm import tqdm

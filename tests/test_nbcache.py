@@ -357,3 +357,30 @@ def test_the_book_chapters_have_keys(tmp_path):
         if stem == "book/00_intro":
             assert "build.json" in k.details["inputs"]
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_ready_chapters_start_longest_first_by_the_last_build_or_the_measured_hints(tmp_path, monkeypatch):
+    """Scheduling only: with one job the run order shows the start order. No earlier times: the hint table
+    (chapter 10 first); with the last build's times in logs/timings.json: those; a consumer still waits for
+    its producer."""
+    import json as _json
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    chapters = ["book/00_intro", "book/05_training", "book/06_prediction", "book/10_surrogates", "book/12_scale"]
+    params = {c: {} for c in chapters}
+    params["book/06_prediction"] = {"surrogate_path": "x"}
+    ran = []
+    monkeypatch.setattr(build, "run_chapter", lambda stem, *a: ran.append(stem) or 1.0)
+    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    assert ran == ["book/10_surrogates", "book/12_scale", "book/00_intro", "book/05_training", "book/06_prediction"]
+    (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/06_prediction": 50.0, "book/00_intro": 9.0,
+                                                                 "book/10_surrogates": 0.0}}))
+    assert build.expected_seconds(chapters, logs)["book/10_surrogates"] == 600.0  # a reused chapter's 0 is no time
+    ran.clear()
+    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    assert ran == ["book/10_surrogates", "book/12_scale", "book/00_intro", "book/05_training", "book/06_prediction"]
+    (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/00_intro": 900.0}}))
+    ran.clear()
+    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    assert ran[0] == "book/00_intro"
