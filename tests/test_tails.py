@@ -310,13 +310,13 @@ def test_band_check_counts_the_band_of_replicate_zero_and_refuses_a_model_withou
 
     from cranelib.inputs.sampling import sample_inputs
     from cranelib.physics.simulate import simulate_batch
-    from cranelib.studies import tails
+    from cranelib.studies import tail_bands, tails
     from cranelib.studies.comparison import _streams
 
     s = replace(tails.QUICK, n_train=80, n_heldout=30, n_directions=5)
     v = tails.Variant("ens", target="static", regressor="mlp-lbfgs", n_members=3, calibration=0.2,
                       regressor_options=dict(hidden=(8,), max_iter=100))
-    b = tails.band_check(v, s, seed=4)
+    b = tail_bands.band_check(v, s, seed=4)
     assert b.variant == "ens" and b.level == 0.95 and b.scale > 0 and b.n_heldout == 30 and b.n_directions == 5
     assert b.radii.tolist() == list(s.radii)
     for a in (b.coverage_u_by_radius, b.half_width_by_radius, b.err_by_radius):
@@ -330,6 +330,6 @@ def test_band_check_counts_the_band_of_replicate_zero_and_refuses_a_model_withou
     Xh = sample_inputs(30, s_held)
     assert model.fitted.coverage(Xh, simulate_batch(Xh).displacement) == b.coverage
     with pytest.raises(ValueError, match=r"^variant = 'paper' has no band; allowed: an ensemble"):
-        tails.band_check("paper", s)
+        tail_bands.band_check("paper", s)
     with pytest.raises(ValueError, match=r"^variant = 'nope' is invalid; allowed: a name in VARIANTS or a Variant"):
-        tails.band_check("nope", s)
+        tail_bands.band_check("nope", s)

@@ -587,7 +587,7 @@ def test_ch11_tails_sentence_both_sides():
 
 def test_ch11_band_sentence_holds_fails_and_names_the_radii():
     from cranelib.book.chapters import ch11_uq as ch11
-    from cranelib.studies.tails import BandCheck
+    from cranelib.studies.tail_bands import BandCheck
 
     def bc(cov, cov_r):
         r = np.arange(6.0)
@@ -826,7 +826,7 @@ def test_learned_uq_finding_both_sides():
 def test_learned_tails_finding_from_the_chapters_clauses():
     from cranelib.book import learned as L
     from cranelib.book.chapters import ch11_uq as ch11
-    from cranelib.studies.tails import BandCheck
+    from cranelib.studies.tail_bands import BandCheck
 
     def row(ks, p):
         return {"n_inside": {"fewest": 8, "of": 8}, "ks_daf": {"worst": ks}, "p": p}

@@ -51,7 +51,7 @@ from .uq.models import evaluate
 from .uq.study import KS_AGREE, tail_limits
 
 __all__ = ["Variant", "VARIANTS", "TailSettings", "QUICK", "FULL", "TailRecord", "TailStudy", "tail_study",
-           "ball_design", "physical_features", "targets_met", "summarize", "BandCheck", "band_check"]
+           "ball_design", "physical_features", "targets_met", "summarize"]
 
 SIGMA = 0.1
 
@@ -427,77 +427,6 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
             if progress:
                 progress(rec)
     return TailStudy(records=records, settings=S, variants=vs)
-
-
-@dataclass
-class BandCheck:
-    """Does the stated band of a model hold, on fresh inputs and out to 5 sigma? (:func:`band_check`)
-
-    ``level`` the stated coverage, ``scale`` the band scale fitted on the calibration rows; ``coverage`` the
-    share of the held-out curve points inside the band, ``coverage_u`` of the held-out ``u_max`` inside the
-    peak interval ``[max_t lo, max_t hi]``; per Mahalanobis distance ``radii``: ``coverage_u_by_radius`` (over
-    the directions), ``half_width_by_radius`` (median half-width of the peak interval relative to the
-    direct ``u_max``) and ``err_by_radius`` (median relative error of the predicted ``u_max``); ``n_heldout``,
-    ``n_directions``, ``fit_s``.
-    """
-
-    variant: str
-    level: float
-    scale: float
-    coverage: float
-    coverage_u: float
-    radii: np.ndarray
-    coverage_u_by_radius: np.ndarray
-    half_width_by_radius: np.ndarray
-    err_by_radius: np.ndarray
-    n_heldout: int
-    n_directions: int
-    fit_s: float
-
-
-def band_check(variant="static-ens5", settings: TailSettings = QUICK, *, seed: int = 2023,
-               base: CraneParams | None = None, scheme: str = "implicit") -> BandCheck:
-    """Fit a model with a band (an ensemble variant, or a ``gp`` one) as replicate 0 of :func:`tail_study`
-    would, and count its stated band on fresh configurations and along random directions out to 5 sigma.
-
-    Cheaper than :func:`tail_study` (no Monte Carlo of 10⁶ evaluations): ``settings`` gives ``n_train``,
-    ``n_heldout``, ``radii`` and ``n_directions``. Seeds as :func:`tail_study` (replicate 0 of ``seed``).
-    """
-    v = VARIANTS[variant] if isinstance(variant, str) and variant in VARIANTS else variant
-    if not isinstance(v, Variant):
-        raise ValueError(f"variant = {variant!r} is invalid; allowed: a name in VARIANTS or a Variant")
-    v.check()
-    base = base or CraneParams()
-    S = settings
-    sim = lambda X: simulate_batch(X, base=base, scheme=scheme)  # noqa: E731
-    s_design, s_held, s_fit = _streams(seed, 0)
-    Xtr = _design(v, S.n_train, s_design, base)
-    Rtr = sim(Xtr)
-    t = Rtr.t
-    t0 = time.perf_counter()
-    model = _fit(v, Xtr, Rtr.displacement, t, s_fit, base)
-    fit_s = time.perf_counter() - t0
-    if not model.has_band:
-        raise ValueError(f"variant = {v.name!r} has no band; allowed: an ensemble (n_members > 1) or regressor 'gp'")
-    Xh = sample_inputs(S.n_heldout, s_held, mean=base)
-    Ch = sim(Xh).displacement
-    uh = quantities(Xh, Ch, t, base=base).u_max
-    _, lo, hi = model.band(Xh)
-    X_ray = _rays(S.n_directions, S.radii, s_held + 1, base)
-    u_ray = quantities(X_ray, sim(X_ray).displacement, t, base=base).u_max
-    m, lo_r, hi_r = model.band(X_ray)
-    shape = (len(S.radii), S.n_directions)
-    inside = _peak_band_coverage(model, X_ray, u_ray).reshape(shape)
-    half = (0.5 * (hi_r.max(axis=1) - lo_r.max(axis=1)) / u_ray).reshape(shape)
-    err = (np.abs(quantities(X_ray, m, t, base=base).u_max - u_ray) / u_ray).reshape(shape)
-    f = model.fitted
-    return BandCheck(variant=v.name, level=float(getattr(f, "level", None) or getattr(f, "band_level", None) or 0.95),
-                     scale=float(getattr(f, "scale", None) or getattr(f, "band_scale", 1.0)),
-                     coverage=float(np.mean((Ch >= lo) & (Ch <= hi))),
-                     coverage_u=float(np.mean(_peak_band_coverage(model, Xh, uh))),
-                     radii=np.asarray(S.radii, dtype=float), coverage_u_by_radius=inside.mean(axis=1),
-                     half_width_by_radius=np.median(half, axis=1), err_by_radius=np.median(err, axis=1),
-                     n_heldout=S.n_heldout, n_directions=S.n_directions, fit_s=fit_s)
 
 
 def targets_met(rec: TailRecord) -> dict:
