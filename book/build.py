@@ -69,8 +69,8 @@ BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
 #: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
 #: The chapters that run longest in the paper profile (measured 2026-12-16 on 2 cores: 10_surrogates 600 s,
 #: 12_scale 138 s, 11_uq 130 s, 13_design 73 s; every other chapter under 40 s), in seconds: with no earlier build's
-#: times at hand, the ready chapters start longest first, so that the longest is not left to start last. Only the
-#: order changes, never a chapter's numbers.
+#: times at hand, the ready chapters start longest first (with the chapters waiting for them), so that the longest
+#: is not left to start last. Only the order changes, never a chapter's numbers.
 EXPECTED_SECONDS = {"10_surrogates": 600.0, "12_scale": 138.0, "11_uq": 130.0, "13_design": 73.0}
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 #: The artifacts behind each of those parameters: part of a consumer's cache key, kept with the producer's entry.
@@ -367,7 +367,16 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                        for s in chapters if Path(s).name == prod and s != stem}
     timings, done, running, keys = {}, set(), {}, {}
     expected = expected_seconds(chapters, logs)
-    todo = sorted(chapters, key=lambda c: -expected[c])  # longest first among the ready ones (a stable sort)
+    # a chapter's rank: its own time plus the longest chain of chapters waiting for it (a producer of a long
+    # consumer starts early); the ready ones start highest rank first (a stable sort: reading order on ties)
+    rank = {}
+
+    def chain(c):
+        if c not in rank:
+            rank[c] = expected[c] + max((chain(d) for d in chapters if c in needs[d]), default=0.0)
+        return rank[c]
+
+    todo = sorted(chapters, key=lambda c: -chain(c))
     live = jobs == 1
     try:
         from tqdm import tqdm

@@ -378,9 +378,14 @@ def test_ready_chapters_start_longest_first_by_the_last_build_or_the_measured_hi
                                                                  "book/10_surrogates": 0.0}}))
     assert build.expected_seconds(chapters, logs)["book/10_surrogates"] == 600.0  # a reused chapter's 0 is no time
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
-    assert ran == ["book/10_surrogates", "book/12_scale", "book/00_intro", "book/05_training", "book/06_prediction"]
+    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)  # 05 carries its consumer's 50 s, ahead of 00's 9
+    assert ran == ["book/10_surrogates", "book/12_scale", "book/05_training", "book/06_prediction", "book/00_intro"]
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/00_intro": 900.0}}))
     ran.clear()
     build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran[0] == "book/00_intro"
+    # a short producer of a long consumer starts before a chapter longer than itself: 5 + 700 > 600
+    (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/05_training": 5.0, "book/06_prediction": 700.0}}))
+    ran.clear()
+    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    assert ran[:2] == ["book/05_training", "book/06_prediction"] and ran[2] == "book/10_surrogates"
