@@ -86,15 +86,14 @@ def _share(part: float, whole: float) -> str:
 
 def time_table(timings: dict) -> str:
     """Markdown table of a sweep's measured time (``SweepResult.timings``): each phase summed over the tasks
-    (worker seconds, the header says so once) with its share of their sum, the eigen-solve on the driver and the sweep's wall time."""
+    (worker seconds; the chapter's prose says they are summed) with its share of their sum, the eigen-solve on the driver and the sweep's wall time."""
     work = sum(timings[k] for k in PHASE_NAMES)
     secs = lambda x: fmt_time(x).replace(" ", "\u00a0")  # noqa: E731  (a time never breaks across lines)
     rows = [[name, "workers", secs(timings[k]), _share(timings[k], work)]
             for k, name in PHASE_NAMES.items()]
     rows.append(["eigen-solve (Eq. 10, the sweep's KL)", "driver", secs(timings["kl_s"]), "–"])
     rows.append(["the sweep on the cluster, wall time", "–", secs(timings["compute_s"]), "–"])
-    return table(["phase", "where", "time (workers: summed over tasks)", "share of the workers' time"], rows,
-                 ["l", "l", "r", "r"])
+    return table(["phase", "where", "time", "share of the workers' time"], rows, ["l", "l", "r", "r"])
 
 
 def time_parts(timings: dict) -> tuple[str, str, float]:
