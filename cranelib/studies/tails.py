@@ -27,6 +27,17 @@ The issue's targets (:func:`targets_met`): every one of the 8 exceedances inside
 99.9 % quantile of ``u_max`` inside the direct interval, and the DAF's KS distance below
 :data:`~cranelib.studies.uq.study.KS_AGREE`. Seeds: replicate ``r`` draws its training design, held-out
 sample, directions and fits from ``numpy.random.SeedSequence([seed, r])``.
+
+Measured (``benchmarks/bench_tails.py``, record ``bench_tails_20261224T101910Z``: 20 replicates of 950 curves,
+10⁵ direct and 10⁶ surrogate runs; medians, worst in brackets): the DAF's KS distance is 0.031 [0.078] for the
+paper's surrogate, 0.021 [0.082] with the static target, 0.019 [0.036] for an ensemble of 5 of those, and 0.0053
+[0.0079] for ``static-p20-wide`` (20 coordinates, three hidden layers of 20, 3 restarts), the only variant below
+0.01 in every replicate; the KL order alone (exact coordinates) gives 0.019–0.020 at 10 coordinates and 0.0062
+[0.0070] at 20, so at 10 no regressor can meet the target. ``static-p20-wide`` also keeps all 8 exceedances and
+the 99.9 % quantile inside the direct interval in every replicate (the static target: 75 % and 95 % of the
+replicates; the paper's: 35 % and 65 %). Without the restarts the same network stopped in a poor fit in one of
+five replicates (KS 0.018). The ensemble's stated 95 % band covered 95.1 % of the held-out curve points (median).
+
 """
 
 from __future__ import annotations
