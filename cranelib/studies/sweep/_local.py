@@ -32,10 +32,12 @@ def local_client():
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None  # inherited by the spawned workers
     try:
-        # logs at ERROR only: a stopped sweep's cancelled tasks are no news (the driver says what happened),
-        # and the dashboard on a free port (the default one may be taken by another cluster)
+        # the workers log nothing below CRITICAL: a stopped sweep's cancelled tasks and the transfers its
+        # shutdown cuts ("failed during get data", seen in CI) are no news, the driver says what happened; a
+        # task's own error reaches the driver as its exception, a lost worker as the scheduler's. The dashboard
+        # on a free port (the default one may be taken by another cluster)
         cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, signal.SIG_DFL if old is None else old)
