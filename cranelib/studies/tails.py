@@ -355,6 +355,11 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
     Returns
     -------
     TailStudy
+
+    Notes
+    -----
+    The direct curves are kept in float32 for the KL-order check: ``n_direct x nt x 4`` bytes (600 MB for 10⁵
+    curves of 1501 steps).
     """
     base = base or CraneParams()
     vs = {}
