@@ -146,18 +146,18 @@ def _tails(rec: dict) -> list[str]:
     for r in rec["records"]:
         for name, row in (r.get("summary") or {}).items():
             if not name.startswith("_"):
-                by[name] = row
+                by[name] = (row, r["settings"])
     rows = []
-    for name, row in by.items():
+    for name, (row, st) in by.items():
         ks, tg = row["ks_daf"], row["targets"]
         alone = row.get("ks_daf_truncation")
         alone = f", KL order alone {alone['median']:.3g}" if alone else ""
         band = row.get("band_coverage")
         band = f"; stated 95 % band covers {100 * band:.1f} % of held-out curve points" if band is not None else ""
-        rows.append(f"| tails: `{name}` on {row['n_replicates']} replicates of 950 curves | DAF KS median "
+        rows.append(f"| tails: `{name}` on {row['n_replicates']} replicates of {st['n_train']} curves | DAF KS median "
                     f"{ks['median']:.3g}, worst {ks['worst']:.3g}{alone}; below 0.01 in {100 * tg['ks_daf']:.0f} %, all 8 "
                     f"limits inside in {100 * tg['exceedance']:.0f} %, 99.9 % quantile inside in {100 * tg['q999']:.0f} % "
-                    f"of replicates{band} | the direct solver, 10⁵ runs (seed 11) | |")
+                    f"of replicates{band} | the direct solver, {st['n_direct']:,} runs (seed 11) | |")
     return rows
 
 

@@ -281,12 +281,9 @@ def test_kl_order_alone_is_the_direct_curves_best_fit_in_the_variants_kl_basis()
 def test_peak_band_counts_a_peak_inside_max_lo_to_max_hi():
     from cranelib.studies import tails
 
-    class Stub:
-        def band(self, X):
-            m = np.zeros((3, 4))
-            return m, m - 1.0, m + np.array([[1.0], [2.0], [3.0]])
-
-    assert tails._peak_band_coverage(Stub(), None, np.array([0.5, 2.5, -1.5])).tolist() == [True, False, False]
+    m = np.zeros((3, 4))
+    lo, hi = m - 1.0, m + np.array([[1.0], [2.0], [3.0]])
+    assert tails._peak_band_coverage(lo, hi, np.array([0.5, 2.5, -1.5])).tolist() == [True, False, False]
 
 
 def test_bad_tail_study_options_are_one_line_errors():

@@ -83,14 +83,12 @@ def band_check(variant="static-ens5", settings: TailSettings = QUICK, *, seed: i
     u_ray = quantities(X_ray, sim(X_ray).displacement, t, base=base).u_max
     m, lo_r, hi_r = model.band(X_ray)
     shape = (len(S.radii), S.n_directions)
-    inside = _peak_band_coverage(model, X_ray, u_ray).reshape(shape)
+    inside = _peak_band_coverage(lo_r, hi_r, u_ray).reshape(shape)
     half = (0.5 * (hi_r.max(axis=1) - lo_r.max(axis=1)) / u_ray).reshape(shape)
     err = (np.abs(quantities(X_ray, m, t, base=base).u_max - u_ray) / u_ray).reshape(shape)
-    f = model.fitted
-    return BandCheck(variant=v.name, level=float(getattr(f, "level", None) or getattr(f, "band_level", None) or 0.95),
-                     scale=float(getattr(f, "scale", None) or getattr(f, "band_scale", 1.0)),
+    return BandCheck(variant=v.name, level=model.band_level, scale=model.band_scale,
                      coverage=float(np.mean((Ch >= lo) & (Ch <= hi))),
-                     coverage_u=float(np.mean(_peak_band_coverage(model, Xh, uh))),
+                     coverage_u=float(np.mean(_peak_band_coverage(lo, hi, uh))),
                      radii=np.asarray(S.radii, dtype=float), coverage_u_by_radius=inside.mean(axis=1),
                      half_width_by_radius=np.median(half, axis=1), err_by_radius=np.median(err, axis=1),
                      n_heldout=S.n_heldout, n_directions=S.n_directions, fit_s=fit_s)

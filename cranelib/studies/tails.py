@@ -262,6 +262,18 @@ class _Model:
         scale = self.scale if self.scale is not None else make_target(self.variant.target).scale
         return sur.kl, sur.p, scale
 
+    @property
+    def band_scale(self) -> float:
+        """The factor the band's spread was scaled by on calibration rows (1 when uncalibrated)."""
+        f = self.fitted
+        return float(getattr(f, "scale", None) or getattr(f, "band_scale", None) or 1.0)
+
+    @property
+    def band_level(self) -> float:
+        """The coverage the band states (an uncalibrated ``gp`` band: 0.95, the default of ``predict``)."""
+        f = self.fitted
+        return float(getattr(f, "level", None) or getattr(f, "band_level", None) or 0.95)
+
     def band(self, X):
         """``(mean, lo, hi)`` of an ensemble or a ``gp`` surrogate."""
         m, lo, hi = self.fitted.predict(self._inputs(X), return_band=True, warn=False)
@@ -320,9 +332,8 @@ def _truncated_daf(model, C32, X, t, base, chunk: int = 10_000) -> np.ndarray:
     return out
 
 
-def _peak_band_coverage(model, X, u_ref):
-    """Share of ``u_ref`` inside ``[max_t lo, max_t hi]`` of the model's band at ``X`` (bools per row)."""
-    _, lo, hi = model.band(X)
+def _peak_band_coverage(lo, hi, u_ref):
+    """Whether each ``u_ref`` lies inside ``[max_t lo, max_t hi]`` of a band ``(lo, hi)`` (bools per row)."""
     return (u_ref >= lo.max(axis=1)) & (u_ref <= hi.max(axis=1))
 
 
@@ -421,11 +432,12 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
             rel = np.abs(qs.u_max[: S.n_direct] - qd.u_max) / np.abs(qd.u_max)
             cov = scale = cov_u = cov_u_r = None
             if model.has_band:
-                m, lo, hi = model.band(Xh)
+                _, lo, hi = model.band(Xh)
                 cov = float(np.mean((Ch >= lo) & (Ch <= hi)))
-                scale = float(getattr(model.fitted, "scale", None) or getattr(model.fitted, "band_scale", 1.0))
-                cov_u = float(np.mean(_peak_band_coverage(model, Xh, uh)))
-                cov_u_r = _peak_band_coverage(model, X_ray, u_ray).reshape(len(S.radii), S.n_directions).mean(axis=1)
+                scale = model.band_scale
+                cov_u = float(np.mean(_peak_band_coverage(lo, hi, uh)))
+                _, lo_r, hi_r = model.band(X_ray)
+                cov_u_r = _peak_band_coverage(lo_r, hi_r, u_ray).reshape(len(S.radii), S.n_directions).mean(axis=1)
             daf_trunc = _truncated_daf(model, C_direct, X_direct, t, base)
             qu = Q["u_max"]
             rec = TailRecord(
