@@ -306,12 +306,28 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
             fh.write(line)
             if live:
                 sys.stdout.write(f"  {line}")
-        rc = proc.wait()
+        rc = _wait_counting_cpu(proc, stem)
     secs = time.perf_counter() - t0
     if rc != 0:
         raise BuildError(f"chapter {stem} failed after {secs:.1f} s: {_failure_summary(log)}\n"
                          f"  full log: {log}\n  executed notebook (with the error): {nb_out}")
     return secs
+
+
+#: CPU seconds (user, system) of each chapter executed in this process: papermill, its kernel and the processes
+#: the kernel waited for (the replicates' workers, a Dask cluster), from ``os.wait4``; written to timings.json.
+CPU_SECONDS: dict = {}
+
+
+def _wait_counting_cpu(proc, stem: str) -> int:
+    """Wait for ``proc`` and record its CPU time (with its waited-for descendants) in :data:`CPU_SECONDS`."""
+    try:
+        _, status, ru = os.wait4(proc.pid, 0)
+    except ChildProcessError:  # already reaped (not expected): no CPU record
+        return proc.wait()
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    CPU_SECONDS[stem] = {"user": round(ru.ru_utime, 1), "system": round(ru.ru_stime, 1)}
+    return proc.returncode
 
 
 def _failure_summary(log: Path) -> str:
@@ -427,7 +443,9 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                     check_notebook(src_dir / f"{stem}.ipynb")  # a run with an error output is never stored
                     cache.store(key, src_dir / f"{stem}.ipynb", params[stem], timings[stem])
                 done.add(stem)
-                say(f"  {stem}: executed in {timings[stem]:.1f} s ({why})")
+                cpu = CPU_SECONDS.get(stem)
+                used = f", CPU {cpu['user'] + cpu['system']:.0f} s" if cpu else ""
+                say(f"  {stem}: executed in {timings[stem]:.1f} s{used} ({why})")
     if bar is not None:
         bar.close()
     return timings
@@ -627,7 +645,9 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     t_html = render(src_dir, out_root, logs)
     copy_mathjax(mathjax, build_dir / "html")
     total = time.perf_counter() - t_start
-    write_json_atomic(logs / "timings.json", {"chapters": timings, "html": t_html, "total": total}, overwrite=True)
+    write_json_atomic(logs / "timings.json", {"chapters": timings, "html": t_html, "total": total,
+                                             "cpu": {c: CPU_SECONDS[c] for c in run if c in CPU_SECONDS}},
+                      overwrite=True)
     n_reused = sum(1 for c in run if timings.get(c) == 0.0)
     print(f"book: executed {len(run) - n_reused} chapters in {sum(timings.values()):.1f} s, reused {n_reused} from "
           f"{build_dir / 'cache'}, HTML in {t_html:.1f} s, "

@@ -389,3 +389,17 @@ def test_ready_chapters_start_longest_first_by_the_last_build_or_the_measured_hi
     ran.clear()
     build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran[:2] == ["book/05_training", "book/06_prediction"] and ran[2] == "book/10_surrogates"
+
+
+def test_a_chapter_s_cpu_time_counts_the_processes_it_waited_for():
+    """The build's CPU record of a chapter includes a grandchild that its child waited for (the replicates'
+    worker processes, a Dask cluster); it is CPU time, not wall time (the grandchild burns 0.3 s of CPU)."""
+    burn = ("import time\nt = time.process_time()\nwhile time.process_time() - t < 0.3:\n    pass\n")
+    child = f"import subprocess, sys\nsubprocess.run([sys.executable, '-c', {burn!r}], check=True)\n"
+    proc = subprocess.Popen([sys.executable, "-c", child])
+    assert build._wait_counting_cpu(proc, "book/zz_probe") == 0
+    cpu = build.CPU_SECONDS.pop("book/zz_probe")
+    assert cpu["user"] + cpu["system"] >= 0.3
+    proc = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
+    assert build._wait_counting_cpu(proc, "book/zz_probe") == 3 and proc.returncode == 3
+    build.CPU_SECONDS.pop("book/zz_probe")
