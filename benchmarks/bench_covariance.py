@@ -10,6 +10,9 @@ Same process, one BLAS thread and one numba thread (as in a sweep worker), on th
 * Frequent Directions (:class:`FrequentDirections`, Liberty 2013; the sketch of the centred, quadrature-weighted
   curves, block means merged by Chan's update, the trace kept exactly) with ``ell`` directions: time per block and
   the largest relative difference of ``Err(p)``, p = 1..20, from the exact accumulation;
+* a fixed basis (:class:`FixedBasis`: the first block's ``r`` leading directions, the moments of the projections
+  streamed, the trace exact; ``r`` = 100, 200, 400): the same two numbers, and the share of the trace outside the
+  basis, which bounds the difference of ``Err(p)``;
 * ``--blocks n``: the sweep's block work (simulate, accumulate, QoIs) for ``n`` blocks, today's (all four curves
   kept) against the new one (only the displacement and theta), alternating block by block.
 
@@ -99,6 +102,44 @@ class FrequentDirections:
         return np.array([(self.trace - lam[:p].sum()) / self.trace for p in ps])
 
 
+class FixedBasis:
+    """The centred weighted curves projected on ``r`` fixed directions (the leading right singular vectors of the
+    first block), their ``r x r`` moments merged by Chan's update, the trace kept exactly. The eigenvalues
+    interlace the exact ones (a compression), so ``|Err(p) - exact| <= eps``, the share of the trace outside the
+    directions: an a-posteriori bound, printed."""
+
+    def __init__(self, first_block, r, sqrt_w):
+        xc = (first_block - first_block.mean(axis=0)) * sqrt_w
+        self.Q = np.ascontiguousarray(np.linalg.svd(xc, full_matrices=False)[2][:r].T)
+        self.s, self.n, self.mean, self.trace = sqrt_w, 0, np.zeros(first_block.shape[1]), 0.0
+        self.m2 = np.zeros((r, r))
+
+    def update(self, x):
+        nb = x.shape[0]
+        mb = x.mean(axis=0)
+        xc = (x - mb) * self.s
+        y = xc @ self.Q
+        self.trace += float(np.einsum("ij,ij->", xc, xc))
+        m2 = y.T @ y
+        if self.n:
+            na, n = self.n, self.n + nb
+            d = (mb - self.mean) * self.s
+            dq = d @ self.Q
+            m2 += np.multiply.outer(dq, dq * (na * nb / n))
+            self.trace += float(d @ d) * (na * nb / n)
+            self.mean, self.n = self.mean + (mb - self.mean) * (nb / n), n
+        else:
+            self.n, self.mean = nb, mb
+        self.m2 += m2
+
+    def outside(self):
+        return 1.0 - np.trace(self.m2) / self.trace
+
+    def err(self, ps):
+        lam = np.linalg.eigvalsh(self.m2)[::-1]
+        return np.array([(self.trace - lam[:p].sum()) / self.trace for p in ps])
+
+
 def _best(f, k=5):
     out = []
     for _ in range(k):
@@ -129,7 +170,7 @@ def per_block(x) -> dict:
     return out
 
 
-def sketches(blocks, t, ells=(32, 64, 128, 200)) -> list:
+def sketches(blocks, t, ells=(32, 64, 128, 200), ranks=(100, 200, 400)) -> list:
     s = np.sqrt(quadrature_weights(t))
     ps = np.arange(1, 21)
     acc = MomentAccumulator(t.size)
@@ -148,9 +189,20 @@ def sketches(blocks, t, ells=(32, 64, 128, 200)) -> list:
         rel = np.abs(fd.err(ps) - exact) / exact
         rows.append({"method": f"Frequent Directions, ell = {ell}", "s_per_block": tf,
                      "max_rel_err_diff_p_le_20": float(rel.max()), "at_p": int(ps[rel.argmax()])})
+    for r_ in ranks:
+        fb = FixedBasis(blocks[0], r_, s)
+        t0 = time.perf_counter()
+        for x in blocks:
+            fb.update(x)
+        tf = (time.perf_counter() - t0) / len(blocks)
+        rel = np.abs(fb.err(ps) - exact) / exact
+        rows.append({"method": f"fixed basis of the first block, r = {r_}", "s_per_block": tf,
+                     "max_rel_err_diff_p_le_20": float(rel.max()), "at_p": int(ps[rel.argmax()]),
+                     "trace_outside": float(fb.outside())})
     for r in rows:
         print(f"{r['method']:32s} {r['s_per_block']:.3f} s per block, exact/this {t_exact / r['s_per_block']:.2f}x, "
-              f"max |Err(p) - exact| / exact over p <= 20: {r['max_rel_err_diff_p_le_20']:.1e}", flush=True)
+              f"max |Err(p) - exact| / exact over p <= 20: {r['max_rel_err_diff_p_le_20']:.1e}"
+              + (f" (trace outside the basis {r['trace_outside']:.1e})" if "trace_outside" in r else ""), flush=True)
     return {"err_exact": exact.tolist(), "n_curves": 1000 * len(blocks), "rows": rows}
 
 
