@@ -583,6 +583,11 @@ def test_ch11_tails_sentence_both_sides():
     assert ("With 20 coordinates and a wider network the DAF distribution is 0.012 away, above the bound (the KL "
             "order alone: 0.0063), the exceedance inside at 6 of 8 limits and the 99.9 % quantile outside the direct "
             "interval.") in s
+    several = {k: dict(v, n_replicates=20) for k, v in (("paper", row(3, 0.65, 0.08, 1.5)),
+                                                         ("static", row(5, 0.95, 0.08, 0.13)))}
+    s = ch11.tails_sentence(several)
+    assert "before the KL (the worst of 20 replicates unless counted)," in s
+    assert "its 99.9 % quantile inside the direct interval in 19 of 20 replicates, and" in s and "outside" not in s
 
 
 def test_ch11_band_sentence_holds_fails_and_names_the_radii():

@@ -187,15 +187,20 @@ def tails_sentence(summary: dict) -> str:
     def inside(row):
         return f"{row['n_inside']['fewest']:g} of {n_of}"
 
-    def q(row):
-        return "inside" if row["targets"]["q999"] == 1.0 else "outside"
+    def q(row):  # one replicate: inside or outside; several: in how many of them
+        n = int(row.get("n_replicates", 1))
+        if n == 1:
+            return f"{'inside' if row['targets']['q999'] == 1.0 else 'outside'} the direct interval"
+        return f"inside the direct interval in {round(row['targets']['q999'] * n)} of {n} replicates"
 
     ks = b["ks_daf"]["worst"]
     ea, eb = a["max_rel_err_mc"]["worst"], b["max_rel_err_mc"]["worst"]
     moves = "falls" if eb < ea else "rises" if eb > ea else "stays"
-    out = (f"With the curves divided by their static deflection before the KL, the surrogate's exceedance lies "
+    n_rep = int(b.get("n_replicates", 1))
+    worst = f" (the worst of {n_rep} replicates unless counted)" if n_rep > 1 else ""
+    out = (f"With the curves divided by their static deflection before the KL{worst}, the surrogate's exceedance lies "
            f"inside the direct interval at {inside(b)} limits (on the curves themselves: {inside(a)}), its 99.9 % "
-           f"quantile {q(b)} the direct interval, and its largest error in the peak deflection {moves} from "
+           f"quantile {q(b)}, and its largest error in the peak deflection {moves} from "
            f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one, "
            f"{_ks_words(ks)} the bound of {KS_AGREE:g}, and the KL order alone ({b['p']} coordinates, exact) puts it "
            f"{b['ks_daf_truncation']['worst']:.3g} away.")
@@ -204,7 +209,7 @@ def tails_sentence(summary: dict) -> str:
         kc = c["ks_daf"]["worst"]
         out += (f" With {c['p']} coordinates and a wider network the DAF distribution is {kc:.3g} away, "
                 f"{_ks_words(kc)} the bound (the KL order alone: {c['ks_daf_truncation']['worst']:.3g}), the "
-                f"exceedance inside at {inside(c)} limits and the 99.9 % quantile {q(c)} the direct interval.")
+                f"exceedance inside at {inside(c)} limits and the 99.9 % quantile {q(c)}.")
     return out
 
 
