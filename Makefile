@@ -41,6 +41,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_uq.py
 	$(PY) benchmarks/bench_sweep.py
 	$(PY) benchmarks/bench_reliability.py
+	$(PY) benchmarks/bench_book.py
 	$(PY) benchmarks/readme_table.py
 
 clean:

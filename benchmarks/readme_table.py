@@ -161,6 +161,23 @@ def _tails(rec: dict) -> list[str]:
     return rows
 
 
+def _minutes(seconds: float) -> str:
+    m, s = divmod(round(seconds), 60)
+    return f"{m} min {s:02d} s" if m else f"{s} s"
+
+
+def _book(rec: dict) -> list[str]:
+    """The README's main command: the book from an empty cache against a rebuild with nothing changed."""
+    c, w = rec["cold"], rec["rebuild"]
+    longest = max(c["chapters_s"], key=c["chapters_s"].get)
+    cpu = c["chapters_cpu_s"].get(longest)
+    own = f", CPU {cpu['user'] + cpu['system']:.0f} s" if cpu else ""
+    return [f"| `make book` ({rec['profile']} profile, {rec['jobs']} jobs) from an empty cache | "
+            f"{_minutes(c['wall_s'])} (CPU {c['cpu_user_s'] + c['cpu_system_s']:.0f} s; the longest chapter "
+            f"{longest.split('/')[-1]} {_minutes(c['chapters_s'][longest])}{own}) | rebuild with nothing changed "
+            f"{_minutes(w['wall_s'])} ({w['n_reused']} of {w['n_chapters']} chapters reused) | |"]
+
+
 def _date_of(path: Path) -> str:
     """``YYYY-MM-DD`` of a record named ``<prefix>_<YYYYMMDDTHHMMSSZ>.json`` (records without a date field)."""
     stamp = path.stem.rsplit("_", 1)[-1]
@@ -173,7 +190,8 @@ RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation
              "bench_uq_*.json": ("`benchmarks/bench_uq.py`", _uq, _machine_uq),
              "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq),
              "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq),
-             "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq)}
+             "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq),
+             "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:
