@@ -180,25 +180,20 @@ def sketches(blocks, t, ells=(32, 64, 128, 200), ranks=(100, 200, 400)) -> list:
     t_exact = (time.perf_counter() - t0) / len(blocks)
     exact = KLExpansion.from_moments(acc, t).err(ps)
     rows = [{"method": "exact (MomentAccumulator)", "s_per_block": t_exact, "max_rel_err_diff_p_le_20": 0.0}]
+    def measured(name, sketch, **extra):  # time per block of streaming the blocks into it, its Err(p) against the exact
+        t0 = time.perf_counter()
+        for x in blocks:
+            sketch.update(x)
+        tf = (time.perf_counter() - t0) / len(blocks)
+        rel = np.abs(sketch.err(ps) - exact) / exact
+        rows.append({"method": name, "s_per_block": tf, "max_rel_err_diff_p_le_20": float(rel.max()),
+                     "at_p": int(ps[rel.argmax()]), **{k: f(sketch) for k, f in extra.items()}})
+
     for ell in ells:
-        fd = FrequentDirections(t.size, ell, s)
-        t0 = time.perf_counter()
-        for x in blocks:
-            fd.update(x)
-        tf = (time.perf_counter() - t0) / len(blocks)
-        rel = np.abs(fd.err(ps) - exact) / exact
-        rows.append({"method": f"Frequent Directions, ell = {ell}", "s_per_block": tf,
-                     "max_rel_err_diff_p_le_20": float(rel.max()), "at_p": int(ps[rel.argmax()])})
+        measured(f"Frequent Directions, ell = {ell}", FrequentDirections(t.size, ell, s))
     for r_ in ranks:
-        fb = FixedBasis(blocks[0], r_, s)
-        t0 = time.perf_counter()
-        for x in blocks:
-            fb.update(x)
-        tf = (time.perf_counter() - t0) / len(blocks)
-        rel = np.abs(fb.err(ps) - exact) / exact
-        rows.append({"method": f"fixed basis of the first block, r = {r_}", "s_per_block": tf,
-                     "max_rel_err_diff_p_le_20": float(rel.max()), "at_p": int(ps[rel.argmax()]),
-                     "trace_outside": float(fb.outside())})
+        measured(f"fixed basis of the first block, r = {r_}", FixedBasis(blocks[0], r_, s),
+                 trace_outside=lambda fb: float(fb.outside()))
     for r in rows:
         print(f"{r['method']:32s} {r['s_per_block']:.3f} s per block, exact/this {t_exact / r['s_per_block']:.2f}x, "
               f"max |Err(p) - exact| / exact over p <= 20: {r['max_rel_err_diff_p_le_20']:.1e}"
