@@ -630,6 +630,7 @@ def build(profile: str, params_file: str | None = None, output: str | None = Non
     if any(crane_note(params[c].get("crane")) for c in chapters):  # another crane: say where it does not reach
         print(f"book: the crane block reaches every chapter but {', '.join(n for n, d in declared.items() if 'crane' not in d)}"
               " (the paper's crane)", flush=True)
+    CPU_SECONDS.clear()  # this build's chapters only (a reused chapter has no CPU record)
     timings = execute(run, params, src_dir, logs, artifacts, jobs,
                       cache=cache)
     for c in run:
