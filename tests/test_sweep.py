@@ -478,3 +478,24 @@ def test_ctrl_c_of_the_command_line_prints_one_line(tmp_path):
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert p.returncode == 130, err[-3000:]
     assert lines == [f"interrupted; the completed chunks are kept in {str(out)!r}: run the same command to resume"], err[-3000:]
+
+
+def test_moments_are_exactly_symmetric_and_reading_them_midway_changes_nothing():
+    """Only the upper triangle of M2 is accumulated and mirrored when read: reading it between updates (as the
+    covariance-norm curve does) leaves the same bits as not reading it, M2 is exactly symmetric, and the
+    covariance is np.cov's."""
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(70, 9)) * np.linspace(1.0, 3.0, 9) + 2.0
+    read, quiet = MomentAccumulator(9), MomentAccumulator(9)
+    for a, b in ((0, 7), (7, 40), (40, 41), (41, 70)):
+        read.update(x[a:b])
+        read.covariance()
+        quiet.update(x[a:b])
+    assert np.array_equal(read.m2, quiet.m2) and np.array_equal(quiet.m2, quiet.m2.T)
+    np.testing.assert_allclose(quiet.covariance(), np.cov(x.T), rtol=1e-12)
+    merged = MomentAccumulator.from_moments(read.n, read.mean, read.m2).merge(quiet)
+    both = MomentAccumulator(9)
+    both.update(x)
+    both.update(x)
+    np.testing.assert_allclose(merged.covariance(), both.covariance(), rtol=1e-12)
+    assert np.array_equal(merged.m2, merged.m2.T)

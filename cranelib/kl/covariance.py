@@ -9,6 +9,8 @@ from collections.abc import Iterable
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.blas
+from numba import njit
 
 from .._validation import as_real_array
 
@@ -93,6 +95,35 @@ def _check_curves(curves, nt: int | None, name: str = "curves", *, allow_1d: boo
     return x
 
 
+@njit(cache=True)
+def _add_upper(m2, m2_b, d, dc):
+    """``m2[j, i] += m2_b[j, i] + d[j] dc[i]`` on the upper triangle (``i >= j``), in place, one pass."""
+    nt = m2.shape[0]
+    for j in range(nt):
+        dj = d[j]
+        for i in range(j, nt):
+            m2[j, i] = m2[j, i] + (m2_b[j, i] + dj * dc[i])
+
+
+@njit(cache=True)
+def _mirror_upper(m2):
+    """Copy the upper triangle of ``m2`` onto its lower one, in place (tiles of 64 x 64 for the cache)."""
+    nt = m2.shape[0]
+    for j0 in range(0, nt, 64):
+        for i0 in range(j0, nt, 64):
+            for j in range(j0, min(j0 + 64, nt)):
+                for i in range(max(i0, j + 1), min(i0 + 64, nt)):
+                    m2[i, j] = m2[j, i]
+
+
+def _gram_upper(xc: np.ndarray) -> np.ndarray:
+    """``xc.T @ xc`` with only its upper triangle filled (one BLAS ``dsyrk``, the product NumPy runs for
+    ``xc.T @ xc`` before it mirrors it), C-ordered."""
+    xc = np.asarray(xc, dtype=np.float64)
+    # dsyrk on the F-ordered nt x n view: its lower triangle, transposed, is the C-ordered upper one
+    return scipy.linalg.blas.dsyrk(1.0, xc.T, trans=0, lower=1).T
+
+
 class MomentAccumulator:
     """Running sample count, mean and centred cross-product matrix ``M2 = sum (x - mean)(x - mean)^T``.
 
@@ -102,7 +133,9 @@ class MomentAccumulator:
         ``n = n_a + n_b``, ``delta = mean_b - mean_a``, ``mean = mean_a + delta n_b / n``,
         ``M2 = M2_a + M2_b + delta delta^T n_a n_b / n``.
 
-    Memory is O(nt²) independent of the number of samples.
+    Only the upper triangle of ``M2`` is updated (a chunk's ``M2_b`` from one ``dsyrk``, the update in one
+    compiled pass); :attr:`m2` mirrors it when read, so it is exactly symmetric. An update and a merge of the
+    same chunk give the same bits. Memory is O(nt²) independent of the number of samples.
     """
 
     def __init__(self, nt: int):
@@ -111,24 +144,37 @@ class MomentAccumulator:
         self.mean = np.zeros(nt)
         self.m2 = np.zeros((nt, nt))
 
+    @property
+    def m2(self) -> np.ndarray:
+        """``M2``, shape ``(nt, nt)``, exactly symmetric."""
+        if not self._full:
+            _mirror_upper(self._m2)
+            self._full = True
+        return self._m2
+
+    @m2.setter
+    def m2(self, value: np.ndarray) -> None:
+        self._m2, self._full = value, True
+
     def update(self, x: np.ndarray) -> None:
         nb = x.shape[0]
         if nb == 0:
             return
         mean_b = x.mean(axis=0)
-        xc = x - mean_b
-        self._add(nb, mean_b, xc.T @ xc)  # the chunk's own arrays: no copy needed
+        self._add(nb, mean_b, _gram_upper(x - mean_b))  # a new array: consumed
 
     def _add(self, nb: int, mean_b: np.ndarray, m2_b: np.ndarray) -> None:
-        """Chan's pairwise update with the moments ``(nb, mean_b, m2_b)`` of another set; ``m2_b`` is consumed."""
+        """Chan's pairwise update with the moments ``(nb, mean_b, m2_b)`` of another set (the upper triangle of
+        ``m2_b`` is read; a first ``m2_b`` is kept, not copied)."""
         if self.n == 0:
-            self.n, self.mean, self.m2 = nb, mean_b, m2_b
+            self.n, self.mean, self._m2, self._full = nb, mean_b, m2_b, False
             return
         na = self.n
         n = na + nb
         delta = mean_b - self.mean
-        m2_b += np.multiply.outer(delta, delta * (na * nb / n))
-        self.m2 += m2_b
+        m2 = self._m2 if self._m2.flags.writeable and self._m2.flags.c_contiguous else np.ascontiguousarray(self._m2)
+        _add_upper(m2, np.ascontiguousarray(m2_b), delta, delta * (na * nb / n))
+        self._m2, self._full = m2, False
         self.mean = self.mean + delta * (nb / n)  # new array: views handed out earlier stay valid
         self.n = n
 
