@@ -499,3 +499,28 @@ def test_moments_are_exactly_symmetric_and_reading_them_midway_changes_nothing()
     both.update(x)
     np.testing.assert_allclose(merged.covariance(), both.covariance(), rtol=1e-12)
     assert np.array_equal(merged.m2, merged.m2.T)
+
+
+def test_a_node_keeps_half_of_m2_and_a_node_of_an_older_sweep_still_reads(tmp_path):
+    """Nodes store the upper triangle of M2 (``m2_upper``); a node written whole (``m2``, earlier versions) reads
+    back the same; a packed M2 of the wrong length is refused naming both sizes."""
+    from cranelib.studies.sweep import store as _store
+
+    rng = np.random.default_rng(3)
+    acc = MomentAccumulator(7)
+    acc.update(rng.normal(size=(12, 7)))
+    acc.update(rng.normal(size=(5, 7)) + 1.0)
+    os.makedirs(_store.moments_dir(str(tmp_path)), exist_ok=True)
+    _store.write_node(str(tmp_path), 0, 1, acc)
+    g = _store.open_group(_store.node_path(str(tmp_path), 0, 1), "r")
+    assert "m2" not in g and g["m2_upper"].shape == (28,)
+    new = _store.read_node(str(tmp_path), 0, 1)
+    old = _store.open_group(_store.node_path(str(tmp_path), 1, 2), "w")
+    old.create_array("mean", data=acc.mean)
+    old.create_array("m2", data=acc.m2, chunks=acc.m2.shape)
+    old.attrs["n"] = acc.n
+    back = _store.read_node(str(tmp_path), 1, 2)
+    for r in (new, back):
+        assert r.n == 17 and np.array_equal(r.mean, acc.mean) and np.array_equal(r.m2, acc.m2)
+    with pytest.raises(ValueError, match=r"packed M2 must have shape \(28,\) for a mean of 7 points, got \(27,\)"):
+        MomentAccumulator.from_packed(17, acc.mean, np.zeros(27))

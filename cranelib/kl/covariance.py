@@ -116,6 +116,31 @@ def _mirror_upper(m2):
                     m2[i, j] = m2[j, i]
 
 
+@njit(cache=True)
+def _pack_upper(m2):
+    """The upper triangle of ``m2``, row by row, as one vector of ``nt (nt + 1) / 2`` values."""
+    nt = m2.shape[0]
+    out = np.empty(nt * (nt + 1) // 2)
+    k = 0
+    for j in range(nt):
+        for i in range(j, nt):
+            out[k] = m2[j, i]
+            k += 1
+    return out
+
+
+@njit(cache=True)
+def _unpack_upper(packed, nt):
+    """The ``(nt, nt)`` matrix whose upper triangle :func:`_pack_upper` packed (lower triangle not filled)."""
+    m2 = np.empty((nt, nt))
+    k = 0
+    for j in range(nt):
+        for i in range(j, nt):
+            m2[j, i] = packed[k]
+            k += 1
+    return m2
+
+
 def _gram_upper(xc: np.ndarray) -> np.ndarray:
     """``xc.T @ xc`` with only its upper triangle filled (one BLAS ``dsyrk``, the product NumPy runs for
     ``xc.T @ xc`` before it mirrors it), C-ordered."""
@@ -189,6 +214,26 @@ class MomentAccumulator:
             raise ValueError(f"n = {n!r} is invalid; allowed range: n >= 0")
         acc = cls(mean.size)
         acc.n, acc.mean, acc.m2 = int(n), mean, m2
+        return acc
+
+    def packed_m2(self) -> np.ndarray:
+        """The upper triangle of ``M2`` row by row, shape ``(nt (nt + 1) / 2,)``: what a store keeps (half of M2)."""
+        return _pack_upper(np.ascontiguousarray(self._m2))
+
+    @classmethod
+    def from_packed(cls, n: int, mean, packed) -> "MomentAccumulator":
+        """An accumulator from a count, a mean and the output of :meth:`packed_m2` (checked: its length)."""
+        mean = np.array(mean, dtype=np.float64)
+        packed = np.asarray(packed, dtype=np.float64)
+        nt = mean.size
+        if mean.ndim != 1 or packed.shape != (nt * (nt + 1) // 2,):
+            raise ValueError(f"packed M2 must have shape ({nt * (nt + 1) // 2},) for a mean of {nt} points, got "
+                             f"{packed.shape}")
+        if int(n) < 0:
+            raise ValueError(f"n = {n!r} is invalid; allowed range: n >= 0")
+        acc = cls.__new__(cls)  # no nt x nt zeros to throw away
+        acc.nt, acc.n, acc.mean = nt, int(n), mean
+        acc._m2, acc._full = _unpack_upper(packed, nt), False
         return acc
 
     def merge(self, other: "MomentAccumulator") -> "MomentAccumulator":

@@ -1,7 +1,8 @@
 """The Zarr store of a sweep (:mod:`cranelib.studies.sweep.run`): arrays, settings, and the moments of finished tree nodes.
 
-A node of the reduction tree covers the chunks ``[a, b)``; its moments (count, mean, centred
-cross-products) are a small Zarr group ``moments/cAAAAAAAAAA-BBBBBBBBBB``, written under a temporary name
+A node of the reduction tree covers the chunks ``[a, b)``; its moments (count, mean, the upper triangle of the
+centred cross-products, ``m2_upper``; nodes of earlier versions hold all of it, ``m2``, and read the same) are a
+small Zarr group ``moments/cAAAAAAAAAA-BBBBBBBBBB``, written under a temporary name
 and published by renaming the folder (atomic on a POSIX file system), so a node that exists is complete.
 A node is written only after the rows of its chunks are, which makes the node folders the record of
 completed chunks. A merged node replaces its children.
@@ -69,7 +70,8 @@ def write_node(store: str, a: int, b: int, acc: MomentAccumulator) -> None:
     try:
         g = open_group(tmp, "w")
         g.create_array("mean", data=acc.mean)
-        g.create_array("m2", data=acc.m2, chunks=acc.m2.shape)
+        packed = acc.packed_m2()  # the upper triangle: half the bytes of M2 (nodes of older sweeps hold all of it)
+        g.create_array("m2_upper", data=packed, chunks=packed.shape)
         g.attrs["n"] = int(acc.n)
         try:
             os.rename(tmp, final)
@@ -82,7 +84,9 @@ def write_node(store: str, a: int, b: int, acc: MomentAccumulator) -> None:
 
 def read_node(store: str, a: int, b: int) -> MomentAccumulator:
     g = open_group(node_path(store, a, b), "r")
-    return MomentAccumulator.from_moments(int(g.attrs["n"]), g["mean"][:], g["m2"][:])
+    if "m2_upper" in g:
+        return MomentAccumulator.from_packed(int(g.attrs["n"]), g["mean"][:], g["m2_upper"][:])
+    return MomentAccumulator.from_moments(int(g.attrs["n"]), g["mean"][:], g["m2"][:])  # a node of an older sweep
 
 
 def drop_covered(store: str, a: int, b: int, *, strays: bool = False) -> None:
