@@ -197,7 +197,7 @@ class MomentAccumulator:
         na = self.n
         n = na + nb
         delta = mean_b - self.mean
-        m2 = self._m2 if self._m2.flags.writeable and self._m2.flags.c_contiguous else np.ascontiguousarray(self._m2)
+        m2 = self._m2 if self._m2.flags.writeable and self._m2.flags.c_contiguous else np.array(self._m2, order="C")
         _add_upper(m2, np.ascontiguousarray(m2_b), delta, delta * (na * nb / n))
         self._m2, self._full = m2, False
         self.mean = self.mean + delta * (nb / n)  # new array: views handed out earlier stay valid
