@@ -28,6 +28,8 @@ from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 from cranelib._io import write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "book"))
+from build import wait_with_cpu  # noqa: E402  (book/build.py: the build's own CPU accounting)
 
 
 def build(profile: str, jobs: int, output: Path) -> dict:
@@ -37,14 +39,13 @@ def build(profile: str, jobs: int, output: Path) -> dict:
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out = proc.stdout.read()
-    _, status, ru = os.wait4(proc.pid, 0)
+    rc, cpu = wait_with_cpu(proc)
     wall = time.perf_counter() - t0
-    rc = os.waitstatus_to_exitcode(status)
     if rc != 0:
         sys.exit(f"bench_book: the build failed (exit {rc}):\n{out[-3000:]}")
     rec = json.loads((output / "_build" / "logs" / "timings.json").read_text())
     reused = sum(1 for v in rec["chapters"].values() if v == 0.0)
-    return {"wall_s": wall, "cpu_user_s": ru.ru_utime, "cpu_system_s": ru.ru_stime, "html_s": rec["html"],
+    return {"wall_s": wall, "cpu_user_s": cpu["user"], "cpu_system_s": cpu["system"], "html_s": rec["html"],
             "chapters_s": rec["chapters"], "chapters_cpu_s": rec.get("cpu", {}), "n_reused": reused,
             "n_chapters": len(rec["chapters"])}
 

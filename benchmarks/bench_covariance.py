@@ -3,10 +3,10 @@
 Same process, one BLAS thread and one numba thread (as in a sweep worker), on the sweep's own curves
 (``simulate_batch`` of the paper's inputs, nt = 1501). Measured:
 
-* per 1000-curve block: today's :meth:`cranelib.kl.covariance.MomentAccumulator.update` (``xc.T @ xc``, which NumPy
-  runs as a BLAS ``dsyrk`` and mirrors), the same product as a general ``gemm`` (a copy breaks NumPy's
-  ``A.T @ A`` detection) and an in-place ``scipy.linalg.blas.dsyrk`` into a reused scratch matrix with the Chan
-  update fused (:class:`InPlace`, bit-identical to today's, kept here only as a measurement);
+* per 1000-curve block: ``xc.T @ xc`` (which NumPy runs as a BLAS ``dsyrk`` and mirrors) and the same product as
+  a general ``gemm`` (a copy breaks NumPy's ``A.T @ A`` detection); on blocks of 1000 and of 100 curves the
+  library's :meth:`cranelib.kl.covariance.MomentAccumulator.update` (the upper triangle, one compiled pass) against
+  the whole-matrix update it replaced (:class:`FullMatrix`), their upper triangles compared bit for bit;
 * Frequent Directions (:class:`FrequentDirections`, Liberty 2013; the sketch of the centred, quadrature-weighted
   curves, block means merged by Chan's update, the trace kept exactly) with ``ell`` directions: time per block and
   the largest relative difference of ``Err(p)``, p = 1..20, from the exact accumulation;
@@ -28,7 +28,6 @@ import os
 import time
 
 import numpy as np
-import scipy.linalg.blas
 
 import cranelib as cl
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
@@ -37,28 +36,23 @@ from cranelib.kl import KLExpansion
 from cranelib.kl.covariance import MomentAccumulator, quadrature_weights
 
 
-class InPlace(MomentAccumulator):
-    """``dsyrk`` (lower triangle) into a reused Fortran scratch, then ``m2 += S + outer(delta, delta k)`` in one
-    NumPy pass over a reused buffer: the same bits as today's update."""
+class FullMatrix(MomentAccumulator):
+    """The update the library had before (the peer): ``xc.T @ xc`` mirrored by NumPy, then
+    ``m2_b += outer(delta, delta k)`` and ``m2 += m2_b`` over the whole matrix."""
 
     def update(self, x):
         nb = x.shape[0]
         mean_b = x.mean(axis=0)
         xc = x - mean_b
-        if getattr(self, "_s", None) is None:
-            self._s = np.empty((self.nt, self.nt), order="F")
-            self._o = np.empty((self.nt, self.nt))
-        s = scipy.linalg.blas.dsyrk(1.0, xc.T, beta=0.0, c=self._s, trans=0, lower=1, overwrite_c=1)
-        full = np.tril(s) + np.tril(s, -1).T  # NumPy mirrors the lower triangle too
+        m2_b = xc.T @ xc
         if self.n == 0:
-            self.n, self.mean, self.m2 = nb, mean_b, full
+            self.n, self.mean, self.m2 = nb, mean_b, m2_b
             return
         na = self.n
         n = na + nb
         delta = mean_b - self.mean
-        np.multiply.outer(delta, delta * (na * nb / n), out=self._o)
-        full += self._o
-        self.m2 += full
+        m2_b += np.multiply.outer(delta, delta * (na * nb / n))
+        self.m2 += m2_b
         self.mean = self.mean + delta * (nb / n)
         self.n = n
 
@@ -149,24 +143,35 @@ def _best(f, k=5):
     return min(out)
 
 
-def per_block(x) -> dict:
+def per_block(x, sizes=(1000, 100)) -> dict:
+    """``xc.T @ xc`` (NumPy's ``dsyrk``) and as a general product on a 1000-curve block; the library's update
+    (upper triangle) against :class:`FullMatrix` on blocks of each size (chapter 12 uses 100), their upper
+    triangles compared bit for bit."""
     nt = x.shape[1]
     xc = x - x.mean(axis=0)
-    res = {"numpy_xcT_xc_s": [], "gemm_s": [], "today_update_s": [], "inplace_update_s": []}
-    a, b = MomentAccumulator(nt), InPlace(nt)
-    a.update(x)
-    b.update(x)
-    for _ in range(5):  # alternating
-        res["numpy_xcT_xc_s"].append(_best(lambda: xc.T @ xc, 1))
-        res["gemm_s"].append(_best(lambda: xc.T @ xc.copy(), 1))
-        res["today_update_s"].append(_best(lambda: a.update(x), 1))
-        res["inplace_update_s"].append(_best(lambda: b.update(x), 1))
-    out = {k: min(v) for k, v in res.items()}
-    out["inplace_bit_identical"] = bool(np.array_equal(a.m2, b.m2) and np.array_equal(a.mean, b.mean))
+    out = {"numpy_xcT_xc_s": min(_best(lambda: xc.T @ xc, 1) for _ in range(5)),
+           "gemm_s": min(_best(lambda: xc.T @ xc.copy(), 1) for _ in range(5))}
     out["gflops_syrk"] = x.shape[0] * nt * nt / out["numpy_xcT_xc_s"] / 1e9
     print(f"per 1000-curve block: xc.T @ xc {out['numpy_xcT_xc_s']:.3f} s ({out['gflops_syrk']:.1f} GFlop/s), "
-          f"as gemm {out['gemm_s']:.3f} s; update today {out['today_update_s']:.3f} s, in-place dsyrk "
-          f"{out['inplace_update_s']:.3f} s (bit-identical: {out['inplace_bit_identical']})", flush=True)
+          f"as gemm {out['gemm_s']:.3f} s", flush=True)
+    for size in sizes:
+        parts = [x[k:k + size] for k in range(0, x.shape[0], size)]
+        a, b = MomentAccumulator(nt), FullMatrix(nt)
+        a.update(parts[0])
+        b.update(parts[0])
+        t = {"library": [], "full_matrix": []}
+        for _ in range(3):  # alternating
+            for part in parts:
+                t["library"].append(_best(lambda: a.update(part), 1))
+                t["full_matrix"].append(_best(lambda: b.update(part), 1))
+        row = {k: float(np.median(v)) for k, v in t.items()}
+        row["upper_identical"] = bool(np.array_equal(np.triu(a.m2), np.triu(b.m2)))
+        row["max_rel_diff"] = float(np.abs(a.m2 - b.m2).max() / np.abs(b.m2).max())
+        out[f"update_{size}"] = row
+        print(f"update of a {size}-curve block: library (upper triangle) {row['library'] * 1e3:.1f} ms, the full "
+              f"matrix {row['full_matrix'] * 1e3:.1f} ms ({row['full_matrix'] / row['library']:.2f}x); upper "
+              f"triangles identical: {row['upper_identical']} (largest difference {row['max_rel_diff']:.1e} of the largest entry)",
+              flush=True)
     return out
 
 

@@ -249,8 +249,8 @@ def main(argv=None):
         bound[f"{s_}_needed_for_3x_ns_per_config_step"] = per_step[s_, "reference", S_CURVES] / 3.0
     bound["what_bounds_it"] = (
         "not the flops (paper: ~40 % of the no-FMA peak counted at 8 flops/cycle; this core runs AVX-512, so less): "
-        "(1) writing the four curves, mostly the first touch of fresh output memory (page faults; the "
-        "reference pays the same), (2) the scalar per-lane part of the output/check pass, (3) the library's "
+        "(1) writing the four curves: one core's write bandwidth (48 MB per 1000 configurations: 11 ms into memory "
+        "already touched, 17 ms into fresh memory, whose page faults the reference pays too), (2) the scalar per-lane part of the output/check pass, (3) the library's "
         "sin/cos (scalar calls; the inline polynomial of lanes_fast removes them but is not bit for bit, "
         "and both schemes amplify its 1-ulp differences to 1e-12..1e-10 relative, as much as a 1-ulp change "
         "of EI does), (4) the lane loops' accumulations through memory (store-to-load forwarding per mode)")

@@ -66,12 +66,12 @@ PROFILES = BOOK / "profiles"
 MATHJAX_DEFAULT = Path("/usr/share/javascript/mathjax")
 #: Parameters the builder sets itself (a profile may not).
 BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
-#: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
 #: The chapters that run longest in the paper profile (measured 2026-12-16 on 2 cores: 10_surrogates 600 s,
 #: 12_scale 138 s, 11_uq 130 s, 13_design 73 s; every other chapter under 40 s), in seconds: with no earlier build's
 #: times at hand, the ready chapters start longest first (with the chapters waiting for them), so that the longest
 #: is not left to start last. Only the order changes, never a chapter's numbers.
 EXPECTED_SECONDS = {"10_surrogates": 600.0, "12_scale": 138.0, "11_uq": 130.0, "13_design": 73.0}
+#: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 #: The artifacts behind each of those parameters: part of a consumer's cache key, kept with the producer's entry.
 ARTIFACT_FILES = {"surrogate_path": ("surrogate.npz", "surrogate.npz.json"), "results_path": ("results.json",)}
@@ -319,15 +319,23 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
 CPU_SECONDS: dict = {}
 
 
-def _wait_counting_cpu(proc, stem: str) -> int:
-    """Wait for ``proc`` and record its CPU time (with its waited-for descendants) in :data:`CPU_SECONDS`."""
+def wait_with_cpu(proc) -> tuple[int, dict | None]:
+    """Wait for the child ``proc`` (a ``subprocess.Popen``): its exit code and its CPU seconds ``{"user",
+    "system"}`` with those of the descendants it waited for (``os.wait4``; None if it was already reaped)."""
     try:
         _, status, ru = os.wait4(proc.pid, 0)
     except ChildProcessError:  # already reaped (not expected): no CPU record
-        return proc.wait()
+        return proc.wait(), None
     proc.returncode = os.waitstatus_to_exitcode(status)
-    CPU_SECONDS[stem] = {"user": round(ru.ru_utime, 1), "system": round(ru.ru_stime, 1)}
-    return proc.returncode
+    return proc.returncode, {"user": ru.ru_utime, "system": ru.ru_stime}
+
+
+def _wait_counting_cpu(proc, stem: str) -> int:
+    """Wait for ``proc`` and record its CPU time (with its waited-for descendants) in :data:`CPU_SECONDS`."""
+    rc, cpu = wait_with_cpu(proc)
+    if cpu is not None:
+        CPU_SECONDS[stem] = {k: round(v, 1) for k, v in cpu.items()}
+    return rc
 
 
 def _failure_summary(log: Path) -> str:

@@ -27,9 +27,11 @@ Where the time goes (measured on one thread, AMD EPYC with AVX-512 at 2.25 GHz, 
 configuration-step; ``benchmarks/bench_simulation.py`` records it): the reference 75 to 80 ns (paper) and
 about 157 ns (implicit); the lanes 42 and 65 ns, of which the library's sin-cos pairs (scalar calls,
 one per step in the paper scheme, one per Newton iteration in the implicit scheme) cost about 8 and 20 ns
-(what ``exact=0`` saves), the four curves about 14 ns, mostly the first touch of the freshly allocated
-output memory (page faults, which the reference pays too: 11 ns when the outputs are fresh against
-pre-touched ones) and the scalar per-lane part of :func:`_lrecord`. Of the remaining lane loops the
+(what ``exact=0`` saves), the four curves about 14 ns: one core's write bandwidth for 32 bytes per step
+(about 4 GB/s with read-for-ownership; 1000 configurations write 48 MB, 11 ms into memory already touched,
+17 ms into fresh memory, whose page faults the reference pays too) and the scalar per-lane part of
+:func:`_lrecord`. Buffering a block's outputs to store them as vectors and copy whole row segments was
+measured no faster. Of the remaining lane loops the
 accumulations (``phA[i] += ...`` per mode) go through memory, one store-to-load forwarding per mode. A
 3x speed-up over the reference (26 ns paper, 53 ns implicit) is therefore out of reach while the
 outputs are four fresh curves and the numbers stay bit for bit.
@@ -159,7 +161,6 @@ def _lsincos(th, sn, cs, exact):
             if not (abs(th[i]) <= SINCOS_RANGE):
                 sn[i] = math.sin(th[i])
                 cs[i] = math.cos(th[i])
-
 
 
 # ------------------------------------------------------------------------------------------------------

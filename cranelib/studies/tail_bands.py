@@ -20,7 +20,7 @@ from ..physics.params import CraneParams
 from ..physics.qoi import quantities
 from ..physics.simulate import simulate_batch
 from .comparison import _streams
-from .tails import QUICK, VARIANTS, TailSettings, Variant, _design, _fit, _peak_band_coverage, _rays
+from .tails import QUICK, VARIANTS, TailSettings, Variant, _band_counts, _design, _fit, _rays
 
 __all__ = ["BandCheck", "band_check"]
 
@@ -78,17 +78,13 @@ def band_check(variant="static-ens5", settings: TailSettings = QUICK, *, seed: i
     Xh = sample_inputs(S.n_heldout, s_held, mean=base)
     Ch = sim(Xh).displacement
     uh = quantities(Xh, Ch, t, base=base).u_max
-    _, lo, hi = model.band(Xh)
     X_ray = _rays(S.n_directions, S.radii, s_held + 1, base)
     u_ray = quantities(X_ray, sim(X_ray).displacement, t, base=base).u_max
-    m, lo_r, hi_r = model.band(X_ray)
     shape = (len(S.radii), S.n_directions)
-    inside = _peak_band_coverage(lo_r, hi_r, u_ray).reshape(shape)
+    cov, cov_u, cov_u_r, (m, lo_r, hi_r) = _band_counts(model, Xh, Ch, uh, X_ray, u_ray, shape)
     half = (0.5 * (hi_r.max(axis=1) - lo_r.max(axis=1)) / u_ray).reshape(shape)
     err = (np.abs(quantities(X_ray, m, t, base=base).u_max - u_ray) / u_ray).reshape(shape)
-    return BandCheck(variant=v.name, level=model.band_level, scale=model.band_scale,
-                     coverage=float(np.mean((Ch >= lo) & (Ch <= hi))),
-                     coverage_u=float(np.mean(_peak_band_coverage(lo, hi, uh))),
-                     radii=np.asarray(S.radii, dtype=float), coverage_u_by_radius=inside.mean(axis=1),
+    return BandCheck(variant=v.name, level=model.band_level, scale=model.band_scale, coverage=cov, coverage_u=cov_u,
+                     radii=np.asarray(S.radii, dtype=float), coverage_u_by_radius=cov_u_r,
                      half_width_by_radius=np.median(half, axis=1), err_by_radius=np.median(err, axis=1),
                      n_heldout=S.n_heldout, n_directions=S.n_directions, fit_s=fit_s)

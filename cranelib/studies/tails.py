@@ -337,6 +337,17 @@ def _peak_band_coverage(lo, hi, u_ref):
     return (u_ref >= lo.max(axis=1)) & (u_ref <= hi.max(axis=1))
 
 
+def _band_counts(model, Xh, Ch, uh, X_ray, u_ray, shape):
+    """A model's band counted on held-out curves ``Ch`` (peaks ``uh``) and along the rays (peaks ``u_ray``, rows
+    ``shape = (radii, directions)``): share of curve points inside, share of held-out peaks inside the peak
+    interval, the same per radius, and the band on the rays ``(mean, lo, hi)``. Each band is predicted once."""
+    _, lo, hi = model.band(Xh)
+    ray = model.band(X_ray)
+    by_radius = _peak_band_coverage(ray[1], ray[2], u_ray).reshape(shape).mean(axis=1)
+    return (float(np.mean((Ch >= lo) & (Ch <= hi))), float(np.mean(_peak_band_coverage(lo, hi, uh))), by_radius,
+            ray)
+
+
 def _rel_err_u(model, X, u_ref, t, base):
     u = quantities(X, model(X), t, base=base).u_max
     return np.abs(u - u_ref) / np.abs(u_ref)
@@ -432,12 +443,8 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
             rel = np.abs(qs.u_max[: S.n_direct] - qd.u_max) / np.abs(qd.u_max)
             cov = scale = cov_u = cov_u_r = None
             if model.has_band:
-                _, lo, hi = model.band(Xh)
-                cov = float(np.mean((Ch >= lo) & (Ch <= hi)))
                 scale = model.band_scale
-                cov_u = float(np.mean(_peak_band_coverage(lo, hi, uh)))
-                _, lo_r, hi_r = model.band(X_ray)
-                cov_u_r = _peak_band_coverage(lo_r, hi_r, u_ray).reshape(len(S.radii), S.n_directions).mean(axis=1)
+                cov, cov_u, cov_u_r, _ = _band_counts(model, Xh, Ch, uh, X_ray, u_ray, (len(S.radii), S.n_directions))
             daf_trunc = _truncated_daf(model, C_direct, X_direct, t, base)
             qu = Q["u_max"]
             rec = TailRecord(
