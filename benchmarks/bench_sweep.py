@@ -10,7 +10,14 @@ code are warmed up first (not timed). Printed: wall times, throughput, the ratio
 wall time per task, peak memory of the driver and of each worker (``ru_maxrss``), and the agreement of
 the two covariances (a check that both did the same work).
 
-Run: ``python benchmarks/bench_sweep.py [--samples 100000 ...] [--chunk 10000] [--sweep-only]``; results go to
+Each size is swept with every kernel of ``--kernels`` (default ``lanes``, the exact one, then ``lanes_fast``, the
+inline sin/cos: :class:`cranelib.studies.sweep.SweepSetup`), on the same configurations, with the distance of each
+one's covariance and leading eigenvalues from the first's. ``--baseline DIR`` also sweeps the same configurations
+with the cranelib of ``DIR`` (a worktree of an earlier commit, e.g. the one an issue measured), first, in a child
+process with its own cluster of the same shape, and records each kernel's throughput against it.
+
+Run: ``python benchmarks/bench_sweep.py [--samples 100000 ...] [--chunk 10000] [--sweep-only] [--kernels ...]
+[--baseline DIR]``; results go to
 ``benchmarks/results/bench_sweep_<UTC time>.json`` with the machine and its load.
 """
 
@@ -20,6 +27,7 @@ import argparse
 import datetime
 import os
 import resource
+import sys
 import threading
 import time
 
@@ -116,30 +124,53 @@ def dask_costs(client, nt: int, n_tasks: int = 400) -> dict:
     return {"trivial_task_s": per_task, "move_accumulator_s": wire, "accumulator_bytes": nt * nt * 8}
 
 
-def run(n: int, chunk: int, block: int, client, peer: bool = True, one_max: int = 20_000) -> dict:
-    plan = sw._make_plan(n, 2023, sw.SweepSetup(chunk=chunk, block=block), cl.InputDistribution())
+def baseline(folder: str, n: int, chunk: int, block: int) -> dict:
+    """The same sweep with the cranelib of ``folder`` (an earlier commit's tree), in a child process with its own
+    cluster of the same shape (``_sweep_baseline.py``): ``{"compute_s", "kl_s", "cranelib", "commit"}``."""
+    import json
+    import subprocess
+
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(folder))
+    here = os.path.dirname(os.path.abspath(__file__))
+    proc = subprocess.run([sys.executable, os.path.join(here, "_sweep_baseline.py"), str(n), str(chunk), str(block)],
+                          cwd=folder, env=env, capture_output=True, text=True, check=True)
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    if not os.path.realpath(out["cranelib"]).startswith(os.path.realpath(folder)):
+        raise RuntimeError(f"the baseline imported {out['cranelib']}, not the cranelib of {folder}")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True)
+    out["commit"] = head.stdout.strip() if head.returncode == 0 else None
+    return out
+
+
+def run(n: int, chunk: int, block: int, client, peer: bool = True, one_max: int = 20_000,
+        kernel: str = "lanes") -> tuple[dict, object]:
+    """One sweep of ``n`` configurations with ``kernel`` (and, with ``peer``, the in-process peer): its row of
+    the record and its result."""
+    setup = sw.SweepSetup(chunk=chunk, block=block, kernel=kernel)
+    plan = sw._make_plan(n, 2023, setup, cl.InputDistribution())
     t_one = one_batch(plan) if peer and n <= one_max else float("nan")
     t_peer, t_sim, kl = in_process(plan) if peer else (float("nan"), float("nan"), None)
     with PeakRSS() as mem:
         t0 = time.perf_counter()
-        r = sw.sweep(n, 2023, setup=sw.SweepSetup(chunk=chunk, block=block), client=client)
+        r = sw.sweep(n, 2023, setup=setup, client=client)
         t_total = time.perf_counter() - t0
     t_sweep, t_eig = r.timings["compute_s"], r.timings["kl_s"]
     workers = client.run(_worker_peak)
     agree = float("nan") if kl is None else float(np.abs(r.kl.covariance - kl.covariance).max()
                                                   / np.abs(kl.covariance).max())
-    out = {"n_samples": n, "chunk": chunk, "block": block, "n_tasks": plan.n_chunks, "one_simulate_batch_s": t_one,
+    out = {"n_samples": n, "kernel": kernel, "chunk": chunk, "block": block, "n_tasks": plan.n_chunks,
+           "one_simulate_batch_s": t_one,
            "in_process_s": t_peer, "in_process_simulate_batch_s": t_sim, "sweep_s": t_sweep,
            "sweep_total_s": t_total, "kl_eigenproblem_s": t_eig,
            "in_process_per_s": n / t_peer, "sweep_per_s": n / t_sweep, "ratio_sweep_over_in_process": t_peer / t_sweep,
            "extra_s_per_task": (t_sweep - t_peer) / plan.n_chunks,
            "driver_peak_rss_bytes": mem.peak, "worker_peak_rss_bytes": sorted(workers.values()),
            "covariance_max_rel_diff": agree}
-    print(f"N = {n:>8}: one simulate_batch {t_one:7.2f} s; in-process {t_peer:7.2f} s (simulate_batch {t_sim:.2f} s) ({n / t_peer:8.0f}/s), sweep {t_sweep:7.2f} s ({n / t_sweep:8.0f}/s), "
+    print(f"N = {n:>8} ({kernel}): one simulate_batch {t_one:7.2f} s; in-process {t_peer:7.2f} s (simulate_batch {t_sim:.2f} s) ({n / t_peer:8.0f}/s), sweep {t_sweep:7.2f} s ({n / t_sweep:8.0f}/s), "
           f"throughput ratio {t_peer / t_sweep:.3f}, {plan.n_chunks} tasks, extra {(t_sweep - t_peer) / plan.n_chunks:+.3f} s/task, "
           f"driver peak {mem.peak / 2**20:.0f} MiB, worker peaks {[round(v / 2**20) for v in sorted(workers.values())]} MiB, "
           f"covariances agree to {agree:.1e}; the sweep call took {t_total:.2f} s of which the KL eigenproblem {t_eig:.2f} s")
-    return out
+    return out, r
 
 
 def main():
@@ -149,6 +180,12 @@ def main():
     ap.add_argument("--block", type=int, default=1000)
     ap.add_argument("--no-json", action="store_true")
     ap.add_argument("--sweep-only", action="store_true", help="no in-process peer (e.g. for memory at large N)")
+    ap.add_argument("--kernels", nargs="+", default=["lanes", "lanes_fast"], choices=list(sw.KERNELS),
+                    help="the sweep's kernels, each timed on the same configurations (the first is the exact one the "
+                         "others are compared with; default: lanes lanes_fast)")
+    ap.add_argument("--baseline", metavar="DIR",
+                    help="also time the sweep of the cranelib in DIR (e.g. a worktree of the commit an issue was filed "
+                         "against), before the kernels, in a child process with its own cluster of the same shape")
     a = ap.parse_args()
     from distributed import Client, LocalCluster
 
@@ -161,7 +198,30 @@ def main():
         costs = dask_costs(client, cl.CraneParams().n_steps + 1)
         print(f"Dask: {costs['trivial_task_s'] * 1e3:.2f} ms per trivial task; moving one accumulator "
               f"({costs['accumulator_bytes'] / 1e6:.1f} MB) between workers {costs['move_accumulator_s'] * 1e3:.0f} ms")
-        rows = [run(n, a.chunk, a.block, client, peer=not a.sweep_only) for n in a.samples]
+        rows = []
+        for n in a.samples:
+            if a.baseline:  # first: the host's speed drifts, so the code compared runs next to it
+                b = baseline(a.baseline, n, a.chunk, a.block)
+                print(f"N = {n:>8} (baseline {b['commit'] or a.baseline}): sweep {b['compute_s']:7.2f} s "
+                      f"({n / b['compute_s']:8.0f}/s)")
+            first = None
+            for i, kernel in enumerate(a.kernels):
+                row, r = run(n, a.chunk, a.block, client, peer=not a.sweep_only and i == 0, kernel=kernel)
+                if first is None:
+                    first = r
+                else:  # the same work with another arithmetic: how far its numbers are from the first's
+                    scale = np.abs(first.kl.covariance).max()
+                    row["covariance_max_rel_diff_to_" + a.kernels[0]] = float(
+                        np.abs(r.kl.covariance - first.kl.covariance).max() / scale)
+                    row["eigenvalues_max_rel_diff_to_" + a.kernels[0]] = float(
+                        np.max(np.abs(r.kl.eigenvalues[:20] - first.kl.eigenvalues[:20]) / first.kl.eigenvalues[:20]))
+                    print(f"  {kernel}: covariance within {row['covariance_max_rel_diff_to_' + a.kernels[0]]:.1e}, "
+                          f"first 20 eigenvalues within {row['eigenvalues_max_rel_diff_to_' + a.kernels[0]]:.1e} "
+                          f"of {a.kernels[0]}'s")
+                if a.baseline:
+                    row["baseline"] = {**b, "speedup": b["compute_s"] / row["sweep_s"]}
+                    print(f"  {kernel}: {b['compute_s'] / row['sweep_s']:.2f}x the baseline's throughput")
+                rows.append(row)
     finally:
         client.close()
         cluster.close()

@@ -73,22 +73,46 @@ def _surrogates(rec: dict) -> list[str]:
 
 
 def _sweep(rec: dict) -> list[str]:
-    """Rows from every sweep record (``rec["records"]``): the throughput against one process at the largest
-    size run with the in-process peer, and the time and peak memory at the largest size run at all."""
-    runs = [(r, x) for x in rec["records"] for r in x["runs"]]
+    """Rows from every sweep record (``rec["records"]``), the newest record winning at equal size: the throughput
+    against one process at the largest size run with the in-process peer; the time and peak memory at the
+    largest size run at all, with each kernel run there (and, where the record has one, against the code of an
+    earlier commit swept in the same run)."""
+    runs = sorted(((r, x) for x in rec["records"] for r in x["runs"]),
+                  key=lambda rx: (rx[0]["n_samples"], rx[1].get("date", "")))  # newest last at each size
+    exact = [(r, x) for r, x in runs if r.get("kernel", "lanes") in ("lanes", "reference")]
     rows = []
-    peered = [(r, x) for r, x in runs if r.get("in_process_s") == r.get("in_process_s") and r.get("in_process_s")]
+    peered = [(r, x) for r, x in exact if r.get("in_process_s") == r.get("in_process_s") and r.get("in_process_s")]
     if peered:  # (NaN != NaN: runs without the in-process peer are skipped here)
-        r, _ = max(peered, key=lambda rx: rx[0]["n_samples"])
+        r, _ = peered[-1]
         rows.append(f"| {r['n_samples']:,} configurations as a Dask sweep ({r['n_tasks']} tasks, LocalCluster) | "
                     f"{_t(r['sweep_s'])} ({r['sweep_per_s']:.0f}/s) | one process {_t(r['in_process_s'])} "
                     f"({r['in_process_per_s']:.0f}/s): sweep at {r['ratio_sweep_over_in_process']:.0%} of its "
                     "throughput | |")
-    big, _ = max(runs, key=lambda rx: rx[0]["n_samples"])
+    big, brec = exact[-1]
+    same = [r for r in brec["runs"] if r["n_samples"] == big["n_samples"]]  # the kernels of that very run
+
+    def against(r):
+        b = r.get("baseline")
+        if not b:
+            return ""
+        code = f"commit {b['commit'][:7]}" if b.get("commit") else "an earlier tree"
+        return (f"the same sweep with the code of {code}, {_t(b['compute_s'])} "
+                f"({big['n_samples'] / b['compute_s']:.0f}/s): {b['speedup']:.2f}x its throughput")
+
     rows.append(f"| {big['n_samples']:,} configurations as a Dask sweep ({big['n_tasks']} tasks) | "
                 f"{_t(big['sweep_s'])} ({big['sweep_per_s']:.0f}/s); peak memory driver "
                 f"{big['driver_peak_rss_bytes'] / 2**20:.0f} MiB, workers "
-                f"{max(big['worker_peak_rss_bytes']) / 2**20:.0f} MiB | | |")
+                f"{max(big['worker_peak_rss_bytes']) / 2**20:.0f} MiB | {against(big)} | |")
+    for r in same:
+        k = r.get("kernel", "lanes")
+        if k in ("lanes", "reference"):
+            continue
+        d = r.get("covariance_max_rel_diff_to_lanes", float("nan"))
+        e = r.get("eigenvalues_max_rel_diff_to_lanes", float("nan"))
+        agree = ("covariance and first 20 eigenvalues identical to the exact kernel's in this run" if d == 0 and e == 0
+                 else f"covariance within {d:.1g}, first 20 eigenvalues within {e:.1g} of the exact kernel's")
+        rows.append(f"| the same sweep with `kernel=\"{k}\"` (inline sin/cos, not bit for bit in general) | "
+                    f"{_t(r['sweep_s'])} ({r['sweep_per_s']:.0f}/s); {agree} | {against(r)} | |")
     return rows
 
 

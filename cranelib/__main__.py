@@ -116,6 +116,8 @@ def _add_sweep_options(ap) -> None:
     ap.add_argument("--store-curves", action="store_true", help="store the curves too")
     ap.add_argument("--float32", action="store_true", help="store the curves as float32")
     ap.add_argument("--quantity", default="displacement", choices=CURVES, help="curves expanded (default displacement)")
+    ap.add_argument("--kernel", default="lanes", choices=["lanes", "reference", "lanes_fast"],
+                    help="Newmark kernel (default lanes; lanes_fast: inline sin/cos, faster, not bit for bit: see SweepSetup)")
     ap.add_argument("--force", action="store_true", help="replace an existing store of other settings")
     ap.add_argument("--quiet", action="store_true")
 
@@ -126,7 +128,7 @@ def cmd_sweep(a) -> int:
 
     inputs = InputDistribution(CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v), a.sigma)
     setup = SweepSetup(chunk=a.chunk, block=a.block, quantity=a.quantity, store_curves=a.store_curves,
-                       float32=a.float32, scheme=a.scheme)
+                       float32=a.float32, scheme=a.scheme, kernel=a.kernel)
     kw = dict(inputs=inputs, setup=setup, store=a.out, overwrite=a.force)
     check_sweep(a.samples, a.seed, **kw)  # before connecting to a scheduler (which may take its 30 s timeout)
     client = None

@@ -219,6 +219,17 @@ def test_lanes_beyond_the_inline_range_call_the_library():
     assert _ulps(sn[~far], sn0[~far]).max() <= 1.0 and _ulps(cs[~far], cs0[~far]).max() <= 1.0
 
 
+def test_inline_sincos_meets_1e_12_in_the_implicit_scheme_on_the_papers_inputs():
+    """What SweepSetup(kernel="lanes_fast") states: on the paper's input distribution (swings near 0.01 rad)
+    the implicit scheme's four curves stay within 1e-12 of each row's largest value (seen: identical)."""
+    X = cl.sample_inputs(400, seed=2023)
+    R = cl.simulate_batch(X, scheme="implicit", kernel="reference")
+    F = cl.simulate_batch(X, scheme="implicit", kernel="lanes_fast")
+    for k in S.CURVES:
+        a, b = getattr(R, k), getattr(F, k)
+        assert np.all(np.abs(b - a) <= 1e-12 * np.max(np.abs(a), axis=1, keepdims=True)), k
+
+
 @pytest.mark.parametrize("scheme", [0, 1])
 @pytest.mark.parametrize("dtheta0", [0.0, 0.5, 2.5])  # swings of 0.01, 0.4 and up to 1.55 rad
 def test_inline_sincos_moves_the_curves_no_more_than_one_ulp_of_an_input(scheme, dtheta0):

@@ -98,6 +98,7 @@ def test_sample_is_per_block_not_sample_inputs():
     (dict(store_curves=True), "store_curves = True needs a store"), (dict(sigma=1.5), "sigma"),
     (dict(n_samples=1), r"n_samples = 1 is invalid; allowed range: n_samples >= 2"),
     (dict(weights="simpson"), "weights = 'simpson' is invalid"),
+    (dict(kernel="fast"), "kernel = 'fast' is invalid; allowed: 'lanes', 'reference', 'lanes_fast'"),
     (dict(base=cl.CraneParams(dt=0.5)), r"dt = 0.5 s is invalid: the fundamental girder period"),
 ])
 def test_bad_arguments_are_refused_before_any_work(kw, match):
@@ -206,6 +207,23 @@ def test_float32_store_and_other_quantity(client, tmp_path):
     np.testing.assert_allclose(r.kl.eigenvalues[0], one.eigenvalues[0], rtol=1e-5)  # float32 rounding of the curves
     direct = cl.simulate_batch(r.X[:])
     np.testing.assert_allclose(r.curves[:], direct.velocity, rtol=1e-6, atol=1e-6 * np.abs(direct.velocity).max())
+
+
+def test_kernels_of_the_same_bits_share_a_store_the_inline_sincos_does_not(client, reference, tmp_path):
+    path = tmp_path / "k.zarr"
+    exact = run_sweep(200, 11, client=client, store=path, kernel="reference", **SMALL)
+    _same(exact, reference)  # the reference kernel and the lanes: the same sweep, bit for bit
+    assert "kernel" not in exact.settings
+    assert run_sweep(200, 11, client=client, store=path, **SMALL).n_computed == 0  # resumed, nothing left
+    with pytest.raises(FileExistsError, match="differs in kernel"):
+        run_sweep(200, 11, client=client, store=path, kernel="lanes_fast", **SMALL)
+    fast = run_sweep(200, 11, client=client, kernel="lanes_fast", **SMALL)
+    assert fast.settings["kernel"] == "lanes_fast"
+    np.testing.assert_array_equal(np.asarray(fast.X[:]), np.asarray(reference.X[:]))  # the same sample
+    # the criterion for another arithmetic: the same numbers to 1e-12 relative
+    scale = np.abs(reference.kl.covariance).max()
+    assert np.abs(fast.kl.covariance - reference.kl.covariance).max() <= 1e-12 * scale
+    np.testing.assert_allclose(np.asarray(fast.qoi[:]), np.asarray(reference.qoi[:]), rtol=1e-12, atol=0)
 
 
 def test_store_of_other_settings_is_refused(client, tmp_path):

@@ -91,6 +91,7 @@ class _Plan:
     sigma: float
     scheme: str
     base: CraneParams
+    kernel: str = "lanes"
 
     @property
     def n_blocks(self) -> int:
@@ -104,8 +105,10 @@ class _Plan:
         return k * self.chunk, min(self.n_samples, (k + 1) * self.chunk)
 
     def settings(self) -> dict:
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "base"}
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("base", "kernel")}
         d["base"] = self.base.to_dict()
+        if self.kernel not in EXACT_KERNELS:  # the exact kernels give the same bits: either resumes the other,
+            d["kernel"] = self.kernel         # and a store of before this field (all exact) still resumes
         d["format"] = FORMAT
         return d
 
@@ -132,12 +135,12 @@ def _outputs(plan: _Plan) -> tuple:
 
 def _simulate_block(plan: _Plan, b: int, X: np.ndarray):
     try:
-        return simulate_batch(X, base=plan.base, scheme=plan.scheme, outputs=_outputs(plan))
+        return simulate_batch(X, base=plan.base, scheme=plan.scheme, outputs=_outputs(plan), kernel=plan.kernel)
     except SimulationError as exc:
         first = exc
     for i in range(X.shape[0]):  # locate the first failing configuration of the block
         try:
-            simulate_batch(X[i:i + 1], base=plan.base, scheme=plan.scheme, outputs=_outputs(plan))
+            simulate_batch(X[i:i + 1], base=plan.base, scheme=plan.scheme, outputs=_outputs(plan), kernel=plan.kernel)
         except SimulationError as exc:
             gi = b * plan.block + i
             inputs = dict(zip(INPUT_NAMES, X[i].tolist()))
@@ -317,6 +320,16 @@ class SweepSetup:
         Quadrature weights of the KL expansion (:class:`cranelib.KLExpansion`).
     threads_per_task : int
         numba threads of each task's ``simulate_batch`` (1: one per worker thread).
+    kernel : {"lanes", "reference", "lanes_fast"}
+        The Newmark kernel of :func:`cranelib.simulate_batch`. ``"lanes"`` (default) and ``"reference"`` give
+        the same numbers bit for bit. ``"lanes_fast"`` evaluates the swing angle's sin and cos inline (within
+        1 ulp of the library, :mod:`cranelib.physics.lanes`): faster (the implicit scheme calls them in every
+        Newton iteration), and *not* bit for bit. Measured against the reference on 1000 to 2000 sampled
+        configurations each (``tests/test_lanes.py`` and ``tests/test_sweep.py`` check the first case to 1e-12): with the paper's inputs
+        (swings near 0.01 rad) the implicit scheme's curves came out identical, the paper scheme's deflection
+        within 1.3e-12 and its acceleration within 2.6e-10 of its largest value; with swings of 0.3 to
+        1.4 rad (``dtheta0`` of 0.5 and 2.5 rad/s) the implicit scheme's deflection moved by up to 2.7e-12.
+        Recorded in the store: a sweep resumes only with the same arithmetic.
     """
 
     chunk: int = 20000
@@ -327,6 +340,12 @@ class SweepSetup:
     scheme: str = "implicit"
     weights: object = "trapezoid"
     threads_per_task: int = 1
+    kernel: str = "lanes"
+
+
+#: The kernels of :func:`cranelib.simulate_batch` that give the reference's numbers bit for bit.
+EXACT_KERNELS = ("lanes", "reference")
+KERNELS = EXACT_KERNELS + ("lanes_fast",)
 
 
 def _make_plan(n_samples, seed, setup: SweepSetup, inputs) -> _Plan:
@@ -345,8 +364,11 @@ def _make_plan(n_samples, seed, setup: SweepSetup, inputs) -> _Plan:
         raise ValueError(f"quantity = {quantity!r} is invalid; allowed: {', '.join(QUANTITIES)}")
     if scheme not in ("implicit", "paper"):
         raise ValueError(f"scheme = {scheme!r} is invalid; allowed: 'implicit', 'paper'")
+    kernel = setup.kernel
+    if not isinstance(kernel, str) or kernel not in KERNELS:
+        raise ValueError(f"kernel = {kernel!r} is invalid; allowed: {', '.join(map(repr, KERNELS))}")
     return _Plan(n_samples, int(seed), chunk, block, quantity, bool(setup.store_curves), bool(setup.float32),
-                 float(inputs.sigma), scheme, inputs.base)
+                 float(inputs.sigma), scheme, inputs.base, kernel)
 
 
 def _local_client():
