@@ -37,7 +37,7 @@ def _lanes(X, p, scheme, keep=31, newton=None, model="moving_mass", exact=1):
     c = S._prepare(p, None, None, "implicit", model)
     ns, nt = X.shape[0], c.PH.shape[0]
     outs = tuple(np.full((ns, nt), np.nan) if keep & (1 << k) else np.empty((1, 1)) for k in range(4))
-    peak = (np.full(ns, np.nan), np.full(ns, -1, np.int64))
+    peak = (np.full(ns, np.nan), np.full(ns, -1, np.int64), np.full(ns, np.nan), np.full(ns, np.nan))
     last = np.full((ns, 4), np.nan)
     st, fs = np.full(ns, -1, np.int64), np.full(ns, -1, np.int64)
     lanes.integrate_lanes(S._f64(X), S._shared(p, model), scheme, c.tables, newton or S._newton(), keep, outs, peak,
@@ -169,7 +169,8 @@ def test_the_lane_loops_are_vectorized():
     c = S._prepare(P0, None, None, "implicit", "moving_mass")
     st = np.zeros(3, np.int64)
     block(0, np.int64(W), X, S._shared(P0, "moving_mass"), 1, c.tables, S._newton(), 31,
-          tuple(np.empty((3, c.PH.shape[0])) for _ in range(4)), (np.empty(3), np.empty(3, np.int64)),
+          tuple(np.empty((3, c.PH.shape[0])) for _ in range(4)),
+          (np.empty(3), np.empty(3, np.int64), np.empty(3), np.empty(3)),
           np.empty((3, 4)), st, st.copy(), 0)
     ir = block.inspect_llvm(block.signatures[0])
     assert sum(ir.count(f"fmul <{w} x double>") for w in (2, 4, 8)) > 50  # SSE2, AVX2 or AVX-512

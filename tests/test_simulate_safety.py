@@ -225,6 +225,25 @@ def test_batch_validity_names_samples_and_count():
     assert np.all(np.isfinite(R.displacement))
 
 
+@pytest.mark.parametrize("outputs", [("displacement",), "peak", ("velocity", "theta")])
+def test_batch_validity_is_checked_whatever_curves_are_kept(outputs):
+    """The lanes keep the peaks |w| and |theta| themselves: the same message as from the four curves, and as the
+    reference kernel's, when neither curve is kept (before, the check needed both curves)."""
+    X = cl.sample_inputs(30, seed=4)
+    X[[4, 9], 3] = [5e3, 2e4]
+    base = P0.replace(theta0=1.1)  # a swing beyond pi/3 as well
+    msgs = []
+    for kernel, outs in (("reference", None), ("lanes", None), ("lanes", outputs)):
+        kw = {} if outs is None else {"outputs": outs}
+        with pytest.warns(cl.PhysicalValidityWarning) as rec:
+            cl.simulate_batch(X, base=base, scheme="paper", kernel=kernel, **kw)
+        msgs.append([str(w.message) for w in rec if issubclass(w.category, cl.PhysicalValidityWarning)])
+    assert msgs[0] == msgs[1] == msgs[2] and len(msgs[0]) == 1
+    assert "peak |deflection| at x = 3 m exceeds" in msgs[0][0] and "peak |swing angle| exceeds" in msgs[0][0]
+    with pytest.raises(cl.PhysicalValidityError, match="peak .deflection"):
+        cl.simulate_batch(X, base=base, scheme="paper", outputs=outputs, validity="raise")
+
+
 # ---------------------------------------------------------------------------------------------- failures
 def test_failure_says_when_a_smaller_dt_helps():
     with pytest.raises(cl.SimulationError, match=r"theta = -3.19\d* rad .* With dt = 0.1724 s the same configuration "

@@ -126,10 +126,15 @@ def _validity_problems(w, th, L, x, batch=False):
 
     ``w, th``: ``(nt,)`` for one configuration or ``(ns, nt)`` for a batch.
     """
-    out = []
     w2, th2 = np.atleast_2d(w), np.atleast_2d(th)
     wpk = np.maximum(w2.max(axis=1), -w2.min(axis=1))  # peak |.| per row without a temporary array
     thpk = np.maximum(th2.max(axis=1), -th2.min(axis=1))
+    return _peak_problems(wpk, thpk, L, x, batch)
+
+
+def _peak_problems(wpk, thpk, L, x, batch=False):
+    """:func:`_validity_problems` from the peaks ``|w|`` and ``|theta|`` per row, ``(ns,)`` each."""
+    out = []
     ns = wpk.shape[0]
     wb = MAX_DEFLECTION_PER_SPAN * L
     checks = (
@@ -153,10 +158,12 @@ def _validity_problems(w, th, L, x, batch=False):
     return out
 
 
-def _check_validity(w, th, L, x, validity, batch=False):
+def _check_validity(w, th, L, x, validity, batch=False, peaks=None):
+    """Warn or raise (``validity``) for a response outside the model's range: from the curves ``w, th``, or
+    from ``peaks = (|w| max, |theta| max)`` per row when given (then ``w, th`` are not read)."""
     if validity == "ignore":
         return
-    problems = _validity_problems(w, th, L, x, batch)
+    problems = _validity_problems(w, th, L, x, batch) if peaks is None else _peak_problems(*peaks, L, x, batch)
     if not problems:
         return
     msg = ("; ".join(problems) + ": the response is outside the range the model is derived for "

@@ -42,7 +42,8 @@ checks. Hence the bound :data:`MAX_MODES` on the number of modes (beyond it
 :func:`cranelib.physics.simulate.simulate_batch` uses the reference kernel).
 
 Outputs (``keep``, a bit mask, :data:`KEEP_BITS`): any of the four curves at ``x`` and the peak
-deflection (``u_max`` and its step, the first maximum as ``numpy.argmax`` picks it); a curve not kept
+deflection (``u_max`` and its step, the first maximum as ``numpy.argmax`` picks it), and with
+:data:`RANGE_BIT` the peak ``|w|`` and ``|theta|`` (the model's validity check); a curve not kept
 is never written (its array may be a ``(1, 1)`` placeholder). ``last[i]`` receives ``(w, w', w'', theta)``
 at the step where configuration ``i`` failed (status 1, 3, 4), so a failure can be described without
 the curves. Status codes and failure steps are those of the reference kernel.
@@ -68,6 +69,9 @@ LANES = 32
 MAX_MODES = 256
 #: Bits of ``keep``: which outputs are written.
 KEEP_BITS = {"displacement": 1, "velocity": 2, "acceleration": 4, "theta": 8, "peak": 16}
+#: Bit of ``keep`` (not an output name): the peak ``|w|`` and ``|theta|`` per configuration, what the model's
+#: validity check needs, without either curve.
+RANGE_BIT = 32
 
 
 @intrinsic
@@ -388,7 +392,7 @@ def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail
     q, dq, ddq = lv[2], lv[3], lv[4]
     ph_out = tables[7]
     out_w, out_dw, out_ddw, out_th = outs
-    u_max, k_max = peak
+    u_max, k_max, w_abs, th_abs = peak
     N = q.shape[0]
     for i in range(W):
         wv[i] = 0.0
@@ -417,6 +421,11 @@ def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail
         if (keep & 16) != 0 and (n == 0 or w_ > u_max[r]):
             u_max[r] = w_
             k_max[r] = n
+        if (keep & 32) != 0:
+            if n == 0 or abs(w_) > w_abs[r]:
+                w_abs[r] = abs(w_)
+            if n == 0 or abs(t_) > th_abs[r]:
+                th_abs[r] = abs(t_)
         st = 0
         if not (math.isfinite(w_) and math.isfinite(dw_) and math.isfinite(ddw_) and math.isfinite(t_)
                 and math.isfinite(dth[i]) and math.isfinite(ddth[i])):
@@ -505,7 +514,8 @@ def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, s
     """Integrate every row of ``X = [EI, m_b, m_c, m_p, l]`` (shape ``(ns, 5)``), :data:`LANES` at a time.
 
     The arguments are those of :func:`cranelib.physics.newmark.integrate_batch` plus ``keep`` (bit mask
-    of :data:`KEEP_BITS`), ``peak = (u_max (ns,), k_max (ns,) int64)`` and ``last`` (ns, 4). A curve of
+    of :data:`KEEP_BITS`, and :data:`RANGE_BIT`), ``peak = (u_max (ns,), k_max (ns,) int64, |w| max (ns,),
+    |theta| max (ns,))`` and ``last`` (ns, 4). A curve of
     ``outs`` is written only when its bit is set. Each block writes only its own rows.
     """
     ns = X.shape[0]

@@ -428,7 +428,7 @@ def _run_chunked(X, shared, code, tables, run, cap, progress):
                             fail[s0:s1])
             else:
                 _run_kernel(lanes.integrate_lanes, X[s0:s1], shared, code, tables, newton, keep, part,
-                            (peak[0][s0:s1], peak[1][s0:s1]), last[s0:s1], status[s0:s1], fail[s0:s1], lanes.LANES,
+                            tuple(a[s0:s1] for a in peak), last[s0:s1], status[s0:s1], fail[s0:s1], lanes.LANES,
                             _exact_sincos(kernel))
             if bar is not None:
                 bar.update(s1 - s0)
@@ -466,8 +466,7 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
         Show a progress bar (tqdm) over the configurations.
     validity : {"warn", "raise", "ignore"}
         As in :func:`simulate`; the message names how many samples leave the model's range and the
-        first and the largest of them (it needs ``displacement`` and ``theta`` among the outputs; without
-        them only the solver's own checks run).
+        first and the largest of them (whatever the outputs: the kernel keeps the peaks it needs).
     outputs : sequence of str
         What to keep, any of ``"displacement", "velocity", "acceleration", "theta"`` (the curves at ``x``,
         each ``(ns, nt)``) and ``"peak"`` (``u_max`` and ``t_max`` per row, without any curve). Default:
@@ -518,7 +517,9 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     nt, N = c.PH.shape
     wanted = [kernel == "reference" or bool(keep & lanes.KEEP_BITS[k]) for k in CURVES]
     outs = tuple(np.empty((ns, nt)) if on else np.empty((1, 1)) for on in wanted)
-    peak = (np.empty(ns), np.zeros(ns, dtype=np.int64))
+    if kernel != "reference" and validity != "ignore":
+        keep |= lanes.RANGE_BIT  # the validity check's peaks, whatever curves are kept
+    peak = (np.empty(ns), np.zeros(ns, dtype=np.int64), np.empty(ns), np.empty(ns))
     last = np.empty((ns, 4))
     status = np.zeros(ns, dtype=np.int64)
     fail = np.zeros(ns, dtype=np.int64)
@@ -537,8 +538,10 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
         wanted = [bool(keep & lanes.KEEP_BITS[k]) for k in CURVES]
         if keep & lanes.KEEP_BITS["peak"]:
             peak = (np.max(w, axis=1), np.argmax(w, axis=1))
-    if w is not None and th is not None:
+    if kernel == "reference":
         _check_validity(w, th, p.L, c.x, validity, batch=True)
+    else:
+        _check_validity(None, None, p.L, c.x, validity, batch=True, peaks=peak[2:])
     u_max, t_max = (peak[0], c.t[peak[1]]) if keep & lanes.KEEP_BITS["peak"] else (None, None)
     w, dw, ddw, th = (o if on else None for o, on in zip((w, dw, ddw, th), wanted))
     return BatchResponse(

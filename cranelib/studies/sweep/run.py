@@ -128,9 +128,9 @@ def block_inputs(plan: _Plan, b: int) -> np.ndarray:
 
 # --------------------------------------------------------------------------- tasks (run on the workers)
 def _outputs(plan: _Plan) -> tuple:
-    """The curves a block needs: the expanded quantity, the displacement (the QoIs) and theta (the model's
-    validity check of ``simulate_batch``); the others are never written."""
-    return tuple(dict.fromkeys((plan.quantity, "displacement", "theta")))
+    """The curves a block needs: the expanded quantity and the displacement (the QoIs); the others are never
+    written (the model's validity check of ``simulate_batch`` needs none: the kernel keeps the peaks)."""
+    return tuple(dict.fromkeys((plan.quantity, "displacement")))
 
 
 def _simulate_block(plan: _Plan, b: int, X: np.ndarray):
