@@ -23,7 +23,11 @@ of the library's sin/cos (``kernel="lanes"`` minus ``kernel="lanes_fast"``, the 
 and of the four curves (curves minus peak only), per configuration-step on one thread, and the time per
 step a 3x speed-up over the reference would need.
 
-Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3] [--out FILE]``; the results
+``--baseline DIR`` also times ``simulate_batch`` as the code in ``DIR`` has it (a worktree of an earlier commit,
+e.g. the one an issue measured) against this tree's, both in child processes, in turns (the host's speed
+drifts), with whether both computed the same numbers.
+
+Run: ``python benchmarks/bench_simulation.py [--samples 1000] [--repeat 3] [--out FILE] [--baseline DIR]``; the results
 go to ``benchmarks/results/simulation.json`` (replaced on every run: it is this benchmark's own record,
 which README.md quotes through ``benchmarks/readme_table.py``).
 """
@@ -111,6 +115,28 @@ RESULTS = Path(__file__).resolve().parent / "results"
 FLOPS_PER_MODE = {"paper": 14 + 12 + 9 + 6, "implicit_fixed": 14 + 4 + 6, "implicit_per_newton": 19 + 7}
 
 
+def vector_width() -> int:
+    """Doubles per SIMD instruction in the compiled lanes block (its LLVM IR: ``fmul <8 x double>`` with AVX-512,
+    ``<4 x ...>`` with AVX2), compiled here as ``tests/test_lanes.py`` does."""
+    import importlib
+
+    from numba import njit
+
+    from cranelib.physics import lanes
+
+    S = importlib.import_module("cranelib.physics.simulate")
+    block = njit(error_model="numpy")(lanes._block.py_func)
+    p = cl.CraneParams()
+    X = S._f64(cl.sample_inputs(3, seed=1))
+    c = S._prepare(p, None, None, "implicit", "moving_mass")
+    st = np.zeros(3, np.int64)
+    block(0, np.int64(lanes.LANES), X, S._shared(p, "moving_mass"), 1, c.tables, S._newton(), 31,
+          tuple(np.empty((3, c.PH.shape[0])) for _ in range(4)),
+          (np.empty(3), np.empty(3, np.int64), np.empty(3), np.empty(3)), np.empty((3, 4)), st, st.copy(), 0)
+    ir = block.inspect_llvm(block.signatures[0])
+    return max((w for w in (8, 4, 2) if f"fmul <{w} x double>" in ir), default=1)
+
+
 def _clock_hz():
     try:
         with open("/proc/cpuinfo") as fh:
@@ -185,12 +211,46 @@ def cold_start_seconds():
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def baseline(folder: str, samples: int, seed: int, rounds: int = 3, repeat: int = 7) -> dict:
+    """``simulate_batch`` (default kernel, both schemes) with the cranelib of ``folder`` (an earlier commit's tree)
+    and with this tree, each in a child process (``_simulate_baseline.py``), in turns, ``rounds`` times: the best
+    time of each side, the ratio, and whether both computed the same numbers."""
+    import json
+
+    here = Path(__file__).resolve().parent
+    sides = {"baseline": os.path.abspath(folder), "current": str(here.parent)}
+    best = {k: {} for k in sides}
+    for _ in range(rounds):
+        for side, tree in sides.items():
+            proc = subprocess.run([sys.executable, str(here / "_simulate_baseline.py"), str(samples), str(seed),
+                                   str(repeat)], cwd=tree, env=dict(os.environ, PYTHONPATH=tree),
+                                  capture_output=True, text=True, check=True)
+            out = json.loads(proc.stdout.strip().splitlines()[-1])
+            if not os.path.realpath(out["cranelib"]).startswith(os.path.realpath(tree)):
+                raise RuntimeError(f"the {side} side imported {out['cranelib']}, not the cranelib of {tree}")
+            for k, v in out.items():
+                if k in ("paper", "implicit"):
+                    best[side][k] = min(best[side].get(k, float("inf")), v)
+                else:
+                    best[side][k] = v
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True)
+    res = {"commit": head.stdout.strip() if head.returncode == 0 else None, "rounds": rounds, "repeat": repeat,
+           **{f"{side}_{k}_s": best[side][k] for side in sides for k in ("paper", "implicit")}}
+    for k in ("paper", "implicit"):
+        res[f"speedup_{k}"] = best["baseline"][k] / best["current"][k]
+        res[f"same_numbers_{k}"] = best["baseline"][k + "_checksum"] == best["current"][k + "_checksum"]
+    return res
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=2023)
     ap.add_argument("--out", default=str(RESULTS / "simulation.json"), help="results JSON (replaced)")
+    ap.add_argument("--baseline", metavar="DIR",
+                    help="also time simulate_batch of the cranelib in DIR (e.g. a worktree of the commit an issue "
+                         "measured) against this tree's, each in a child process, in turns")
     a = ap.parse_args(argv)
     import numba
     from _machine import machine
@@ -226,10 +286,11 @@ def main(argv=None):
                   "cpu_one_thread_fast_sincos": cpu[s, "reference", S_CURVES] / cpu[s, "lanes_fast", S_CURVES]}
               for s in ("paper", "implicit")}
     hz = _clock_hz()
-    peak_flops = 8.0 * hz  # AVX2, 4 doubles x 2 ports, no FMA (no fastmath, no contraction)
+    width = vector_width()
+    peak_flops = 2.0 * width * hz  # 2 vector operations per cycle of the kernel's width, no FMA (no contraction)
     ns_step = cpu["paper", "lanes", S_CURVES] / (nt - 1)
     flops = FLOPS_PER_MODE["paper"] * N + 60
-    bound = {"clock_hz": hz, "peak_flops_per_s_one_core": peak_flops, "paper_flops_per_config_step": flops,
+    bound = {"clock_hz": hz, "vector_width_doubles": width, "peak_flops_per_s_one_core": peak_flops, "paper_flops_per_config_step": flops,
              "paper_ns_per_config_step_one_thread": ns_step * 1e9,
              "paper_flop_bound_ns": flops / peak_flops * 1e9,
              "paper_fraction_of_flop_peak": flops / ns_step / peak_flops,
@@ -248,7 +309,9 @@ def main(argv=None):
                                                         - per_step[s_, "lanes", "peak"])
         bound[f"{s_}_needed_for_3x_ns_per_config_step"] = per_step[s_, "reference", S_CURVES] / 3.0
     bound["what_bounds_it"] = (
-        "not the flops (paper: ~40 % of the no-FMA peak counted at 8 flops/cycle; this core runs AVX-512, so less): "
+        f"not the flops (paper: {flops / ns_step / peak_flops:.0%} of a peak counted as two {width}-wide vector "
+        "operations per cycle at the nominal clock, no FMA; a core with more floating-point pipes or a higher "
+        "boost clock has more, so this fraction is an upper bound): "
         "(1) writing the four curves: one core's write bandwidth (48 MB per 1000 configurations: 11 ms into memory "
         "already touched, 17 ms into fresh memory, whose page faults the reference pays too), (2) the scalar per-lane part of the output/check pass, (3) the library's "
         "sin/cos (scalar calls; the inline polynomial of lanes_fast removes them but is not bit for bit, "
@@ -280,6 +343,14 @@ def main(argv=None):
                speedup_lanes_over_reference=ratios, lanes_vs_reference_max_rel_diff=agree, bound=bound,
                load_average_end=list(os.getloadavg()), numba_threads=numba.get_num_threads(),
                machine_shared="other agents' jobs ran on the same 2 cores during the run (see the load averages)")
+    if a.baseline:
+        b = baseline(a.baseline, a.samples, a.seed)
+        res["baseline"] = b
+        print(f"against the code of {b['commit'] or a.baseline} (child processes in turns, best of "
+              f"{b['rounds']} x {b['repeat']}): paper {b['baseline_paper_s'] * 1e3:.1f} -> {b['current_paper_s'] * 1e3:.1f}"
+              f" ms ({b['speedup_paper']:.2f}x), implicit {b['baseline_implicit_s'] * 1e3:.1f} -> "
+              f"{b['current_implicit_s'] * 1e3:.1f} ms ({b['speedup_implicit']:.2f}x); same numbers: "
+              f"{b['same_numbers_paper']} / {b['same_numbers_implicit']}")
     write_results(a.out, "simulation", res, info)
     return res
 

@@ -20,6 +20,11 @@ RESULTS = ROOT / "benchmarks" / "results"
 BEGIN, END = "<!-- speed:begin -->", "<!-- speed:end -->"
 
 
+def _g(x: float) -> str:
+    """A small relative difference: ``0`` or two significant digits."""
+    return "0" if x == 0 else f"{x:.1e}"
+
+
 def _t(seconds: float) -> str:
     return f"{seconds * 1e3:.3g} ms" if seconds < 1 else f"{seconds:.3g} s"
 
@@ -143,7 +148,19 @@ def _simulation(rec: dict) -> list[str]:
             f"thread; deflection alone {sp['paper']['wall_displacement_only']:.2f}x / "
             f"{sp['implicit']['wall_displacement_only']:.2f}x | reference kernels {_t(r['t_paper_reference'])} "
             f"(paper), {_t(r['t_implicit_reference'])} (implicit); identical numbers | |",
+            f"| the same with the inline sin/cos (`kernel=\"lanes_fast\"`, not bit for bit) | "
+            f"paper {sp['paper']['wall_fast_sincos']:.2f}x wall, implicit {sp['implicit']['wall_fast_sincos']:.2f}x "
+            f"wall | largest difference from the reference {_g(r['lanes_vs_reference_max_rel_diff']['paper/lanes_fast'])}"
+            f" (paper), {_g(r['lanes_vs_reference_max_rel_diff']['implicit/lanes_fast'])} (implicit), of the "
+            "largest value of each of the four curves over the batch | |",
         ]
+    if "baseline" in r:
+        b = r["baseline"]
+        same = "identical numbers" if b["same_numbers_paper"] and b["same_numbers_implicit"] else "numbers differ"
+        rows.append(f"| `simulate_batch`, {n} simulations, against the code of commit {(b['commit'] or '?')[:7]} "
+                    f"(child processes in turns) | paper {b['speedup_paper']:.2f}x, implicit "
+                    f"{b['speedup_implicit']:.2f}x | {_t(b['baseline_paper_s'])} (paper), "
+                    f"{_t(b['baseline_implicit_s'])} (implicit); {same} | |")
     rows += [
         f"| one `simulate` (implicit, full state kept) | {_t(r['t_one'])} | | |",
         f"| first `simulate` in a new process (compiled code cached) | {_t(r['t_cold'])} | | |",

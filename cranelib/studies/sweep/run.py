@@ -321,15 +321,11 @@ class SweepSetup:
     threads_per_task : int
         numba threads of each task's ``simulate_batch`` (1: one per worker thread).
     kernel : {"lanes", "reference", "lanes_fast"}
-        The Newmark kernel of :func:`cranelib.simulate_batch`. ``"lanes"`` (default) and ``"reference"`` give
-        the same numbers bit for bit. ``"lanes_fast"`` evaluates the swing angle's sin and cos inline (within
-        1 ulp of the library, :mod:`cranelib.physics.lanes`): faster (the implicit scheme calls them in every
-        Newton iteration), and *not* bit for bit. Measured against the reference on 1000 to 2000 sampled
-        configurations each (``tests/test_lanes.py`` and ``tests/test_sweep.py`` check the first case to 1e-12): with the paper's inputs
-        (swings near 0.01 rad) the implicit scheme's curves came out identical, the paper scheme's deflection
-        within 1.3e-12 and its acceleration within 2.6e-10 of its largest value; with swings of 0.3 to
-        1.4 rad (``dtheta0`` of 0.5 and 2.5 rad/s) the implicit scheme's deflection moved by up to 2.7e-12.
-        Recorded in the store: a sweep resumes only with the same arithmetic.
+        The kernel of :func:`cranelib.simulate_batch`: ``"lanes"`` (default) and ``"reference"`` give the same
+        bits; ``"lanes_fast"`` evaluates the swing's sin/cos inline (:mod:`cranelib.physics.lanes`), faster and
+        not bit for bit: on 1000 to 2000 sampled configurations the implicit scheme's curves were identical
+        with the paper's inputs (tested to 1e-12), the paper scheme's deflection within 1.3e-12 of its peak,
+        the implicit one's within 2.7e-12 on swings up to 1.4 rad. Recorded in the store (resumes need it).
     """
 
     chunk: int = 20000
