@@ -66,11 +66,12 @@ PROFILES = BOOK / "profiles"
 MATHJAX_DEFAULT = Path("/usr/share/javascript/mathjax")
 #: Parameters the builder sets itself (a profile may not).
 BUILDER_SET = ("artifacts_dir", "surrogate_path", "results_path", "profile")
-#: The chapters that run longest in the paper profile (measured 2026-12-16 on 2 cores: 10_surrogates 600 s,
-#: 12_scale 138 s, 11_uq 130 s, 13_design 73 s; every other chapter under 40 s), in seconds: with no earlier build's
+#: The chapters that run longest in the paper profile (measured 2026-12-24 on 2 cores, record
+#: benchmarks/results/bench_book_20261224T131204Z.json: 10_surrogates 510 s, 11_uq 204 s, 12_scale 87 s,
+#: 13_design 46 s; every other chapter under 40 s), in seconds: with no earlier build's
 #: times at hand, the ready chapters start longest first (with the chapters waiting for them), so that the longest
 #: is not left to start last. Only the order changes, never a chapter's numbers.
-EXPECTED_SECONDS = {"10_surrogates": 600.0, "12_scale": 138.0, "11_uq": 130.0, "13_design": 73.0}
+EXPECTED_SECONDS = {"10_surrogates": 510.0, "11_uq": 204.0, "12_scale": 87.0, "13_design": 46.0}
 #: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 #: The artifacts behind each of those parameters: part of a consumer's cache key, kept with the producer's entry.

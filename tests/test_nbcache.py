@@ -376,7 +376,8 @@ def test_ready_chapters_start_longest_first_by_the_last_build_or_the_measured_hi
     assert ran == ["book/10_surrogates", "book/12_scale", "book/00_intro", "book/05_training", "book/06_prediction"]
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/06_prediction": 50.0, "book/00_intro": 9.0,
                                                                  "book/10_surrogates": 0.0}}))
-    assert build.expected_seconds(chapters, logs)["book/10_surrogates"] == 600.0  # a reused chapter's 0 is no time
+    expected = build.expected_seconds(chapters, logs)
+    assert expected["book/10_surrogates"] == build.EXPECTED_SECONDS["10_surrogates"]  # a reused chapter's 0: no time
     ran.clear()
     build.execute(chapters, params, tmp_path, logs, tmp_path, 1)  # 05 carries its consumer's 50 s, ahead of 00's 9
     assert ran == ["book/10_surrogates", "book/12_scale", "book/05_training", "book/06_prediction", "book/00_intro"]
