@@ -139,6 +139,28 @@ def test_verification_certifies_only_a_design_within_half_a_per_cent_of_the_ligh
     assert not light.feasible and not light.certified and light.lo > 1e-3
 
 
+@pytest.mark.parametrize("s, feasible", [(0.5, False), (0.8, False), (4.0, True), (10.0, True)])
+def test_verification_decides_a_design_far_from_the_lightest(s, feasible):
+    """A girder far on either side of the answer: FORM's steps used to reach a negative stiffness there (an
+    OpenTURNS "model returned nan" RuntimeError); now plain Monte Carlo where the mean already fails, and the
+    static design point's ray where FORM fails far in the tail. Checked against the exact probability."""
+    v = 1.0
+    r = verify_design(s, v, model=closed_model, seed=4, n_max=2000)
+    assert r.feasible is feasible and not r.certified and 0.0 <= r.lo <= r.prob <= r.hi
+    p = exact_p(s, v)
+    assert (p > 1e-3) is not feasible and (r.lo > 1e-3 if not feasible else r.hi <= 1e-3)
+
+
+def test_verification_with_the_solver_far_in_the_tail():
+    r = verify_design(4.0, 1.0, seed=1, n_max=1000)  # the failure reported: a very safe girder, the real model
+    assert r.feasible and not r.lightest and r.n_direct >= 2 * r.n_samples
+
+
+def test_verification_needs_draws_in_the_hundreds():
+    with pytest.raises(ValueError, match=r"n_max = 10 is invalid; allowed range: n_max >= 100"):
+        verify_design(1.0, 1.0, model=closed_model, n_max=10)
+
+
 def test_secant_moves_the_root_the_right_way():
     def ver(s, p, pc):
         return Verification(v=1.0, s_design=s, s_check=CHECK_RATIO * s, prob=p, lo=p, hi=p, prob_check=pc,

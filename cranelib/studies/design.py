@@ -124,7 +124,9 @@ def verify_design(s_design, v, requirement: Requirement | None = None, *, family
         Default the paper's girder family.
     centre : array_like, shape (5,), optional
         Centre of the sampling density in the standard normal space; default the FORM design point at
-        ``s_design`` (OpenTURNS, on the model), moved to the target reliability index.
+        ``s_design`` (OpenTURNS, on the model), moved to the target reliability index; the origin where the
+        mean configuration already exceeds the limit; where FORM fails far in the tail (a very safe design),
+        FORM from the static design point, or that point's own ray.
     model : callable, optional
         ``(X (n, 5), params) -> u_max (n,)`` in m instead of the solver.
     seed : int
@@ -139,23 +141,64 @@ def verify_design(s_design, v, requirement: Requirement | None = None, *, family
     req = Requirement() if requirement is None else requirement
     family = GirderFamily() if family is None else family
     s_design, v = family.check_scale(s_design, "s_design"), family.check_speed(v)
-    n_block, n_max = as_positive_int("n_block", n_block, 10), as_positive_int("n_max", n_max, 10)
+    # at least DesignSettings' 100 draws: with 10 an estimate of 3.4 (a "probability") came out of a poor centre
+    n_block, n_max = as_positive_int("n_block", n_block, 100), as_positive_int("n_max", n_max, 100)
     runs = _Runs(solver_model() if model is None else model, family, req)
     c = _form_centre(runs, family, req, s_design, v) if centre is None else np.asarray(centre, dtype=float)
     return _verify(runs, family, req, v, s_design, c, np.random.default_rng(as_seed("seed", seed)), n_block, n_max)[0]
 
 
+def _static_point(family, req, s):
+    """The design point (standard space) of the static limit state ``limit EI - (m_c + m_p) g L³/48 <= 0`` of
+    girder ``s``, linear in the inputs' standard normals (exact); ``None`` for ``"daf"`` or where the mean
+    configuration already fails it."""
+    if req.quantity != "u_max":
+        return None
+    mu, sg, b = family.mean_inputs(s), family.sigma, family.base
+    k = b.g * b.L ** 3 / 48.0
+    a0 = req.limit * mu[0] - k * (mu[2] + mu[3])
+    a = sg * np.array([req.limit * mu[0], 0.0, -k * mu[2], -k * mu[3], 0.0])
+    return -a0 * a / float(a @ a) if a0 > 0 else None
+
+
 def _form_centre(runs, family, req, s, v):
-    """FORM's design point on the model at ``(s, v)`` (OpenTURNS), moved along its ray to ``beta = Phi^-1(1 - pf)``."""
+    """The centre of the verification's sampling density: FORM's design point on the model at ``(s, v)``
+    (OpenTURNS, from the mean inputs), moved along its ray to ``beta = Phi^-1(1 - pf)``.
+
+    Where FORM fails (its steps reach non-physical inputs, e.g. a negative stiffness: OpenTURNS' "model returned
+    nan"), which happens for a design far from the lightest: the origin where the mean configuration already
+    exceeds the limit (plain Monte Carlo decides such a design at once); else FORM again from the static design
+    point, and where that fails too, the static design point's own ray (a very safe design)."""
     p = family.params(s, v)
     mu = family.mean_inputs(s)
+    static = _static_point(family, req, s)
 
     def curves(X):
         q = runs(s, v, (np.asarray(X) / mu - 1.0) / family.sigma)
         return np.column_stack([np.zeros_like(q), q])
 
-    dp = design_point(curves, np.array([0.0, 1.0]), req.limit, inputs=InputDistribution(p, family.sigma))
-    return dp.u / max(np.linalg.norm(dp.u), 1e-12) * norm.isf(req.pf)
+    u = None
+    for k, start in enumerate((None, static)):
+        if k == 1:  # FORM from the mean inputs failed
+            if runs(s, v, np.zeros((1, 5)))[0] > req.limit:
+                return np.zeros(5)
+            if static is None:
+                break
+        try:
+            u = design_point(curves, np.array([0.0, 1.0]), req.limit, inputs=InputDistribution(p, family.sigma),
+                             start=start).u
+        except RuntimeError:  # OpenTURNS' "model returned nan": a step left the physical inputs
+            continue
+        if np.all(np.isfinite(u)) and np.linalg.norm(u) > 0:
+            break
+        u = None
+    if u is None:
+        if static is None:
+            raise ValueError(f"FORM found no design point at s_design = {s:g}, v = {v:g} m/s (its steps left the "
+                             "physical inputs) and the requirement has no static counterpart to fall back on: "
+                             "give centre= (a point of the standard space near the failure region)")
+        u = static
+    return u / np.linalg.norm(u) * norm.isf(req.pf)
 
 
 # ------------------------------------------------------------------------------------------------ surrogate route
