@@ -73,6 +73,35 @@ def test_bad_limits_are_one_line_errors(limit, match):
     assert "\n" not in str(e.value)
 
 
+@pytest.mark.parametrize("method", ["active", "is"])
+def test_a_limit_not_above_the_mean_response_is_refused_by_the_design_point_methods(method):
+    """Below u_max at the mean inputs the exceedance is not rare; the active method used to call it "beyond what
+    the model produces" (the index's size without its side), FORM to fail inside OpenTURNS."""
+    with pytest.raises(ValueError, match=rf"limit = 0.05 m is invalid for method = '{method}'; allowed range: "
+                                         r"limit > 0.2 m, u_max at the mean inputs .*method='direct'") as e:
+        reliability(0.05, method=method, model=static_like, seed=0)
+    assert "\n" not in str(e.value)
+    direct = reliability(0.05, method="direct", model=static_like, seed=0, max_direct=2000)
+    assert direct.lo <= exact(0.05) <= direct.hi
+
+
+def test_importance_sampling_keeps_to_its_budget_and_says_why_not():
+    with pytest.raises(ValueError, match=r"max_direct = 50 is too small for method='is': FORM took \d+ direct runs .*"
+                                         r"allowed here: max_direct >= \d+"):
+        reliability(0.3, method="is", model=static_like, seed=0, max_direct=50)
+    r = reliability(0.3, method="is", model=static_like, seed=0, max_direct=400)
+    assert r.n_direct <= 400 + 1  # the budget, besides the run at the mean inputs
+
+
+def test_form_leaving_the_physical_inputs_is_one_line():
+    """Far in the tail FORM's first steps reach a negative stiffness on the solver (OpenTURNS raised its own
+    RuntimeError with a traceback in the text)."""
+    with pytest.raises(ValueError, match=r"limit = 0.7 m: FORM found no design point after \d+ direct runs \(a step "
+                                         r"reached EI = -[0-9.e+]+\)") as e:
+        reliability(0.7, method="is", seed=1)
+    assert "\n" not in str(e.value) and "Traceback" not in str(e.value)
+
+
 def test_bad_options_are_one_line_errors():
     with pytest.raises(ValueError, match="method = 'mc' is invalid; allowed: 'direct', 'is', 'active'"):
         reliability(0.3, method="mc", model=static_like)

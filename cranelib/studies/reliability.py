@@ -26,6 +26,7 @@ runs that the same interval would need. Everything random is seeded.
 from __future__ import annotations
 
 import math
+import re
 import sys
 import time
 import warnings
@@ -218,7 +219,8 @@ def reliability(limit: float, *, method: str = "active", inputs: InputDistributi
         Target relative half-width of the interval (``"direct"``, ``"is"``) or of the sampling part plus the
         expected misclassification (``"active"``).
     max_direct : int
-        Budget of direct simulations; ``"direct"`` and ``"is"`` stop there, ``"active"`` stops learning there.
+        Budget of direct simulations (besides the one at the mean inputs); ``"direct"`` and ``"is"`` stop there
+        (``"is"`` refuses a budget its FORM search leaves fewer than 100 runs of), ``"active"`` stops learning there.
     model : callable, optional
         ``X (n, 5) -> u_max (n,)`` in m instead of the solver (tests use closed forms).
     progress : bool
@@ -246,6 +248,10 @@ def reliability(limit: float, *, method: str = "active", inputs: InputDistributi
         u0 = float(f(mu[None])[0])
         if not np.isfinite(u0) or u0 <= 0:
             raise ValueError(f"the model's u_max at the mean inputs is {u0!r}; a peak deflection > 0 is needed")
+        if method != "direct" and limit <= u0:  # the design point's methods are for rare exceedances
+            raise ValueError(f"limit = {limit!r} m is invalid for method = {method!r}; allowed range: limit > "
+                             f"{u0:.6g} m, u_max at the mean inputs (at or below it the exceedance is not rare: "
+                             "P(u_max > limit) is about 1/2 or more; method='direct' estimates it)")
         t0 = time.perf_counter()
         run = {"direct": _crude, "is": _direct_is, "active": _active}[method]
         est = run(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, inputs, bar)
@@ -305,12 +311,22 @@ def _direct_is(f, limit, mu, sigma, seed, conf, rel_halfwidth, max_direct, input
         u = f(X)
         return np.column_stack([np.zeros_like(u), u])
 
-    dp = design_point(curves, t, limit, inputs=inputs)
+    try:
+        dp = design_point(curves, t, limit, inputs=inputs)
+    except RuntimeError as exc:  # OpenTURNS: a FORM step left the physical inputs (a non-positive stiffness...)
+        m = re.search(r"(\w+) = (-?[0-9.eE+-]+) is invalid", str(exc))
+        where = f"a step reached {m.group(1)} = {float(m.group(2)):.5g}" if m else "its steps failed"
+        raise ValueError(f"limit = {limit!r} m: FORM found no design point after {f.n} direct runs ({where}): a "
+                         "limit far in the tail sends its steps out of the physical inputs; allowed: a limit with "
+                         f"a probability above {MIN_PROBABILITY:.1e} (method='active' says where that ends)") from None
     _say(progress, f"is: FORM design point beta = {dp.beta:.3f} after {f.n} runs")
+    if max_direct - f.n < 100:
+        raise ValueError(f"max_direct = {max_direct} is too small for method='is': FORM took {f.n} direct runs and "
+                         f"the importance sampling needs at least 100 more (allowed here: max_direct >= {f.n + 100})")
     if dp.beta > 8.0:
         raise ValueError(f"limit = {limit!r} m is beyond what the model produces with a probability above "
                          f"{MIN_PROBABILITY:.1e} (FORM reliability index {dp.beta:.2f} > 8)")
-    budget = max(100, max_direct - f.n)
+    budget = max_direct - f.n
     z = norm.ppf(0.5 + conf / 2)
     r = importance_sampling(curves, t, dp, seed, inputs=inputs, n_max=budget, block=min(1000, budget),
                             setup=UQSetup(cov_target=rel_halfwidth / z, conf=conf))
