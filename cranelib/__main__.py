@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import math
 import sys
 import time
 
@@ -78,11 +79,14 @@ def _limit(text, base):
     t = str(text).strip()
     try:
         if t.upper().startswith("L/"):
-            return base.L / float(t[2:])
+            n = float(t[2:])
+            if not (n > 0 and math.isfinite(n)):
+                raise ValueError
+            return base.L / n
         return float(t)
     except ValueError:
-        raise ValueError(f"--limit = {text!r} is invalid; allowed: a deflection in m (e.g. 0.35) or L/n "
-                         "(e.g. L/600)") from None
+        raise ValueError(f"--limit = {text!r} is invalid; allowed: a deflection in m (e.g. 0.35) or L/n with a "
+                         "finite n > 0 (e.g. L/600)") from None
 
 
 def cmd_reliability(a) -> int:

@@ -100,7 +100,8 @@ def test_bad_seed_and_samples_are_clean_one_line_errors(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("limit, message", [("-0.2", "limit = -0.2 is invalid"), ("nan", "limit = nan m is invalid"),
-                                            ("L/x", "--limit = 'L/x' is invalid"), ("100", "limit = 100.0 m is beyond")])
+                                            ("L/x", "--limit = 'L/x' is invalid"), ("100", "limit = 100.0 m is beyond"),
+                                            ("L/0", "--limit = 'L/0' is invalid"), ("L/-600", "finite n > 0")])
 def test_reliability_bad_limits_are_one_line_errors(limit, message, capsys):
     assert main(["reliability", "--limit", limit, "--quiet"]) == 2
     err = capsys.readouterr().err
