@@ -82,9 +82,9 @@ def test_bad_input():
         r2_score(y, nan)
     with pytest.raises(ValueError, match="reference contains 1 NaN"):
         mse(nan, y)
-    with pytest.raises(ValueError, match="reference is constant"):
+    with pytest.raises(ValueError, match=r"reference is constant \(all 5 points equal 1.0\)"):  # not np.float64(1.0)
         r2_score(np.ones(5), np.zeros(5))
-    with pytest.raises(ValueError, match="reference is constant"):
+    with pytest.raises(ValueError, match=r"reference is constant \(all 5 points equal 1.0\)"):
         regression_line(np.ones(5), np.arange(5.0))
     with pytest.raises(ValueError, match="reference is empty"):
         mse([], [])

@@ -47,7 +47,7 @@ def _pair(reference, prediction, pred_name: str = "prediction", ref_name: str = 
 def _r2(y: np.ndarray, yhat: np.ndarray, ref_name: str = "reference") -> float:
     ss_tot = float(np.sum((y - y.mean()) ** 2))
     if ss_tot == 0.0:
-        raise ValueError(f"{ref_name} is constant (all {y.size} points equal {y.flat[0]!r}); R² is undefined")
+        raise ValueError(f"{ref_name} is constant (all {y.size} points equal {float(y.flat[0])!r}); R² is undefined")
     return 1.0 - float(np.sum((y - yhat) ** 2)) / ss_tot
 
 
@@ -269,7 +269,7 @@ def regression_line(reference, prediction) -> RegressionLine:
     pc = yhat - yhat.mean()
     syy = float(np.sum(yc * yc))
     if syy == 0.0:
-        raise ValueError(f"reference is constant (all {y.size} points equal {y.flat[0]!r}); the regression slope is undefined")
+        raise ValueError(f"reference is constant (all {y.size} points equal {float(y.flat[0])!r}); the regression slope is undefined")
     spp = float(np.sum(pc * pc))
     syp = float(np.sum(yc * pc))
     slope = syp / syy
