@@ -147,6 +147,12 @@ def test_predict_input_validation(sur):
         sur.predict(x)
     with pytest.raises(ValueError, match="curves has 2 rows but X has 3"):
         sur.evaluate(np.tile(MEANS, (3, 1)), np.zeros((2, sur.nt)))
+    x = np.tile(MEANS, (2, 1))
+    x[1, 0] = -4.5e4  # a negative stiffness: refused for a crane's inputs (it was extrapolated, with a warning)
+    with pytest.raises(ValueError, match=r"X row 1: EI = -45000.0 N·m² is invalid; allowed range: EI > 0"):
+        sur.predict(x)
+    with pytest.raises(ValueError, match=r"row 1: EI = -45000.0"):
+        sur.predict_eta(x)
 
 
 # ------------------------------------------------------------------------------ persistence

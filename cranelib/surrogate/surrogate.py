@@ -33,6 +33,7 @@ import warnings
 import numpy as np
 
 from ..kl import metrics
+from ..physics.params import INPUT_NAMES, INPUT_UNITS
 from ..kl.expansion import KLExpansion, TruncatedKL
 from .._validation import as_2d_finite, as_positive_int, as_real
 from .band import band_level, band_scale, coverage, z_of
@@ -175,6 +176,11 @@ class Surrogate:
         if not np.all(np.isfinite(Xa)):
             bad = np.argwhere(~np.isfinite(Xa))[0]
             raise ValueError(f"{name} contains a non-finite value at row {bad[0]}, column {bad[1]}")
+        if self.input_names == INPUT_NAMES and np.any(Xa <= 0):  # a crane's inputs: stiffness, masses, rope
+            i, j = np.argwhere(Xa <= 0)[0]
+            col = INPUT_NAMES[j]
+            raise ValueError(f"{name} row {i}: {col} = {float(Xa[i, j])!r} {INPUT_UNITS[j]} is invalid; allowed range: "
+                             f"{col} > 0 (a crane's five inputs are positive)")
         return Xa, single
 
     def outside_domain(self, X) -> np.ndarray:
