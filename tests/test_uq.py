@@ -80,6 +80,17 @@ def test_quantiles_reject_bad_levels_and_report_unbounded_tails():
         uq.quantiles([1.0, 2.0, 3.0], [1.0])
     Q = uq.quantiles(np.arange(10.0), [0.999])
     assert np.isinf(Q.hi[0])  # 10 points cannot bound the 99.9 % quantile from above
+    # nor estimate it inside its interval: that starts at the largest value, which is then the value (the
+    # interpolation gave 8.991, below its own interval [9, inf])
+    assert Q.lo[0] == 9.0 and Q.value[0] == 9.0
+    low = uq.quantiles(np.arange(10.0), [0.001])
+    assert np.isinf(low.lo[0]) and low.hi[0] == 0.0 and low.value[0] == 0.0
+    for n in (25, 26, 1000):  # from 26 values on, q = 0.999's interval no longer starts at the largest one
+        y = np.random.default_rng(n).normal(size=n)
+        Q = uq.quantiles(y, [0.999])
+        assert Q.lo[0] <= Q.value[0] <= Q.hi[0]
+        assert bool(Q.lo[0] == y.max()) == (n == 25)
+        assert bool(Q.value[0] == np.quantile(y, 0.999)) == (n > 25)
 
 
 def test_ks_distance_sees_a_shift_and_not_a_resample():

@@ -75,7 +75,9 @@ def quantiles(y, levels=DEFAULT_LEVELS, conf: float = 0.95) -> QuantileTable:
     Returns
     -------
     QuantileTable
-        ``value`` from ``numpy.quantile`` (linear interpolation); the interval is
+        ``value`` from ``numpy.quantile`` (linear interpolation), or the sample's extreme for a level beyond
+        the sample (where the interval ends at that extreme, e.g. ``q = 0.999`` with fewer than 26 values at
+        95 %; the interpolation would lie outside the level's own interval); the interval is
         ``[y_(j_lo), y_(j_hi)]`` with ``j_lo = Binom(n, q).ppf((1 - conf)/2)`` and
         ``j_hi = Binom(n, q).ppf((1 + conf)/2) + 1`` (1-based order statistics), whose coverage is at
         least ``conf`` for any continuous distribution.
@@ -91,7 +93,10 @@ def quantiles(y, levels=DEFAULT_LEVELS, conf: float = 0.95) -> QuantileTable:
     j_hi = stats.binom.ppf(1.0 - a, n, q).astype(np.int64) + 1
     lo = np.where(j_lo >= 1, y[np.clip(j_lo - 1, 0, n - 1)], -np.inf)
     hi = np.where(j_hi <= n, y[np.clip(j_hi - 1, 0, n - 1)], np.inf)
-    return QuantileTable(levels=q, value=np.quantile(y, q), lo=lo, hi=hi, conf=conf, n=n)
+    # a level beyond the sample (its interval ends at the sample's extreme, e.g. q = 0.999 with 20 values): the
+    # linear interpolation would fall outside the level's own interval; the extreme itself is the value there
+    value = np.clip(np.quantile(y, q), lo, hi)
+    return QuantileTable(levels=q, value=value, lo=lo, hi=hi, conf=conf, n=n)
 
 
 def ks_distance(a, b) -> tuple[float, float]:
