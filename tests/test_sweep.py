@@ -478,6 +478,38 @@ def test_full_disk_names_the_store_and_the_rows(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
+def test_ctrl_c_is_answered_within_a_second_while_chunks_run_for_seconds(tmp_path):
+    """Chunks of 20000 configurations (seconds each): the sweep's own workers are stopped mid-task, not waited for
+    (the graceful close took 2.4 s); the store then resumes to the uninterrupted sweep's numbers."""
+    out = tmp_path / "k.zarr"
+    cmd = [sys.executable, "-m", "cranelib", "sweep", "--samples", "100000", "--out", str(out), "--quiet"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and p.poll() is None and not (out.exists() and sw.completed_chunks(out).size):
+            time.sleep(0.02)
+        assert p.poll() is None, p.communicate()
+        t0 = time.monotonic()
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        answered = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130 and "interrupted; the completed chunks are kept" in err, err[-3000:]
+    assert answered <= 1.0, f"Ctrl-C answered after {answered:.2f} s"
+    done = sw.completed_chunks(out).size
+    assert 1 <= done < 5
+    assert subprocess.run(cmd, capture_output=True, text=True, timeout=300).returncode == 0  # resumed
+    resumed = sw.open_sweep(out)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c, \
+            distributed.Client(c) as client:
+        whole = sw.sweep(100000, 2023, client=client)
+    _same(resumed, whole)
+
+
+@pytest.mark.slow
 def test_ctrl_c_of_the_command_line_prints_one_line(tmp_path):
     out = tmp_path / "c.zarr"
     p = subprocess.Popen([sys.executable, "-m", "cranelib", "sweep", "--samples", "4000", "--out", str(out), "--chunk",

@@ -11,6 +11,7 @@ import logging
 import os
 import signal
 import threading
+from contextlib import contextmanager
 
 from distributed import Client, LocalCluster
 from distributed.diagnostics.plugin import WorkerPlugin
@@ -44,3 +45,37 @@ def local_client():
     client = Client(cluster)
     client.register_plugin(IgnoreSigint())
     return client, cluster
+
+
+def stop_now(client, cluster) -> None:
+    """Stop a cluster of :func:`local_client` at once (after a Ctrl-C): its worker processes are terminated in
+    the middle of their tasks instead of the nanny's graceful close, which waits for the running tasks (a chunk
+    takes seconds). A completed chunk is in the store already (each is written whole, then renamed into
+    place); what a worker was writing is left in a temporary folder that the next run removes."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        proc = getattr(getattr(nanny, "process", None), "process", None)
+        if proc is not None and proc.is_alive():
+            proc.terminate()
+    for closing in (client.close, cluster.close):
+        try:
+            closing(timeout=2)
+        except Exception:  # a close that times out or finds its peer gone: the processes are stopped anyway
+            pass
+
+
+@contextmanager
+def own_cluster():
+    """The client of a :func:`local_client` cluster, closed on leaving; after a Ctrl-C, stopped at once
+    (:func:`stop_now`), so that the sweep answers it within a second instead of after its running chunks."""
+    client, cluster = local_client()
+    stopped = False
+    try:
+        yield client
+    except KeyboardInterrupt:
+        stopped = True
+        stop_now(client, cluster)
+        raise
+    finally:
+        if not stopped:  # done, or another error (a failed configuration, a full disk): the graceful close
+            client.close()
+            cluster.close()

@@ -367,10 +367,6 @@ def _make_plan(n_samples, seed, setup: SweepSetup, inputs) -> _Plan:
                  float(inputs.sigma), scheme, inputs.base, kernel)
 
 
-def _local_client():
-    from ._local import local_client  # distributed's LocalCluster, started only when no client is given
-
-    return local_client()
 
 
 def sweep(n_samples, seed, *, inputs: InputDistribution | None = None, setup: SweepSetup | None = None, store=None,
@@ -429,15 +425,12 @@ def sweep(n_samples, seed, *, inputs: InputDistribution | None = None, setup: Sw
         resuming = _st.prepare_store(store, plan.settings(), plan.base.n_steps + 1, plan.base.t, overwrite)
         if resuming:  # the rows of the completed chunks, read back: a lost or corrupt block is recomputed
             repair = _st.damaged_blocks(store)
-    own = client is None
-    if own:
-        client, cluster = _local_client()
-    try:
+    if client is not None:
         return _execute(plan, client, store, weights, progress, threads, bool(cov_norms), repair)
-    finally:
-        if own:
-            client.close()
-            cluster.close()
+    from ._local import own_cluster  # distributed's LocalCluster, started only when no client is given
+
+    with own_cluster() as client:
+        return _execute(plan, client, store, weights, progress, threads, bool(cov_norms), repair)
 
 
 def check_sweep(n_samples, seed, *, inputs: InputDistribution | None = None, setup: SweepSetup | None = None,
