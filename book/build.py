@@ -51,8 +51,10 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
@@ -302,17 +304,50 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
                MPLBACKEND="Agg", PYDEVD_DISABLE_FILE_VALIDATION="1", OPENBLAS_NUM_THREADS="1")
     t0 = time.perf_counter()
     with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True, bufsize=1)
-        for line in proc.stdout:
-            fh.write(line)
-            if live:
-                sys.stdout.write(f"  {line}")
-        rc = _wait_counting_cpu(proc, stem)
+        # its own process group (papermill, the kernel, what the kernel starts): a Ctrl-C is the builder's to
+        # handle, which stops the whole group at once (stop_chapters)
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True, bufsize=1,
+                                start_new_session=True)
+        with _RUNNING_LOCK:
+            RUNNING.add(proc)
+        try:
+            for line in proc.stdout:
+                fh.write(line)
+                if live:
+                    sys.stdout.write(f"  {line}")
+            rc = _wait_counting_cpu(proc, stem)
+        finally:
+            with _RUNNING_LOCK:
+                RUNNING.discard(proc)
     secs = time.perf_counter() - t0
     if rc != 0:
         raise BuildError(f"chapter {stem} failed after {secs:.1f} s: {_failure_summary(log)}\n"
                          f"  full log: {log}\n  executed notebook (with the error): {nb_out}")
     return secs
+
+
+#: The chapters' processes now running, each the leader of its own process group (see :func:`stop_chapters`).
+RUNNING: set = set()
+_RUNNING_LOCK = threading.Lock()
+
+
+def stop_chapters(grace: float = 0.3) -> None:
+    """Stop every running chapter with its kernel and the processes it started (its process group): SIGTERM,
+    then SIGKILL for a group still there after ``grace`` s (a stopped run is thrown away, never stored in the
+    cache, and what it writes is written atomically: nothing needs its goodbye)."""
+    with _RUNNING_LOCK:
+        procs = list(RUNNING)
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for proc in procs:
+            try:
+                os.killpg(proc.pid, sig)
+            except (ProcessLookupError, PermissionError):
+                pass
+        deadline = time.monotonic() + grace
+        while time.monotonic() < deadline and any(p.returncode is None for p in procs):
+            time.sleep(0.02)  # the chapters' threads reap them (os.wait4) and set returncode
+        if all(p.returncode is not None for p in procs):
+            return
 
 
 #: CPU seconds (user, system) of each chapter executed in this process: papermill, its kernel and the processes
@@ -418,43 +453,52 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
             print(msg, flush=True)
 
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        while todo or running:
-            ready = [s for s in todo if needs[s] <= done]
-            for stem in ready:  # reuse first: it frees the consumers early
-                if stem in keys:
-                    continue
-                key, why = (None, "no cache") if cache is None else cache.reuse_or_key(stem, params[stem], src_dir)
-                if key is None and cache is not None:
+        try:
+            while todo or running:
+                ready = [s for s in todo if needs[s] <= done]
+                for stem in ready:  # reuse first: it frees the consumers early
+                    if stem in keys:
+                        continue
+                    key, why = (None, "no cache") if cache is None else cache.reuse_or_key(stem, params[stem], src_dir)
+                    if key is None and cache is not None:
+                        todo.remove(stem)
+                        done.add(stem)
+                        timings[stem] = 0.0
+                        say(f"  {stem}: {why}")
+                        continue
+                    keys[stem] = (key, why)
+                if any(needs[s] <= done and s not in keys for s in todo):
+                    continue  # a reuse made more chapters ready
+                for stem in [s for s in todo if needs[s] <= done][: max(0, jobs - len(running))]:
                     todo.remove(stem)
+                    if live:
+                        print(f"[{len(done) + len(running) + 1}/{len(chapters)}] executing {stem} "
+                              f"({keys[stem][1]})", flush=True)
+                    running[pool.submit(run_chapter, stem, params[stem], src_dir, logs, cwd, live)] = stem
+                if not running:
+                    if not todo:
+                        break
+                    raise BuildError(f"cannot order the chapters (dependency cycle among {todo})")
+                finished = ()
+                while not finished:  # in short waits: a Ctrl-C reaches this thread within a tenth of a second
+                    finished, _ = wait(running, timeout=0.1, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    stem = running.pop(fut)
+                    timings[stem] = fut.result()  # re-raises BuildError
+                    key, why = keys.pop(stem)
+                    if cache is not None and key is not None:
+                        check_notebook(src_dir / f"{stem}.ipynb")  # a run with an error output is never stored
+                        cache.store(key, src_dir / f"{stem}.ipynb", params[stem], timings[stem])
                     done.add(stem)
-                    timings[stem] = 0.0
-                    say(f"  {stem}: {why}")
-                    continue
-                keys[stem] = (key, why)
-            if any(needs[s] <= done and s not in keys for s in todo):
-                continue  # a reuse made more chapters ready
-            for stem in [s for s in todo if needs[s] <= done][: max(0, jobs - len(running))]:
-                todo.remove(stem)
-                if live:
-                    print(f"[{len(done) + len(running) + 1}/{len(chapters)}] executing {stem} "
-                          f"({keys[stem][1]})", flush=True)
-                running[pool.submit(run_chapter, stem, params[stem], src_dir, logs, cwd, live)] = stem
-            if not running:
-                if not todo:
-                    break
-                raise BuildError(f"cannot order the chapters (dependency cycle among {todo})")
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                stem = running.pop(fut)
-                timings[stem] = fut.result()  # re-raises BuildError
-                key, why = keys.pop(stem)
-                if cache is not None and key is not None:
-                    check_notebook(src_dir / f"{stem}.ipynb")  # a run with an error output is never stored
-                    cache.store(key, src_dir / f"{stem}.ipynb", params[stem], timings[stem])
-                done.add(stem)
-                cpu = CPU_SECONDS.get(stem)
-                used = f", CPU {cpu['user'] + cpu['system']:.0f} s" if cpu else ""
-                say(f"  {stem}: executed in {timings[stem]:.1f} s{used} ({why})")
+                    cpu = CPU_SECONDS.get(stem)
+                    used = f", CPU {cpu['user'] + cpu['system']:.0f} s" if cpu else ""
+                    say(f"  {stem}: executed in {timings[stem]:.1f} s{used} ({why})")
+        except KeyboardInterrupt:  # stop the running chapters now (the pool's exit would wait for them)
+            stop_chapters()
+            pool.shutdown(wait=True, cancel_futures=True)
+            if bar is not None:
+                bar.close()
+            raise
     if bar is not None:
         bar.close()
     return timings
@@ -679,11 +723,20 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.params == "":
         a.params = None
+
+    def terminated(signum, frame):  # a kill of the builder alone: the chapters (their own groups) stop with it
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, terminated)
     try:
         build(a.profile, a.params, a.output, max(1, a.jobs), a.only, use_cache=not a.no_cache)
     except BuildError as exc:
         print(f"book: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("book: interrupted; the running chapters were stopped, the finished ones are kept in the build cache "
+              "(the same command reuses them), the HTML was not built", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -404,3 +404,52 @@ def test_a_chapter_s_cpu_time_counts_the_processes_it_waited_for():
     proc = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
     assert build._wait_counting_cpu(proc, "book/zz_probe") == 3 and proc.returncode == 3
     build.CPU_SECONDS.pop("book/zz_probe")
+
+
+def _processes_in(folder: Path) -> list[str]:
+    """The processes whose working folder is inside ``folder`` (a chapter's kernel and what it started run there)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        try:
+            if d.name.isdigit() and Path(os.readlink(d / "cwd")).is_relative_to(folder):
+                cmdline = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                out.append(f"{d.name}: {cmdline[:100]}")
+        except OSError:
+            pass
+    return out
+
+
+def test_a_ctrl_c_stops_the_running_chapters_within_a_second(tmp_path):
+    """The builder answers a Ctrl-C within a second: the running chapters (each its own process group: papermill,
+    its kernel, chapter 12's Dask workers) are stopped, not waited for; one line says so, exit 130; none of their
+    processes is left, and no run of theirs is stored (before: a traceback after the next chapter ended, 2.7 s)."""
+    import signal
+    import time
+
+    cmd = [sys.executable, str(ROOT / "book" / "build.py"), "--profile", "quick", "--output", str(tmp_path),
+           "--only", "book/11_uq", "book/12_scale", "--no-cache"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    logs = tmp_path / "_build" / "logs"
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and p.poll() is None and not (
+                logs.exists() and len(list(logs.glob("*.log"))) >= 2):
+            time.sleep(0.05)  # both chapters started (each takes 20 s or more in the quick profile)
+        time.sleep(5.0)  # into their work: kernels running, chapter 12's cluster started
+        assert p.poll() is None, p.communicate()
+        t0 = time.monotonic()
+        os.killpg(p.pid, signal.SIGINT)  # a terminal's Ctrl-C: the builder's process group (not the chapters')
+        out, err = p.communicate(timeout=30)
+        answered = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130, err[-3000:]
+    assert err.strip().splitlines()[-1].startswith("book: interrupted; the running chapters were stopped"), err
+    assert "Traceback" not in err
+    assert answered <= 1.0, f"Ctrl-C answered after {answered:.2f} s"
+    time.sleep(0.5)
+    assert not _processes_in(tmp_path), _processes_in(tmp_path)
+    executed = {c for c in ("11_uq", "12_scale") if f"book/{c}: executed" in out}
+    stored = {d.name for d in (tmp_path / "_build" / "cache").glob("*") if any(d.rglob("notebook.ipynb"))}
+    assert stored == executed and len(executed) < 2, (stored, executed)
