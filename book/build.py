@@ -339,6 +339,8 @@ def stop_chapters(grace: float = 0.3) -> None:
         procs = list(RUNNING)
     for sig in (signal.SIGTERM, signal.SIGKILL):
         for proc in procs:
+            if proc.returncode is not None:  # reaped already: its group id may belong to another process by now
+                continue
             try:
                 os.killpg(proc.pid, sig)
             except (ProcessLookupError, PermissionError):
