@@ -63,6 +63,13 @@ def as_2d_finite(name: str, a, n_cols: int | None = None, dtype=np.float64) -> n
     return arr
 
 
+def check_finite_rows(name: str, X) -> None:
+    """Refuse a non-finite entry of the 2-D array ``X``: one line with its row and column."""
+    if not np.all(np.isfinite(X)):
+        bad = np.argwhere(~np.isfinite(X))[0]
+        raise ValueError(f"{name} contains a non-finite value at row {bad[0]}, column {bad[1]}")
+
+
 def check_real(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
     try:
         v = float(value)

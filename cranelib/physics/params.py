@@ -19,6 +19,16 @@ INPUT_NAMES: tuple[str, ...] = ("EI", "m_b", "m_c", "m_p", "l")
 INPUT_UNITS: tuple[str, ...] = ("N·m²", "kg/m", "kg", "kg", "m")
 
 
+def check_positive_inputs(X, name: str = "X") -> None:
+    """Refuse a non-positive entry of crane inputs ``X`` (n, 5), columns :data:`INPUT_NAMES`: one line with the
+    row, the input's name, value, unit and range (the solver's ``validate_inputs`` says it per sample)."""
+    bad = np.argwhere(np.asarray(X) <= 0)
+    if bad.size:
+        i, j = bad[0]
+        raise ValueError(f"{name} row {i}: {INPUT_NAMES[j]} = {float(X[i, j])!r} {INPUT_UNITS[j]} is invalid; allowed "
+                         f"range: {INPUT_NAMES[j]} > 0 (a crane's five inputs are positive)")
+
+
 def _check_finite(name: str, value) -> float:
     if isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} = {value!r} is invalid; allowed: a finite real number, not a bool")

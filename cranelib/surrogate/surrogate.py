@@ -33,13 +33,12 @@ import warnings
 import numpy as np
 
 from ..kl import metrics
-from ..physics.params import INPUT_NAMES, INPUT_UNITS
+from ..physics.params import INPUT_NAMES, check_positive_inputs
 from ..kl.expansion import KLExpansion, TruncatedKL
-from .._validation import as_2d_finite, as_positive_int, as_real
+from .._validation import as_2d_finite, as_positive_int, as_real, check_finite_rows
 from .band import band_level, band_scale, coverage, z_of
 from .browser import browser_json
-from .fileformat import load as _load
-from .fileformat import save as _save
+from .fileformat import load as _load, save as _save
 from .regressors import Regressor, check_split, fit_on_rows, make_regressor
 from .target import CurveTarget, Target, make_target
 
@@ -173,14 +172,9 @@ class Surrogate:
                 f"{name} must have shape (n, {self.n_in}) (columns {', '.join(self.input_names)}) "
                 f"or ({self.n_in},), got shape {np.shape(X)}"
             )
-        if not np.all(np.isfinite(Xa)):
-            bad = np.argwhere(~np.isfinite(Xa))[0]
-            raise ValueError(f"{name} contains a non-finite value at row {bad[0]}, column {bad[1]}")
-        if self.input_names == INPUT_NAMES and np.any(Xa <= 0):  # a crane's inputs: stiffness, masses, rope
-            i, j = np.argwhere(Xa <= 0)[0]
-            col = INPUT_NAMES[j]
-            raise ValueError(f"{name} row {i}: {col} = {float(Xa[i, j])!r} {INPUT_UNITS[j]} is invalid; allowed range: "
-                             f"{col} > 0 (a crane's five inputs are positive)")
+        check_finite_rows(name, Xa)
+        if self.input_names == INPUT_NAMES:  # a crane's inputs: stiffness, masses, rope, all positive
+            check_positive_inputs(Xa, name)
         return Xa, single
 
     def outside_domain(self, X) -> np.ndarray:
