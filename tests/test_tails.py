@@ -179,6 +179,28 @@ def test_ball_design_fills_the_ball_and_features_are_one_to_one():
     assert np.allclose(F[:, 2] * F[:, 3], X[:, 3], rtol=1e-12)
     with pytest.raises(ValueError, match=r"^radius = 12.0 is invalid"):
         ball_design(10, 0, 12.0)
+    bad = X[:3].copy()
+    bad[1, 4] = -2.0  # a negative rope length: its pendulum frequency was a NaN
+    with pytest.raises(ValueError, match=r"^X row 1: l = -2.0 m is invalid; allowed range: l > 0"):
+        physical_features(bad)
+    with pytest.raises(ValueError, match=r"^X must have shape \(n, 5\)"):
+        physical_features(X[:, :4])
+
+
+def test_bad_tail_study_settings_are_refused_before_any_simulation():
+    from dataclasses import replace
+
+    from cranelib.studies import tails
+
+    with pytest.raises(ValueError, match=r"^variants = \[\] is empty; allowed: one or more of 'paper'"):
+        tails.tail_study([])  # it returned an empty study
+    with pytest.raises(ValueError, match=r"^n_train = 15 is invalid for variant 'static-p20' \(p = 20\); allowed "
+                                         r"range: n_train >= p \+ 1 = 21"):
+        tails.tail_study(["paper", "static-p20"], replace(tails.QUICK, n_train=15))
+    for kw, match in ((dict(n_heldout=0), "n_heldout = 0"), (dict(p_min=1.5), "p_min = 1.5"),
+                      (dict(radii=()), "radii = \\(\\) is invalid"), (dict(radii=(1.0, -2.0)), "radii = ")):
+        with pytest.raises(ValueError, match=match):
+            replace(tails.QUICK, **kw)
 
 
 @pytest.fixture(scope="module")

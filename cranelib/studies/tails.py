@@ -48,12 +48,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_positive_int, as_real
+from .._validation import as_positive_int, as_real, check_finite_rows
 from ..inputs.designs import DESIGNS, design_unit
 from ..inputs.sampling import design_inputs
 from ..inputs.sampling import sample_inputs
 from ..kl import metrics
-from ..physics.params import INPUT_NAMES, CraneParams
+from ..physics.params import INPUT_NAMES, CraneParams, check_positive_inputs
 from ..physics.qoi import quantities
 from ..physics.simulate import simulate_batch
 from .comparison import _streams
@@ -91,6 +91,10 @@ def physical_features(X, base: CraneParams | None = None) -> np.ndarray:
     share), ``sqrt(g / l) / (2 pi)`` (Hz, the pendulum frequency)``]``; one-to-one with the inputs."""
     p = base or CraneParams()
     X = np.asarray(X, dtype=np.float64)
+    if X.ndim != 2 or X.shape[1] != len(INPUT_NAMES):
+        raise ValueError(f"X must have shape (n, {len(INPUT_NAMES)}) with columns {INPUT_NAMES}, got {X.shape}")
+    check_finite_rows("X", X)
+    check_positive_inputs(X)  # a non-positive stiffness or rope has no flexibility or frequency (was a NaN)
     EI, m_b, m_c, m_p, ell = X.T
     M = m_c + m_p
     return np.column_stack([p.L ** 3 / (48.0 * EI), m_b, M, m_p / M, np.sqrt(p.g / ell) / (2.0 * np.pi)])
@@ -163,6 +167,14 @@ class TailSettings:
     n_directions: int = 40
     p_min: float = 1e-4
     n_replicates: int = 20
+
+    def __post_init__(self):
+        for name in ("n_train", "n_heldout", "n_direct", "n_surrogate", "n_directions", "n_replicates"):
+            as_positive_int(name, getattr(self, name))
+        as_real("p_min", self.p_min, 0.0, 1.0, lo_open=True, hi_open=True)
+        r = np.asarray(self.radii, dtype=float).reshape(-1)
+        if r.size == 0 or not np.all(np.isfinite(r) & (r >= 0)):
+            raise ValueError(f"radii = {self.radii!r} is invalid; allowed: one or more finite distances >= 0")
 
 
 #: The chapter's sizes on 20 replicates (``benchmarks/bench_tails.py``).
@@ -392,7 +404,14 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
         if not isinstance(v, Variant):
             raise ValueError(f"variants entry {v!r} is invalid; allowed: a name in VARIANTS or a Variant")
         vs[v.name] = v.check()
+    if not vs:
+        raise ValueError(f"variants = {variants!r} is empty; allowed: one or more of {', '.join(map(repr, VARIANTS))} "
+                         "or Variant objects")
     S = settings
+    worst = max(vs.values(), key=lambda v: v.p)
+    if S.n_train < worst.p + 1:  # before any simulation: the KL of n curves has rank at most n - 1
+        raise ValueError(f"n_train = {S.n_train} is invalid for variant {worst.name!r} (p = {worst.p}); allowed range: "
+                         f"n_train >= p + 1 = {worst.p + 1}")
     if S.n_direct > S.n_surrogate or S.n_direct < 2:
         raise ValueError(f"n_direct = {S.n_direct} is invalid; allowed range: 2 <= n_direct <= n_surrogate = "
                          f"{S.n_surrogate}")
