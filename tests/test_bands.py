@@ -176,8 +176,10 @@ def test_one_band_api_and_its_one_line_errors(ens, gp, fresh, gp_data):
     with pytest.raises(ValueError, match=r"^return_band=True is invalid for regressor = 'rbf': it states no "
                                          r"uncertainty .* allowed: regressor 'gp'"):
         rbf.predict(Xh, return_band=True)
-    with pytest.raises(ValueError, match="^return_band=True is invalid for regressor = 'rbf'"):
+    with pytest.raises(ValueError, match="^predict_std is invalid for regressor = 'rbf'"):  # the call made, named
         rbf.predict_std(Xh)
+    with pytest.raises(ValueError, match="^calibrate_band is invalid for regressor = 'rbf'"):
+        rbf.calibrate_band(Xh, fresh[1])
     for model in (ens, gp):
         with pytest.raises(ValueError, match="^level is given without return_band=True"):
             model.predict(Xh, level=0.9)

@@ -255,10 +255,10 @@ class Surrogate:
         lo, hi = out - half, out + half
         return (out[0], lo[0], hi[0]) if single else (out, lo, hi)
 
-    def _curve_std(self, Xa):  # s(x) sqrt(sigma(x)² @ B²), B the rows sqrt(lambda_i) phi_i
+    def _curve_std(self, Xa, asked="return_band=True"):  # s(x) sqrt(sigma(x)² @ B²), B: sqrt(lambda_i) phi_i
         std = getattr(self.regressor, "predict_std", None)
         if std is None:
-            raise ValueError(f"return_band=True is invalid for regressor = {self.regressor.name!r}: it states no "
+            raise ValueError(f"{asked} is invalid for regressor = {self.regressor.name!r}: it states no "
                              "uncertainty of its predictions; allowed: regressor 'gp' (its posterior), or an Ensemble "
                              "of several seeds (cranelib.surrogate.Ensemble)")
         sd, s = np.sqrt(np.square(std(Xa)) @ np.square(self._recon[: self.p])), self.target.scale(Xa)
@@ -275,7 +275,7 @@ class Surrogate:
         :meth:`calibrate_band` scales it to a stated coverage on rows no fit saw.
         """
         Xa, single = self._check_X(X)
-        sd = self._curve_std(Xa)
+        sd = self._curve_std(Xa, "predict_std")
         return sd[0] if single else sd
 
     def calibrate_band(self, X, curves, level: float = 0.95) -> float:
@@ -296,7 +296,7 @@ class Surrogate:
         level = as_real("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
         Xa, C = self._rows_and_curves(X, curves)
         mean = self.predict(Xa, warn=False)
-        self.band_scale = band_scale(C, mean, self._curve_std(Xa), level)
+        self.band_scale = band_scale(C, mean, self._curve_std(Xa, "calibrate_band"), level)
         self.band_level = level
         return self.coverage(Xa, C)
 
