@@ -331,25 +331,32 @@ RUNNING: set = set()
 _RUNNING_LOCK = threading.Lock()
 
 
-def stop_chapters(grace: float = 0.3) -> None:
-    """Stop every running chapter with its kernel and the processes it started (its process group): SIGTERM,
-    then SIGKILL for a group still there after ``grace`` s (a stopped run is thrown away, never stored in the
-    cache, and what it writes is written atomically: nothing needs its goodbye)."""
+def stop_chapters() -> None:
+    """Stop every running chapter at once: papermill, its process group, and every process descended from it
+    (the kernel runs in a session of its own, jupyter_client's choice, and would go only when its parent poll
+    noticed, about a second later; then the processes the kernel started), by SIGKILL: a stopped run is thrown
+    away, never stored in the cache, and what a chapter writes is written atomically, so nothing needs its
+    goodbye."""
+    import psutil
+
     with _RUNNING_LOCK:
-        procs = list(RUNNING)
-    for sig in (signal.SIGTERM, signal.SIGKILL):
-        for proc in procs:
-            if proc.returncode is not None:  # reaped already: its group id may belong to another process by now
-                continue
-            try:
-                os.killpg(proc.pid, sig)
-            except (ProcessLookupError, PermissionError):
-                pass
-        deadline = time.monotonic() + grace
-        while time.monotonic() < deadline and any(p.returncode is None for p in procs):
-            time.sleep(0.02)  # the chapters' threads reap them (os.wait4) and set returncode
-        if all(p.returncode is not None for p in procs):
-            return
+        procs = [p for p in RUNNING if p.returncode is None]  # a reaped one's ids may be another's by now
+    victims = []
+    for proc in procs:
+        try:
+            victims += psutil.Process(proc.pid).children(recursive=True)  # before papermill goes (then they'd
+        except psutil.Error:                                              # be orphans, no longer its children)
+            pass
+    for proc in procs:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    for v in victims:
+        try:
+            v.kill()
+        except psutil.Error:  # gone already
+            pass
 
 
 #: CPU seconds (user, system) of each chapter executed in this process: papermill, its kernel and the processes

@@ -448,7 +448,7 @@ def test_a_ctrl_c_stops_the_running_chapters_within_a_second(tmp_path):
     assert err.strip().splitlines()[-1].startswith("book: interrupted; the running chapters were stopped"), err
     assert "Traceback" not in err
     assert answered <= 1.0, f"Ctrl-C answered after {answered:.2f} s"
-    time.sleep(0.5)
+    time.sleep(0.2)  # for init to reap them (their kernel runs in a session of its own: killed one by one)
     assert not _processes_in(tmp_path), _processes_in(tmp_path)
     executed = {c for c in ("11_uq", "12_scale") if f"book/{c}: executed" in out}
     stored = {d.name for d in (tmp_path / "_build" / "cache").glob("*") if any(d.rglob("notebook.ipynb"))}

@@ -52,15 +52,21 @@ def stop_now(client, cluster) -> None:
     the middle of their tasks instead of the nanny's graceful close, which waits for the running tasks (a chunk
     takes seconds). A completed chunk is in the store already (each is written whole, then renamed into
     place); what a worker was writing is left in a temporary folder that the next run removes."""
-    for nanny in list(getattr(cluster, "workers", {}).values()):
-        proc = getattr(getattr(nanny, "process", None), "process", None)
-        if proc is not None and proc.is_alive():
-            proc.terminate()
-    for closing in (client.close, cluster.close):
-        try:
-            closing(timeout=2)
-        except Exception:  # a close that times out or finds its peer gone: the processes are stopped anyway
-            pass
+    log = logging.getLogger("distributed")  # the scheduler here would log each comm the stop cuts, with traces
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        for nanny in list(getattr(cluster, "workers", {}).values()):
+            proc = getattr(getattr(nanny, "process", None), "process", None)
+            if proc is not None and proc.is_alive():
+                proc.terminate()
+        for closing in (client.close, cluster.close):
+            try:
+                closing(timeout=2)
+            except Exception:  # a close that times out or finds its peer gone: the processes are stopped anyway
+                pass
+    finally:
+        log.setLevel(level)
 
 
 @contextmanager
