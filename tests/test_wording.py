@@ -33,7 +33,11 @@ def test_dominance_phrase_both_sides():
     none = w.dominance_phrase([1.0, 1.0, 1.0, 2.0], labels)
     assert none.startswith("no single configuration dominates") and "40%" in none
     edge = w.dominance_phrase([1.0, 1.0], labels[:2])  # exactly half: not "dominates"
-    assert edge.startswith("no single")
+    assert edge.startswith("no single") and "50.0%" in edge
+    just = w.dominance_phrase([0.496, 0.504], labels[:2])  # more than half, though it rounds to 50 %
+    assert just.startswith("one configuration dominates") and "carries 50.4% of it" in just
+    single = w.dominance_phrase([2.0], labels[:1])  # a one-row set: no "nan without it"
+    assert single == "the testing set holds one configuration, configuration 0: its MSE is 2.00" and "nan" not in single
 
 
 @pytest.mark.parametrize("r2, r2_kl, start", [(0.9999, 0.99999, "almost all of the remaining error is the network's"),

@@ -74,11 +74,15 @@ def dominance_phrase(row_errors, labels, set_name: str = "testing") -> str:
     e = np.asarray(row_errors, dtype=float)
     k = int(np.argmax(e))
     share = e[k] / e.sum() if e.sum() > 0 else 0.0
-    mse, rest = e.mean(), (np.delete(e, k).mean() if e.size > 1 else float("nan"))
+    mse = e.mean()
+    if e.size == 1:  # no rest to compare with (it read "... and nan without it")
+        return f"the {set_name} set holds one configuration, {labels[k]}: its MSE is {fmt_sci(mse)}"
+    rest = np.delete(e, k).mean()
+    pct = f"{share:.0%}" if f"{share:.0%}" != f"{DOMINANCE_SHARE:.0%}" else f"{share:.1%}"  # 50.4 %: "dominates"
     if share > DOMINANCE_SHARE:
-        return (f"one configuration dominates the {set_name} error: {labels[k]} carries {share:.0%} of it; the "
+        return (f"one configuration dominates the {set_name} error: {labels[k]} carries {pct} of it; the "
                 f"{set_name} MSE is {fmt_sci(mse)} with it and {fmt_sci(rest)} without it")
-    return (f"no single configuration dominates the {set_name} error: the largest share, {share:.0%}, belongs "
+    return (f"no single configuration dominates the {set_name} error: the largest share, {pct}, belongs "
             f"to {labels[k]} (the {set_name} MSE is {fmt_sci(mse)} with it, {fmt_sci(rest)} without it)")
 
 
