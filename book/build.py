@@ -304,8 +304,8 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
                MPLBACKEND="Agg", PYDEVD_DISABLE_FILE_VALIDATION="1", OPENBLAS_NUM_THREADS="1")
     t0 = time.perf_counter()
     with open(log, "w") as fh:
-        # its own process group (papermill, the kernel, what the kernel starts): a Ctrl-C is the builder's to
-        # handle, which stops the whole group at once (stop_chapters)
+        # a session of its own: a terminal's Ctrl-C is the builder's to handle, which stops the chapter with all
+        # its descendants at once (stop_chapters)
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True, bufsize=1,
                                 start_new_session=True)
         with _RUNNING_LOCK:
@@ -326,13 +326,13 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
     return secs
 
 
-#: The chapters' processes now running, each the leader of its own process group (see :func:`stop_chapters`).
+#: The chapters' processes now running, each in a session of its own (see :func:`stop_chapters`).
 RUNNING: set = set()
 _RUNNING_LOCK = threading.Lock()
 
 
 def stop_chapters() -> None:
-    """Stop every running chapter at once: papermill, its process group, and every process descended from it
+    """Stop every running chapter at once: papermill and every process descended from it
     (the kernel runs in a session of its own, jupyter_client's choice, and would go only when its parent poll
     noticed, about a second later; then the processes the kernel started), by SIGKILL: a stopped run is thrown
     away, never stored in the cache, and what a chapter writes is written atomically, so nothing needs its
@@ -342,15 +342,11 @@ def stop_chapters() -> None:
     with _RUNNING_LOCK:
         procs = [p for p in RUNNING if p.returncode is None]  # a reaped one's ids may be another's by now
     victims = []
-    for proc in procs:
+    for proc in procs:  # all of them listed before any goes (an orphan is no longer papermill's descendant)
         try:
-            victims += psutil.Process(proc.pid).children(recursive=True)  # before papermill goes (then they'd
-        except psutil.Error:                                              # be orphans, no longer its children)
-            pass
-    for proc in procs:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
+            top = psutil.Process(proc.pid)
+            victims += [top, *top.children(recursive=True)]
+        except psutil.Error:
             pass
     for v in victims:
         try:
