@@ -7,10 +7,10 @@ Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate
 → ``Surrogate`` (KL + MLP trained by Levenberg–Marquardt) → figures / book.
 """
 
-__version__ = "0.1.0"  # before the subpackages, which record it in the files they write
+from ._version import __version__
 
 from . import inputs, kl, physics
-from .inputs import InputDistribution, sample_inputs
+from .inputs import CraneSpec, InputDistribution, sample_inputs
 from .kl import KLExpansion, covariance_norm_curve, error_split, max_abs_error, mse, r2_fluctuation, r2_score, relative_l2
 from .physics import (INPUT_NAMES, INPUT_UNITS, AtRest, BatchResponse, ConstantSpeed, CraneParams,
                       PhysicalValidityError, PhysicalValidityWarning, Response, SimulationError, quantities, simulate,
@@ -35,7 +35,7 @@ def __getattr__(name):
 
 
 __all__ = [
-    "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "InputDistribution", "sample_inputs", "simulate", "simulate_batch", "Response",
+    "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "CraneSpec", "InputDistribution", "sample_inputs", "simulate", "simulate_batch", "Response",
     "BatchResponse", "SimulationError", "PhysicalValidityWarning", "PhysicalValidityError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
     "Surrogate", "ExtrapolationWarning", "quantities", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

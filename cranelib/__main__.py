@@ -13,22 +13,53 @@ import math
 import sys
 import time
 
-from . import __version__
+from ._version import __version__
 from ._io import check_output_path, write_json_atomic
 from ._validation import as_positive_int, as_seed
-from .inputs import InputDistribution, sample_inputs
-from .physics import CraneParams, SimulationError, simulate_batch
+from .inputs import CraneSpec, sample_inputs
+from .physics import SimulationError, simulate_batch
 from .physics.response import CURVES
 from .physics.simulate import memory_guard
 
 
-def _add_model_options(ap):
-    d = CraneParams()
-    ap.add_argument("--scheme", default="implicit", choices=["implicit", "paper"], help="Newmark scheme (default implicit)")
-    ap.add_argument("--dt", type=float, default=d.dt, help=f"time step, s (default {d.dt})")
+#: The crane's options of every command (a :class:`~cranelib.inputs.CraneSpec` key each): name, unit, help.
+_CRANE_OPTIONS = (("L", "m", "span"), ("v", "m/s", "trolley speed"), ("EI", "N m^2", "mean stiffness"),
+                  ("m_b", "kg/m", "mean girder mass"), ("m_c", "kg", "mean trolley mass"),
+                  ("m_p", "kg", "mean payload mass"), ("l", "m", "mean rope length"),
+                  ("sigma", "", "relative std of the five random inputs"), ("theta0", "rad", "initial swing"))
+
+
+def _add_model_options(ap, speed: bool = True, scheme: bool = True):
+    """The crane (:data:`_CRANE_OPTIONS`, default the paper's) and the numerical options every command shares
+    (``design`` takes its speeds with ``--speed`` and runs the implicit scheme)."""
+    d = CraneSpec()
+    if scheme:
+        ap.add_argument("--scheme", default="implicit", choices=["implicit", "paper"], help="Newmark scheme (default implicit)")
+    ap.add_argument("--dt", type=float, default=d.dt_max, help=f"largest time step, s (default {d.dt_max}); the step "
+                    "used is the largest not above it that divides the crossing L/v")
     ap.add_argument("--n-modes", type=int, default=d.n_modes, help=f"girder modes N (default {d.n_modes})")
-    ap.add_argument("--v", type=float, default=d.v, help=f"trolley speed, m/s (default {d.v})")
-    ap.add_argument("--sigma", type=float, default=0.1, help="relative std of the random inputs (default 0.1)")
+    for name, unit, what in _CRANE_OPTIONS:
+        if name != "v" or speed:
+            ap.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float,
+                            help=f"{what}{', ' + unit if unit else ''} (default the paper's {getattr(d, name):g})")
+
+
+def _crane(a) -> CraneSpec:
+    """The one crane of the command's options (every check of :class:`~cranelib.inputs.CraneSpec`, once)."""
+    given = {k: getattr(a, k) for k, _, _ in _CRANE_OPTIONS if getattr(a, k, None) is not None}
+    try:
+        return CraneSpec.from_mapping(given, dt_max=a.dt, n_modes=a.n_modes, name=None)
+    except ValueError as exc:  # the message names the key: name the option ("--m-b = -1.0 kg/m is invalid; ...")
+        key = str(exc).split(" ", 1)[0]
+        known = {k for k, _, _ in _CRANE_OPTIONS} | {"dt_max": "dt", "n_modes": "n_modes"}.keys()
+        option = {"dt_max": "dt"}.get(key, key).replace("_", "-")
+        raise ValueError(f"--{option}{str(exc)[len(key):]}" if key in known else str(exc)) from None
+
+
+def _say_step(a, spec: CraneSpec) -> None:
+    """State the chosen time step where the rule shortened the asked one (stderr; not with --quiet)."""
+    if spec.dt != spec.dt_max and not getattr(a, "quiet", False):
+        print(f"time step: {spec.step_text()}", file=sys.stderr)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,14 +78,16 @@ def cmd_simulate(a) -> int:
     _checked_common(a)
     samples = as_positive_int("--samples", a.samples)
     check_output_path(a.out, overwrite=a.force, flag="--force")  # before any work
-    base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v)
+    spec = _crane(a)
+    base = spec.params
+    _say_step(a, spec)
     memory_guard("simulate", base, ns=samples)
-    X = sample_inputs(samples, seed=a.seed, mean=base, sigma=a.sigma)
+    X = spec.inputs.sample(samples, seed=a.seed)
     t0 = time.perf_counter()
     bar = not a.quiet and samples >= 2000 and importlib.util.find_spec("tqdm") is not None  # tqdm: the [progress] extra
     R = simulate_batch(X, base=base, scheme=a.scheme, progress=bar)
     el = time.perf_counter() - t0
-    R.save(a.out, overwrite=a.force, seed=a.seed, sigma=a.sigma, flag="--force")
+    R.save(a.out, overwrite=a.force, seed=a.seed, sigma=spec.sigma, flag="--force")
     if not a.quiet:
         print(f"simulated {samples} configurations x {R.t.size} samples ({a.scheme} scheme) in {el:.3f} s -> {a.out}")
     return 0
@@ -95,10 +128,10 @@ def cmd_reliability(a) -> int:
     _checked_common(a)
     if a.json:
         check_output_path(a.json, overwrite=a.force, flag="--force")  # before any work
-    means = {k: getattr(a, k) for k in ("EI", "m_b", "m_c", "m_p", "l") if getattr(a, k) is not None}
-    base = CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v, **means)
-    limit = _limit(a.limit, base)
-    r = reliability(limit, method=a.method, inputs=InputDistribution(base, a.sigma), seed=a.seed, conf=a.conf,
+    spec = _crane(a)
+    limit = _limit(a.limit, spec.params)
+    _say_step(a, spec)
+    r = reliability(limit, method=a.method, inputs=spec.inputs, seed=a.seed, conf=a.conf,
                     rel_halfwidth=a.rel_halfwidth, max_direct=a.max_direct, progress=not a.quiet)
     print(f"P(u_max > {limit:.6g} m) = {r.prob:.4g}, {100 * r.conf:g} % interval [{r.lo:.4g}, {r.hi:.4g}] "
           f"({r.method}; {r.n_direct} direct simulations, {r.seconds:.1f} s; crude Monte Carlo would need about "
@@ -130,7 +163,9 @@ def cmd_sweep(a) -> int:
     """``python -m cranelib sweep``: every check before any store or cluster exists; a one-line summary."""
     from .studies.sweep import SweepSetup, check_sweep, sweep  # Dask and Zarr: the [sweep] extra
 
-    inputs = InputDistribution(CraneParams(dt=a.dt, n_modes=a.n_modes, v=a.v), a.sigma)
+    spec = _crane(a)
+    inputs = spec.inputs
+    _say_step(a, spec)
     setup = SweepSetup(chunk=a.chunk, block=a.block, quantity=a.quantity, store_curves=a.store_curves,
                        float32=a.float32, scheme=a.scheme, kernel=a.kernel)
     kw = dict(inputs=inputs, setup=setup, store=a.out, overwrite=a.force)
@@ -164,7 +199,8 @@ def cmd_design(a) -> int:
     _checked_common(a)
     if a.json:
         check_output_path(a.json, overwrite=a.force, flag="--force")  # before any work
-    family = GirderFamily(sigma=a.sigma, s_range=(a.s_min, a.s_max))
+    spec = _crane(a)
+    family = GirderFamily(base=spec.params, sigma=spec.sigma, dt_max=spec.dt_max, s_range=(a.s_min, a.s_max))
     speeds = check_speeds(a.speed, family)
     req = Requirement(limit=_limit(a.limit, family.base), pf=a.pf, quantity=a.quantity)
     r = design(speeds, req, family=family, seed=a.seed, settings=DesignSettings(max_train=a.max_train),
@@ -214,8 +250,6 @@ def main(argv=None) -> int:
     q.add_argument("--conf", type=float, default=0.95, help="confidence of the interval (default 0.95)")
     q.add_argument("--rel-halfwidth", type=float, default=0.1, help="target relative half-width (default 0.1)")
     q.add_argument("--max-direct", type=int, default=1000, help="budget of direct simulations (default 1000)")
-    for name, unit in (("EI", "N m^2"), ("m_b", "kg/m"), ("m_c", "kg"), ("m_p", "kg"), ("l", "m")):
-        q.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float, help=f"mean {name}, {unit} (default the paper's)")
     q.add_argument("--json", help="write the estimate to this JSON file")
     q.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     q.add_argument("--quiet", action="store_true")
@@ -229,12 +263,12 @@ def main(argv=None) -> int:
     g.add_argument("--quantity", default="u_max", choices=["u_max", "daf"], help="default u_max")
     g.add_argument("--s-min", type=float, default=0.5, help="smallest girder scale searched (default 0.5)")
     g.add_argument("--s-max", type=float, default=4.0, help="largest girder scale searched (default 4)")
-    g.add_argument("--sigma", type=float, default=0.1, help="relative std of the random inputs (default 0.1)")
     g.add_argument("--max-train", type=int, default=400, help="budget of the surrogate's solver runs (default 400)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     g.add_argument("--json", help="write the designs to this JSON file")
     g.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     g.add_argument("--quiet", action="store_true")
+    _add_model_options(g, speed=False, scheme=False)
     w = sub.add_parser("sweep", help="Monte Carlo sweep on a Dask cluster into a resumable Zarr store")
     _add_sweep_options(w)
     _add_model_options(w)

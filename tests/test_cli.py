@@ -33,8 +33,10 @@ def test_simulate_writes_runs_and_refuses_overwrite(tmp_path, capsys):
 
 
 def test_simulate_bad_value_is_a_clear_error(tmp_path, capsys):
-    assert main(["simulate", "--samples", "3", "--dt", "0.007", "--out", str(tmp_path / "r.npz")]) == 2
-    assert "dt = 0.007 s is invalid" in capsys.readouterr().err
+    assert main(["simulate", "--samples", "3", "--dt", "-0.007", "--out", str(tmp_path / "r.npz")]) == 2
+    assert "--dt = -0.007 is invalid" in capsys.readouterr().err
+    assert main(["simulate", "--samples", "3", "--dt", "0.007", "--out", str(tmp_path / "r.npz")]) == 0  # any step:
+    assert "dt = 0.00699953 s (2143 steps" in capsys.readouterr().err  # the largest <= 0.007 s dividing 15 s
 
 
 def test_console_entry_point_runs(tmp_path):

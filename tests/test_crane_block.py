@@ -16,7 +16,8 @@ from cranelib import book as bu
 from cranelib.book import scorecard
 from cranelib.book.nbcache import ChapterKey
 from cranelib.book.pages import EXAMPLE, example_section, get_code_page
-from cranelib.studies.reproduce import CRANE_KEYS, crane_base, crane_differences, reproduce, run_pipeline
+from cranelib.inputs import CRANE_KEYS, CraneSpec
+from cranelib.studies.reproduce import reproduce, run_pipeline
 
 ROOT = Path(__file__).resolve().parent.parent
 BOOK = ROOT / "book"
@@ -52,25 +53,18 @@ def test_a_bad_block_is_one_line_naming_key_value_and_range(value, message):
     assert "\n" not in str(exc.value)
 
 
-def test_a_speed_whose_crossing_is_no_whole_number_of_steps_names_v_and_dt():
-    assert crane_base({"v": 1.5}, dt=0.01)[0].n_steps == 400  # 6 m / 1.5 m/s = 4 s = 400 steps
+def test_a_speed_whose_crossing_is_no_whole_number_of_steps_runs_at_the_rules_step():
+    assert CraneSpec.from_mapping({"v": 1.5}).n_steps == 400  # 6 m / 1.5 m/s = 4 s = 400 steps
     bu.check_values({"crane": FAST, "dt": 0.01, "n_modes": 10})
-    with pytest.raises(bu.ParameterError) as exc:
-        bu.check_values({"crane": {"v": 0.7}, "dt": 0.01})
-    msg = str(exc.value)
-    assert msg.startswith("crane: v = 0.7 m/s is invalid with dt = 0.01 s") and "L/(v dt) = 857.143" in msg
-    assert "\n" not in msg
-    with pytest.raises(bu.ParameterError, match=r"crane: v = 0.7 m/s is invalid with dt = 0.01 s"):
-        bu.check_crane({"v": 0.7}, dt=0.01, n_modes=10)
-    # another time step can make the same speed valid: the block alone does not refuse it
+    bu.check_values({"crane": {"v": 0.7}, "dt": 0.01})  # refused before the one rule (tests/test_crane_spec.py)
+    assert bu.check_crane({"v": 0.7}, dt=0.01, n_modes=10).n_steps == 858
     assert bu.validate("crane", {"v": 0.75}) == {"v": 0.75}
-    bu.check_values({"crane": {"v": 0.75}, "dt": 0.01})  # 8 s
 
 
 def test_the_builder_refuses_a_bad_block_before_anything_runs(tmp_path):
     for text, message in [("crane:\n  vv: 1.5\n", "unknown key 'vv' of parameter crane"),
                           ("crane:\n  v: fast\n", "parameter crane.v = 'fast' is invalid"),
-                          ("crane:\n  v: 0.7\n", "crane: v = 0.7 m/s is invalid with dt = 0.01 s")]:
+                          ("crane:\n  sigma: 0.9\n", "parameter crane.sigma = 0.9 is invalid")]:
         f = tmp_path / "my.yaml"
         f.write_text(text)
         r = subprocess.run([sys.executable, str(BOOK / "build.py"), "--profile", "quick", "--params", str(f),
@@ -85,7 +79,7 @@ def test_the_block_reaches_the_chapters_and_the_profiles_hold_the_papers_crane()
     chapters = build.toc_chapters(ROOT / "_toc.yml")
     declared = {Path(c).name: build.declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
     profile = yaml.safe_load((BOOK / "profiles" / "quick.yaml").read_text())
-    assert crane_differences(profile["crane"]) == {}  # the profiles state the paper's crane
+    assert CraneSpec.from_mapping(profile["crane"]).is_papers  # the profiles state the paper's crane
     out = build.chapter_parameters(declared, [("quick", profile), ("fast", {"crane": FAST})])
     takes = [n for n in declared if "crane" in declared[n]]
     assert {"02_simulation", "03_kl_convergence", "04_eigenfunctions", "05_training", "06_prediction",
@@ -135,7 +129,7 @@ def test_check_records_the_block_and_notes_the_differing_inputs(monkeypatch):
     # the paper's crane, given in full or not at all: no note
     bu.start(ns)
     assert bu.chapter_crane() == {} and bu.crane_sigma() == 0.1
-    assert bu.crane_note(dict(cl.CraneParams().to_dict(), sigma=0.1)) == "" and bu.crane_note({}) == ""
+    assert bu.crane_note(CraneSpec().block()) == "" and bu.crane_note({}) == ""
     assert bu.crane_note({"v": 0.4}) == ""
 
 

@@ -26,7 +26,7 @@ from .artifacts import (ChapterSurrogate, artifact_path, build_info, build_table
 from .glue import (VERDICT_KEY, Stopwatch, aligned_sum, crane_table, derivation_latex, figure_png, fmt_pct, fmt_sci, fmt_time, glue,
                    glue_all, glue_figure, glue_markdown, glue_paper, glue_text, markdown, plain, table, verdict_box)
 from .params import (SPECS, ParameterError, Spec, chapter_crane, check, check_crane, check_split, check_values, crane_note,
-                     crane_sigma, declare, parameter_errors, start, validate)
+                     crane_sigma, crane_spec, declare, parameter_errors, start, validate)
 from .scorecard import CLAIM_NOTES, scorecard_notes, scorecard_table, scorecard_verdict
 
 __all__ = [
@@ -36,5 +36,5 @@ __all__ = [
     "write_json", "update_json", "monte_carlo", "build_info", "build_table", "surrogate_key", "save_surrogate",
     "load_surrogate", "scorecard_table", "scorecard_notes", "CLAIM_NOTES", "heldout_split", "check_heldout",
     "results_from_pipeline", "run_pipeline", "settings_from", "best_time", "verdict_box", "VERDICT_KEY",
-    "parameter_errors", "check_split", "check_values", "chapter_crane", "crane_sigma", "crane_note", "scorecard_verdict", "ChapterSurrogate", "surrogate_for", "results_for", "cached_study",
+    "parameter_errors", "check_split", "check_values", "chapter_crane", "crane_sigma", "crane_spec", "crane_note", "scorecard_verdict", "ChapterSurrogate", "surrogate_for", "results_for", "cached_study",
 ]

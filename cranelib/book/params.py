@@ -32,12 +32,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics.params import CraneParams
-from ..studies.reproduce import CRANE_KEYS, check_heldout, crane_base, crane_differences_text
-from ..studies.reproduce import crane_sigma as block_sigma
+from ..inputs import CRANE_KEYS, CRANE_UNITS, DT_MAX, CraneSpec
+from ..studies.reproduce import check_heldout
 
 __all__ = ["SPECS", "CRANE_SPECS", "Spec", "ParameterError", "validate", "start", "declare", "check", "check_crane",
-           "parameter_errors", "check_split", "chapter_crane", "crane_sigma", "crane_note", "check_values"]
+           "parameter_errors", "check_split", "chapter_crane", "crane_sigma", "crane_spec", "crane_note",
+           "crane_differences_text", "step_note", "check_values"]
 
 
 # ----------------------------------------------------------------------------- parameter specs
@@ -96,12 +96,11 @@ def _S(kind, doc, lo=None, hi=None, **kw):
     return Spec(kind, doc, lo, hi, **kw)
 
 
-#: The keys of the crane block (``crane:`` in a parameters file; :func:`cranelib.studies.reproduce.crane_base`),
-#: each a number in its range; :class:`~cranelib.CraneParams` checks the physics besides (``L / v`` a whole
-#: number of steps ``dt``, ...).
+#: The keys of the crane block (``crane:`` in a parameters file; :class:`cranelib.inputs.CraneSpec`), each a
+#: number in its range; :class:`~cranelib.inputs.CraneSpec` checks the physics besides and picks the time step.
 CRANE_SPECS: dict[str, Spec] = {
     "L": _S("float", "span of the girder, m (paper: 6)", 0, 100, lo_open=True),
-    "v": _S("float", "trolley speed, m/s (paper: 0.4); L/v must be a whole number of steps dt", 0, 10, lo_open=True),
+    "v": _S("float", "trolley speed, m/s (paper: 0.4); any speed: the step is the largest <= dt that divides L/v", 0, 10, lo_open=True),
     "EI": _S("float", "mean bending stiffness of the girder, N·m² (paper: 4.5e4)", 0, 1e12, lo_open=True),
     "m_b": _S("float", "mean distributed mass of the girder, kg/m (paper: 163.2)", 0, 1e5, lo_open=True),
     "m_c": _S("float", "mean trolley mass, kg (paper: 97.9)", 0, 1e6, lo_open=True),
@@ -118,7 +117,7 @@ SPECS: dict[str, Spec] = {
     # the Monte Carlo (chapters 2-6, 9)
     "n_samples": _S("int", "number of random crane configurations (paper: 1000)", 20, 100_000),
     "seed": _S("int", "seed of the input sampling (numpy default_rng)", 0, 2**32 - 1),
-    "dt": _S("float", "Newmark time step, s (paper: 0.01); must divide L/v = 15 s", 0, 0.05, lo_open=True),
+    "dt": _S("float", "largest Newmark time step, s (paper: 0.01); the step used is the largest not above it that divides the crossing L/v", 0, 0.05, lo_open=True),
     "n_modes": _S("int", "number of girder modes N (paper: 10)", 1, 60),
     "scheme": _S("str", "time integration scheme", choices=("implicit", "paper")),
     "sigma": _S("float", "relative standard deviation of the random inputs (paper: 0.1)", 0, 0.3, lo_open=True),
@@ -245,8 +244,8 @@ def validate(name: str, value, spec: Spec | None = None):
                 raise ParameterError(f"unknown key {key!r} of parameter {name}{_closest(str(key), CRANE_SPECS)}; "
                                      f"allowed: {', '.join(CRANE_SPECS)}")
             out[key] = validate(f"{name}.{key}", x, CRANE_SPECS[key])
-        try:  # the physics, whatever the time step (the chapter's dt is checked with it by check_crane)
-            crane_base(out, dt=out.get("L", CraneParams.L) / out.get("v", CraneParams.v))
+        try:  # the physics (any speed runs: the time step is chosen for it)
+            CraneSpec.from_mapping(out)
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
         return out
@@ -296,17 +295,36 @@ def chapter_crane() -> dict:
 def crane_sigma(crane: dict | None = None) -> float:
     """The relative scatter of the random inputs of a crane block (default: the chapter's, :func:`chapter_crane`);
     the paper's 0.1 where the block does not set it."""
-    return block_sigma(chapter_crane() if crane is None else crane)
+    return crane_spec(crane).sigma
 
 
-def crane_note(crane: dict | None) -> str:
+def crane_differences_text(crane: dict | None) -> str:
+    """The inputs where a crane block differs from the paper's crane, in words (``"v = 1.5 m/s instead of the
+    paper's 0.4 m/s"``; ``""``: none)."""
+    units = {k: f" {u}" if u else "" for k, u in CRANE_UNITS.items()}
+    return ", ".join(f"{k} = {v:g}{units[k]} instead of the paper's {p:g}{units[k]}"
+                     for k, (v, p) in CraneSpec.from_mapping(crane).differences().items())
+
+
+def step_note(spec: CraneSpec) -> str:
+    """One sentence on the time step where the rule shortened it for the crane's speed (``""`` where the asked
+    step divides the crossing)."""
+    if spec.dt == spec.dt_max:
+        return ""
+    return (f"The time step is {spec.dt:.6g} s: the largest step not above {spec.dt_max:g} s that divides the "
+            f"crossing L/v = {spec.t_end:.6g} s into whole steps ({spec.n_steps}).")
+
+
+def crane_note(crane: dict | None, dt: float = DT_MAX) -> str:
     """One line naming the inputs where the crane block differs from the paper's crane, and saying that the
-    comparisons with the paper's numbers are context (``""`` for the paper's crane)."""
+    comparisons with the paper's numbers are context (``""`` for the paper's crane); with the time step the
+    crane's speed needs at the chapter's largest step ``dt`` (s) where it is not ``dt`` itself."""
     text = crane_differences_text(crane)
     if not text:
         return ""
+    step = step_note(CraneSpec.from_mapping(crane, dt_max=dt))
     return (f"Built for another crane: {text}. The comparisons with the paper's "
-            "numbers on this page are context, not claims.")
+            "numbers on this page are context, not claims." + (f" {step}" if step else ""))
 
 
 def declare(ns: dict) -> None:
@@ -354,10 +372,11 @@ def check(ns: dict, show: bool = True) -> dict:
     if "crane" in values:
         _CHAPTER_CRANE.clear()
         _CHAPTER_CRANE.update(values["crane"])
-        if crane_note(values["crane"]):
+        note = crane_note(values["crane"], values.get("dt", DT_MAX))
+        if note:
             from IPython.display import Markdown, display
 
-            display(Markdown(f":::{{note}}\n{crane_note(values['crane'])}\n:::"))
+            display(Markdown(f":::{{note}}\n{note}\n:::"))
     if show:
         from IPython.display import Markdown, display
 
@@ -370,18 +389,24 @@ def check(ns: dict, show: bool = True) -> dict:
     return values
 
 
+def crane_spec(crane: dict | None = None, *, dt: float = DT_MAX, n_modes: int = 10) -> CraneSpec:
+    """The chapter's :class:`~cranelib.inputs.CraneSpec`: the crane block ``crane`` (default the chapter's,
+    :func:`chapter_crane`; ``{}``: the paper's crane) at the largest time step ``dt`` (s) and ``n_modes`` modes; its
+    ``params`` is the base configuration, its ``inputs`` the distribution every study samples from. A bad value
+    becomes a one-line :class:`ParameterError`."""
+    try:
+        return CraneSpec.from_mapping(chapter_crane() if crane is None else crane, dt_max=dt, n_modes=n_modes)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(str(exc)) from None
+
+
 def check_crane(crane: dict | None = None, **kw):
-    """The chapter's base :class:`~cranelib.CraneParams`: the crane block ``crane`` (the chapter's ``crane``
-    parameter; None or ``{}``: the paper's crane) at the numerical settings ``kw`` (``dt``, ``n_modes``); a bad
-    value (a speed whose crossing ``L / v`` is no whole number of steps ``dt``, ...) becomes a one-line
-    :class:`ParameterError`."""
+    """The chapter's base :class:`~cranelib.CraneParams`, ``crane_spec(crane, **kw).params`` (``kw``: ``dt``,
+    ``n_modes``; any speed runs, at the step :class:`~cranelib.inputs.CraneSpec` picks for it)."""
     unknown = sorted(set(kw) - {"dt", "n_modes"})
     if unknown:
         raise TypeError(f"check_crane: unknown setting(s) {unknown}; the crane's inputs go in the crane block")
-    try:
-        return crane_base(crane, **kw)[0]
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(str(exc)) from None
+    return crane_spec({} if crane is None else crane, **kw).params
 
 
 def check_values(values: dict) -> None:

@@ -6,7 +6,8 @@ from __future__ import annotations
 import re
 
 from ..paper.numbers import PAPER, claim_spec
-from ..studies.reproduce import crane_differences, crane_differences_text
+from ..inputs import CraneSpec
+from .params import crane_differences_text
 from .glue import fmt_sci, fmt_time, table
 
 __all__ = ["scorecard_table", "scorecard_notes", "scorecard_verdict", "CLAIM_NOTES", "is_timing", "claim_rows",
@@ -16,7 +17,7 @@ __all__ = ["scorecard_table", "scorecard_notes", "scorecard_verdict", "CLAIM_NOT
 def paper_crane(results: dict) -> bool:
     """Claim or context: the paper's numbers are claims for a run on the paper's crane (its crane block,
     ``settings["crane"]``, empty or equal to the paper's), context for any other crane."""
-    return not crane_differences((results.get("settings") or {}).get("crane"))
+    return CraneSpec.from_mapping((results.get("settings") or {}).get("crane")).is_papers
 
 
 def as_judged(results: dict) -> dict:

@@ -13,13 +13,13 @@
 This layer imports nothing above it (tested).
 """
 
-from .params import INPUT_NAMES, INPUT_UNITS, CraneParams
+from .params import INPUT_NAMES, INPUT_UNITS, CraneParams, time_step
 from .trolley import AtRest, ConstantSpeed
 from .checks import PhysicalValidityError, PhysicalValidityWarning, SimulationError
 from .response import BatchResponse, Response
 from .simulate import simulate, simulate_batch
 from .qoi import QOI_NAMES, Quantities, quantities, static_midspan_deflection
 
-__all__ = ["INPUT_NAMES", "INPUT_UNITS", "CraneParams", "AtRest", "ConstantSpeed", "SimulationError",
+__all__ = ["INPUT_NAMES", "INPUT_UNITS", "CraneParams", "time_step", "AtRest", "ConstantSpeed", "SimulationError",
            "PhysicalValidityWarning", "PhysicalValidityError", "Response", "BatchResponse", "simulate",
            "simulate_batch", "QOI_NAMES", "Quantities", "quantities", "static_midspan_deflection"]

@@ -29,6 +29,24 @@ def check_positive_inputs(X, name: str = "X") -> None:
                          f"range: {INPUT_NAMES[j]} > 0 (a crane's five inputs are positive)")
 
 
+def time_step(t_end: float, dt_max: float, min_steps: int = 1) -> tuple[float, int]:
+    """The project's one time-step rule: ``(dt, n)``, the largest step ``dt <= dt_max`` (s) that divides a crossing
+    of ``t_end = L / v`` seconds into ``n`` whole steps, with at least ``min_steps`` steps.
+
+    ``n = max(min_steps, ceil(t_end / dt_max - 1e-9))`` and ``dt = t_end / n``: where ``dt_max`` already divides
+    the crossing (the paper's 0.01 s at 0.4 m/s over 6 m) ``dt`` is ``dt_max`` itself; otherwise (0.7 m/s: 8.571 s)
+    the step is a little shorter (0.00999 s, 858 steps). The ``1e-9`` keeps a crossing that is a whole number of
+    steps up to rounding from gaining a step (the step then exceeds ``dt_max`` by rounding at most).
+    """
+    t_end, dt_max = float(t_end), float(dt_max)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end = {t_end!r} s is invalid; allowed range: a finite t_end > 0")
+    if not (math.isfinite(dt_max) and dt_max > 0):
+        raise ValueError(f"dt_max = {dt_max!r} s is invalid; allowed range: a finite dt_max > 0")
+    n = max(int(min_steps), math.ceil(t_end / dt_max - 1e-9))
+    return t_end / n, n
+
+
 def _check_finite(name: str, value) -> float:
     if isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} = {value!r} is invalid; allowed: a finite real number, not a bool")
@@ -122,7 +140,8 @@ class CraneParams:
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
             raise ValueError(
                 f"dt = {self.dt!r} s is invalid: it must divide t_end = L/v = {self.t_end!r} s into a whole "
-                f"number of steps (t_end/dt = {ratio!r})"
+                f"number of steps (t_end/dt = {ratio!r}); allowed: e.g. dt = {time_step(self.t_end, self.dt)[0]!r} s, "
+                "the largest step below it that does (cranelib.CraneSpec picks it by this rule)"
             )
 
     # ----------------------------------------------------------------- derived quantities

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from .._io import atomic_write
 from .._io import describe_load_error
 from . import newmark

@@ -26,9 +26,8 @@ from ..inputs.sampling import sample_inputs
 from ..physics.qoi import quantities
 from ..physics.simulate import simulate, simulate_batch
 from ..kl.metrics import r2_fluctuation, r2_score
-from .. import __version__
-from ..inputs import SIGMA, InputDistribution
-from .._validation import as_real
+from .._version import __version__
+from ..inputs import CraneSpec
 
 #: The two standard run profiles: the one source of the pipeline's sizes, for ``reproduce`` and for the
 #: book (``book/build.py`` gives these to the chapters; ``book/profiles/*.yaml`` add chapter-only values).
@@ -41,78 +40,9 @@ PROFILES = {
 }
 
 
-#: The keys of a crane block (:func:`crane_base`): the physical inputs of :class:`~cranelib.CraneParams` (span
-#: ``L`` in m, trolley speed ``v`` in m/s, the means of ``EI`` N·m², ``m_b`` kg/m, ``m_c``, ``m_p`` kg, ``l`` m, the
-#: payload's initial swing ``theta0`` rad and ``dtheta0`` rad/s) and the inputs' relative scatter ``sigma``.
-CRANE_KEYS = ("L", "v", "EI", "m_b", "m_c", "m_p", "l", "sigma", "theta0", "dtheta0")
-
-
-def crane_sigma(crane: dict | None = None) -> float:
-    """The relative scatter of the five random inputs a crane block sets (the paper's 0.1 where it sets none),
-    checked to lie in (0, 1); an unknown key of the block is a one-line ValueError."""
-    crane = crane or {}
-    unknown = sorted(set(crane) - set(CRANE_KEYS))
-    if unknown:
-        raise ValueError(f"crane: unknown key {unknown[0]!r}; allowed: {', '.join(CRANE_KEYS)}")
-    return as_real("crane.sigma", crane.get("sigma", SIGMA), 0.0, 1.0, lo_open=True, hi_open=True)
-
-
-def crane_base(crane: dict | None = None, *, dt: float = 0.01, n_modes: int = 10) -> tuple[CraneParams, float]:
-    """``(base, sigma)`` of a crane block: the mean configuration (the paper's, with the block's keys
-    replaced) at time step ``dt`` (s) and ``n_modes`` modes, and the relative scatter of the five random inputs.
-
-    Parameters
-    ----------
-    crane : dict, optional
-        Some of :data:`CRANE_KEYS` (SI units); missing keys keep the paper's values, ``{}`` or None is the
-        paper's crane with ``sigma = 0.1``.
-    dt : float
-        Time step, s; it must divide ``t_end = L / v`` into a whole number of steps.
-    n_modes : int
-        Girder modes N.
-
-    Raises
-    ------
-    ValueError
-        One line naming the key, its value and what is allowed (an unknown key; a bad value, checked by
-        :class:`~cranelib.CraneParams`; a speed whose crossing ``L / v`` is no whole number of steps ``dt``).
-    """
-    sigma = crane_sigma(crane)
-    crane = {k: v for k, v in (crane or {}).items() if k != "sigma"}
-    try:
-        return CraneParams(**crane, dt=dt, n_modes=n_modes), sigma
-    except (TypeError, ValueError) as exc:
-        if "must divide t_end" not in str(exc):
-            raise ValueError(f"crane: {exc}") from None
-    base = CraneParams(**crane, dt=min(float(dt), 1e-9), n_modes=n_modes)  # every field valid: only dt divides badly
-    ratio = base.t_end / float(dt)
-    raise ValueError(f"crane: v = {base.v:g} m/s is invalid with dt = {dt!r} s: the crossing t_end = L/v = {base.t_end:.6g} s "
-                     f"is no whole number of steps (L/(v dt) = {ratio:.6g}); allowed: a time step dt that must divide t_end "
-                     f"(e.g. dt = {base.t_end / max(1, round(ratio)):.6g} s) or a speed with L/(v dt) an integer "
-                     f"(e.g. v = {base.L / (max(1, round(ratio)) * float(dt)):.6g} m/s)")
-
-
-def crane_differences(crane: dict | None) -> dict:
-    """``{key: (value, the paper's value)}`` for each key of the crane block that differs from the paper's crane
-    (``sigma`` included, the paper's being 0.1); ``{}`` for the paper's crane."""
-    paper = dict(CraneParams().to_dict(), sigma=SIGMA)
-    return {k: (v, paper[k]) for k, v in (crane or {}).items() if float(v) != float(paper[k])}
-
-
-#: Units of the crane block's keys, as the sentences write them.
-CRANE_UNITS = {"L": " m", "v": " m/s", "EI": " N·m²", "m_b": " kg/m", "m_c": " kg", "m_p": " kg", "l": " m",
-               "sigma": "", "theta0": " rad", "dtheta0": " rad/s"}
-
-
-def crane_differences_text(crane: dict | None) -> str:
-    """The differing inputs of a crane block in words, ``"v = 1.5 m/s instead of the paper's 0.4 m/s"`` (``""``: none)."""
-    return ", ".join(f"{k} = {v:g}{CRANE_UNITS[k]} instead of the paper's {p:g}{CRANE_UNITS[k]}"
-                     for k, (v, p) in crane_differences(crane).items())
-
-
 def settings_from(values: dict) -> dict:
     """The entries of ``values`` (e.g. a chapter's parameters) that are pipeline settings (:data:`PROFILES`
-    keys, and ``crane``, the crane block of :func:`crane_base`), ready for ``run_pipeline(**settings_from(values))``;
+    keys, and ``crane``, a crane block of :class:`~cranelib.inputs.CraneSpec`), ready for ``run_pipeline(**settings_from(values))``;
     ``hidden`` becomes a tuple."""
     out = {k: v for k, v in values.items() if k in PROFILES["paper"] or k == "crane"}
     if "hidden" in out:
@@ -135,6 +65,12 @@ class PipelineResult:
     timings: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
 
+    @property
+    def spec(self) -> CraneSpec:
+        """The crane the pipeline ran (its block in ``settings["crane"]``, at the settings' step and modes)."""
+        return CraneSpec.from_mapping(self.settings.get("crane"), dt_max=self.settings["dt"],
+                                      n_modes=self.settings["n_modes"])
+
     def network_data(self) -> dict:
         """``{split: (targets, outputs)}``: the network's KL coordinates against the projected ones, for
         the train / val / test rows of the surrogate's own division (Fig. 7b–d)."""
@@ -151,8 +87,7 @@ class PipelineResult:
         ``z_input``, the name of that input)."""
         targets, outputs = self.network_data()[split]
         rows = self.train_idx[self.surrogate.split_indices[split]]
-        base, sigma = crane_base(self.settings.get("crane"), dt=self.settings["dt"], n_modes=self.settings["n_modes"])
-        z = np.abs(InputDistribution(base, sigma).z(self.X[rows]))
+        z = np.abs(self.spec.inputs.z(self.X[rows]))
         return {"index": rows, "mse": np.mean((targets - outputs) ** 2, axis=1), "z_max": z.max(axis=1),
                 "z_input": [INPUT_NAMES[j] for j in z.argmax(axis=1)]}
 
@@ -171,8 +106,9 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, crane: dict | None
                  **overrides) -> PipelineResult:
     """Run simulate → KL → network → held-out check with the settings of ``profile`` (plus overrides).
 
-    ``crane`` is the crane block of :func:`crane_base` (the mean configuration and the inputs' scatter
-    ``sigma``; None or ``{}``: the paper's); it is recorded in the settings (``settings["crane"]``)."""
+    ``crane`` is a crane block (:meth:`cranelib.inputs.CraneSpec.from_mapping`: the mean configuration and the
+    inputs' scatter ``sigma``; None or ``{}``: the paper's); it is recorded in the settings (``settings["crane"]``).
+    The settings' ``dt`` is the largest time step: the step used divides the crossing (``CraneSpec.dt``)."""
     from ..surrogate.regressors import LMMLPRegressor
     from ..surrogate.surrogate import Surrogate
 
@@ -185,7 +121,8 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, crane: dict | None
     s.update(overrides)
     s["seed"] = int(seed)
     check_heldout(s["n_samples"], s["n_heldout"])
-    base, sigma = crane_base(crane, dt=s["dt"], n_modes=s["n_modes"])
+    spec = CraneSpec.from_mapping(crane, dt_max=s["dt"], n_modes=s["n_modes"])
+    base, sigma = spec.params, spec.sigma
     s["crane"] = dict(crane or {})
     X = sample_inputs(s["n_samples"], seed=seed, mean=base, sigma=sigma)
     simulate_batch(X[:2], base=base, scheme=s["scheme"])  # compile/load the jitted code outside the timing
@@ -316,7 +253,7 @@ def results_from_pipeline(res: PipelineResult, profile: str) -> dict:
 def reproduce(profile: str = "paper", *, seed: int = 2023, crane: dict | None = None, progress: bool = False,
               **overrides) -> dict:
     """Run the pipeline with the settings of ``profile`` (plus ``overrides``) for the crane block ``crane``
-    (:func:`crane_base`; None: the paper's) and return its results dict (``settings["crane"]`` records it)."""
+    (:meth:`cranelib.inputs.CraneSpec.from_mapping`; None: the paper's) and return its results dict (``settings["crane"]`` records it)."""
     return results_from_pipeline(run_pipeline(profile, seed=seed, crane=crane, progress=progress, **overrides), profile)
 
 
