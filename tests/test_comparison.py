@@ -7,6 +7,7 @@ from scipy.stats import norm
 
 import cranelib as cl
 from cranelib.studies import comparison as cmp
+from cranelib.studies.comparison.study import _streams
 from cranelib.inputs import DESIGNS, design_inputs
 
 MU = cl.CraneParams().inputs()
@@ -134,7 +135,7 @@ def test_velocity_study_chooses_p_by_the_error_tolerance():
     rep = cmp.replicate_study(setup=setup, n_replicates=1, n_samples=40, n_heldout=10, seed=5)
     np.testing.assert_array_equal(rec[0]["heldout_X"], rep[0]["heldout_X"])   # replicate 0's sample and hold-out
     assert rec[0]["output"] == "velocity" and rec[0]["p"] == p and rec[0]["surrogate"].p == p
-    s_sample, s_hold, _ = cmp._streams(5, 0)
+    s_sample, s_hold, _ = _streams(5, 0)
     X = cl.sample_inputs(40, seed=s_sample)
     R = cl.simulate_batch(X)
     train = np.setdiff1d(np.arange(40), np.random.default_rng(s_hold).permutation(40)[:10])
@@ -180,7 +181,7 @@ def test_replicate_study_trains_on_disjoint_rows_of_its_own_sample(monkeypatch):
         assert Xtr.shape == (n - held, 5) and Xh.shape == (held, 5) and rec["n_train"] == n - held
         rows = {tuple(x) for x in Xtr}
         assert len(rows) == n - held and rows.isdisjoint({tuple(x) for x in Xh})  # no held-out row trains
-        s_sample = cmp._streams(5, r)[0]
+        s_sample = _streams(5, r)[0]
         whole = {tuple(x) for x in cl.InputDistribution().sample(n, s_sample)}
         assert rows | {tuple(x) for x in Xh} == whole  # together: exactly the replicate's Monte Carlo sample
 

@@ -1,10 +1,10 @@
-"""Paired comparisons of study records (cranelib.studies.comparison_stats)."""
+"""Paired comparisons of study records (cranelib.studies.comparison.stats)."""
 
 import numpy as np
 import pytest
 from scipy import stats
 
-from cranelib.studies import comparison_stats as cs
+from cranelib.studies import comparison as cs
 
 
 def _records(a, b, key="r2_fluctuation"):
@@ -59,7 +59,7 @@ def test_paired_ratio_and_errors():
 def test_replicates_needed_is_the_smallest_count_whose_interval_would_exclude_zero():
     from scipy import stats
 
-    from cranelib.studies.comparison_stats import paired_interval
+    from cranelib.studies.comparison import paired_interval
 
     rng = np.random.default_rng(4)
     d = 0.3 + rng.standard_normal(12)          # mean about 0.3, sd about 1: some tens of replicates
@@ -75,7 +75,7 @@ def test_replicates_needed_is_the_smallest_count_whose_interval_would_exclude_ze
 
 
 def test_replicates_needed_of_a_ratio_is_judged_on_its_logarithms():
-    from cranelib.studies.comparison_stats import paired_interval, paired_ratio
+    from cranelib.studies.comparison import paired_interval, paired_ratio
 
     recs = [{"regressor": r, "replicate": k, "e": v} for k, (a, b) in enumerate([(2.0, 1.0), (2.2, 1.0), (1.9, 1.0)])
             for r, v in (("a", a), ("b", b))]

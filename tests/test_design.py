@@ -15,7 +15,7 @@ from cranelib.__main__ import main
 from cranelib.physics.params import CraneParams
 from cranelib.studies.design import (CHECK_RATIO, DesignSettings, GirderFamily, NoDesignError, Requirement,
                                      Verification, brute_force, check_speeds, design, static_root, verify_design)
-from cranelib.studies.design import _secant
+from cranelib.studies.design.search import _secant
 
 FAM = GirderFamily()
 B = FAM.base

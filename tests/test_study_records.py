@@ -1,4 +1,4 @@
-"""The comparison studies' records kept on disk (cranelib/studies/records.py) and reused by the book
+"""The comparison studies' records kept on disk (cranelib/studies/comparison/records.py) and reused by the book
 (``cached_study``) only when their inputs match."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 
 from cranelib import book as bu
 from cranelib.studies import comparison as cmp
-from cranelib.studies import records as rs
+from cranelib.studies import comparison as rs
 
 SETUP = cmp.ComparisonSetup(p=3, profile="quick", regressors=("lm-mlp-fast", "pce", "rbf"))
 KW = dict(setup=SETUP, n_replicates=2, n_samples=40, n_heldout=10, seed=5)

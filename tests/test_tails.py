@@ -10,6 +10,7 @@ from cranelib.physics.qoi import static_midspan_deflection
 from cranelib.surrogate import Surrogate
 from cranelib.surrogate.ensemble import Ensemble, band_scale, coverage
 from cranelib.surrogate.target import StaticTarget, make_target
+from cranelib.studies.tails.study import _fit, _peak_band_coverage
 
 MEANS = np.array([4.5e4, 163.2, 97.9, 97.9, 2.0])  # the paper's mean crane configuration
 
@@ -254,14 +255,14 @@ def test_tail_study_band_coverage_is_measured_on_the_heldout_curves(study):
     from cranelib.inputs.sampling import sample_inputs
     from cranelib.physics.simulate import simulate_batch
     from cranelib.studies import tails
-    from cranelib.studies.comparison import _streams
+    from cranelib.studies.comparison.study import _streams
 
     v = study.variants["static-ens"]
     s = study.settings
     s_design, s_held, s_fit = _streams(5, 1)
     Xtr = sample_inputs(s.n_train, s_design)
     R = simulate_batch(Xtr)
-    model = tails._fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams())
+    model = _fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams())
     Xh = sample_inputs(s.n_heldout, s_held)
     Ch = simulate_batch(Xh).displacement
     assert model.fitted.coverage(Xh, Ch) == study.by_variant("static-ens")[1].band_coverage
@@ -276,7 +277,7 @@ def test_kl_order_alone_is_the_direct_curves_best_fit_in_the_variants_kl_basis()
     from cranelib.physics.qoi import quantities
     from cranelib.physics.simulate import simulate_batch
     from cranelib.studies import tails
-    from cranelib.studies.comparison import _streams
+    from cranelib.studies.comparison.study import _streams
     from cranelib.studies.uq.distribution import ks_distance
     from cranelib.surrogate.target import StaticTarget
 
@@ -286,7 +287,7 @@ def test_kl_order_alone_is_the_direct_curves_best_fit_in_the_variants_kl_basis()
     s_design, _, s_fit = _streams(3, 0)
     Xtr = sample_inputs(s.n_train, s_design)
     R = simulate_batch(Xtr)
-    kl = tails._fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams()).fitted.kl
+    kl = _fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams()).fitted.kl
     X = sample_inputs(300, seed=np.random.default_rng(11))
     C = simulate_batch(X).displacement.astype(np.float32).astype(np.float64)
     sc = StaticTarget().scale(X)[:, None]
@@ -305,7 +306,7 @@ def test_peak_band_counts_a_peak_inside_max_lo_to_max_hi():
 
     m = np.zeros((3, 4))
     lo, hi = m - 1.0, m + np.array([[1.0], [2.0], [3.0]])
-    assert tails._peak_band_coverage(lo, hi, np.array([0.5, 2.5, -1.5])).tolist() == [True, False, False]
+    assert _peak_band_coverage(lo, hi, np.array([0.5, 2.5, -1.5])).tolist() == [True, False, False]
 
 
 def test_bad_tail_study_options_are_one_line_errors():
@@ -329,13 +330,13 @@ def test_band_check_counts_the_band_of_replicate_zero_and_refuses_a_model_withou
 
     from cranelib.inputs.sampling import sample_inputs
     from cranelib.physics.simulate import simulate_batch
-    from cranelib.studies import tail_bands, tails
-    from cranelib.studies.comparison import _streams
+    from cranelib.studies import tails
+    from cranelib.studies.comparison.study import _streams
 
     s = replace(tails.QUICK, n_train=80, n_heldout=30, n_directions=5)
     v = tails.Variant("ens", target="static", regressor="mlp-lbfgs", n_members=3, calibration=0.2,
                       regressor_options=dict(hidden=(8,), max_iter=100))
-    b = tail_bands.band_check(v, s, seed=4)
+    b = tails.band_check(v, s, seed=4)
     assert b.variant == "ens" and b.level == 0.95 and b.scale > 0 and b.n_heldout == 30 and b.n_directions == 5
     assert b.radii.tolist() == list(s.radii)
     for a in (b.coverage_u_by_radius, b.half_width_by_radius, b.err_by_radius):
@@ -345,10 +346,10 @@ def test_band_check_counts_the_band_of_replicate_zero_and_refuses_a_model_withou
     s_design, s_held, s_fit = _streams(4, 0)
     Xtr = sample_inputs(80, s_design)
     R = simulate_batch(Xtr)
-    model = tails._fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams())
+    model = _fit(v, Xtr, R.displacement, R.t, s_fit, CraneParams())
     Xh = sample_inputs(30, s_held)
     assert model.fitted.coverage(Xh, simulate_batch(Xh).displacement) == b.coverage
     with pytest.raises(ValueError, match=r"^variant = 'paper' has no band; allowed: an ensemble"):
-        tail_bands.band_check("paper", s)
+        tails.band_check("paper", s)
     with pytest.raises(ValueError, match=r"^variant = 'nope' is invalid; allowed: a name in VARIANTS or a Variant"):
-        tail_bands.band_check("nope", s)
+        tails.band_check("nope", s)

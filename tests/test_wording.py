@@ -596,7 +596,7 @@ def test_ch11_tails_sentence_both_sides():
 
 def test_ch11_band_sentence_holds_fails_and_names_the_radii():
     from cranelib.book.chapters import ch11_uq as ch11
-    from cranelib.studies.tail_bands import BandCheck
+    from cranelib.studies.tails import BandCheck
 
     def bc(cov, cov_r):
         r = np.arange(6.0)
@@ -664,7 +664,7 @@ def test_ch07_round_off_and_vibration_phrases():
 
 def test_ch10_paired_phrases_on_both_sides():
     from cranelib.book.chapters import ch10_surrogates as ch10
-    from cranelib.studies.comparison_stats import PairedInterval
+    from cranelib.studies.comparison import PairedInterval
 
     ahead = PairedInterval(0.02, 0.01, 0.03, 20, 0.95)
     covers = PairedInterval(0.02, -0.01, 0.05, 20, 0.95)
@@ -684,7 +684,7 @@ def test_ch10_paired_phrases_on_both_sides():
 
 def test_ch10_design_effects_on_both_sides():
     from cranelib.book.chapters import ch10_surrogates as ch10
-    from cranelib.studies.comparison_stats import PairedInterval
+    from cranelib.studies.comparison import PairedInterval
 
     r = {"lm-mlp-fast": PairedInterval(3.0, 2.0, 4.5, 5, 0.95), "gp": PairedInterval(1.6, 1.2, 2.1, 5, 0.95),
          "lm-mlp": PairedInterval(0.95, 0.92, 0.98, 5, 0.95), "rbf": PairedInterval(1.3, 0.8, 2.0, 5, 0.95),
@@ -835,7 +835,7 @@ def test_learned_uq_finding_both_sides():
 def test_learned_tails_finding_from_the_chapters_clauses():
     from cranelib.book import learned as L
     from cranelib.book.chapters import ch11_uq as ch11
-    from cranelib.studies.tail_bands import BandCheck
+    from cranelib.studies.tails import BandCheck
 
     def row(ks, p):
         return {"n_inside": {"fewest": 8, "of": 8}, "ks_daf": {"worst": ks}, "p": p}
@@ -900,7 +900,7 @@ def test_largest_share_phrase_names_the_first_coordinate_only_when_it_is_not_the
 
 def test_needed_words_on_every_side():
     from cranelib.book.chapters import ch10_surrogates as ch10
-    from cranelib.studies.comparison_stats import paired_interval
+    from cranelib.studies.comparison import paired_interval
 
     assert ch10.needed_words(paired_interval([0.4])) == "–"
     assert ch10.needed_words(paired_interval([1.0, -1.0])) == "more than 100,000"

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._io import write_json_atomic
-from ..studies.records import load_records, save_records, study_key
+from ..studies.comparison import load_records, save_records, study_key
 from ..studies.reproduce import load_results, reproduce, run_pipeline
 from .glue import Stopwatch, plain, table
 from .params import chapter_crane, crane_sigma
@@ -170,7 +170,7 @@ def results_for(results_path, profile: str, seed: int, *, crane: dict | None = N
 def cached_study(study, artifacts_dir: str, **arguments):
     """``study(**arguments)`` (a study of :mod:`cranelib.studies.comparison`), or its records read back from
     ``artifacts_dir/study-<name>-<hash>.npz`` when that file was written with the same key
-    (:func:`~cranelib.studies.records.study_key`: the arguments, the package sources, the numerical
+    (:func:`~cranelib.studies.comparison.records.study_key`: the arguments, the package sources, the numerical
     packages' versions); the result is then saved there. Without an ``artifacts_dir`` it simply runs. A study
     returning ``(records, value)`` (the velocity study) is stored and returned the same way."""
     key = study_key(study.__name__, **arguments)

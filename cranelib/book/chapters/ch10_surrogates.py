@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...studies.comparison_stats import MAX_REPLICATES_NEEDED, paired_difference, paired_ratio
+from ...studies.comparison import MAX_REPLICATES_NEEDED, paired_difference, paired_ratio
 from ...studies.reproduce import check_heldout
 from ..glue import fmt_sci, fmt_time, table
 from ..params import parameter_errors
@@ -54,7 +54,7 @@ def verdict_text(r2_values, paper_r2: float, best: str, best_fl: float, lm_fl: f
     """The chapter's one-line verdict: in how many replicates the paper's network with the paper's training
     (``lm-mlp``) reaches the paper's R² (``r2_values``, its replicates' paper-R²), and which regressor ranks
     first by the fluctuation R²; with ``second`` and ``lead`` (the paired interval of ``best`` minus
-    ``second``, :func:`cranelib.studies.comparison_stats.paired_difference`) whether that first place is
+    ``second``, :func:`cranelib.studies.comparison.stats.paired_difference`) whether that first place is
     distinguishable at these replicates."""
     v = np.asarray(r2_values, dtype=float)
     k, n = int(np.sum(v >= paper_r2)), v.size
@@ -213,7 +213,7 @@ def truncation_phrase(p_vel: int, p_disp: int, p: int) -> str:
 
 
 def paired_phrase(iv, scale: float = 1.0, unit: str = "") -> str:
-    """A paired comparison in words (``iv`` a :class:`~cranelib.studies.comparison_stats.PairedInterval`
+    """A paired comparison in words (``iv`` a :class:`~cranelib.studies.comparison.stats.PairedInterval`
     of a difference, shown times ``scale`` in ``unit``): ahead or behind when its interval excludes 0, "not
     distinguishable at these replicates" when it covers 0, no interval from one replicate."""
     m = f"{iv.mean * scale:.2g}{unit}"
@@ -240,7 +240,7 @@ def ranking_table(ranked, intervals: dict) -> str:
 
 
 def needed_words(iv) -> str:
-    """:meth:`~cranelib.studies.comparison_stats.PairedInterval.replicates_needed` in words: ``"about 37"``,
+    """:meth:`~cranelib.studies.comparison.stats.PairedInterval.replicates_needed` in words: ``"about 37"``,
     ``"decided at 12"`` (this many or fewer), ``"more than 100,000"``, ``"–"`` without an interval."""
     n = iv.replicates_needed()
     if n != n:
@@ -254,7 +254,7 @@ def needed_words(iv) -> str:
 
 def design_effect_word(iv) -> str:
     """What a design does to the far-tail error, from the paired ratio random / design (``PairedInterval``
-    of :func:`~cranelib.studies.comparison_stats.paired_ratio`): "lowers" (ratio above 1/0.9), "raises"
+    of :func:`~cranelib.studies.comparison.stats.paired_ratio`): "lowers" (ratio above 1/0.9), "raises"
     (below 0.9) or "barely changes"; "not distinguishable at these replicates" when its interval covers 1."""
     if iv.covers(1.0):
         return "not distinguishable at these replicates"

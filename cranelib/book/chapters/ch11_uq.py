@@ -227,7 +227,7 @@ def tails_short(summary: dict) -> str:
 
 def band_sentence(bc) -> str:
     """Whether an ensemble's stated band holds on fresh configurations and out along the rays (``bc``: a
-    :class:`cranelib.studies.tail_bands.BandCheck`). Fresh inputs: "about as stated" within 2 points of the level;
+    :class:`cranelib.studies.tails.BandCheck`). Fresh inputs: "about as stated" within 2 points of the level;
     a radius covers too few peaks when its share is more than two binomial standard errors of its directions
     below the level."""
     lv = bc.level

@@ -31,12 +31,12 @@ import time
 import numpy as np
 from scipy.stats import norm, qmc
 
-from .._validation import as_positive_int, as_seed
-from ..inputs import InputDistribution
-from .design_problem import (CHECK_RATIO, BruteForceDesign, DesignResult, DesignSettings, GirderFamily, Requirement,
+from ..._validation import as_positive_int, as_seed
+from ...inputs import InputDistribution
+from .problem import (CHECK_RATIO, BruteForceDesign, DesignResult, DesignSettings, GirderFamily, Requirement,
                              SpeedDesign, Verification, _limit_state, _Runs, _say, solver_model, static_root)
-from .design_surrogate import DesignGP, NoDesignError, is_weights, surrogate_root
-from .uq.rare import design_point
+from .surrogate import DesignGP, NoDesignError, is_weights, surrogate_root
+from ..uq.rare import design_point
 
 __all__ = ["Requirement", "GirderFamily", "DesignSettings", "DesignResult", "SpeedDesign", "Verification",
            "BruteForceDesign", "NoDesignError", "CHECK_RATIO", "solver_model", "static_root", "design",

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write
+from ..._io import atomic_write
 
 __all__ = ["RECORDS_FORMAT", "NUMERIC_PACKAGES", "package_digest", "study_key", "save_records", "load_records"]
 
@@ -29,7 +29,7 @@ RECORDS_FORMAT = 1
 #: Packages whose versions are part of a study's key.
 NUMERIC_PACKAGES = ("numpy", "scipy", "numba", "torch", "scikit-learn", "chaospy")
 _ARRAYS = ("curve_max_error", "distance", "heldout_X", "mode_error_share")
-_PACKAGE = Path(__file__).resolve().parent.parent
+_PACKAGE = Path(__file__).resolve().parents[2]
 
 
 def package_digest() -> str:
@@ -81,7 +81,7 @@ def study_key(study: str, **arguments) -> dict:
 def save_records(path, records: list, key: dict, extra=None) -> None:
     """Write ``records`` (and ``extra``, any JSON value, e.g. the velocity study's ``p``) with ``key`` to ``path``
     atomically."""
-    from ..surrogate.fileformat import to_arrays
+    from ...surrogate.fileformat import to_arrays
 
     arrays, meta = {}, []
     for i, rec in enumerate(records):
@@ -107,8 +107,8 @@ def save_records(path, records: list, key: dict, extra=None) -> None:
 
 def load_records(path, key: dict):
     """``(records, extra)`` stored at ``path`` with exactly ``key``, or ``None`` (absent, other key, unreadable)."""
-    from ..surrogate.fileformat import from_arrays
-    from ..surrogate.surrogate import Surrogate
+    from ...surrogate.fileformat import from_arrays
+    from ...surrogate.surrogate import Surrogate
 
     path = Path(path)
     if not path.is_file():

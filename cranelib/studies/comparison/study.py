@@ -39,14 +39,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..inputs import InputDistribution, as_input_distribution
-from ..kl import metrics
-from .._validation import as_positive_int
-from ..physics.params import INPUT_NAMES
-from ..physics.simulate import simulate_batch
-from ..kl.expansion import KLExpansion
-from .reproduce import check_heldout
-from ..inputs.designs import DESIGNS
+from ...inputs import InputDistribution, as_input_distribution
+from ...kl import metrics
+from ..._validation import as_positive_int
+from ...physics.params import INPUT_NAMES
+from ...physics.simulate import simulate_batch
+from ...kl.expansion import KLExpansion
+from ..reproduce import check_heldout
+from ...inputs.designs import DESIGNS
 
 __all__ = ["REGRESSOR_IDS", "ComparisonSetup", "regressor_options", "score", "replicate_study", "velocity_study",
            "learning_curves",
@@ -101,7 +101,7 @@ class ComparisonSetup:
     def n_jobs(self, n_tasks: int) -> int:
         """Worker processes for ``n_tasks`` replicates: ``jobs`` (``"auto"``: the usable cores), at most ``n_tasks``."""
         if self.jobs == "auto":
-            from ..nn.training.threads import usable_cores
+            from ...nn.training.threads import usable_cores
 
             return max(1, min(usable_cores(), n_tasks))
         return max(1, min(self.jobs, n_tasks))
@@ -157,8 +157,8 @@ def score(sur, X, curves) -> dict:
 
 
 def _fit_and_score(name, train, t, held, seed, inputs, setup, kl=None):
-    from ..surrogate.regressors.base import one_blas_thread
-    from ..surrogate.surrogate import Surrogate
+    from ...surrogate.regressors.base import one_blas_thread
+    from ...surrogate.surrogate import Surrogate
 
     (X, C), (Xh, Ch) = train, held
     kw = regressor_options(name, setup.profile, inputs)
@@ -181,7 +181,7 @@ def _fit_and_score(name, train, t, held, seed, inputs, setup, kl=None):
 def _fit_all(train, t, held, seed, inputs, setup, extra, records, progress):
     """Every regressor of ``setup`` on one training set ``(X, curves)`` (one KL fit shared), scored on the
     held-out ``(X, curves)``; records appended."""
-    from ..surrogate.regressors.base import one_blas_thread
+    from ...surrogate.regressors.base import one_blas_thread
 
     with one_blas_thread():  # small dense problems: one BLAS thread is faster on a shared machine
         kl = KLExpansion.fit(train[1], t)

@@ -26,7 +26,7 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import norm
 
-from .._validation import require
+from ..._validation import require
 
 __all__ = ["DesignGP", "SurrogateRoot", "NoDesignError", "surrogate_root", "is_weights"]
 

@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..inputs.sampling import sample_inputs
-from ..physics.params import CraneParams
-from ..physics.qoi import quantities
-from ..physics.simulate import simulate_batch
-from .comparison import _streams
-from .tails import QUICK, VARIANTS, TailSettings, Variant, _band_counts, _design, _fit, _rays
+from ...inputs.sampling import sample_inputs
+from ...physics.params import CraneParams
+from ...physics.qoi import quantities
+from ...physics.simulate import simulate_batch
+from ..comparison.study import _streams
+from .study import QUICK, VARIANTS, TailSettings, Variant, _band_counts, _design, _fit, _rays
 
 __all__ = ["BandCheck", "band_check"]
 

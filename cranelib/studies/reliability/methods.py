@@ -36,14 +36,14 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import norm, qmc
 
-from .._validation import as_positive_int, as_real, as_seed, require
-from ..physics.checks import MAX_DEFLECTION_PER_SPAN
-from ..physics.params import INPUT_NAMES, CraneParams
-from ..physics.simulate import simulate_batch
-from ..inputs import InputDistribution, as_input_distribution
-from .uq.distribution import clopper_pearson
-from .uq.models import UQSetup
-from .uq.rare import design_point, importance_sampling
+from ..._validation import as_positive_int, as_real, as_seed, require
+from ...physics.checks import MAX_DEFLECTION_PER_SPAN
+from ...physics.params import INPUT_NAMES, CraneParams
+from ...physics.simulate import simulate_batch
+from ...inputs import InputDistribution, as_input_distribution
+from ..uq.distribution import clopper_pearson
+from ..uq.models import UQSetup
+from ..uq.rare import design_point, importance_sampling
 
 __all__ = ["METHODS", "ReliabilityEstimate", "reliability", "compare_methods", "u_max_model"]
 

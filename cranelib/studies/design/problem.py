@@ -22,11 +22,11 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import norm
 
-from .._validation import as_positive_int, as_real
-from ..physics.params import CraneParams
-from ..physics.qoi import static_midspan_deflection
-from ..physics.simulate import simulate_batch
-from .reliability import MIN_PROBABILITY
+from ..._validation import as_positive_int, as_real
+from ...physics.params import CraneParams
+from ...physics.qoi import static_midspan_deflection
+from ...physics.simulate import simulate_batch
+from ..reliability.methods import MIN_PROBABILITY
 
 __all__ = ["QUANTITIES", "CHECK_RATIO", "Requirement", "GirderFamily", "Verification", "SpeedDesign", "DesignResult",
            "BruteForceDesign", "DesignSettings", "solver_model", "static_root"]

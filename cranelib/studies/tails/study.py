@@ -48,18 +48,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_positive_int, as_real, check_finite_rows
-from ..inputs.designs import DESIGNS, design_unit
-from ..inputs.sampling import design_inputs
-from ..inputs.sampling import sample_inputs
-from ..kl import metrics
-from ..physics.params import INPUT_NAMES, CraneParams, check_positive_inputs
-from ..physics.qoi import quantities
-from ..physics.simulate import simulate_batch
-from .comparison import _streams
-from .uq.distribution import DEFAULT_LEVELS, exceedance, ks_distance, quantiles
-from .uq.models import evaluate
-from .uq.study import KS_AGREE, tail_limits
+from ..._validation import as_positive_int, as_real, check_finite_rows
+from ...inputs.designs import DESIGNS, design_unit
+from ...inputs.sampling import design_inputs
+from ...inputs.sampling import sample_inputs
+from ...kl import metrics
+from ...physics.params import INPUT_NAMES, CraneParams, check_positive_inputs
+from ...physics.qoi import quantities
+from ...physics.simulate import simulate_batch
+from ..comparison.study import _streams
+from ..uq.distribution import DEFAULT_LEVELS, exceedance, ks_distance, quantiles
+from ..uq.models import evaluate
+from ..uq.study import KS_AGREE, tail_limits
 
 __all__ = ["Variant", "VARIANTS", "TailSettings", "QUICK", "FULL", "TailRecord", "TailStudy", "tail_study",
            "ball_design", "physical_features", "targets_met", "summarize"]
@@ -124,7 +124,7 @@ class Variant:
     calibration: float = 0.1
 
     def check(self):
-        from ..surrogate.target import make_target
+        from ...surrogate.target import make_target
 
         make_target(self.target)
         if self.features not in ("raw", "physical"):
@@ -246,7 +246,7 @@ class _Model:
     """A fitted variant as the model ``X -> curves`` of :mod:`cranelib.studies.uq` (the raw five inputs)."""
 
     def __init__(self, fitted, variant: Variant, base):
-        from ..surrogate.target import make_target
+        from ...surrogate.target import make_target
 
         self.fitted, self.variant, self.base = fitted, variant, base
         # with physical features the regressor sees the features, so the scale is applied here
@@ -268,7 +268,7 @@ class _Model:
     def kl_and_scale(self):
         """``(kl, p, scale)``: the KL expansion the regressor's coordinates belong to, its order and the curves'
         per-configuration scale (a callable of the raw inputs, or None)."""
-        from ..surrogate.target import make_target
+        from ...surrogate.target import make_target
 
         sur = self.fitted.members[0] if hasattr(self.fitted, "members") else self.fitted
         scale = self.scale if self.scale is not None else make_target(self.variant.target).scale
@@ -296,10 +296,10 @@ class _Model:
 
 
 def _fit(variant: Variant, X, C, t, seed, base) -> _Model:
-    from ..surrogate import Surrogate
-    from ..surrogate.ensemble import Ensemble
-    from ..surrogate.regressors.base import one_blas_thread
-    from ..surrogate.target import make_target
+    from ...surrogate import Surrogate
+    from ...surrogate.ensemble import Ensemble
+    from ...surrogate.regressors.base import one_blas_thread
+    from ...surrogate.target import make_target
 
     target = variant.target
     if variant.features == "physical":
