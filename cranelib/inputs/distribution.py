@@ -4,8 +4,9 @@ The five inputs ``[EI, m_b, m_c, m_p, l]`` are independent normals ``mu_i = mean
 ``gamma_i ~ N(0, sigma²)``, i.e. ``mu_i ~ N(mean_i, (sigma mean_i)²)``, with the means of a base
 :class:`~cranelib.physics.params.CraneParams` and ``sigma = 0.1`` in the paper. :class:`InputDistribution`
 holds it once: seeded samples and training designs (:meth:`~InputDistribution.sample`), the quantile map
-(:meth:`~InputDistribution.ppf`), standardized deviations and the Mahalanobis distance
-(:meth:`~InputDistribution.z`, :meth:`~InputDistribution.distance`), and the same distribution for SALib,
+(:meth:`~InputDistribution.ppf`), the map between standard-normal and physical inputs and where it is valid
+(:meth:`~InputDistribution.z`, :meth:`~InputDistribution.x`, :meth:`~InputDistribution.valid`), the Mahalanobis
+distance (:meth:`~InputDistribution.distance`), and the same distribution for SALib,
 OpenTURNS and chaospy (each imported only when asked for).
 
 Designs (``design=``), every one a set of relative perturbations ``gamma`` mapped as above:
@@ -172,6 +173,18 @@ class InputDistribution:
         from scipy.stats import norm
 
         return norm.cdf(self.z(X))
+
+    def x(self, z, scale: float = 1.0) -> np.ndarray:
+        """Physical inputs ``x_i = mean_i (1 + sigma scale z_i)`` (N·m², kg/m, kg, kg, m) of standard-normal rows
+        ``z`` (shape (n, 5) or (5,)): the inverse of :meth:`z`. ``scale`` multiplies ``z`` (``z`` a unit direction,
+        ``scale`` a Mahalanobis distance). Rows outside :meth:`valid` give a non-positive input; no check here
+        (the studies call this in their inner loops and weigh such rows zero)."""
+        return self.mean * (1.0 + self.sigma * scale * np.asarray(z, dtype=float))
+
+    def valid(self, z) -> np.ndarray:
+        """Which standard-normal rows ``z`` (shape (n, 5) or (5,)) map to all-positive inputs: ``z_i > -1/sigma``
+        for every input (shape (n,) of bool); the model is defined there."""
+        return np.all(np.atleast_2d(np.asarray(z)) > -1.0 / self.sigma, axis=1)
 
     def z(self, X) -> np.ndarray:
         """Standardized deviations ``z_i = (x_i / mean_i - 1) / sigma`` of the inputs ``X`` (shape (n, 5), finite):

@@ -25,6 +25,7 @@ from scipy.stats import norm
 from ..._validation import as_positive_int, as_real
 from ...physics.params import CraneParams
 from ...physics.qoi import static_midspan_deflection
+from ...inputs import InputDistribution
 from ...physics.simulate import simulate_batch
 from ..reliability.methods import MIN_PROBABILITY
 
@@ -98,6 +99,7 @@ class GirderFamily:
         if self.s_range[1] > s_top:  # the fundamental period falls as 1/s: keep 20 steps in it
             raise ValueError(f"s_range = {self.s_range!r} is invalid; allowed: an upper end <= {s_top:.3g} (the "
                              f"stiffest girder's fundamental period must hold 20 steps of dt_max = {self.dt_max} s)")
+        object.__setattr__(self, "_unit", InputDistribution(self.base, self.sigma))  # the map's validity: s-free
 
     def check_speed(self, v, name: str = "v") -> float:
         lo, hi = self.v_range
@@ -122,18 +124,24 @@ class GirderFamily:
         n = max(1, math.ceil(t_end / self.dt_max - 1e-9))
         return self.base.with_inputs(self.mean_inputs(s)).replace(v=v, dt=t_end / n)
 
+    def inputs(self, s, v=None) -> InputDistribution:
+        """The random inputs of girder ``s``: ``mean(s) (1 + sigma z)``; their base is :meth:`params` at speed ``v``
+        (the family's base speed and time step where ``v`` is None)."""
+        base = self.base.with_inputs(self.mean_inputs(self.check_scale(s))) if v is None else self.params(s, v)
+        return InputDistribution(base, self.sigma)
+
     def physical(self, s, U) -> np.ndarray:
-        """Inputs ``mean(s) (1 + sigma z)`` for the rows ``z`` of ``U``."""
-        return self.mean_inputs(s) * (1.0 + self.sigma * np.atleast_2d(U))
+        """Inputs ``mean(s) (1 + sigma z)`` for the rows ``z`` of ``U`` (:meth:`InputDistribution.x`)."""
+        return self.inputs(s).x(np.atleast_2d(U))
 
     def valid(self, U) -> np.ndarray:
-        """Rows whose inputs are all positive (``z_i > -1/sigma``)."""
-        return np.all(np.atleast_2d(U) > -1.0 / self.sigma, axis=1)
+        """Rows whose inputs are all positive (``z_i > -1/sigma``; :meth:`InputDistribution.valid`)."""
+        return self._unit.valid(U)
 
     def u_static(self, s, U) -> np.ndarray:
         """Static midspan deflection ``(m_c + m_p) g L³ / (48 EI)`` of the rows ``U``, m (finite for every row: a
         non-positive stiffness, ``z_1 <= -1/sigma``, counts as a tiny one; such rows carry no weight)."""
-        X = self.mean_inputs(s) * np.maximum(1.0 + self.sigma * np.atleast_2d(U), 1e-12)
+        X = self.mean_inputs(s) * np.maximum(1.0 + self.sigma * np.atleast_2d(U), 1e-12)  # x(U), floored above 0
         b = self.base
         return (X[:, 2] + X[:, 3]) * b.g * b.L ** 3 / (48.0 * X[:, 0])
 
@@ -171,8 +179,9 @@ class _Runs:
         ok = self.family.valid(U)
         q = np.full(len(U), np.nan)
         if ok.any():
-            X = self.family.physical(s, U[ok])
-            u = np.asarray(self.model(X, self.family.params(s, v)), dtype=float).reshape(-1)
+            inputs = self.family.inputs(s, v)
+            X = inputs.x(U[ok])
+            u = np.asarray(self.model(X, inputs.base), dtype=float).reshape(-1)
             if u.shape != (int(ok.sum()),) or not np.all(np.isfinite(u)) or np.any(u <= 0):
                 raise ValueError(f"the model returned {u.shape} values for {int(ok.sum())} inputs, or a non-finite or "
                                  "non-positive one; expected positive peak deflections (m)")

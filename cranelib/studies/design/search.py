@@ -1,11 +1,11 @@
 """Designing the girder under uncertainty: the lightest section for each trolley speed, verified by the solver.
 
-The problem is stated in :mod:`.design_problem` (:class:`GirderFamily`, :class:`Requirement`): girders scaled by
+The problem is stated in :mod:`.problem` (:class:`GirderFamily`, :class:`Requirement`): girders scaled by
 ``s`` (mean ``EI = 4.5e4 s⁴`` N·m², ``m_b = 163.2 s²`` kg/m), five inputs scattered by 10 %, the trolley speed
 ``v`` in [0.2, 3.0] m/s, and ``P(u_max > L/600) <= 1e-3``; ``s*(v)`` is the smallest ``s`` meeting it.
 
 The surrogate route (:func:`design`)
-    One GP of ``log(u_max / u_static)`` over ``(log s, v, z)`` (:mod:`.design_surrogate`), learned actively
+    One GP of ``log(u_max / u_static)`` over ``(log s, v, z)`` (:mod:`.surrogate`, on the engine of :mod:`cranelib.studies.reliability.engine`), learned actively
     at the limit states of all the candidate designs at once: for each speed the root ``s`` of the GP's
     ``log P(s) = log pf`` (``scipy.optimize.brentq``), and the solver run where the GP is least sure of the
     side of the limit (AK-IS's U function) until every speed's expected misclassified share is small and its
@@ -32,11 +32,12 @@ import numpy as np
 from scipy.stats import norm, qmc
 
 from ..._validation import as_positive_int, as_seed
-from ...inputs import InputDistribution
 from .problem import (CHECK_RATIO, BruteForceDesign, DesignResult, DesignSettings, GirderFamily, Requirement,
                              SpeedDesign, Verification, _limit_state, _Runs, _say, solver_model, static_root)
-from .surrogate import DesignGP, NoDesignError, is_weights, surrogate_root
+from ..reliability import engine
+from ..reliability.engine import is_weights
 from ..uq.rare import design_point
+from .surrogate import DesignGP, NoDesignError, surrogate_root
 
 __all__ = ["Requirement", "GirderFamily", "DesignSettings", "DesignResult", "SpeedDesign", "Verification",
            "BruteForceDesign", "NoDesignError", "CHECK_RATIO", "solver_model", "static_root", "design",
@@ -66,8 +67,9 @@ def _box(family, req):
 
 # ------------------------------------------------------------------------------------------------ verification
 def _estimate(w, fail, z):
-    y = w * fail
-    p, sd = float(y.mean()), float(y.std(ddof=1) / math.sqrt(y.size))
+    """``(p, lo, hi)``: the importance-sampling estimate and its normal interval ``p -+ z sd`` (``lo`` at least 0)."""
+    p, sd = engine.estimate(w, fail)
+    p, sd = float(p), float(sd)
     return p, float(max(0.0, p - z * sd)), float(p + z * sd)
 
 
@@ -169,12 +171,11 @@ def _form_centre(runs, family, req, s, v):
     nan"), which happens for a design far from the lightest: the origin where the mean configuration already
     exceeds the limit (plain Monte Carlo decides such a design at once); else FORM again from the static design
     point, and where that fails too, the static design point's own ray (a very safe design)."""
-    p = family.params(s, v)
-    mu = family.mean_inputs(s)
+    inputs = family.inputs(s, v)
     static = _static_point(family, req, s)
 
     def curves(X):
-        q = runs(s, v, (np.asarray(X) / mu - 1.0) / family.sigma)
+        q = runs(s, v, inputs.z(np.asarray(X)))
         return np.column_stack([np.zeros_like(q), q])
 
     u = None
@@ -185,8 +186,7 @@ def _form_centre(runs, family, req, s, v):
             if static is None:
                 break
         try:
-            u = design_point(curves, np.array([0.0, 1.0]), req.limit, inputs=InputDistribution(p, family.sigma),
-                             start=start).u
+            u = design_point(curves, np.array([0.0, 1.0]), req.limit, inputs=inputs, start=start).u
         except RuntimeError:  # OpenTURNS' "model returned nan": a step left the physical inputs
             continue
         if np.all(np.isfinite(u)) and np.linalg.norm(u) > 0:
@@ -218,13 +218,7 @@ def _start(gp, runs, family, rng, n_init, s_box, v_box):
 
 def _pick(root, batch):
     """The ``batch`` population points of smallest U, a little apart from each other."""
-    pick = []
-    for i in np.argsort(root.u_values)[: 50 * batch]:
-        if all(np.linalg.norm(root.U[i] - root.U[j]) > 0.1 for j in pick):
-            pick.append(i)
-        if len(pick) == batch:
-            break
-    return root.U[pick]
+    return root.U[engine.pick(root.U, root.u_values, batch)]
 
 
 def _learn(gp, runs, family, req, speeds, s_guess, rngs, st, progress):

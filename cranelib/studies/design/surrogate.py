@@ -6,7 +6,8 @@ girder's curves are 30 times smaller than the paper's, but its amplification fac
 (1.0 to 1.6 over the family), so one GP covers every design. Its inputs are ``log s`` and ``v`` (each
 mapped to [-2, 2] over the box of the study) and the five standard normal coordinates ``z`` of the
 scattered inputs. The GP (scikit-learn) sits on a least-squares linear trend, as in
-:mod:`cranelib.studies.reliability`'s ``"active"`` method.
+:mod:`cranelib.studies.reliability`'s ``"active"`` method (the engine of
+:mod:`cranelib.studies.reliability.engine`, used by both).
 
 The limit state of a candidate design ``(s, v)`` is ``g = y + log u_static(s, z) - log limit`` (the peak
 deflection) or ``g = y - log limit`` (the amplification factor); ``log u_static`` is exact, so only the
@@ -20,23 +21,27 @@ the solver should be run next.
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from scipy import optimize
 from scipy.stats import norm
 
-from ..._validation import require
+from ..reliability.engine import TrendGP, design_point, estimate, is_weights, misclassified, u_function
 
-__all__ = ["DesignGP", "SurrogateRoot", "NoDesignError", "surrogate_root", "is_weights"]
+__all__ = ["DesignGP", "SurrogateRoot", "NoDesignError", "surrogate_root", "MAX_STEPS"]
+
+#: at most this many fixed-point steps of :func:`surrogate_root` (design point, population, root)
+MAX_STEPS = 8
 
 
 class NoDesignError(ValueError):
     """No girder scale in the searched range meets the requirement (or every one does)."""
 
 
-class DesignGP:
-    """A GP of ``y = log(u_max / u_static)`` over ``(log s, v, z)``: a linear trend plus a Matérn GP.
+class DesignGP(TrendGP):
+    """A GP of ``y = log(u_max / u_static)`` over ``(log s, v, z)``: the engine's
+    :class:`~cranelib.studies.reliability.engine.TrendGP` (a linear trend plus a Matérn GP, the residual normalised
+    here for the fast mean-only predictions) on the features below.
 
     Parameters
     ----------
@@ -48,9 +53,9 @@ class DesignGP:
     """
 
     def __init__(self, s_box, v_box, seed=0):
+        super().__init__(seed, scale_here=True, purpose="the design study")
         self.s_box = (math.log(s_box[0]), math.log(s_box[1]))
         self.v_box = (float(v_box[0]), float(v_box[1]))
-        self.seed = seed
         self.F = np.empty((0, 7))
         self.y = np.empty(0)
 
@@ -68,65 +73,26 @@ class DesignGP:
         return np.column_stack([self._scale(ls, self.s_box), self._scale(vv, self.v_box), U])
 
     def add(self, F, y) -> "DesignGP":
-        """Add training rows (``features``, ``log(u_max/u_static)``) and refit."""
+        """Add training rows (``features``, ``log(u_max/u_static)``) and refit on all of them."""
         self.F = np.vstack([self.F, np.atleast_2d(F)])
         self.y = np.append(self.y, y)
-        return self.fit()
-
-    def fit(self) -> "DesignGP":
-        sk = require("sklearn.gaussian_process", "surrogates", "the design study")
-        kernels = require("sklearn.gaussian_process.kernels", "surrogates", "the design study")
-        F, y = self.F, self.y
-        A = np.column_stack([np.ones(len(F)), F])
-        self.coef = np.linalg.lstsq(A, y, rcond=None)[0]
-        kernel = (kernels.ConstantKernel(1.0, (1e-6, 1e4))
-                  * kernels.Matern(np.full(F.shape[1], 3.0), (1e-1, 1e3), nu=2.5)
-                  + kernels.WhiteKernel(1e-10, (1e-14, 1e-5)))
-        r = y - A @ self.coef  # the residual of the trend, normalised here (the mean below skips sklearn's predict)
-        self.r_mean, self.r_std = float(r.mean()), float(r.std()) or 1.0
-        self.gp = sk.GaussianProcessRegressor(kernel, normalize_y=False, n_restarts_optimizer=1,
-                                              random_state=self.seed)
-        with warnings.catch_warnings():  # a length scale at its bound: a nearly linear input, which the trend has
-            warnings.simplefilter("ignore", category=require("sklearn.exceptions", "surrogates", "").ConvergenceWarning)
-            self.gp.fit(F, (r - self.r_mean) / self.r_std)
-        return self
+        return self.fit(self.F, self.y)
 
     @property
     def n_train(self) -> int:
         return int(self.y.size)
-
-    def predict(self, F, std: bool = True, chunk: int = 50_000):
-        """GP mean of ``y`` (and its standard deviation with ``std``) at the feature rows ``F``."""
-        F = np.atleast_2d(F)
-        m = np.empty(len(F))
-        s = np.empty(len(F)) if std else None
-        for a in range(0, len(F), chunk):
-            Fa = F[a:a + chunk]
-            if std:
-                mm, ss = self.gp.predict(Fa, return_std=True)
-                s[a:a + chunk] = ss * self.r_std
-            else:  # the posterior mean alone: sklearn's predict also solves for the variance
-                mm = self.gp.kernel_(Fa, self.gp.X_train_) @ self.gp.alpha_
-            m[a:a + chunk] = self.r_mean + self.r_std * mm + self.coef[0] + Fa @ self.coef[1:]
-        return (m, np.maximum(s, 1e-12)) if std else m
-
-
-def is_weights(U, centre, valid):
-    """Importance weights ``phi(u) / phi(u - centre)`` of the rows of ``U`` drawn from ``Normal(centre, I)``,
-    zero where ``valid`` is False (a non-positive physical input)."""
-    logw = -np.asarray(U) @ centre + 0.5 * centre @ centre
-    return np.where(valid, np.exp(logw), 0.0)
 
 
 class SurrogateRoot:
     """The surrogate's answer at one speed: the root ``s`` of ``P(s) = pf``, the population's design point
     ``centre`` (standard space), the estimate ``prob`` at ``s`` with the sampling standard deviation ``sd`` and
     the expected misclassified share ``misclassified`` (relative to ``prob``), and the U values of the population
-    (``U``, ``u_values``) from which the next solver runs are picked."""
+    (``U``, ``u_values``) from which the next solver runs are picked; ``moves``, the relative move of the root at
+    each fixed-point step (the search stopped at the first one at most its ``rtol``, or after :data:`MAX_STEPS`)."""
 
-    def __init__(self, s, centre, prob, sd, misclassified, U, u_values):
+    def __init__(self, s, centre, prob, sd, misclassified, U, u_values, moves=()):
         self.s, self.centre, self.prob, self.sd = s, centre, prob, sd
-        self.misclassified, self.U, self.u_values = misclassified, U, u_values
+        self.misclassified, self.U, self.u_values, self.moves = misclassified, U, u_values, tuple(moves)
 
     def interval(self, conf=0.95):
         """``(lo, hi)``: sampling error at ``conf`` plus the expected misclassified share, as in AK-IS."""
@@ -135,8 +101,9 @@ class SurrogateRoot:
 
 
 def _design_point(gfun, start, beta_t, h=1e-4):
-    """The point of least norm on ``gfun(U)[0] = 0`` (SLSQP, the constraint's gradient by forward differences in
-    one vectorised call); ``start`` None: along the gradient at the origin, at ``beta_t``."""
+    """The engine's :func:`~cranelib.studies.reliability.engine.design_point` on ``gfun(U)[0] = 0`` inside the box
+    ``|u_i| <= 8``, the constraint's gradient by forward differences in one vectorised call; ``start`` None: along
+    the gradient at the origin, at ``beta_t``."""
     d = 5
     eye = np.eye(d)
 
@@ -147,13 +114,8 @@ def _design_point(gfun, start, beta_t, h=1e-4):
     if start is None:
         g0, grad = val_grad(np.zeros(d))
         start = grad / max(np.linalg.norm(grad), 1e-12) * beta_t
-    res = optimize.minimize(lambda u: 0.5 * u @ u, np.clip(start, -8, 8), jac=lambda u: u, method="SLSQP",
-                            bounds=[(-8.0, 8.0)] * d, constraints=[{"type": "eq", "fun": lambda u: val_grad(u)[0],
-                                          "jac": lambda u: val_grad(u)[1][None]}],
-                            options={"maxiter": 200, "ftol": 1e-10})
-    if not res.success or abs(val_grad(res.x)[0]) > 1e-4:
-        return None
-    return res.x
+    return design_point(lambda u: val_grad(u)[0], np.clip(start, -8, 8), jac=lambda u: val_grad(u)[1][None],
+                        bounds=[(-8.0, 8.0)] * d)
 
 
 def surrogate_root(gp: DesignGP, limit_state, v, s_guess, E, s_range, pf, *, valid, start=None,
@@ -180,7 +142,9 @@ def surrogate_root(gp: DesignGP, limit_state, v, s_guess, E, s_range, pf, *, val
     start : ndarray, optional
         Starting point of the design-point search.
     rtol : float
-        Relative tolerance on ``s`` of the fixed-point iteration (population re-centred at each root).
+        Relative tolerance on ``s`` of the fixed-point iteration: each step re-centres the population at the design
+        point of the current ``s`` and solves for the root again; it stops at the first step that moves the root
+        by at most ``rtol`` (relative), or after :data:`MAX_STEPS` steps (the moves: ``SurrogateRoot.moves``).
 
     Returns
     -------
@@ -189,7 +153,8 @@ def surrogate_root(gp: DesignGP, limit_state, v, s_guess, E, s_range, pf, *, val
     lo_s, hi_s = s_range
     beta_t = float(norm.isf(pf))
     s, centre, h = float(s_guess), start, 1e-3
-    for _ in range(8):
+    moves = []  # |s_new / s - 1| of each step, measured before s is updated
+    for _ in range(MAX_STEPS):
         def gvec(U, s=s):
             return limit_state(s, U, gp.predict(gp.features(s, v, U), std=False))
 
@@ -218,19 +183,16 @@ def surrogate_root(gp: DesignGP, limit_state, v, s_guess, E, s_range, pf, *, val
             s_new = edge
         else:
             s_new = optimize.brentq(logp, lo_s, hi_s, xtol=1e-7 * s, rtol=1e-12)
-        moved = abs(s_new / s - 1)
+        moves.append(abs(s_new / s - 1))
         s = s_new
-        if moved <= rtol:
+        if moves[-1] <= rtol:
             break
     U = centre + E
     ok = valid(U)
     w = is_weights(U, centre, ok)
     m, sd = gp.predict(gp.features(s, v, U))
     g = limit_state(s, U, m)
-    fail = g > 0
-    y = w * fail
-    p = float(y.mean())
-    uval = np.where(ok, np.abs(g) / sd, np.inf)
-    mis = float(np.sum(w * norm.sf(uval)) / w.size / p) if p > 0 else math.inf
-    return SurrogateRoot(s=s, centre=centre, prob=p, sd=float(y.std(ddof=1) / math.sqrt(y.size)),
-                         misclassified=mis, U=U, u_values=uval)
+    p, p_sd = estimate(w, g > 0)
+    uval = np.where(ok, u_function(g, sd), np.inf)
+    return SurrogateRoot(s=s, centre=centre, prob=float(p), sd=float(p_sd), misclassified=misclassified(w, uval, p),
+                         U=U, u_values=uval, moves=tuple(moves))
