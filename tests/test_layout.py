@@ -18,7 +18,7 @@ PKG = ROOT / "cranelib"
 # Layers, lowest first: a module may import its own layer and those below it. kl and nn stand side by side
 # (neither knows the crane nor the other); figures stands alone.
 LAYERS = [
-    {"_validation", "_io"},
+    {"_validation", "_io", "_version"},
     {"physics"},
     {"inputs"},
     {"kl", "nn"},
@@ -138,7 +138,7 @@ def test_no_private_name_crosses_a_folder():
     for name, tgt, attr, _, _ in EDGES:
         if _area_of_file(name) == _area(tgt):
             continue
-        private_mod = any(p.startswith("_") and p not in ("_io", "_validation", "__init__", "__main__")
+        private_mod = any(p.startswith("_") and p not in ("_io", "_validation", "_version", "__init__", "__main__")
                           for p in tgt.split(".")[1:])
         if private_mod or (attr and attr.startswith("_") and attr != "__version__"):
             bad.append(f"{name} imports {tgt}{'.' + attr if attr else ''}")
