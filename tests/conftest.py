@@ -15,12 +15,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT / "book") not in sys.path:  # the builder package, book/builder/, imported as ``builder``
+    sys.path.insert(0, str(ROOT / "book"))
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
 
 
 def _build_module():
-    sys.path.insert(0, str(ROOT / "book"))
-    import build  # noqa: E402  (book/build.py)
+    from builder import stages as build
 
     return build
 

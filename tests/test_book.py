@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-import build  # noqa: E402  (book/build.py)
+from builder import stages as build  # noqa: E402  (book/builder/)
 
 pytestmark = pytest.mark.slow  # builds the quick book and opens every page in Chromium
 
@@ -285,7 +285,7 @@ def test_download_links_resolve(quick_book, browser):
 
 
 def test_downloads_say_what_they_hold_and_stay_under_the_budget(quick_book):
-    from cranelib.book import downloads as dl
+    from builder import downloads as dl
 
     page = _page(quick_book, "book/execution").read_text()
     for scheme in ("implicit", "paper"):

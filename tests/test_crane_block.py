@@ -14,14 +14,14 @@ import yaml
 import cranelib as cl
 from cranelib import book as bu
 from cranelib.book import scorecard
-from cranelib.book.nbcache import ChapterKey
-from cranelib.book.pages import EXAMPLE, example_section, get_code_page
+from builder.cache import ChapterKey
+from builder.pages import EXAMPLE, example_section, get_code_page
 from cranelib.studies.reproduce import CRANE_KEYS, crane_base, crane_differences, reproduce, run_pipeline
 
 ROOT = Path(__file__).resolve().parent.parent
 BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
-import build  # noqa: E402  (book/build.py)
+from builder import stages as build  # noqa: E402  (book/builder/)
 
 FAST = yaml.safe_load((ROOT / EXAMPLE).read_text())["crane"]
 

@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cranelib.book import downloads as dl
+from builder import downloads as dl
 from cranelib.inputs.sampling import sample_inputs
 from cranelib.physics import BatchResponse, CraneParams
 from cranelib.physics.newmark import SCHEMES
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-import build  # noqa: E402  (book/build.py)
+from builder import stages as build  # noqa: E402  (book/builder/)
 
 
 def _batch(n, seed, scheme, base, sigma=0.1, rng=None):

@@ -1,4 +1,4 @@
-"""The builder's executed-notebook cache (cranelib/book/nbcache.py and its use in book/build.py), on small fake
+"""The builder's executed-notebook cache (book/builder/cache.py and its use in the builder), on small fake
 chapters: no chapter is executed."""
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
-from cranelib.book import nbcache
-from cranelib.book.nbcache import BuildCache, ChapterKey, NotebookCache
+from builder import cache as nbcache
+from builder.cache import BuildCache, ChapterKey, NotebookCache
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-import build  # noqa: E402  (book/build.py)
+from builder import stages as build  # noqa: E402  (book/builder/)
 
 ENV = {"python": "3.11", "machine": "x86_64", "lock": "abc", "packages": {"numpy": "2.0"}}
 

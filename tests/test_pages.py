@@ -15,7 +15,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-import build  # noqa: E402  (book/build.py)
+from builder import stages as build  # noqa: E402  (book/builder/)
 
 pytestmark = pytest.mark.slow  # needs the built book
 
@@ -207,7 +207,7 @@ def test_learned_page_follows_the_introduction_and_is_generated():
 
 
 def test_learned_page_states_each_chapters_own_findings(quick_book):
-    from cranelib.book import learned
+    from builder import learned
 
     src = quick_book / "src" / "book"
     values = {c: learned.glued_values(src / f"{c}.ipynb") for c in learned.CHAPTERS}
@@ -221,7 +221,7 @@ def test_learned_page_fits_one_screen_and_links_every_chapter(quick_book, browse
     _open(browser, quick_book, "book/learned", 1400)
     items = browser.execute_script("return Array.from(document.querySelectorAll('article li')).map(li => "
                                    "[li.textContent, Array.from(li.querySelectorAll('a')).map(a => a.href)]);")
-    from cranelib.book import learned
+    from builder import learned
 
     assert len(items) == len(learned.FINDINGS)
     from urllib.parse import unquote, urlparse

@@ -95,7 +95,7 @@ def test_citation_cff_is_valid_cff_1_2():
 
 # --------------------------------------------------------------------------- the "Get the code" page
 def test_get_code_page_text_on_both_sides():
-    from cranelib.book import pages
+    from builder import pages
 
     assert [pages.duration(s) for s in (0.5, 6.97, 8.23, 42.4, 150, 3700)] == ["0.5 s", "7.0 s", "8.2 s", "42 s", "2 min",
                                                                                   "1 h 02 min"]
@@ -109,7 +109,7 @@ def test_get_code_page_text_on_both_sides():
 
 
 def test_repository_url_is_read_from_the_config(tmp_path):
-    from cranelib.book import pages
+    from builder import pages
 
     cfg = tmp_path / "_config.yml"
     cfg.write_text("repository:\n  url: https://example.org/x\n")

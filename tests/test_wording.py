@@ -785,7 +785,7 @@ def test_ch05_verdict_is_a_capitalized_sentence_with_the_bound_as_given():
 
 
 def test_learned_model_finding_both_sides():
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     small = L.model_finding({"mf_diff": 0.004, "mf_peak_ratio": 1.001})
     assert "less than 1 %" in small and "simpler model would serve" in small
@@ -796,7 +796,7 @@ def test_learned_model_finding_both_sides():
 
 
 def test_learned_kl_quantities_finding_every_branch():
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     worse = L.kl_quantities_finding({"p": 10, "err_displacement": 1e-5, "err_velocity": 2e-3, "err_acceleration": 0.18})
     assert "far worse" in worse and "Err(10) = 1.00 × 10⁻⁵" in worse
@@ -807,7 +807,7 @@ def test_learned_kl_quantities_finding_every_branch():
 
 
 def test_learned_replicates_and_design_findings():
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     v = {"n_rep": 1, "lm_fl_med": 0.99949, "paper_position": "above 40% of the replicates", "best": "gp",
          "best_fl_med": 0.99987}
@@ -824,7 +824,7 @@ def test_learned_replicates_and_design_findings():
 
 
 def test_learned_uq_finding_both_sides():
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     v = {"ks_u": 0.004, "sobol_verdict": "agree within their intervals for every input",
          "tail_summary": "in the rare tail it held up here, and only the check shows that"}
@@ -833,7 +833,7 @@ def test_learned_uq_finding_both_sides():
 
 
 def test_learned_tails_finding_from_the_chapters_clauses():
-    from cranelib.book import learned as L
+    from builder import learned as L
     from cranelib.book.chapters import ch11_uq as ch11
     from cranelib.studies.tail_bands import BandCheck
 
@@ -851,7 +851,7 @@ def test_learned_tails_finding_from_the_chapters_clauses():
 
 
 def test_learned_girder_finding_and_the_chapters_own_sentences():
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     g = L.girder_finding({"certified_words": "1 of the 3 designs is certified", "curve_words": "is nearly flat",
                           "v_first": 0.4, "v_last": 3.0, "mass_first": 893.9, "mass_last": 899.0,
@@ -863,7 +863,7 @@ def test_learned_girder_finding_and_the_chapters_own_sentences():
 
 
 def test_learned_page_falls_back_without_stating_a_number_it_did_not_read():
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     page = L.learned_page({"09_beyond": {"verdict_box": "the chapter's own verdict"}}, "quick")
     assert "Chapter 9 finds: the chapter's own verdict." in page
@@ -875,7 +875,7 @@ def test_learned_page_falls_back_without_stating_a_number_it_did_not_read():
 def test_learned_reads_glued_values_from_an_executed_notebook(tmp_path):
     import json
 
-    from cranelib.book import learned as L
+    from builder import learned as L
 
     rec = "application/papermill.record/"
     cells = [{"cell_type": "code", "outputs": [

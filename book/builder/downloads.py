@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_write
-from ..physics import BatchResponse
-from ..physics.params import INPUT_NAMES
-from ..physics.qoi import QOI_NAMES, quantities
-from .glue import fmt_sci
+from cranelib._io import atomic_write
+from cranelib.book.glue import fmt_sci
+from cranelib.physics import BatchResponse
+from cranelib.physics.params import INPUT_NAMES
+from cranelib.physics.qoi import QOI_NAMES, quantities
 
 __all__ = ["Download", "BUDGET_BYTES", "OTHER_ALLOWANCE_BYTES", "SMALL_FILES", "INPUT_UNITS", "QOI_UNITS", "batch_stem", "batch_downloads",
            "write_downloads", "downloads_list", "total_bytes", "size_words"]

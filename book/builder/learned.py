@@ -14,8 +14,8 @@ import ast
 import json
 from pathlib import Path
 
-from ..studies.uq.study import KS_AGREE
-from .glue import fmt_pct, fmt_sci
+from cranelib.book.glue import fmt_pct, fmt_sci
+from cranelib.studies.uq.study import KS_AGREE
 
 __all__ = ["glued_values", "FINDINGS", "model_finding", "kl_quantities_finding", "replicates_finding",
            "design_finding", "uq_finding", "reliability_finding", "scale_finding", "girder_finding", "learned_page",

@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from .glue import table
+from cranelib.book.glue import table
 
 __all__ = ["software_rows", "machine_rows", "duration", "chapter_durations", "repository_url", "get_code_page",
            "write_get_code_page", "example_section", "EXAMPLE"]

@@ -46,7 +46,7 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .._io import atomic_write, write_json_atomic
+from cranelib._io import atomic_write, write_json_atomic
 
 __all__ = ["CACHE_FORMAT", "KEEP", "ENV_PACKAGES", "ChapterKey", "Lookup", "NotebookCache", "BuildCache", "code_cells",
            "chapter_modules", "package_manifest", "environment_record", "input_files", "digest", "splice",
