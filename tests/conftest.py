@@ -21,9 +21,9 @@ CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver"
 
 
 def _build_module():
-    from builder import stages as build
+    from builder import sources
 
-    return build
+    return sources
 
 
 @pytest.fixture(scope="session")

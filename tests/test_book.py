@@ -18,11 +18,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-from builder import stages as build  # noqa: E402  (book/builder/)
+from builder import sources  # noqa: E402  (book/builder/)
 
 pytestmark = pytest.mark.slow  # builds the quick book and opens every page in Chromium
 
-CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
+CHAPTERS = sources.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
            "06_prediction": 3, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 7, "12_scale": 2,

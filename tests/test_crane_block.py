@@ -14,14 +14,14 @@ import yaml
 import cranelib as cl
 from cranelib import book as bu
 from cranelib.book import scorecard
-from builder.cache import ChapterKey
+from builder.key import ChapterKey
 from builder.pages import EXAMPLE, example_section, get_code_page
 from cranelib.studies.reproduce import CRANE_KEYS, crane_base, crane_differences, reproduce, run_pipeline
 
 ROOT = Path(__file__).resolve().parent.parent
 BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
-from builder import stages as build  # noqa: E402  (book/builder/)
+from builder import profiles, sources  # noqa: E402  (book/builder/)
 
 FAST = yaml.safe_load((ROOT / EXAMPLE).read_text())["crane"]
 
@@ -82,11 +82,11 @@ def test_the_builder_refuses_a_bad_block_before_anything_runs(tmp_path):
 
 
 def test_the_block_reaches_the_chapters_and_the_profiles_hold_the_papers_crane():
-    chapters = build.toc_chapters(ROOT / "_toc.yml")
-    declared = {Path(c).name: build.declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
+    chapters = sources.toc_chapters(ROOT / "_toc.yml")
+    declared = {Path(c).name: sources.declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
     profile = yaml.safe_load((BOOK / "profiles" / "quick.yaml").read_text())
     assert crane_differences(profile["crane"]) == {}  # the profiles state the paper's crane
-    out = build.chapter_parameters(declared, [("quick", profile), ("fast", {"crane": FAST})])
+    out = profiles.chapter_parameters(declared, [("quick", profile), ("fast", {"crane": FAST})])
     takes = [n for n in declared if "crane" in declared[n]]
     assert {"02_simulation", "03_kl_convergence", "04_eigenfunctions", "05_training", "06_prediction",
             "08_scorecard", "11_uq", "12_scale", "explorer"} <= set(takes)

@@ -17,7 +17,7 @@ from cranelib.physics.newmark import SCHEMES
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-from builder import stages as build  # noqa: E402  (book/builder/)
+from builder import profiles, sources  # noqa: E402  (book/builder/)
 
 
 def _batch(n, seed, scheme, base, sigma=0.1, rng=None):
@@ -33,9 +33,9 @@ def _batch(n, seed, scheme, base, sigma=0.1, rng=None):
 def _paper_batches():
     """The Monte Carlo batches the paper profile makes: every ``(n_samples, seed)`` of a chapter, in every scheme
     (chapters 3 and 9 also simulate the other scheme), on the grid of the profile's ``dt`` and ``n_modes``."""
-    chapters = build.toc_chapters(ROOT / "_toc.yml")
-    declared = {Path(c).name: build.declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
-    _, params = build.resolve_profile("paper", declared)
+    chapters = sources.toc_chapters(ROOT / "_toc.yml")
+    declared = {Path(c).name: sources.declared_parameters(ROOT / f"{c}.ipynb") for c in chapters}
+    _, params = profiles.resolve_profile("paper", declared)
     mc_chapters = [Path(c).name for c in chapters if "bu.monte_carlo(" in (ROOT / f"{c}.ipynb").read_text()]
     assert {"02_simulation", "03_kl_convergence"} <= set(mc_chapters)
     sizes = {(params[c]["n_samples"], params[c]["seed"], params[c].get("dt", 0.01), params[c].get("n_modes", 10))

@@ -15,12 +15,14 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
-from builder import cache as nbcache
-from builder.cache import BuildCache, ChapterKey, NotebookCache
+from builder import cache as nbcache  # noqa: E402  (book/builder/, on the path by tests/conftest.py)
+from builder import key as cachekey  # noqa: E402
+from builder.cache import BuildCache, NotebookCache  # noqa: E402
+from builder.key import ChapterKey  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-from builder import stages as build  # noqa: E402  (book/builder/)
+from builder import chapter, schedule, sources  # noqa: E402  (book/builder/)
 
 ENV = {"python": "3.11", "machine": "x86_64", "lock": "abc", "packages": {"numpy": "2.0"}}
 
@@ -133,24 +135,24 @@ def test_random_edits_change_the_key_exactly_when_code_or_parameters_change(tmp_
 def test_chapter_modules_follow_mentions_and_imports(tmp_path):
     pkg = _package(tmp_path)
     (pkg / "book/chapters/ch10_x.py").write_text("from .ch11_y import B\n")
-    assert nbcache.chapter_modules(["from cranelib.book.chapters import ch10_x as ch"], pkg) == [
+    assert cachekey.chapter_modules(["from cranelib.book.chapters import ch10_x as ch"], pkg) == [
         "cranelib/book/chapters/ch10_x.py", "cranelib/book/chapters/ch11_y.py"]
-    assert nbcache.chapter_modules(["x = 1  # ch99_missing"], pkg) == []
+    assert cachekey.chapter_modules(["x = 1  # ch99_missing"], pkg) == []
 
 
 def test_describe_changes_names_what_changed(tmp_path):
     pkg = _package(tmp_path)
     old = _key(_chapter(), pkg, {"n": 3, "seed": 1})
-    rec = {"format": nbcache.CACHE_FORMAT, "parts": old.parts, "details": old.details}
-    assert nbcache.describe_changes(None, old) == "no cached run"
-    assert nbcache.describe_changes(rec, _key(_chapter(), pkg, {"n": 4, "seed": 1})) == "parameters changed (n: 3 -> 4)"
+    rec = {"format": cachekey.CACHE_FORMAT, "parts": old.parts, "details": old.details}
+    assert cachekey.describe_changes(None, old) == "no cached run"
+    assert cachekey.describe_changes(rec, _key(_chapter(), pkg, {"n": 4, "seed": 1})) == "parameters changed (n: 3 -> 4)"
     (pkg / "physics/solve.py").write_text("changed\n")
-    assert nbcache.describe_changes(rec, _key(_chapter(), pkg, {"n": 3, "seed": 1})) == \
+    assert cachekey.describe_changes(rec, _key(_chapter(), pkg, {"n": 3, "seed": 1})) == \
         "cranelib changed (cranelib/physics/solve.py)"
     new = _key(_chapter(code=("x = 5",)), pkg, {"n": 3, "seed": 1}, env={**ENV, "python": "3.12"})
-    assert nbcache.describe_changes(rec, new) == "code cells changed; cranelib changed (cranelib/physics/solve.py); " \
+    assert cachekey.describe_changes(rec, new) == "code cells changed; cranelib changed (cranelib/physics/solve.py); " \
                                                  "environment changed (python)"
-    assert nbcache.describe_changes({**rec, "format": -1}, new) == "the cache format changed"
+    assert cachekey.describe_changes({**rec, "format": -1}, new) == "the cache format changed"
 
 
 # ------------------------------------------------------------------------------------------- the store
@@ -297,13 +299,13 @@ def _run_build(tmp_path, repo, monkeypatch, capsys, surrogate=b"trained", reuse=
         nbformat.write(_executed(nb), src_dir / f"{stem}.ipynb")
         return 2.0
 
-    monkeypatch.setattr(build, "run_chapter", fake_run)
+    monkeypatch.setattr(schedule, "run_chapter", fake_run)
     chapters = ["book/05_training", "book/06_prediction"]
     params = {c: {"surrogate_path": str(art / "surrogate.npz")} for c in chapters}
     cache = BuildCache(out / "cache", repo=repo, build_dir=out, artifacts=art, record={"chapters": {}},
-                       producers=build.PRODUCERS, artifact_files=build.ARTIFACT_FILES, reuse=reuse)
+                       producers=schedule.PRODUCERS, artifact_files=schedule.ARTIFACT_FILES, reuse=reuse)
     capsys.readouterr()
-    build.execute(chapters, params, src, logs, art, 1, cache=cache)  # one job: every line printed
+    schedule.execute(chapters, params, src, logs, art, 1, cache=cache)  # one job: every line printed
     return capsys.readouterr().out.splitlines(), ran
 
 
@@ -348,8 +350,8 @@ def test_the_book_chapters_have_keys(tmp_path):
     """The real chapters: every key computes, and chapter 10 depends on its own sentences only."""
     out = tmp_path / "_build"
     cache = BuildCache(out / "cache", repo=ROOT, build_dir=out, artifacts=out / "artifacts", record={"chapters": {}},
-                       producers=build.PRODUCERS, artifact_files=build.ARTIFACT_FILES)
-    for stem in build.toc_chapters(ROOT / "_toc.yml"):
+                       producers=schedule.PRODUCERS, artifact_files=schedule.ARTIFACT_FILES)
+    for stem in sources.toc_chapters(ROOT / "_toc.yml"):
         k = cache.key(stem, {})
         mine = [f for f in k.details["package"] if f.startswith("cranelib/book/chapters/ch")]
         if stem == "book/10_surrogates":
@@ -371,24 +373,24 @@ def test_ready_chapters_start_longest_first_by_the_last_build_or_the_measured_hi
     params = {c: {} for c in chapters}
     params["book/06_prediction"] = {"surrogate_path": "x"}
     ran = []
-    monkeypatch.setattr(build, "run_chapter", lambda stem, *a: ran.append(stem) or 1.0)
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    monkeypatch.setattr(schedule, "run_chapter", lambda stem, *a: ran.append(stem) or 1.0)
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran == ["book/10_surrogates", "book/12_scale", "book/00_intro", "book/05_training", "book/06_prediction"]
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/06_prediction": 50.0, "book/00_intro": 9.0,
                                                                  "book/10_surrogates": 0.0}}))
-    expected = build.expected_seconds(chapters, logs)
-    assert expected["book/10_surrogates"] == build.EXPECTED_SECONDS["10_surrogates"]  # a reused chapter's 0: no time
+    expected = schedule.expected_seconds(chapters, logs)
+    assert expected["book/10_surrogates"] == schedule.EXPECTED_SECONDS["10_surrogates"]  # a reused chapter's 0: no time
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)  # 05 carries its consumer's 50 s, ahead of 00's 9
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)  # 05 carries its consumer's 50 s, ahead of 00's 9
     assert ran == ["book/10_surrogates", "book/12_scale", "book/05_training", "book/06_prediction", "book/00_intro"]
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/00_intro": 900.0}}))
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran[0] == "book/00_intro"
     # a short producer of a long consumer starts before a chapter longer than itself: 5 + 700 > 600
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/05_training": 5.0, "book/06_prediction": 700.0}}))
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran[:2] == ["book/05_training", "book/06_prediction"] and ran[2] == "book/10_surrogates"
 
 
@@ -398,12 +400,12 @@ def test_a_chapter_s_cpu_time_counts_the_processes_it_waited_for():
     burn = ("import time\nt = time.process_time()\nwhile time.process_time() - t < 0.3:\n    pass\n")
     child = f"import subprocess, sys\nsubprocess.run([sys.executable, '-c', {burn!r}], check=True)\n"
     proc = subprocess.Popen([sys.executable, "-c", child])
-    assert build._wait_counting_cpu(proc, "book/zz_probe") == 0
-    cpu = build.CPU_SECONDS.pop("book/zz_probe")
+    assert chapter._wait_counting_cpu(proc, "book/zz_probe") == 0
+    cpu = chapter.CPU_SECONDS.pop("book/zz_probe")
     assert cpu["user"] + cpu["system"] >= 0.3
     proc = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
-    assert build._wait_counting_cpu(proc, "book/zz_probe") == 3 and proc.returncode == 3
-    build.CPU_SECONDS.pop("book/zz_probe")
+    assert chapter._wait_counting_cpu(proc, "book/zz_probe") == 3 and proc.returncode == 3
+    chapter.CPU_SECONDS.pop("book/zz_probe")
 
 
 def _processes_in(folder: Path) -> list[str]:

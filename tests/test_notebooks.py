@@ -14,11 +14,11 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
-from builder import stages as build  # noqa: E402  (book/builder/)
+from builder import profiles, sources, stages  # noqa: E402  (book/builder/)
 
 from cranelib import book as bu  # noqa: E402
 
-CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
+CHAPTERS = sources.toc_chapters(ROOT / "_toc.yml")
 SOURCES = [ROOT / f"{c}.ipynb" for c in CHAPTERS]
 
 
@@ -45,7 +45,7 @@ def test_source_is_output_free_with_one_parameters_cell(path):
     assert len(params) == 1, f"{path.name}: {len(params)} cells tagged 'parameters'"
     src = params[0].source
     assert src.strip().splitlines()[-1].split("#")[0].strip() == "bu.declare(globals())"
-    assigned = build.parameter_assignments(src)
+    assigned = sources.parameter_assignments(src)
     names = [name for name, _, _ in assigned]
     assert names, "no parameters declared"
     for name, value, annotation in assigned:
@@ -60,9 +60,9 @@ def test_source_is_output_free_with_one_parameters_cell(path):
 
 
 def test_profiles_only_use_declared_parameters():
-    declared = {Path(c).name: build.declared_parameters(ROOT / f"{c}.ipynb") for c in CHAPTERS}
+    declared = {Path(c).name: sources.declared_parameters(ROOT / f"{c}.ipynb") for c in CHAPTERS}
     for prof in sorted((BOOK / "profiles").glob("*.yaml")):
-        out = build.chapter_parameters(declared, [(prof.name, yaml.safe_load(prof.read_text()))])
+        out = profiles.chapter_parameters(declared, [(prof.name, yaml.safe_load(prof.read_text()))])
         assert out  # raises BuildError on an unknown key or a bad value
 
 
@@ -255,9 +255,9 @@ def test_builder_refuses_a_misspelt_only_chapter(tmp_path):
 def test_a_second_only_build_reuses_its_staging_folder(tmp_path, monkeypatch):
     # the chapters themselves are not executed here (test_params_overlay_reaches_the_chapters does that)
     ran = []
-    monkeypatch.setattr(build, "execute", lambda run, *a, **k: ran.append(list(run)) or {c: 0.0 for c in run})
-    monkeypatch.setattr(build, "finish_notebook", lambda path: None)
+    monkeypatch.setattr(stages, "execute", lambda run, *a, **k: ran.append(list(run)) or {c: 0.0 for c in run})
+    monkeypatch.setattr(stages, "finish_notebook", lambda path: None)
     for _ in range(2):  # the second run used to stop on the existing _build/src/_static (FileExistsError)
-        out = build.build("quick", output=str(tmp_path), only=["00_intro"])
+        out = stages.build("quick", output=str(tmp_path), only=["00_intro"])
     assert ran == [["book/00_intro"], ["book/00_intro"]]
     assert sorted(p.name for p in (out / "src" / "_static").iterdir()) == sorted(p.name for p in (BOOK / "_static").iterdir())

@@ -15,7 +15,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-from builder import stages as build  # noqa: E402  (book/builder/)
+from builder import sources  # noqa: E402  (book/builder/)
 
 pytestmark = pytest.mark.slow  # needs the built book
 
@@ -41,7 +41,7 @@ def _open(browser, build_dir, stem, width):
 
 
 def test_the_new_pages_are_in_the_toc_after_the_chapters():
-    pages = build.toc_pages(ROOT / "_toc.yml")
+    pages = sources.toc_pages(ROOT / "_toc.yml")
     chapters = [p for p in pages if re.match(r"book/\d\d_", p)]
     assert all(pages.index(p) > pages.index(chapters[-1]) for p in PAGES)
     assert pages.index("book/api") < pages.index("book/execution") < pages.index("book/cite")
@@ -164,7 +164,7 @@ def test_get_code_page(quick_book):
     assert "environment/requirements.txt" in text and "environment/system-deps.sh" in text
     url = (yaml.safe_load((ROOT / "_config.yml").read_text()).get("repository") or {}).get("url") or ""
     assert (f"git clone {url} cranelib" if url else "repository.url") in text
-    for stem in build.toc_chapters(ROOT / "_toc.yml"):
+    for stem in sources.toc_chapters(ROOT / "_toc.yml"):
         name = Path(stem).name
         assert re.search(rf"\n{name}\s+[\d.]+ (s|min)\s", text), f"no run time for {name}"
         assert f"--only {name}" in text
@@ -201,9 +201,9 @@ def test_cite_page_has_bibtex_for_the_paper_and_the_companion(quick_book):
 
 # --------------------------------------------------------------------------- "What we learned"
 def test_learned_page_follows_the_introduction_and_is_generated():
-    pages = build.toc_pages(ROOT / "_toc.yml")
-    assert pages.index("book/learned") == 1 and "book/learned" in build.GENERATED
-    assert "book/learned" not in build.toc_chapters(ROOT / "_toc.yml")
+    pages = sources.toc_pages(ROOT / "_toc.yml")
+    assert pages.index("book/learned") == 1 and "book/learned" in sources.GENERATED
+    assert "book/learned" not in sources.toc_chapters(ROOT / "_toc.yml")
 
 
 def test_learned_page_states_each_chapters_own_findings(quick_book):

@@ -1,17 +1,25 @@
-"""Pages the book builder writes itself from the build's own record (besides the execution page of
-``book/build.py``): "Get the code" (``book/get_code.md``), with the repository named in ``_config.yml`` and
-each chapter's run time in this build beside the command that reruns it.
+"""Pages the book builder writes itself from the build's own record: "Execution and downloads"
+(``book/execution.md``: when, from which code, on which machine, each chapter's run time and status, the
+downloads) and "Get the code" (``book/get_code.md``), with the repository named in ``_config.yml`` and each
+chapter's run time in this build beside the command that reruns it.
 """
 
 from __future__ import annotations
 
+import datetime
 import os
+import subprocess
 import sys
 from pathlib import Path
 
+import nbformat
+
 from cranelib.book.glue import table
 
-__all__ = ["software_rows", "machine_rows", "duration", "chapter_durations", "repository_url", "get_code_page",
+from .downloads import BUDGET_BYTES, downloads_list, size_words, total_bytes, write_downloads
+from .sources import ROOT
+
+__all__ = ["write_execution_page", "software_rows", "machine_rows", "duration", "chapter_durations", "repository_url", "get_code_page",
            "write_get_code_page", "example_section", "EXAMPLE"]
 
 
@@ -202,5 +210,84 @@ def write_get_code_page(src_dir, chapters, config_path, profile: str, params_fil
                          section)
     path = Path(src_dir) / "book" / "get_code.md"
     path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+# --------------------------------------------------------------------------------- execution page
+def _commit() -> str:
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+    if head.returncode != 0:
+        return "unknown (not a git checkout)"
+    return head.stdout.strip() + (" with uncommitted changes" if dirty.stdout.strip() else "")
+
+
+def write_execution_page(src_dir: Path, chapters: list[str], artifacts: Path, info: dict) -> Path:
+    """``src/book/execution.md``: when, from which code, on which machine and software, each chapter's run
+    time and status (from papermill's record in the executed notebook), and the downloads."""
+    rows = []
+    for c in chapters:
+        nb_path = src_dir / f"{c}.ipynb"
+        meta = nbformat.read(nb_path, as_version=4).metadata if nb_path.is_file() else {}
+        pm = meta.get("papermill", {})
+        status = ("failed" if pm.get("exception") else "ok") if pm else "not executed in this build"
+        if meta.get("cranelib_cache", {}).get("reused") and status == "ok":
+            status = f"ok (reused: run of {str(pm.get('start_time', ''))[:16].replace('T', ' ')} UTC, same key)"
+        dur = f"{pm['duration']:.1f} s" if isinstance(pm.get("duration"), (int, float)) else "–"
+        name = Path(c).name
+        link = f"{{download}}`{name}.ipynb <{name}.ipynb>`" if nb_path.is_file() else "–"
+        rows.append(f"| {name} | {status} | {dur} | {link} |")
+    down = src_dir / "book" / "downloads"
+    built = (info.get("chapters") or {}).values()
+    samples = {(p["n_samples"], p["seed"]) for p in built if "n_samples" in p and "seed" in p}
+    downloads = write_downloads(artifacts, down, samples=samples if built else None)
+    notebooks = [src_dir / f"{c}.ipynb" for c in chapters if (src_dir / f"{c}.ipynb").is_file()]
+    total, data = total_bytes(downloads, notebooks), total_bytes(downloads)
+    if total > BUDGET_BYTES:
+        print(f"book: warning: the downloads total {size_words(total)}, over the budget of {size_words(BUDGET_BYTES)}",
+              flush=True)
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    table = lambda pairs: "\n".join(f"| {k} | {v} |" for k, v in pairs)  # noqa: E731
+    text = f"""# Execution and downloads
+
+Every number in this book was computed by the build described here. Timings quoted in the chapters are
+measured on this machine, in this build.
+
+| build | |
+|:--|:--|
+| date | {now} |
+| profile | `{info['profile']}`{' + `' + str(info['params_file']) + '`' if info.get('params_file') else ''} |
+| cranelib commit | `{_commit()}` |
+| source digest | `{info['source_digest'][:16]}` |
+
+| machine | |
+|:--|:--|
+{table(machine_rows())}
+
+| software | version |
+|:--|:--|
+{table(software_rows())}
+
+## The chapters
+
+| chapter | status | run time | executed notebook |
+|:--|:--|--:|:--|
+{chr(10).join(rows)}
+
+## Downloads
+
+The data this build produced, each file with what it holds. With the executed notebooks above, the downloads
+of this site come to {size_words(total)} ({size_words(data)} of data, {size_words(total - data)} of notebooks).
+A Monte Carlo batch with all four curves (deflection, velocity, acceleration, swing angle; float64) is not
+offered: `python -m cranelib simulate --samples N --seed SEED --scheme SCHEME --out batch.npz` recomputes it.
+
+{downloads_list(downloads)}
+"""
+    path = src_dir / "book" / "execution.md"
     path.write_text(text)
     return path
