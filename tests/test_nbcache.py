@@ -244,6 +244,65 @@ def test_a_damaged_entry_misses(tmp_path):
     assert not NotebookCache(tmp_path / "cache").lookup(key).hit
 
 
+def _damaged(entry: Path, how: str) -> None:
+    """Damage a stored entry: an output's text edited (still valid JSON), a file truncated, an artifact edited."""
+    nb_path = entry / "notebook.ipynb"
+    if how == "edited notebook":
+        nb = json.loads(nb_path.read_text())
+        cell = next(c for c in nb["cells"] if c["cell_type"] == "code" and c.get("outputs"))
+        cell["outputs"][0]["text"] = ["out 1 (edited)\n"]
+        nb_path.write_text(json.dumps(nb))
+    elif how == "truncated notebook":
+        nb_path.write_bytes(nb_path.read_bytes()[:100])
+    elif how == "truncated entry.json":
+        (entry / "entry.json").write_bytes((entry / "entry.json").read_bytes()[:100])
+    elif how == "edited artifact":
+        (entry / "artifacts" / "surrogate.npz").write_bytes(b"not the trained one")
+    elif how == "missing artifact":
+        (entry / "artifacts" / "surrogate.npz").unlink()
+
+
+@pytest.mark.parametrize("how, named", [
+    ("edited notebook", "notebook.ipynb does not match the SHA-256 recorded in entry.json"),
+    ("truncated notebook", "notebook.ipynb does not match the SHA-256 recorded in entry.json"),
+    ("truncated entry.json", "entry.json is unreadable: JSONDecodeError"),
+    ("edited artifact", "artifacts/surrogate.npz does not match the SHA-256 recorded in entry.json"),
+    ("missing artifact", "artifacts/surrogate.npz is missing")])
+def test_a_damaged_entry_is_named_dropped_and_missed(tmp_path, how, named):
+    """Every file an entry serves is checked against the digest entry.json records: an altered notebook (valid
+    JSON, one output changed) was served as "reused"; a truncated notebook or entry.json crashed the build."""
+    pkg = _package(tmp_path)
+    key = _key(_chapter(), pkg)
+    art = tmp_path / "art"
+    art.mkdir()
+    (art / "surrogate.npz").write_bytes(b"trained")
+    entry = _stored(tmp_path, _chapter(), key, {"surrogate.npz": art / "surrogate.npz"})
+    cache = NotebookCache(tmp_path / "cache")
+    assert cache.lookup(key).hit and cache.damage(entry)[1] is None
+    _damaged(entry, how)
+    look = cache.lookup(key)
+    assert not look.hit and named in look.why and f"the cached run 10_x/{entry.name} was damaged" in look.why, look.why
+    assert not entry.exists()  # dropped: the next store writes a sound one
+    assert cache.lookup(key).why == "no cached run"
+
+
+@pytest.mark.parametrize("how", ["edited notebook", "truncated notebook", "truncated entry.json", "edited artifact"])
+def test_the_build_executes_a_chapter_whose_cached_run_is_damaged(tmp_path, monkeypatch, capsys, how):
+    """The builder's view: the damaged chapter is executed again, the line says why, the fresh run is stored
+    and reused next time; the sound consumer is reused (its input, the surrogate, is the same)."""
+    repo = _repo(tmp_path)
+    _run_build(tmp_path, repo, monkeypatch, capsys)
+    entry = next((tmp_path / "out" / "_build" / "cache" / "05_training").iterdir())
+    _damaged(entry, how)
+    lines, ran = _run_build(tmp_path, repo, monkeypatch, capsys)
+    assert ran == ["book/05_training"], lines
+    line = next(ln for ln in lines if "05_training: executed" in ln)
+    assert f"(the cached run 05_training/{entry.name} was damaged (" in line, line
+    assert any("06_prediction: reused" in ln for ln in lines), lines
+    lines, ran = _run_build(tmp_path, repo, monkeypatch, capsys)
+    assert ran == [] and sum(": reused (key " in ln for ln in lines) == 2, lines
+
+
 def test_prune_keeps_the_newest_entries(tmp_path):
     pkg = _package(tmp_path)
     keys = [_key(_chapter(), pkg, {"n": n}) for n in range(nbcache.KEEP + 2)]

@@ -2,12 +2,16 @@
 (:mod:`builder.key`), reused while the key matches.
 
 Layout: ``<build>/_build/cache/<chapter>/<key[:20]>/`` holds ``entry.json`` (the key, its parts with the
-details needed to say what changed, the run's time), ``notebook.ipynb`` (the executed notebook) and
+details needed to say what changed, the run's time, the SHA-256 of every file the entry serves), ``notebook.ipynb`` (the executed notebook) and
 ``artifacts/`` (the files the chapter produces for others, e.g. ``surrogate.npz``, restored on reuse).
 An entry is built in a temporary folder (``.tmp-...``, every file written via :mod:`cranelib._io`) and
 published by one ``os.rename``: an interrupted build leaves no half-written entry, and its temporary folder
 is removed by the next build. The newest :data:`KEEP` entries of each chapter are kept (so that switching
 between profiles reuses both).
+
+Nothing is served unchecked: a lookup compares the notebook and each artifact with the digests ``entry.json``
+records (:meth:`NotebookCache.damage`); an entry that differs (an edited output, a truncated file, an
+unreadable ``entry.json``) is named in the build's line, removed, and its chapter executed again.
 """
 
 from __future__ import annotations
@@ -112,19 +116,53 @@ class NotebookCache:
                 rec = json.loads((e / "entry.json").read_text())
             except (OSError, ValueError):
                 continue
-            out.append((e, rec))
+            if isinstance(rec, dict):
+                out.append((e, rec))
         return sorted(out, key=lambda er: er[1].get("stored", ""), reverse=True)
 
     def lookup(self, key: ChapterKey) -> Lookup:
-        """A hit when an entry with this key exists and holds its notebook; else the reason, from the newest
-        earlier entry of the chapter."""
+        """A hit when an entry with this key exists and every file it serves matches the digest its ``entry.json``
+        records (:meth:`damage`); else the reason, from the newest earlier entry of the chapter. A damaged entry
+        is named in the reason and removed (the chapter is executed again and stored anew)."""
         e = self.entry_path(key)
-        if (e / "entry.json").is_file() and (e / "notebook.ipynb").is_file():
-            rec = json.loads((e / "entry.json").read_text())
+        if e.is_dir():
+            rec, damage = self.damage(e)
+            if damage:
+                shutil.rmtree(e, ignore_errors=True)
+                return Lookup(False, None, f"the cached run {e.parent.name}/{e.name} was damaged ({damage}); "
+                                           "it was dropped")
             if rec.get("key") == key.key:
                 return Lookup(True, e, "", rec.get("render") != key.render, rec)
         earlier = self.entries(key.stem)
         return Lookup(False, None, describe_changes(earlier[0][1] if earlier else None, key))
+
+    @staticmethod
+    def damage(entry: Path) -> tuple[dict, str | None]:
+        """``(record, None)`` for a sound entry, else ``(record or {}, what is wrong)``: ``entry.json`` missing or
+        not a JSON mapping, no recorded digests, or a served file (the notebook, an artifact) missing or not
+        matching its recorded SHA-256 (an edit, a truncation, a disk error)."""
+        try:
+            rec = json.loads((entry / "entry.json").read_text())
+        except FileNotFoundError:
+            return {}, "entry.json is missing"
+        except (OSError, ValueError) as exc:  # ValueError: not JSON, or truncated
+            return {}, f"entry.json is unreadable: {type(exc).__name__}: {exc}"
+        if not isinstance(rec, dict):
+            return {}, "entry.json holds no mapping"
+        files = rec.get("files")
+        if not isinstance(files, dict) or "notebook.ipynb" not in files:
+            return rec, "entry.json records no digest of notebook.ipynb"
+        for rel, sha in sorted(files.items()):
+            if rel != "notebook.ipynb" and not (rel.startswith("artifacts/") and ".." not in rel):
+                return rec, f"entry.json names a file outside the entry: {rel!r}"
+            got = file_digest(entry / rel)
+            if got is None:
+                return rec, f"{rel} is missing"
+            if got != sha:
+                return rec, f"{rel} does not match the SHA-256 recorded in entry.json"
+        if sorted(f"artifacts/{n}" for n in rec.get("artifacts", {})) != sorted(r for r in files if r != "notebook.ipynb"):
+            return rec, "entry.json's artifacts and digests disagree"
+        return rec, None
 
     def store(self, key: ChapterKey, notebook: Path, artifacts: dict[str, Path], seconds: float) -> Path:
         """Publish an entry: the executed ``notebook``, the produced ``artifacts`` (``{name: path}``) and
@@ -136,17 +174,18 @@ class NotebookCache:
         tmp.mkdir()
         try:
             _copy_atomic(notebook, tmp / "notebook.ipynb")
+            files = {"notebook.ipynb": file_digest(tmp / "notebook.ipynb")}  # what the entry will serve
             produced = {}
             if artifacts:
                 (tmp / "artifacts").mkdir()
             for name, path in sorted(artifacts.items()):
                 _copy_atomic(path, tmp / "artifacts" / name)
-                produced[name] = file_digest(path)
+                produced[name] = files[f"artifacts/{name}"] = file_digest(tmp / "artifacts" / name)
             now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")
             write_json_atomic(tmp / "entry.json", {
                 "format": CACHE_FORMAT, "stem": key.stem, "key": key.key, "parts": key.parts,
                 "details": key.details, "render": key.render, "seconds": seconds, "stored": now,
-                "artifacts": produced})
+                "artifacts": produced, "files": files})
             if final.exists():  # an equal entry published meanwhile (or a damaged one): replace it
                 shutil.rmtree(final)
             os.rename(tmp, final)
@@ -263,7 +302,13 @@ class BuildCache:
         look = self.store_.lookup(key)
         if not look.hit:
             return key, look.why
-        restored = self.store_.restore(look.entry, self.source(stem), Path(src_dir) / f"{stem}.ipynb", self.artifacts)
+        try:
+            restored = self.store_.restore(look.entry, self.source(stem), Path(src_dir) / f"{stem}.ipynb",
+                                           self.artifacts)
+        except (OSError, ValueError) as exc:  # checked by its digests, yet unreadable (e.g. stored damaged)
+            shutil.rmtree(look.entry, ignore_errors=True)
+            return key, (f"the cached run {look.entry.parent.name}/{look.entry.name} could not be read "
+                         f"({type(exc).__name__}: {exc}); it was dropped")
         what = ["code, parameters, package, environment and inputs unchanged"]
         if look.prose_changed:
             what.append("prose changed: the current markdown spliced in")

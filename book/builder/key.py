@@ -39,7 +39,7 @@ __all__ = ["CACHE_FORMAT", "ENV_PACKAGES", "ChapterKey", "code_cells", "chapter_
            "environment_record", "input_files", "digest", "file_digest", "describe_changes"]
 
 #: Bumped when the layout of an entry or the meaning of a key part changes (every entry then misses).
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2  # 2: entry.json records the digest of every file the entry serves
 #: Entries kept per chapter (newest first).
 #: Installed packages whose versions are part of the environment part of the key.
 ENV_PACKAGES = ("numpy", "scipy", "numba", "llvmlite", "torch", "scikit-learn", "SALib", "openturns", "chaospy",
