@@ -18,11 +18,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-import build  # noqa: E402  (book/build.py)
+from builder import sources  # noqa: E402  (book/builder/)
 
 pytestmark = pytest.mark.slow  # builds the quick book and opens every page in Chromium
 
-CHAPTERS = build.toc_chapters(ROOT / "_toc.yml")
+CHAPTERS = sources.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
            "06_prediction": 3, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 7, "12_scale": 2,
@@ -285,7 +285,7 @@ def test_download_links_resolve(quick_book, browser):
 
 
 def test_downloads_say_what_they_hold_and_stay_under_the_budget(quick_book):
-    from cranelib.book import downloads as dl
+    from builder import downloads as dl
 
     page = _page(quick_book, "book/execution").read_text()
     for scheme in ("implicit", "paper"):

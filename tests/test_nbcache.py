@@ -1,4 +1,4 @@
-"""The builder's executed-notebook cache (cranelib/book/nbcache.py and its use in book/build.py), on small fake
+"""The builder's executed-notebook cache (book/builder/cache.py and its use in the builder), on small fake
 chapters: no chapter is executed."""
 
 from __future__ import annotations
@@ -15,12 +15,14 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
-from cranelib.book import nbcache
-from cranelib.book.nbcache import BuildCache, ChapterKey, NotebookCache
+from builder import cache as nbcache  # noqa: E402  (book/builder/, on the path by tests/conftest.py)
+from builder import key as cachekey  # noqa: E402
+from builder.cache import BuildCache, NotebookCache  # noqa: E402
+from builder.key import ChapterKey  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-import build  # noqa: E402  (book/build.py)
+from builder import chapter, schedule, sources  # noqa: E402  (book/builder/)
 
 ENV = {"python": "3.11", "machine": "x86_64", "lock": "abc", "packages": {"numpy": "2.0"}}
 
@@ -133,24 +135,24 @@ def test_random_edits_change_the_key_exactly_when_code_or_parameters_change(tmp_
 def test_chapter_modules_follow_mentions_and_imports(tmp_path):
     pkg = _package(tmp_path)
     (pkg / "book/chapters/ch10_x.py").write_text("from .ch11_y import B\n")
-    assert nbcache.chapter_modules(["from cranelib.book.chapters import ch10_x as ch"], pkg) == [
+    assert cachekey.chapter_modules(["from cranelib.book.chapters import ch10_x as ch"], pkg) == [
         "cranelib/book/chapters/ch10_x.py", "cranelib/book/chapters/ch11_y.py"]
-    assert nbcache.chapter_modules(["x = 1  # ch99_missing"], pkg) == []
+    assert cachekey.chapter_modules(["x = 1  # ch99_missing"], pkg) == []
 
 
 def test_describe_changes_names_what_changed(tmp_path):
     pkg = _package(tmp_path)
     old = _key(_chapter(), pkg, {"n": 3, "seed": 1})
-    rec = {"format": nbcache.CACHE_FORMAT, "parts": old.parts, "details": old.details}
-    assert nbcache.describe_changes(None, old) == "no cached run"
-    assert nbcache.describe_changes(rec, _key(_chapter(), pkg, {"n": 4, "seed": 1})) == "parameters changed (n: 3 -> 4)"
+    rec = {"format": cachekey.CACHE_FORMAT, "parts": old.parts, "details": old.details}
+    assert cachekey.describe_changes(None, old) == "no cached run"
+    assert cachekey.describe_changes(rec, _key(_chapter(), pkg, {"n": 4, "seed": 1})) == "parameters changed (n: 3 -> 4)"
     (pkg / "physics/solve.py").write_text("changed\n")
-    assert nbcache.describe_changes(rec, _key(_chapter(), pkg, {"n": 3, "seed": 1})) == \
+    assert cachekey.describe_changes(rec, _key(_chapter(), pkg, {"n": 3, "seed": 1})) == \
         "cranelib changed (cranelib/physics/solve.py)"
     new = _key(_chapter(code=("x = 5",)), pkg, {"n": 3, "seed": 1}, env={**ENV, "python": "3.12"})
-    assert nbcache.describe_changes(rec, new) == "code cells changed; cranelib changed (cranelib/physics/solve.py); " \
+    assert cachekey.describe_changes(rec, new) == "code cells changed; cranelib changed (cranelib/physics/solve.py); " \
                                                  "environment changed (python)"
-    assert nbcache.describe_changes({**rec, "format": -1}, new) == "the cache format changed"
+    assert cachekey.describe_changes({**rec, "format": -1}, new) == "the cache format changed"
 
 
 # ------------------------------------------------------------------------------------------- the store
@@ -242,6 +244,65 @@ def test_a_damaged_entry_misses(tmp_path):
     assert not NotebookCache(tmp_path / "cache").lookup(key).hit
 
 
+def _damaged(entry: Path, how: str) -> None:
+    """Damage a stored entry: an output's text edited (still valid JSON), a file truncated, an artifact edited."""
+    nb_path = entry / "notebook.ipynb"
+    if how == "edited notebook":
+        nb = json.loads(nb_path.read_text())
+        cell = next(c for c in nb["cells"] if c["cell_type"] == "code" and c.get("outputs"))
+        cell["outputs"][0]["text"] = ["out 1 (edited)\n"]
+        nb_path.write_text(json.dumps(nb))
+    elif how == "truncated notebook":
+        nb_path.write_bytes(nb_path.read_bytes()[:100])
+    elif how == "truncated entry.json":
+        (entry / "entry.json").write_bytes((entry / "entry.json").read_bytes()[:100])
+    elif how == "edited artifact":
+        (entry / "artifacts" / "surrogate.npz").write_bytes(b"not the trained one")
+    elif how == "missing artifact":
+        (entry / "artifacts" / "surrogate.npz").unlink()
+
+
+@pytest.mark.parametrize("how, named", [
+    ("edited notebook", "notebook.ipynb does not match the SHA-256 recorded in entry.json"),
+    ("truncated notebook", "notebook.ipynb does not match the SHA-256 recorded in entry.json"),
+    ("truncated entry.json", "entry.json is unreadable: JSONDecodeError"),
+    ("edited artifact", "artifacts/surrogate.npz does not match the SHA-256 recorded in entry.json"),
+    ("missing artifact", "artifacts/surrogate.npz is missing")])
+def test_a_damaged_entry_is_named_dropped_and_missed(tmp_path, how, named):
+    """Every file an entry serves is checked against the digest entry.json records: an altered notebook (valid
+    JSON, one output changed) was served as "reused"; a truncated notebook or entry.json crashed the build."""
+    pkg = _package(tmp_path)
+    key = _key(_chapter(), pkg)
+    art = tmp_path / "art"
+    art.mkdir()
+    (art / "surrogate.npz").write_bytes(b"trained")
+    entry = _stored(tmp_path, _chapter(), key, {"surrogate.npz": art / "surrogate.npz"})
+    cache = NotebookCache(tmp_path / "cache")
+    assert cache.lookup(key).hit and cache.damage(entry)[1] is None
+    _damaged(entry, how)
+    look = cache.lookup(key)
+    assert not look.hit and named in look.why and f"the cached run 10_x/{entry.name} was damaged" in look.why, look.why
+    assert not entry.exists()  # dropped: the next store writes a sound one
+    assert cache.lookup(key).why == "no cached run"
+
+
+@pytest.mark.parametrize("how", ["edited notebook", "truncated notebook", "truncated entry.json", "edited artifact"])
+def test_the_build_executes_a_chapter_whose_cached_run_is_damaged(tmp_path, monkeypatch, capsys, how):
+    """The builder's view: the damaged chapter is executed again, the line says why, the fresh run is stored
+    and reused next time; the sound consumer is reused (its input, the surrogate, is the same)."""
+    repo = _repo(tmp_path)
+    _run_build(tmp_path, repo, monkeypatch, capsys)
+    entry = next((tmp_path / "out" / "_build" / "cache" / "05_training").iterdir())
+    _damaged(entry, how)
+    lines, ran = _run_build(tmp_path, repo, monkeypatch, capsys)
+    assert ran == ["book/05_training"], lines
+    line = next(ln for ln in lines if "05_training: executed" in ln)
+    assert f"(the cached run 05_training/{entry.name} was damaged (" in line, line
+    assert any("06_prediction: reused" in ln for ln in lines), lines
+    lines, ran = _run_build(tmp_path, repo, monkeypatch, capsys)
+    assert ran == [] and sum(": reused (key " in ln for ln in lines) == 2, lines
+
+
 def test_prune_keeps_the_newest_entries(tmp_path):
     pkg = _package(tmp_path)
     keys = [_key(_chapter(), pkg, {"n": n}) for n in range(nbcache.KEEP + 2)]
@@ -297,13 +358,13 @@ def _run_build(tmp_path, repo, monkeypatch, capsys, surrogate=b"trained", reuse=
         nbformat.write(_executed(nb), src_dir / f"{stem}.ipynb")
         return 2.0
 
-    monkeypatch.setattr(build, "run_chapter", fake_run)
+    monkeypatch.setattr(schedule, "run_chapter", fake_run)
     chapters = ["book/05_training", "book/06_prediction"]
     params = {c: {"surrogate_path": str(art / "surrogate.npz")} for c in chapters}
     cache = BuildCache(out / "cache", repo=repo, build_dir=out, artifacts=art, record={"chapters": {}},
-                       producers=build.PRODUCERS, artifact_files=build.ARTIFACT_FILES, reuse=reuse)
+                       producers=schedule.PRODUCERS, artifact_files=schedule.ARTIFACT_FILES, reuse=reuse)
     capsys.readouterr()
-    build.execute(chapters, params, src, logs, art, 1, cache=cache)  # one job: every line printed
+    schedule.execute(chapters, params, src, logs, art, 1, cache=cache)  # one job: every line printed
     return capsys.readouterr().out.splitlines(), ran
 
 
@@ -348,8 +409,8 @@ def test_the_book_chapters_have_keys(tmp_path):
     """The real chapters: every key computes, and chapter 10 depends on its own sentences only."""
     out = tmp_path / "_build"
     cache = BuildCache(out / "cache", repo=ROOT, build_dir=out, artifacts=out / "artifacts", record={"chapters": {}},
-                       producers=build.PRODUCERS, artifact_files=build.ARTIFACT_FILES)
-    for stem in build.toc_chapters(ROOT / "_toc.yml"):
+                       producers=schedule.PRODUCERS, artifact_files=schedule.ARTIFACT_FILES)
+    for stem in sources.toc_chapters(ROOT / "_toc.yml"):
         k = cache.key(stem, {})
         mine = [f for f in k.details["package"] if f.startswith("cranelib/book/chapters/ch")]
         if stem == "book/10_surrogates":
@@ -371,24 +432,24 @@ def test_ready_chapters_start_longest_first_by_the_last_build_or_the_measured_hi
     params = {c: {} for c in chapters}
     params["book/06_prediction"] = {"surrogate_path": "x"}
     ran = []
-    monkeypatch.setattr(build, "run_chapter", lambda stem, *a: ran.append(stem) or 1.0)
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    monkeypatch.setattr(schedule, "run_chapter", lambda stem, *a: ran.append(stem) or 1.0)
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran == ["book/10_surrogates", "book/12_scale", "book/00_intro", "book/05_training", "book/06_prediction"]
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/06_prediction": 50.0, "book/00_intro": 9.0,
                                                                  "book/10_surrogates": 0.0}}))
-    expected = build.expected_seconds(chapters, logs)
-    assert expected["book/10_surrogates"] == build.EXPECTED_SECONDS["10_surrogates"]  # a reused chapter's 0: no time
+    expected = schedule.expected_seconds(chapters, logs)
+    assert expected["book/10_surrogates"] == schedule.EXPECTED_SECONDS["10_surrogates"]  # a reused chapter's 0: no time
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)  # 05 carries its consumer's 50 s, ahead of 00's 9
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)  # 05 carries its consumer's 50 s, ahead of 00's 9
     assert ran == ["book/10_surrogates", "book/12_scale", "book/05_training", "book/06_prediction", "book/00_intro"]
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/00_intro": 900.0}}))
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran[0] == "book/00_intro"
     # a short producer of a long consumer starts before a chapter longer than itself: 5 + 700 > 600
     (logs / "timings.json").write_text(_json.dumps({"chapters": {"book/05_training": 5.0, "book/06_prediction": 700.0}}))
     ran.clear()
-    build.execute(chapters, params, tmp_path, logs, tmp_path, 1)
+    schedule.execute(chapters, params, tmp_path, logs, tmp_path, 1)
     assert ran[:2] == ["book/05_training", "book/06_prediction"] and ran[2] == "book/10_surrogates"
 
 
@@ -398,12 +459,12 @@ def test_a_chapter_s_cpu_time_counts_the_processes_it_waited_for():
     burn = ("import time\nt = time.process_time()\nwhile time.process_time() - t < 0.3:\n    pass\n")
     child = f"import subprocess, sys\nsubprocess.run([sys.executable, '-c', {burn!r}], check=True)\n"
     proc = subprocess.Popen([sys.executable, "-c", child])
-    assert build._wait_counting_cpu(proc, "book/zz_probe") == 0
-    cpu = build.CPU_SECONDS.pop("book/zz_probe")
+    assert chapter._wait_counting_cpu(proc, "book/zz_probe") == 0
+    cpu = chapter.CPU_SECONDS.pop("book/zz_probe")
     assert cpu["user"] + cpu["system"] >= 0.3
     proc = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
-    assert build._wait_counting_cpu(proc, "book/zz_probe") == 3 and proc.returncode == 3
-    build.CPU_SECONDS.pop("book/zz_probe")
+    assert chapter._wait_counting_cpu(proc, "book/zz_probe") == 3 and proc.returncode == 3
+    chapter.CPU_SECONDS.pop("book/zz_probe")
 
 
 def _processes_in(folder: Path) -> list[str]:
