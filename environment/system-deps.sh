@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
-# Debian packages the project needs outside Python: a local MathJax 2.7 (the book is served offline)
-# and, for the rendered-book test, headless Chromium with its driver. Installs what is missing when
+# Debian packages the project needs outside Python: a local MathJax 2.7 (the book is served offline),
+# the BLAS and LAPACK that OpenSees's Linux library (openseespylinux, the [fe] extra) loads and, for the
+# rendered-book test, headless Chromium with its driver. Installs what is missing when
 # it can (root or sudo, apt-get); otherwise says what to install. Never fails the caller.
-#   environment/system-deps.sh book    -> libjs-mathjax
-#   environment/system-deps.sh test    -> libjs-mathjax chromium chromium-driver
-want=(libjs-mathjax)
+#   environment/system-deps.sh book    -> libjs-mathjax libblas3 liblapack3
+#   environment/system-deps.sh test    -> libjs-mathjax libblas3 liblapack3 chromium chromium-driver
+want=(libjs-mathjax libblas3 liblapack3)
 [ "${1:-book}" = "test" ] && want+=(chromium chromium-driver)
 missing=()
 for p in "${want[@]}"; do
   case $p in
     libjs-mathjax) [ -f /usr/share/javascript/mathjax/MathJax.js ] || missing+=("$p") ;;
+    libblas3|liblapack3) dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p") ;;
     chromium) command -v chromium >/dev/null 2>&1 || missing+=("$p") ;;
     chromium-driver) command -v chromedriver >/dev/null 2>&1 || missing+=("$p") ;;
   esac

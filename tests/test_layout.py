@@ -16,12 +16,13 @@ ROOT = Path(__file__).resolve().parent.parent
 PKG = ROOT / "cranelib"
 
 # Layers, lowest first: a module may import its own layer and those below it. kl and nn stand side by side
-# (neither knows the crane nor the other); figures stands alone.
+# (neither knows the crane nor the other); fe (the girder in OpenSees) stands beside them, knowing physics and
+# inputs only; figures stands alone.
 LAYERS = [
     {"_validation", "_io"},
     {"physics"},
     {"inputs"},
-    {"kl", "nn"},
+    {"kl", "nn", "fe"},
     {"surrogate"},
     {"paper"},
     {"studies"},
@@ -30,10 +31,11 @@ LAYERS = [
 ]
 RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 #: extra rules beyond the ranks: (importer, imported) pairs that are refused even though the rank allows them
-FORBIDDEN = {("kl", "nn"), ("nn", "kl"), ("kl", "physics"), ("nn", "physics"), ("kl", "inputs"), ("nn", "inputs")}
+FORBIDDEN = {("kl", "nn"), ("nn", "kl"), ("kl", "physics"), ("nn", "physics"), ("kl", "inputs"), ("nn", "inputs"),
+             ("fe", "kl"), ("fe", "nn"), ("kl", "fe"), ("nn", "fe")}
 HEAVY_THIRD_PARTY = {"torch", "sklearn", "chaospy", "SALib", "openturns", "dask", "distributed", "zarr",
                      "matplotlib", "sympy", "tqdm", "yaml", "IPython", "myst_nb", "threadpoolctl", "scipy", "numba",
-                     "numcodecs", "pandas", "papermill", "nbformat"}
+                     "numcodecs", "pandas", "papermill", "nbformat", "openseespy"}
 
 
 def _modules():

@@ -2,7 +2,7 @@
 # pushes to main. Linted by tests/test_workflow.py (actionlint, pinned in environment/requirements.txt).
 #
 # The job runs in Debian bookworm, the system the project is developed and tested on: its python3 is 3.11, and
-# environment/system-deps.sh installs libjs-mathjax, chromium and chromium-driver there with apt-get.
+# environment/system-deps.sh installs libjs-mathjax, libblas3, liblapack3, chromium and chromium-driver there with apt-get.
 # The executed-notebook cache is the builder's artifacts folder (_build/artifacts: the Monte Carlo data and
 # the trained surrogate, each stored with the settings it was made with): an exact hit restores the files
 # of the same sources; otherwise the newest cache made with the same solver, sampler and pinned environment

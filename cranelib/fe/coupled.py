@@ -1,0 +1,238 @@
+"""The paper's whole crane on the OpenSees girder: trolley and swinging payload coupled step by step.
+
+The physics is that of :mod:`cranelib.physics.model` (the paper's energies, its misprints corrected): the
+trolley (mass ``m_c``) rides on the deflected girder at the prescribed ``x_c(t)``; its vertical acceleration
+is the *total* one,
+
+    w_c'' = w_tt + 2 x_c' w_xt + x_c'^2 w_xx + x_c'' w_x      (all at x = x_c),
+
+and the girder feels, at ``x_c``, the downward contact force
+
+    F = (m_c + m_p) (g - w_c'') + m_p l (theta'' sin(theta) + theta'^2 cos(theta)),
+
+while the payload obeys ``l theta'' - w_c'' sin(theta) + g sin(theta) + x_c'' cos(theta) = 0``. In the
+*moving-force* idealisation (``model="moving_force"``) ``F = (m_c + m_p) g`` and the pendulum hangs from a rigid
+support, as in :func:`cranelib.simulate`.
+
+Here the girder is the OpenSees model of :mod:`.girder` (OpenSees's Newmark, ``gamma = 1/2, beta = 1/4``); the
+force enters as consistent Hermite nodal loads at ``x_c``, and ``w, w_x, w_xx`` at ``x_c`` are read with the
+same shape functions. The payload's equation is integrated beside it with the same Newmark rule (its implicit
+equation at ``t + dt`` solved by Newton's method on ``theta''`` to round-off).
+
+**The step's iteration.** ``F`` at ``t + dt`` depends on the girder's accelerations at ``t + dt`` (the moving
+masses' inertia) and on the pendulum's state there, so each step is a fixed point ``F = Phi(F)``: apply ``F``,
+take OpenSees's step, read ``w_c''``, solve the payload, evaluate the contact force ``Phi(F)``. The residual
+``r(F) = Phi(F) - F`` is affine in ``F`` but for the pendulum's ``sin(theta)`` (the girder is linear), so the
+iteration is a secant (quasi-Newton) one on this scalar: the first trial is the contact force extrapolated
+linearly from the last two steps; each next trial is ``F - r / s``, with ``s`` the secant slope of ``r`` (the
+first step starts from ``s = -1``, plain fixed-point substitution; later steps start from the previous step's
+slope, which changes little from step to step as the trolley moves). A redo starts OpenSees's step again from
+the committed state at ``t`` (nodal displacements, velocities and accelerations set back and the analysis
+rebuilt, so that the integrator reads them). On the paper's crane a step takes three OpenSees solves (the
+previous step's slope brings the residual to about 1e-7 of the weight, the step's own secant to round-off).
+
+**Tolerance.** The step is accepted when ``|r| <= rtol (m_c + m_p) g`` (default ``rtol = 1e-9``). An error
+``dF`` in the contact force changes the deflection by about ``dF / ((m_c + m_p) g)`` of the static deflection,
+so ``1e-9`` keeps the iteration's error six orders of magnitude below the 0.1–0.2 % at which the FE model is
+compared with Frýba's series and the modal solver, and above round-off (``F`` is formed from accelerations of
+order ``g`` multiplied by masses: about 1e-13 relative). A step that has not converged in ``maxit`` solves
+raises :class:`~cranelib.physics.SimulationError`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics import CraneParams, SimulationError
+from ..physics.trolley import ConstantSpeed, trolley_kinematics
+from .girder import Girder, check_elements
+
+MODELS = ("moving_mass", "moving_force")
+#: Relative tolerance on the step's contact-force residual (see the module docstring for the choice).
+RTOL = 1e-9
+#: Most OpenSees solves per step before the iteration is declared failed.
+MAXIT = 30
+
+
+@dataclass(frozen=True)
+class FEResponse:
+    """Response of one crossing on the OpenSees girder.
+
+    ``t, x, displacement, velocity, acceleration, theta, dtheta, ddtheta`` are those of
+    :class:`cranelib.physics.Response` (time grid in s; deflection at ``x``, positive down, in m, m/s, m/s²; swing
+    angle in rad, rad/s, rad/s²), so the two solvers' results compare directly. Also:
+
+    Attributes
+    ----------
+    contact_force : ndarray (nt,)
+        Downward force of trolley and payload on the girder, N.
+    x_c : ndarray (nt,)
+        Trolley position, m.
+    solves : ndarray (nt,) of int
+        OpenSees solves each step took (0 at ``t = 0``).
+    params : CraneParams
+    n_elements : int
+    model : str
+    seconds : float
+        Wall time of the run, s.
+    """
+
+    t: np.ndarray
+    x: float
+    displacement: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    ddtheta: np.ndarray
+    contact_force: np.ndarray
+    x_c: np.ndarray
+    solves: np.ndarray
+    params: CraneParams
+    n_elements: int
+    model: str
+    seconds: float
+
+
+class _Pendulum:
+    """The payload's Newmark step (average acceleration) for a given trolley acceleration ``w_c''``."""
+
+    def __init__(self, p: CraneParams, coupled: bool):
+        self.l, self.g, self.dt, self.e = p.l, p.g, p.dt, 1.0 if coupled else 0.0
+
+    def solve(self, th, dth, ddth, wdd, xdd):
+        """``(theta, theta', theta'')`` at ``t + dt`` from those at ``t`` (rad, rad/s, rad/s²)."""
+        l, b = self.l, 0.25 * self.dt * self.dt
+        base = th + self.dt * dth + b * ddth
+        load = self.g - self.e * wdd
+        a = ddth
+        for _ in range(50):
+            x = base + b * a
+            s, c = math.sin(x), math.cos(x)
+            r = l * a + load * s + xdd * c
+            da = -r / (l + b * (load * c - xdd * s))
+            a += da
+            if abs(da) <= 1e-14 * (abs(a) + self.g / l):
+                break
+        return base + b * a, dth + 0.5 * self.dt * (ddth + a), a
+
+
+def _check_model(model, x, L):
+    if model not in MODELS:
+        raise ValueError(f"model = {model!r} is invalid; allowed: one of {MODELS}")
+    x = L / 2 if x is None else float(x)
+    if not 0.0 <= x <= L:
+        raise ValueError(f"x = {x!r} m is invalid; allowed range: 0 <= x <= L = {L!r} m")
+    return x
+
+
+def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, model: str = "moving_mass",
+                x: float | None = None, trolley=None, rtol: float = RTOL, maxit: int = MAXIT) -> FEResponse:
+    """One crossing of the trolley on the OpenSees girder (see the module docstring).
+
+    Parameters
+    ----------
+    params : CraneParams, optional
+        The configuration (default: the paper's mean one). ``n_modes`` is not used (the mesh replaces the
+        modes); ``dt`` (s) is OpenSees's time step and the payload's.
+    n_elements : int
+        Number of girder elements (>= 2).
+    model : {"moving_mass", "moving_force"}
+        The coupled crane, or a constant force ``(m_c + m_p) g`` with the pendulum on a rigid support.
+    x : float, optional
+        Girder position of the point outputs, m (default midspan).
+    trolley : object with ``kinematics(t)``, optional
+        Trolley motion (default :class:`~cranelib.physics.trolley.ConstantSpeed` at ``params.v`` from 0).
+    rtol : float
+        Tolerance of the step's iteration on the contact force, relative to ``(m_c + m_p) g`` (> 0).
+    maxit : int
+        Most OpenSees solves per step (>= 2).
+
+    Returns
+    -------
+    FEResponse
+
+    Raises
+    ------
+    SimulationError
+        A step whose iteration did not converge, or a non-finite state.
+    """
+    p = CraneParams() if params is None else params
+    n_el = check_elements(n_elements)
+    x = _check_model(model, x, p.L)
+    if not (isinstance(rtol, (int, float)) and not isinstance(rtol, bool) and 0 < rtol < 1):
+        raise ValueError(f"rtol = {rtol!r} is invalid; allowed range: 0 < rtol < 1")
+    if isinstance(maxit, bool) or not isinstance(maxit, int) or maxit < 2:
+        raise ValueError(f"maxit = {maxit!r} is invalid; allowed: an integer >= 2")
+    t0 = time.perf_counter()
+    t = p.t
+    xc, vc, ac = trolley_kinematics(ConstantSpeed(p.v) if trolley is None else trolley, t, p.L)
+    coupled = model == "moving_mass"
+    girder = Girder(p.EI, p.m_b, p.L, n_el, p.dt)
+    try:
+        out = _march(girder, p, t, (xc, vc, ac), x, coupled, rtol * (p.m_c + p.m_p) * p.g, maxit)
+    finally:
+        girder.close()
+    return FEResponse(t=t, x=x, **out, x_c=xc, params=p, n_elements=n_el, model=model,
+                      seconds=time.perf_counter() - t0)
+
+
+def _march(girder: Girder, p: CraneParams, t, kin, x, coupled, tol, maxit):
+    """The time loop: returns the recorded curves (a dict of the :class:`FEResponse` arrays)."""
+    xc, vc, ac = kin
+    nt = len(t)
+    W = np.zeros((3, nt))
+    TH = np.zeros((3, nt))
+    Fc = np.zeros(nt)
+    solves = np.zeros(nt, dtype=int)
+    pend = _Pendulum(p, coupled)
+    mcp, mpl, weight = p.m_c + p.m_p, p.m_p * p.l, (p.m_c + p.m_p) * p.g
+    th, dth = p.theta0, p.dtheta0
+    ddth = -(p.g * math.sin(th) + ac[0] * math.cos(th)) / p.l
+    TH[:, 0] = th, dth, ddth
+    Fc[0] = weight + (mpl * (ddth * math.sin(th) + dth * dth * math.cos(th)) if coupled else 0.0)
+    slope = -1.0
+    for n in range(1, nt):
+        e, N, dN, ddN = girder.locate(xc[n])
+        saved = girder.state() if coupled else None
+        t_prev = girder.time
+        F = 2.0 * Fc[n - 1] - Fc[n - 2] if (coupled and n > 1) else (Fc[n - 1] if coupled else weight)
+        F_old = r_old = None
+        for it in range(1, maxit + 1):
+            if it > 1:
+                girder.restore(saved, t_prev)
+            girder.set_point_load(xc[n], F)
+            girder.step()
+            if not coupled:
+                new = pend.solve(th, dth, ddth, 0.0, ac[n])
+                phi = weight
+                break
+            u, v, a = girder.element_state(e)
+            wdd = a @ N + 2.0 * vc[n] * (v @ dN) + vc[n] ** 2 * (u @ ddN) + ac[n] * (u @ dN)
+            new = pend.solve(th, dth, ddth, wdd, ac[n])
+            phi = mcp * (p.g - wdd) + mpl * (new[2] * math.sin(new[0]) + new[1] ** 2 * math.cos(new[0]))
+            r = phi - F
+            if not math.isfinite(r):
+                raise SimulationError(f"the FE crane's state became non-finite at t = {t[n]:.6g} s (step {n})")
+            if abs(r) <= tol:
+                break
+            if r_old is not None and F != F_old:
+                slope = (r - r_old) / (F - F_old)
+            F_old, r_old = F, r
+            F = F - r / slope
+        else:
+            raise SimulationError(f"the FE crane's step to t = {t[n]:.6g} s did not converge in {maxit} OpenSees "
+                                  f"solves (contact-force residual {abs(r):.3g} N > {tol:.3g} N)")
+        th, dth, ddth = new
+        TH[:, n] = new
+        Fc[n] = F if coupled else phi
+        solves[n] = it
+        W[:, n] = girder.deflection(x)
+    if not np.all(np.isfinite(W)):
+        raise SimulationError("the FE girder's deflection became non-finite")
+    return dict(displacement=W[0], velocity=W[1], acceleration=W[2], theta=TH[0], dtheta=TH[1], ddtheta=TH[2],
+                contact_force=Fc, solves=solves)

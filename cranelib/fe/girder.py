@@ -1,0 +1,179 @@
+"""The paper's girder as an OpenSees model: a 2-D simply supported beam of ``elasticBeamColumn`` elements.
+
+The model (built by :class:`Girder`): ``n_elements`` equal Euler–Bernoulli elements along ``x = 0..L``
+(OpenSees's X axis, deflection along Y, three DOFs per node), bending stiffness ``EI`` (N·m²), the girder's
+distributed mass ``m_b`` (kg/m) as the element's *consistent* mass matrix (``-cMass``), pinned at ``x = 0``
+and on a roller at ``x = L``, no damping (as the modal model), integrated by OpenSees's own Newmark rule with
+``gamma = 1/2, beta = 1/4`` (average acceleration, the rule of :mod:`cranelib.physics.newmark`), the
+``Linear`` algorithm (the girder is linear: one solve per step) and a banded SPD solver.
+
+A point force between two nodes is applied as its consistent (Hermite) nodal loads, and the girder's
+deflection anywhere is read with the same cubic Hermite interpolation of the nodal displacements and
+rotations (:func:`hermite`), so that load and measurement are the work-conjugate pair of the element's own
+shape functions. Sign convention as in :mod:`cranelib.physics.model`: the deflection ``w`` is positive
+*downward*, so ``w = -u_Y`` and ``w' = -r_Z``.
+
+OpenSees keeps one model per process (a module-level domain): a :class:`Girder` wipes it when built, so only
+one girder lives in a process at a time (the Dask workers of a sweep run one task per process thread).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._validation import MissingExtraError, as_positive_int, require
+
+#: Element section area (m²) and Young's modulus: only ``E I = EI`` matters; the axial stiffness ``E A`` is
+#: set 1e4 times the bending stiffness per m² so that the (unloaded) axial DOFs stay at zero.
+_AXIAL_RATIO = 1.0e4
+
+
+def opensees():
+    """``openseespy.opensees``, or a one-line :class:`MissingExtraError` naming the extra (or the system libraries)."""
+    try:
+        return require("openseespy.opensees", "fe", "cranelib.fe")
+    except RuntimeError:  # the wheel is there but its Linux library could not load its BLAS / LAPACK
+        raise MissingExtraError("cranelib.fe: OpenSees's Linux library failed to load; install the system packages "
+                                "libblas3 and liblapack3 (environment/system-deps.sh does it on Debian)") from None
+
+
+def hermite(xi, h):
+    """Cubic Hermite shape functions of a beam element of length ``h`` (m) at ``xi = (x - x_i)/h`` in [0, 1].
+
+    Returns
+    -------
+    N, dN, ddN : ndarray, shape ``(4,)``
+        The shape functions for ``(w_i, w'_i, w_j, w'_j)`` (dimensionless, m, dimensionless, m) and their first
+        (1/m, -) and second (1/m², 1/m) x-derivatives.
+    """
+    x2, x3 = xi * xi, xi * xi * xi
+    N = np.array([1 - 3 * x2 + 2 * x3, h * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, h * (x3 - x2)])
+    dN = np.array([-6 * xi + 6 * x2, h * (1 - 4 * xi + 3 * x2), 6 * xi - 6 * x2, h * (3 * x2 - 2 * xi)]) / h
+    ddN = np.array([-6 + 12 * xi, h * (6 * xi - 4), 6 - 12 * xi, h * (6 * xi - 2)]) / (h * h)
+    return N, dN, ddN
+
+
+class Girder:
+    """The simply supported girder in OpenSees (see the module docstring), ready to be stepped.
+
+    Parameters
+    ----------
+    EI : float
+        Bending stiffness, N·m² (> 0).
+    m_b : float
+        Distributed mass, kg/m (> 0).
+    L : float
+        Span, m (> 0).
+    n_elements : int
+        Number of equal elements (>= 2).
+    dt : float
+        Time step, s (> 0).
+    """
+
+    def __init__(self, EI: float, m_b: float, L: float, n_elements: int, dt: float):
+        self.ops = ops = opensees()
+        self.n = n = as_positive_int("n_elements", n_elements, 2)
+        self.L, self.dt, self.h = float(L), float(dt), float(L) / n
+        ops.wipe()
+        ops.model("basic", "-ndm", 2, "-ndf", 3)
+        for i in range(n + 1):
+            ops.node(i + 1, i * self.h, 0.0)
+        ops.fix(1, 1, 1, 0)
+        ops.fix(n + 1, 0, 1, 0)
+        ops.geomTransf("Linear", 1)
+        E, Iz = float(EI), 1.0
+        for e in range(n):
+            ops.element("elasticBeamColumn", e + 1, e + 1, e + 2, _AXIAL_RATIO, E, Iz, 1, "-mass", float(m_b), "-cMass")
+        ops.timeSeries("Constant", 1)
+        self._analysis()
+        self._pattern = 0
+        self.time = 0.0
+
+    def _analysis(self):
+        """(Re)build the transient analysis; its Newmark integrator reads the committed nodal state when built."""
+        ops = self.ops
+        ops.wipeAnalysis()
+        ops.constraints("Plain")
+        ops.numberer("RCM")
+        ops.system("BandSPD")
+        ops.algorithm("Linear")
+        ops.integrator("Newmark", 0.5, 0.25)
+        ops.analysis("Transient")
+
+    # --------------------------------------------------------------------------------------- geometry
+    def locate(self, x):
+        """The element holding position ``x`` (m) and the Hermite tables there: ``(element, N, dN, ddN)``.
+
+        ``element`` is 0-based (its nodes are OpenSees tags ``element + 1`` and ``element + 2``).
+        """
+        e = min(int(x / self.h), self.n - 1)
+        xi = min(max((x - e * self.h) / self.h, 0.0), 1.0)
+        return (e, *hermite(xi, self.h))
+
+    # --------------------------------------------------------------------------------------- loads
+    def set_point_load(self, x, F):
+        """Replace the girder's load by one downward force ``F`` (N) at ``x`` (m), as consistent nodal loads."""
+        ops = self.ops
+        if self._pattern:
+            ops.remove("loadPattern", self._pattern)
+        self._pattern += 1
+        ops.pattern("Plain", self._pattern, 1)
+        e, N, _, _ = self.locate(x)
+        f = -F * N  # w down = -Y, w' = -r_Z
+        ops.load(e + 1, 0.0, f[0], f[1])
+        ops.load(e + 2, 0.0, f[2], f[3])
+
+    # --------------------------------------------------------------------------------------- state
+    def element_state(self, e):
+        """Nodal ``(w_i, w'_i, w_j, w'_j)`` of element ``e``: displacement, velocity and acceleration (3, 4)."""
+        ops = self.ops
+        out = np.empty((3, 4))
+        for k, get in enumerate((ops.nodeDisp, ops.nodeVel, ops.nodeAccel)):
+            a, b = get(e + 1), get(e + 2)
+            out[k] = (-a[1], -a[2], -b[1], -b[2])
+        return out
+
+    def state(self):
+        """The whole nodal state ``(3, n + 1, 2)``: (disp, vel, accel) x node x (u_Y, r_Z), OpenSees's signs."""
+        ops = self.ops
+        return np.array([[get(i + 1)[1:3] for i in range(self.n + 1)]
+                         for get in (ops.nodeDisp, ops.nodeVel, ops.nodeAccel)])
+
+    def restore(self, state, time):
+        """Set (and commit) the nodal state saved by :meth:`state` at ``time`` (s): a step can then be redone."""
+        ops = self.ops
+        for k, put in enumerate((ops.setNodeDisp, ops.setNodeVel, ops.setNodeAccel)):
+            s = state[k]
+            for i in range(self.n + 1):
+                put(i + 1, 2, float(s[i, 0]), "-commit")
+                put(i + 1, 3, float(s[i, 1]), "-commit")
+        ops.setTime(float(time))
+        self.time = float(time)
+        self._analysis()  # OpenSees's Newmark keeps its own copy of the state: rebuilt, it reads the one set here
+
+    def step(self):
+        """One Newmark step of ``dt`` under the current load (OpenSees ``analyze(1, dt)``)."""
+        if self.ops.analyze(1, self.dt) != 0:
+            raise RuntimeError(f"OpenSees's Newmark step to t = {self.time + self.dt:.6g} s failed")
+        self.time += self.dt
+
+    def deflection(self, x):
+        """Deflection (m, down), velocity (m/s) and acceleration (m/s²) at ``x`` (m), by Hermite interpolation."""
+        e, N, _, _ = self.locate(x)
+        return self.element_state(e) @ N
+
+    def close(self):
+        """Wipe the OpenSees model (frees its memory; the process's domain is empty again)."""
+        self.ops.wipe()
+
+
+def check_elements(n_elements):
+    """``n_elements`` as an int >= 2, or a one-line ValueError."""
+    return as_positive_int("n_elements", n_elements, 2)
+
+
+def first_frequency(EI, m_b, L):
+    """The girder's first circular frequency ``(pi/L)^2 sqrt(EI/m_b)``, rad/s."""
+    return (math.pi / L) ** 2 * math.sqrt(EI / m_b)
