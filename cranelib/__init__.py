@@ -22,7 +22,7 @@ _LAZY = {"Surrogate": ("surrogate", "Surrogate"), "ExtrapolationWarning": ("surr
 
 def __getattr__(name):
     # torch is imported only when the surrogate is used, so that simulation starts fast
-    if name in ("surrogate", "nn", "studies", "paper", "figures", "book"):
+    if name in ("surrogate", "nn", "studies", "paper", "figures", "book", "fe"):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)

@@ -15,6 +15,8 @@ import pytest
 
 import cranelib as cl
 from cranelib.__main__ import main
+from cranelib.fe import FESimulator, simulate_fe
+from cranelib.physics import CallableSimulator
 from cranelib.studies import uq
 from cranelib.surrogate.regressors.base import check_training_data
 
@@ -144,6 +146,17 @@ CASES = [
     (uq.evaluate, (lambda Z: np.full((len(Z), 3), "x"), X4, np.arange(3.0)), ValueError, r"^model returned an array of dtype <U1"),
     (check_training_data, (X4, np.ones((4, 2))), ValueError, r"^X has 4 training rows for 5 inputs; allowed: at least n_in \+ 1 = 6 rows$"),
     (check_training_data, (np.vstack([X4, X4[:3]]), np.arange(14.0).reshape(7, 2)), ValueError, r"^X rows 0 and 4 are identical"),
+    # ------------------------------------------------------------------------------- issue 34: the FE girder, simulators
+    (simulate_fe, dict(n_elements=1), ValueError, r"^n_elements = 1 is invalid; allowed range: n_elements >= 2$"),
+    (simulate_fe, dict(n_elements=True), ValueError, r"^n_elements = True is invalid; allowed: an integer >= 2$"),
+    (simulate_fe, dict(model="beam"), ValueError, r"^model = 'beam' is invalid; allowed: one of \('moving_mass', 'moving_force'\)$"),
+    (simulate_fe, dict(x=7.0), ValueError, r"^x = 7.0 m is invalid; allowed range: 0 <= x <= L = 6.0 m$"),
+    (simulate_fe, dict(mass="diagonal"), ValueError, r"^mass = 'diagonal' is invalid; allowed: one of \('consistent', 'lumped'\)$"),
+    (simulate_fe, dict(rtol=0.0), ValueError, r"^rtol = 0.0 is invalid; allowed range: 0 < rtol < 1$"),
+    (simulate_fe, dict(maxit=1), ValueError, r"^maxit = 1 is invalid; allowed: an integer >= 2$"),
+    (FESimulator(n_elements=4).run, (X4[:, :4],), ValueError, r"^X has shape \(4, 4\); allowed: \(n >= 1, 5\)"),
+    (FESimulator(n_elements=4).run, (_with(0, -1.0),), ValueError, r"^X row 2: EI = -1.0 N·m² is invalid; allowed range: EI > 0"),
+    (CallableSimulator, (len, ("a",), ("m",), [0.0]), ValueError, r"^t has shape \(1,\); allowed: a strictly increasing"),
 ]
 
 

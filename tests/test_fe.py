@@ -116,14 +116,6 @@ def test_contact_force_iteration_converges_to_its_tolerance():
     assert abs(_umax_err(loose.displacement, tight.displacement)) < 1e-6
 
 
-@pytest.mark.parametrize("kwargs, match", [({"n_elements": 1}, "n_elements = 1"), ({"model": "beam"}, "model = 'beam'"),
-                                           ({"x": 7.0}, "x = 7.0 m"), ({"rtol": 0.0}, "rtol = 0.0"),
-                                           ({"maxit": 1}, "maxit = 1"), ({"n_elements": True}, "n_elements = True")])
-def test_bad_arguments_are_one_line_errors(kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        simulate_fe(P, **kwargs)
-
-
 def test_a_missing_openseespy_is_a_one_line_error_naming_the_extra():
     code = textwrap.dedent("""
         import importlib.abc, sys
@@ -171,3 +163,26 @@ def test_200_random_configurations_match_the_modal_solver():
     assert np.max(np.abs(du)) < 2e-3, (np.max(np.abs(du)), int(np.argmax(np.abs(du))))
     assert np.max(l2) < 1e-3, np.max(l2)
     assert math.isfinite(float(np.mean(l2)))
+
+
+def test_the_modal_solver_and_the_fe_model_are_two_simulators_of_one_protocol():
+    from cranelib.fe import FESimulator
+    from cranelib.physics import CallableSimulator, ModalSimulator, Simulator, check_simulator
+
+    X = cl.sample_inputs(1, seed=7)
+    modal, fe = ModalSimulator(P.replace(n_modes=20)), FESimulator(P, n_elements=10)
+    own = CallableSimulator(lambda x: cl.simulate(P.with_inputs(x)).displacement, cl.INPUT_NAMES, cl.INPUT_UNITS, P.t)
+    for sim in (modal, fe, own):
+        check_simulator(sim)
+        assert isinstance(sim, Simulator) and sim.cost_per_run is None and np.array_equal(sim.t, P.t)
+        assert tuple(sim.input_names) == cl.INPUT_NAMES and tuple(sim.input_units) == cl.INPUT_UNITS
+    cm, cf = modal.run(X), fe.run(X)
+    assert cm.shape == cf.shape == (1, P.n_steps + 1) and _rel_l2(cf[0], cm[0]) < 1e-3
+    assert np.array_equal(own.run(X), cl.simulate_batch(X, base=P).displacement)
+    assert fe.cost_per_run > modal.cost_per_run > 0
+    with pytest.raises(ValueError, match=r"X has shape \(1, 4\)"):
+        fe.run(X[:, :4])
+    with pytest.raises(TypeError, match="lacks input_names, input_units, t, cost_per_run"):
+        check_simulator(lambda x: x)
+    with pytest.raises(ValueError, match=r"curves of shape \(3,\)"):
+        CallableSimulator(lambda x: np.zeros(3), cl.INPUT_NAMES, cl.INPUT_UNITS, P.t).run(X)

@@ -3,7 +3,8 @@
 - :mod:`.girder`: :class:`Girder`, the simply supported ``elasticBeamColumn`` model with consistent mass and
   OpenSees's Newmark average-acceleration rule, loaded and read through the elements' Hermite shape functions;
 - :mod:`.coupled`: :func:`simulate_fe`, the trolley and the swinging payload coupled to it step by step (the
-  same physics as :func:`cranelib.simulate`, another discretization of the girder), returning an :class:`FEResponse`.
+  same physics as :func:`cranelib.simulate`, another discretization of the girder), returning an :class:`FEResponse`;
+  :class:`FESimulator`, the same as a :class:`cranelib.physics.simulator.Simulator` (inputs in, curves out).
 
 OpenSees is imported when a girder is built: importing this package needs no extra; building a girder without
 it raises the one-line :class:`~cranelib._validation.MissingExtraError`. This layer imports ``physics`` (and
@@ -11,6 +12,6 @@ it raises the one-line :class:`~cranelib._validation.MissingExtraError`. This la
 """
 
 from .girder import Girder, hermite, opensees
-from .coupled import MODELS, FEResponse, simulate_fe
+from .coupled import MODELS, FEResponse, FESimulator, simulate_fe
 
-__all__ = ["Girder", "hermite", "opensees", "MODELS", "FEResponse", "simulate_fe"]
+__all__ = ["Girder", "hermite", "opensees", "MODELS", "FEResponse", "FESimulator", "simulate_fe"]

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics import CraneParams, SimulationError
+from ..physics.simulator import CraneSimulator
 from ..physics.trolley import ConstantSpeed, trolley_kinematics
 from .girder import Girder, check_elements
 
@@ -131,7 +132,8 @@ def _check_model(model, x, L):
 
 
 def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, model: str = "moving_mass",
-                x: float | None = None, trolley=None, rtol: float = RTOL, maxit: int = MAXIT) -> FEResponse:
+                x: float | None = None, trolley=None, mass: str = "consistent", rtol: float = RTOL,
+                maxit: int = MAXIT) -> FEResponse:
     """One crossing of the trolley on the OpenSees girder (see the module docstring).
 
     Parameters
@@ -147,6 +149,8 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
         Girder position of the point outputs, m (default midspan).
     trolley : object with ``kinematics(t)``, optional
         Trolley motion (default :class:`~cranelib.physics.trolley.ConstantSpeed` at ``params.v`` from 0).
+    mass : {"consistent", "lumped"}
+        The girder elements' mass matrix (:class:`~cranelib.fe.girder.Girder`).
     rtol : float
         Tolerance of the step's iteration on the contact force, relative to ``(m_c + m_p) g`` (> 0).
     maxit : int
@@ -172,7 +176,7 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
     t = p.t
     xc, vc, ac = trolley_kinematics(ConstantSpeed(p.v) if trolley is None else trolley, t, p.L)
     coupled = model == "moving_mass"
-    girder = Girder(p.EI, p.m_b, p.L, n_el, p.dt)
+    girder = Girder(p.EI, p.m_b, p.L, n_el, p.dt, mass=mass)
     try:
         out = _march(girder, p, t, (xc, vc, ac), x, coupled, rtol * (p.m_c + p.m_p) * p.g, maxit)
     finally:
@@ -236,3 +240,17 @@ def _march(girder: Girder, p: CraneParams, t, kin, x, coupled, tol, maxit):
         raise SimulationError("the FE girder's deflection became non-finite")
     return dict(displacement=W[0], velocity=W[1], acceleration=W[2], theta=TH[0], dtheta=TH[1], ddtheta=TH[2],
                 contact_force=Fc, solves=solves)
+
+
+class FESimulator(CraneSimulator):
+    """The OpenSees crane as a :class:`~cranelib.physics.simulator.Simulator` (inputs ``EI, m_b, m_c, m_p, l`` on
+    ``base``): ``n_elements`` girder elements (>= 2); ``options`` go to :func:`simulate_fe` (``model``, ``mass``,
+    ``x``, ``rtol``)."""
+
+    def __init__(self, base: CraneParams | None = None, n_elements: int = 40, **options):
+        super().__init__(base, **options)
+        self.n_elements = check_elements(n_elements)
+
+    def curves(self, X) -> np.ndarray:
+        return np.array([simulate_fe(self.base.with_inputs(mu), n_elements=self.n_elements, **self.options).displacement
+                         for mu in X])

@@ -28,6 +28,8 @@ from .._validation import MissingExtraError, as_positive_int, require
 #: Element section area (m²) and Young's modulus: only ``E I = EI`` matters; the axial stiffness ``E A`` is
 #: set 1e4 times the bending stiffness per m² so that the (unloaded) axial DOFs stay at zero.
 _AXIAL_RATIO = 1.0e4
+#: The elements' mass matrices :class:`Girder` offers.
+MASS_MATRICES = ("consistent", "lumped")
 
 
 def opensees():
@@ -70,9 +72,14 @@ class Girder:
         Number of equal elements (>= 2).
     dt : float
         Time step, s (> 0).
+    mass : {"consistent", "lumped"}
+        The elements' mass matrix: consistent (the default, ``-cMass``) or OpenSees's lumped one (half the
+        element's mass on each node's translations, no rotary inertia), for the mass matrix's share of the error.
     """
 
-    def __init__(self, EI: float, m_b: float, L: float, n_elements: int, dt: float):
+    def __init__(self, EI: float, m_b: float, L: float, n_elements: int, dt: float, mass: str = "consistent"):
+        if mass not in MASS_MATRICES:
+            raise ValueError(f"mass = {mass!r} is invalid; allowed: one of {MASS_MATRICES}")
         self.ops = ops = opensees()
         self.n = n = as_positive_int("n_elements", n_elements, 2)
         self.L, self.dt, self.h = float(L), float(dt), float(L) / n
@@ -84,8 +91,9 @@ class Girder:
         ops.fix(n + 1, 0, 1, 0)
         ops.geomTransf("Linear", 1)
         E, Iz = float(EI), 1.0
+        cmass = ["-cMass"] if mass == "consistent" else []
         for e in range(n):
-            ops.element("elasticBeamColumn", e + 1, e + 1, e + 2, _AXIAL_RATIO, E, Iz, 1, "-mass", float(m_b), "-cMass")
+            ops.element("elasticBeamColumn", e + 1, e + 1, e + 2, _AXIAL_RATIO, E, Iz, 1, "-mass", float(m_b), *cmass)
         ops.timeSeries("Constant", 1)
         self._analysis()
         self._pattern = 0

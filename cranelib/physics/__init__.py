@@ -8,7 +8,9 @@
 - :mod:`.response`: the :class:`Response` / :class:`BatchResponse` records and the batch file format;
 - :mod:`.checks`: the solver's failure and physical-validity checks;
 - :mod:`.analytic`: closed-form static and moving-force deflections;
-- :mod:`.qoi`: quantities of interest of a curve (peak deflection, DAF, ...).
+- :mod:`.qoi`: quantities of interest of a curve (peak deflection, DAF, ...);
+- :mod:`.simulator`: the :class:`Simulator` protocol (named inputs in, time grid and curves out, cost per run)
+  and its modal implementation :class:`ModalSimulator`, with :class:`CallableSimulator` for a user's own model.
 
 This layer imports nothing above it (tested).
 """
@@ -19,7 +21,9 @@ from .checks import PhysicalValidityError, PhysicalValidityWarning, SimulationEr
 from .response import BatchResponse, Response
 from .simulate import simulate, simulate_batch
 from .qoi import QOI_NAMES, Quantities, quantities, static_midspan_deflection
+from .simulator import CallableSimulator, CraneSimulator, ModalSimulator, Simulator, check_simulator
 
 __all__ = ["INPUT_NAMES", "INPUT_UNITS", "CraneParams", "AtRest", "ConstantSpeed", "SimulationError",
            "PhysicalValidityWarning", "PhysicalValidityError", "Response", "BatchResponse", "simulate",
-           "simulate_batch", "QOI_NAMES", "Quantities", "quantities", "static_midspan_deflection"]
+           "simulate_batch", "QOI_NAMES", "Quantities", "quantities", "static_midspan_deflection", "Simulator",
+           "CraneSimulator", "ModalSimulator", "CallableSimulator", "check_simulator"]
