@@ -250,3 +250,100 @@ def test_cli_designs_one_speed_on_the_solver_and_writes_its_record(tmp_path, cap
     d = rec["designs"][0]
     assert rec["speeds"] == [0.4] and rec["certified"] is True
     assert 2.3 < d["s_design"] < 2.4 and d["verifications"][-1]["hi"] <= 1e-3 < d["verifications"][-1]["lo_check"]
+
+
+# ----------------------------------------------------------------------------------------------- the stated rules
+def _certificates_as_stated(ver, pf=1e-3):
+    """``feasible``: the upper end at s_design is <= pf; ``lightest``: the lower end at 0.995 s_design is > pf."""
+    assert ver.feasible == (ver.hi <= pf) and ver.lightest == (ver.lo_check > pf), ver
+    assert ver.certified == (ver.feasible and ver.lightest)
+
+
+def test_the_lightest_certificate_is_judged_on_the_lower_end_at_the_check_point():
+    """At s_check = s* itself (P = pf exactly) the check point's interval straddles pf: 0.995 s_design is not shown
+    to fail, so the design is not certified the lightest (judged on the upper end it was: a certificate of nothing)."""
+    v = 1.5
+    s_star = exact_root(v)
+    ver = verify_design(s_star / CHECK_RATIO, v, model=closed_model, seed=2, n_max=4000)
+    assert ver.s_check == pytest.approx(s_star, rel=1e-12)
+    assert ver.lo_check <= 1e-3 < ver.hi_check and not ver.lightest and not ver.certified
+    _certificates_as_stated(ver)
+    for s in (0.99 * s_star, 1.02 * s_star, s_star / math.sqrt(CHECK_RATIO), 4.0):
+        _certificates_as_stated(verify_design(s, v, model=closed_model, seed=2, n_max=4000))
+    (b,) = brute_force([0.4], model=closed_model, seed=0, n_samples=2000)
+    _certificates_as_stated(b.verification)
+
+
+def _closed_form_gp(v, s_box):
+    """A DesignGP trained on the closed form at speed v (its target log(u_max / u_static) = log D(s, v))."""
+    from cranelib.studies.design.problem import _limit_state
+    from cranelib.studies.design.surrogate import DesignGP
+
+    gp = DesignGP(s_box, (v, v), seed=0)
+    rng = np.random.default_rng(0)
+    S = np.exp(rng.uniform(*np.log(s_box), 24))
+    U = rng.standard_normal((24, 5))
+    gp.add(np.vstack([gp.features(s, v, u[None]) for s, u in zip(S, U)]), np.log([_dyn(s, v) for s in S]))
+    return gp, _limit_state(FAM, Requirement())
+
+
+def test_the_root_search_iterates_until_the_root_stops_moving():
+    """The fixed-point rule: each step re-centres the population at the design point of the current s and solves
+    for the root again, until a step moves it by at most rtol. From a start far from the root the first step must
+    move it; the recorded moves account for the root's whole way from the guess (a move measured after the update
+    is always zero, and the search stopped after its first bracket)."""
+    from cranelib.studies.design.surrogate import MAX_STEPS, surrogate_root
+
+    v, guess, rtol = 1.5, 2.0, 1e-4  # the root is near 2.36
+    gp, ls = _closed_form_gp(v, (1.2, 3.0))
+    E = np.random.default_rng(1).standard_normal((20_000, 5))
+    root = surrogate_root(gp, ls, v, guess, E, FAM.s_range, 1e-3, valid=FAM.valid, rtol=rtol)
+    m = root.moves
+    assert 2 <= len(m) <= MAX_STEPS and m[-1] <= rtol and all(x > rtol for x in m[:-1]), m
+    assert abs(math.log(root.s / guess)) <= sum(-math.log1p(-x) for x in m) + 1e-12, (root.s, m)
+    assert root.s == pytest.approx(exact_root(v), rel=2e-3)
+    again = surrogate_root(gp, ls, v, root.s, E, FAM.s_range, 1e-3, valid=FAM.valid, start=root.centre, rtol=rtol)
+    assert again.moves[0] <= 10 * rtol  # the answer is (nearly) a fixed point of the step
+
+
+def test_learning_stops_when_every_speed_is_classified_and_its_root_has_settled():
+    """The rule of the learning loop, read in its history (runs, roots, misclassified shares per speed): it stops at
+    the first step where every speed's share is <= settings.misclassified and its root moved <= settings.s_rtol
+    since the step before; every earlier step misses one of the two somewhere."""
+    st = DesignSettings(n_init=12, batch=2, n_population=5000, n_verify=2000, max_rounds=1)
+    r = design((0.4, 3.0), model=closed_model, seed=1, settings=st)  # five steps (three times s_rtol: four)
+    assert r.accuracy["converged"]
+    h = r.history
+
+    def settled(i):
+        return all(mis <= st.misclassified for mis in h[i][2]) and i > 0 and all(
+            abs(a / b - 1) <= st.s_rtol for a, b in zip(h[i][1], h[i - 1][1]))
+
+    assert len(h) >= 2 and settled(len(h) - 1) and not any(settled(i) for i in range(len(h) - 1))
+    assert [n for n, _, _ in h] == sorted(n for n, _, _ in h) and h[-1][0] == r.n_train
+    for d in r.designs:
+        for ver in d.verifications:
+            _certificates_as_stated(ver)
+
+
+def test_cli_design_json_is_written_and_reads_back_into_the_same_record(tmp_path, monkeypatch, capsys):
+    import cranelib.studies.design as des
+    from cranelib.studies.design import DesignResult
+
+    made = []
+
+    def spy(speeds, requirement, **kw):  # the command's design on the closed form, small settings
+        kw.update(model=closed_model, settings=DesignSettings(n_init=20, n_population=5000, n_verify=4000))
+        made.append(design(speeds, requirement, **kw))
+        return made[-1]
+
+    monkeypatch.setattr(des, "design", spy)
+    out = tmp_path / "d.json"
+    code = main(["design", "--speed", "0.4", "3.0", "--json", str(out), "--quiet"])
+    assert code == (0 if made[0].certified else 1) and f"wrote {out}" in capsys.readouterr().out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.json"]
+    d = json.loads(out.read_text())
+    assert d["speeds"] == [0.4, 3.0] and d["n_direct"] == made[0].n_direct and d["certified"] == made[0].certified
+    back = DesignResult.from_dict(d)
+    assert back == made[0] and back.surrogate is None
+    assert DesignResult.from_dict(json.loads(json.dumps(back.to_dict()))) == back

@@ -155,3 +155,75 @@ def test_active_learning_on_the_solver_agrees_with_direct_importance_sampling():
     assert act.n_direct <= 1000
     assert abs(act.prob / ref.prob - 1) < 0.10, (act.prob, ref.prob)
     assert act.lo <= ref.hi and ref.lo <= act.hi  # the intervals overlap
+
+
+# ----------------------------------------------------------------------------------------------- the stated rules
+@pytest.mark.parametrize("lim, rel_halfwidth", [(0.30, 0.1), (0.30, 0.05), (0.41, 0.1)])
+def test_active_learning_stops_at_the_first_refit_below_a_quarter_of_the_half_width(lim, rel_halfwidth):
+    """The documented rule: learning stops at the first refit whose expected misclassified share (of the learning
+    population) is at most rel_halfwidth / 4, and the estimate's population grows until z sd / p <= rel_halfwidth / 4;
+    the interval is p -+ (z sd + misclassified p). Checked on the history, not through the final number (a looser
+    threshold still lands near the truth here)."""
+    r = reliability(lim, method="active", model=static_like, seed=3, rel_halfwidth=rel_halfwidth)
+    mis = [m for _, _, m in r.history]
+    assert mis[-1] <= rel_halfwidth / 4, mis
+    assert all(m > rel_halfwidth / 4 for m in mis[:-1]), mis
+    assert r.n_direct + 4 + 40 <= 1000 + 1  # not the budget's stop: the rule's
+    z = norm.ppf(0.975)
+    assert z * r.cov <= rel_halfwidth / 4
+    assert r.hi - r.prob == pytest.approx(z * r.cov * r.prob + r.misclassified * r.prob, rel=1e-12)
+    assert r.prob - r.lo == pytest.approx(r.hi - r.prob, rel=1e-12)
+
+
+def test_active_learning_on_a_spent_budget_stops_with_the_last_estimate():
+    """Budget spent: the last refit is estimated once more and learning stops there, its share unmet."""
+    r = reliability(0.41, method="active", model=static_like, seed=3, rel_halfwidth=0.02, max_direct=80)
+    n_last, _, mis_last = r.history[-1]
+    assert mis_last > 0.02 / 4 and n_last + 4 + 40 > 80 and r.history[-2][0] == n_last
+    assert r.n_direct <= 80 + 1 + 40  # the check runs come on top of the learning budget
+
+
+def test_crude_monte_carlo_stops_at_the_first_block_narrow_enough():
+    """The rule: blocks of 1000 until the Clopper-Pearson half-width is at most rel_halfwidth * p; the block before
+    the stop (the same draws: max_direct one block less) was not narrow enough."""
+    r = reliability(0.25, method="direct", model=static_like, seed=5, max_direct=20_000, rel_halfwidth=0.1)
+    n = r.n_direct - 1  # the run at the mean inputs aside
+    assert n % 1000 == 0 and n < 20_000 and (r.hi - r.lo) / 2 <= 0.1 * r.prob
+    before = reliability(0.25, method="direct", model=static_like, seed=5, max_direct=n - 1000, rel_halfwidth=0.1)
+    assert before.n_direct == n - 1000 + 1 and (before.hi - before.lo) / 2 > 0.1 * before.prob
+
+
+# ----------------------------------------------------------------------------------------------- the JSON record
+@pytest.mark.parametrize("method, args", [
+    ("direct", ["--limit", "0.25", "--max-direct", "300"]),  # the solver itself (it wrote no file: ndarray bounds)
+    ("is", ["--limit", "0.3", "--max-direct", "3000"]),
+    ("active", ["--limit", "0.3"]),
+])
+def test_cli_json_of_every_method_is_written_and_reads_back_into_the_same_record(method, args, tmp_path, monkeypatch,
+                                                                                capsys):
+    import json
+
+    import cranelib.studies.reliability as rel
+    from cranelib.__main__ import main
+
+    made = []
+
+    def spy(limit, **kw):  # the command's estimate, on the closed form except for "direct" (the solver, quick)
+        if method != "direct":
+            kw["model"] = static_like
+        made.append(reliability(limit, **kw))
+        return made[-1]
+
+    monkeypatch.setattr(rel, "reliability", spy)
+    out = tmp_path / "p.json"
+    assert main(["reliability", "--method", method, *args, "--json", str(out), "--quiet"]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json"]  # atomic: no temporary file left
+    d = json.loads(out.read_text())
+    back = ReliabilityEstimate.from_dict(d)
+    assert back == made[0]
+    assert all(type(getattr(rec, k)) is float for rec in (made[0], back) for k in ("prob", "lo", "hi", "cov"))
+    assert d["crude_runs_for_same_interval"] == made[0].crude_runs_for_same_interval
+    assert ReliabilityEstimate.from_dict(json.loads(json.dumps(back.to_dict()))) == back
+    with pytest.raises(ValueError, match="a reliability record has no field 'p'"):
+        ReliabilityEstimate.from_dict({**d, "p": 1})

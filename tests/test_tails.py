@@ -353,3 +353,28 @@ def test_band_check_counts_the_band_of_replicate_zero_and_refuses_a_model_withou
         tails.band_check("paper", s)
     with pytest.raises(ValueError, match=r"^variant = 'nope' is invalid; allowed: a name in VARIANTS or a Variant"):
         tails.band_check("nope", s)
+
+
+def test_tail_study_and_band_check_sample_the_inputs_they_are_given():
+    """``inputs=`` (an InputDistribution) sets the scatter of every sample, design and ray; it is recorded. Default:
+    the paper's sigma = 0.1."""
+    from dataclasses import replace
+
+    from cranelib.inputs import InputDistribution
+    from cranelib.studies import tails
+    from cranelib.studies.tails.study import _rays
+
+    wide = InputDistribution(sigma=0.15)
+    mu = CraneParams().inputs()
+    z = (tails.ball_design(50, 3, 4.0, inputs=wide) / mu - 1) / 0.15
+    assert np.allclose(z, (tails.ball_design(50, 3, 4.0) / mu - 1) / 0.1, rtol=0, atol=1e-12)  # the same z, scaled
+    r = np.linalg.norm((_rays(4, (0.0, 2.0), 1, wide) / mu - 1) / 0.15, axis=1)
+    assert np.allclose(r, [0.0] * 4 + [2.0] * 4, atol=1e-12)
+    with pytest.raises(ValueError, match=r"radius = 8.0 is invalid; allowed range: 0.0 < radius < 6.66"):
+        tails.ball_design(5, 0, 8.0, inputs=wide)
+    s = replace(tails.QUICK, n_replicates=1, n_train=30, n_heldout=10, n_direct=300, n_surrogate=300, n_directions=2)
+    v = tails.Variant("low", target="static", regressor="rbf", p=4)
+    paper, scattered = (tails.tail_study([v], s, seed=3, inputs=i) for i in (None, wide))
+    assert paper.inputs == InputDistribution() and scattered.inputs is wide
+    q_paper, q_wide = (st.records[0].quantiles["u_max"]["direct"].value[-1] for st in (paper, scattered))
+    assert q_wide > q_paper  # the direct sample's top quantile: a wider scatter reaches further

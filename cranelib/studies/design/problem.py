@@ -312,6 +312,21 @@ class DesignResult:
                  history=[list(h) for h in self.history])
         return d
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "DesignResult":
+        """The result of :meth:`to_dict` (read back from JSON; its derived keys ``n_direct``, ``seconds``,
+        ``certified`` and a command's ``speeds`` are left out): the same record, without the surrogate."""
+        def plain(kind, row, drop=("certified",)):
+            return kind(**{k: v for k, v in row.items() if k not in drop})
+
+        designs = tuple(SpeedDesign(**{k: v for k, v in row.items() if k not in ("certified", "verifications")},
+                                    verifications=tuple(plain(Verification, x) for x in row["verifications"]))
+                        for row in d["designs"])
+        return cls(requirement=plain(Requirement, d["requirement"], ()), designs=designs, n_train=d["n_train"],
+                   n_verify=d["n_verify"], seconds_learning=d["seconds_learning"],
+                   seconds_verification=d["seconds_verification"], accuracy=dict(d["accuracy"]),
+                   history=tuple(tuple(h) for h in d.get("history", ())))
+
 
 @dataclass(frozen=True)
 class BruteForceDesign:

@@ -49,9 +49,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..._validation import as_positive_int, as_real, check_finite_rows
+from ...inputs import InputDistribution, as_input_distribution
 from ...inputs.designs import DESIGNS, design_unit
-from ...inputs.sampling import design_inputs
-from ...inputs.sampling import sample_inputs
 from ...kl import metrics
 from ...physics.params import INPUT_NAMES, CraneParams, check_positive_inputs
 from ...physics.qoi import quantities
@@ -64,11 +63,9 @@ from ..uq.study import KS_AGREE, tail_limits
 __all__ = ["Variant", "VARIANTS", "TailSettings", "QUICK", "FULL", "TailRecord", "TailStudy", "tail_study",
            "ball_design", "physical_features", "targets_met", "summarize"]
 
-SIGMA = 0.1
-
-
-def ball_design(n: int, seed, radius: float = 5.0, *, mean: CraneParams | None = None, sigma: float = SIGMA):
-    """``n`` inputs uniform in the ball ``|z| <= radius`` of the standard-normal space, ``x = mean (1 + sigma z)``.
+def ball_design(n: int, seed, radius: float = 5.0, *, inputs: InputDistribution | None = None):
+    """``n`` inputs uniform in the ball ``|z| <= radius`` of the standard-normal space of ``inputs`` (default the
+    paper's), ``x = mean (1 + sigma z)`` (:meth:`~cranelib.inputs.InputDistribution.x`).
 
     A Latin hypercube (:func:`cranelib.inputs.designs.design_unit`) mapped through the normal quantile gives
     the directions; each radius ``r`` is mapped to ``radius F(r²)^(1/5)`` (``F`` the chi² CDF with 5 degrees
@@ -77,12 +74,12 @@ def ball_design(n: int, seed, radius: float = 5.0, *, mean: CraneParams | None =
     from scipy.stats import chi2, norm
 
     n = as_positive_int("n", n)
-    sigma = as_real("sigma", sigma, 0.0, 1.0, lo_open=True, hi_open=True)
-    radius = as_real("radius", radius, 0.0, 1.0 / sigma, lo_open=True, hi_open=True)
+    inputs = as_input_distribution(inputs)
+    radius = as_real("radius", radius, 0.0, 1.0 / inputs.sigma, lo_open=True, hi_open=True)
     z = norm.ppf(design_unit(n, len(INPUT_NAMES), "lhs", seed))
     r = np.linalg.norm(z, axis=1, keepdims=True)
     z = z / r * (radius * chi2.cdf(r ** 2, z.shape[1]) ** (1.0 / z.shape[1]))
-    return (mean or CraneParams()).inputs() * (1.0 + sigma * z)
+    return inputs.x(z)
 
 
 def physical_features(X, base: CraneParams | None = None) -> np.ndarray:
@@ -237,6 +234,7 @@ class TailStudy:
     records: list
     settings: TailSettings
     variants: dict
+    inputs: InputDistribution | None = None  # the random inputs the study sampled
 
     def by_variant(self, name: str) -> list:
         return [r for r in self.records if r.variant == name]
@@ -316,18 +314,17 @@ def _fit(variant: Variant, X, C, t, seed, base) -> _Model:
     return _Model(fitted, variant, base)
 
 
-def _design(variant: Variant, n, seed, base):
+def _design(variant: Variant, n, seed, inputs: InputDistribution):
     if variant.design == "ball":
-        return ball_design(n, seed, variant.width, mean=base)
-    return design_inputs(n, seed, variant.design, mean=base, width=variant.width)
+        return ball_design(n, seed, variant.width, inputs=inputs)
+    return inputs.sample(n, seed, variant.design, width=variant.width)
 
 
-def _rays(n_directions, radii, seed, base):
+def _rays(n_directions, radii, seed, inputs: InputDistribution):
     """Inputs at each Mahalanobis distance of ``radii`` along ``n_directions`` random directions."""
     d = np.random.default_rng(seed).standard_normal((n_directions, len(INPUT_NAMES)))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    mu = (base or CraneParams()).inputs()
-    return np.vstack([mu * (1.0 + SIGMA * r * d) for r in radii])
+    return np.vstack([inputs.x(d, r) for r in radii])
 
 
 def _truncated_daf(model, C32, X, t, base, chunk: int = 10_000) -> np.ndarray:
@@ -366,7 +363,7 @@ def _rel_err_u(model, X, u_ref, t, base):
 
 
 def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, seed: int = 2023, uq_seed: int = 11,
-               base: CraneParams | None = None, scheme: str = "implicit", progress=None) -> TailStudy:
+               inputs: InputDistribution | None = None, scheme: str = "implicit", progress=None) -> TailStudy:
     """Build each variant on ``settings.n_replicates`` training sets and measure it against the direct solver.
 
     Parameters
@@ -379,8 +376,9 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
         Seeds the replicates (training designs, held-out samples, directions, fits).
     uq_seed : int
         Seed of the direct Monte Carlo inputs (chapter 11: 11).
-    base : CraneParams, optional
-        Mean configuration (and ``L``, ``g``, ``dt``); default the paper's.
+    inputs : InputDistribution, optional
+        The random inputs (their base: the mean configuration and ``L``, ``g``, ``dt``; their ``sigma``: the
+        scatter every sample, design and ray is drawn with); default the paper's.
     scheme : str
         Time integration of the direct solver.
     progress : callable, optional
@@ -395,7 +393,8 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
     The direct curves are kept in float32 for the KL-order check: ``n_direct x nt x 4`` bytes (600 MB for 10⁵
     curves of 1501 steps).
     """
-    base = base or CraneParams()
+    inputs = as_input_distribution(inputs)
+    base = inputs.base
     vs = {}
     for v in variants:
         if isinstance(v, str) and v not in VARIANTS:
@@ -418,8 +417,7 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
     sim = lambda X: simulate_batch(X, base=base, scheme=scheme)  # noqa: E731
     # one direct Monte Carlo for the whole study (chapter 11's): the surrogate sees the same inputs first
     rng = np.random.default_rng(int(uq_seed))
-    X_mc = np.vstack([sample_inputs(min(10_000, S.n_surrogate - a), seed=rng, mean=base)
-                      for a in range(0, S.n_surrogate, 10_000)])
+    X_mc = np.vstack([inputs.sample(min(10_000, S.n_surrogate - a), rng) for a in range(0, S.n_surrogate, 10_000)])
     R0 = sim(X_mc[:2])
     t = R0.t
     C_direct = np.empty((S.n_direct, t.size), dtype=np.float32)   # kept for the KL order's own DAF error
@@ -439,16 +437,16 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
     records = []
     for r in range(S.n_replicates):
         s_design, s_held, s_fit = _streams(seed, r)
-        Xh = sample_inputs(S.n_heldout, s_held, mean=base)
+        Xh = inputs.sample(S.n_heldout, s_held)
         Ch = sim(Xh).displacement
         uh = quantities(Xh, Ch, t, base=base).u_max
-        X_ray = _rays(S.n_directions, S.radii, s_held + 1, base)
+        X_ray = _rays(S.n_directions, S.radii, s_held + 1, inputs)
         u_ray = quantities(X_ray, sim(X_ray).displacement, t, base=base).u_max
         cache = {}
         for name, v in vs.items():
             key = (v.design, v.width)
             if key not in cache:
-                Xtr = _design(v, S.n_train, s_design, base)
+                Xtr = _design(v, S.n_train, s_design, inputs)
                 cache[key] = (Xtr, sim(Xtr).displacement)
             Xtr, Ctr = cache[key]
             t0 = time.perf_counter()
@@ -480,7 +478,7 @@ def tail_study(variants=("paper", "static"), settings: TailSettings = QUICK, *, 
             records.append(rec)
             if progress:
                 progress(rec)
-    return TailStudy(records=records, settings=S, variants=vs)
+    return TailStudy(records=records, settings=S, variants=vs, inputs=inputs)
 
 
 def targets_met(rec: TailRecord) -> dict:
