@@ -347,3 +347,16 @@ def test_cli_design_json_is_written_and_reads_back_into_the_same_record(tmp_path
     back = DesignResult.from_dict(d)
     assert back == made[0] and back.surrogate is None
     assert DesignResult.from_dict(json.loads(json.dumps(back.to_dict()))) == back
+
+
+def test_verification_stops_at_the_first_block_that_decides_both_certificates():
+    """The rule: blocks of draws until both certificates are decided (or one fails) or n_max; one block less (the
+    same draws) leaves them undecided."""
+    v, pf = 1.5, 1e-3
+    s = exact_root(v) / math.sqrt(CHECK_RATIO)
+    good = verify_design(s, v, model=closed_model, seed=2, n_block=500)
+    assert good.certified and good.n_samples % 500 == 0 and good.n_samples > 500
+    before = verify_design(s, v, model=closed_model, seed=2, n_block=500, n_max=good.n_samples - 500)
+    assert before.n_samples == good.n_samples - 500 and (before.prob, before.prob_check) != (good.prob, good.prob_check)
+    decided = (before.feasible or before.lo > pf) and (before.lightest or before.hi_check <= pf)
+    assert not decided and not before.lo > pf and not before.hi_check <= pf

@@ -201,3 +201,19 @@ def test_sampling_and_designs_import_no_circle():
     assert intra("designs") == set()                      # the unit-cube designs know nothing else of cranelib
     assert intra("distribution") == {"designs"}
     assert intra("sampling") == {"designs", "distribution"}
+
+
+def test_the_distribution_owns_the_map_between_standard_normal_and_physical_inputs():
+    """``x(z) = mean (1 + sigma z)`` inverts ``z(X)``; ``valid(z)`` is exactly where every input is positive; ``scale``
+    multiplies z (rays at a Mahalanobis distance), with the arithmetic of ``mean * (1 + sigma * r * d)``."""
+    d = InputDistribution(sigma=0.25)
+    Z = np.random.default_rng(0).standard_normal((200, 5)) * 2.5
+    X = d.x(Z)
+    assert np.array_equal(X, d.mean * (1.0 + 0.25 * Z)) and X.shape == (200, 5)
+    ok = d.valid(Z)
+    assert ok.dtype == bool and 0 < ok.sum() < 200 and np.array_equal(ok, np.all(X > 0, axis=1))
+    assert np.allclose(d.z(X[ok]), Z[ok], rtol=0, atol=1e-12)
+    assert d.valid(Z[0]).shape == (1,) and d.x(Z[0]).shape == (5,)
+    u = Z[:4] / np.linalg.norm(Z[:4], axis=1, keepdims=True)
+    assert np.array_equal(d.x(u, 3.0), d.mean * (1.0 + 0.25 * 3.0 * u))
+    assert np.array_equal(d.x(u, 1.0), d.x(u))
