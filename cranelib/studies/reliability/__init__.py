@@ -1,7 +1,10 @@
 """Reliability: ``P(u_max > limit)`` by three methods that share one signature and one result record.
 
-- :mod:`.methods`: :func:`reliability` (``"direct"``, ``"is"``, ``"active"``), :func:`compare_methods`, the record
-  :class:`ReliabilityEstimate`;
+- :mod:`.methods`: :func:`reliability` (``"direct"``, ``"is"``, ``"active"``, each ``method(model, request,
+  progress)``) and :func:`compare_methods`;
+- :mod:`.record`: what the methods share: the :class:`~.record.Request`, the result record
+  :class:`ReliabilityEstimate` (``to_dict`` / ``from_dict``: the JSON of ``python -m cranelib reliability --json``),
+  the counted model and the progress bar;
 - :mod:`.engine`: the active-learning engine (a GP of the log response on a linear trend, importance weights,
   the estimate and its misclassified share, the U function's point picking, the design-point search) that the
   ``"active"`` method and :mod:`cranelib.studies.design` both use.
