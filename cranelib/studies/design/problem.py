@@ -25,7 +25,7 @@ from scipy.stats import norm
 from ..._validation import as_positive_int, as_real
 from ...physics.params import CraneParams
 from ...physics.qoi import static_midspan_deflection
-from ...inputs import InputDistribution
+from ...inputs import SIGMA, InputDistribution
 from ...physics.simulate import simulate_batch
 from ..reliability.methods import MIN_PROBABILITY
 
@@ -82,7 +82,7 @@ class GirderFamily:
     time step ``dt_max`` (s)."""
 
     base: CraneParams = CraneParams()
-    sigma: float = 0.1
+    sigma: float = SIGMA  # the paper's, from the input floor
     v_range: tuple = (0.2, 3.0)
     s_range: tuple = (0.5, 4.0)
     dt_max: float = 0.01
