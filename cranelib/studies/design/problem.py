@@ -25,7 +25,7 @@ from scipy.stats import norm
 from ..._validation import as_positive_int, as_real
 from ...physics.params import CraneParams
 from ...physics.qoi import static_midspan_deflection
-from ...inputs import InputDistribution
+from ...inputs import SIGMA, InputDistribution
 from ...physics.simulate import simulate_batch
 from ..reliability.methods import MIN_PROBABILITY
 
@@ -82,7 +82,7 @@ class GirderFamily:
     time step ``dt_max`` (s)."""
 
     base: CraneParams = CraneParams()
-    sigma: float = 0.1
+    sigma: float = SIGMA  # the paper's, from the input floor
     v_range: tuple = (0.2, 3.0)
     s_range: tuple = (0.5, 4.0)
     dt_max: float = 0.01
@@ -311,6 +311,21 @@ class DesignResult:
         d.update(n_direct=self.n_direct, seconds=self.seconds, certified=self.certified,
                  history=[list(h) for h in self.history])
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DesignResult":
+        """The result of :meth:`to_dict` (read back from JSON; its derived keys ``n_direct``, ``seconds``,
+        ``certified`` and a command's ``speeds`` are left out): the same record, without the surrogate."""
+        def plain(kind, row, drop=("certified",)):
+            return kind(**{k: v for k, v in row.items() if k not in drop})
+
+        designs = tuple(SpeedDesign(**{k: v for k, v in row.items() if k not in ("certified", "verifications")},
+                                    verifications=tuple(plain(Verification, x) for x in row["verifications"]))
+                        for row in d["designs"])
+        return cls(requirement=plain(Requirement, d["requirement"], ()), designs=designs, n_train=d["n_train"],
+                   n_verify=d["n_verify"], seconds_learning=d["seconds_learning"],
+                   seconds_verification=d["seconds_verification"], accuracy=dict(d["accuracy"]),
+                   history=tuple(tuple(h) for h in d.get("history", ())))
 
 
 @dataclass(frozen=True)
