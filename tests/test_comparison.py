@@ -156,7 +156,7 @@ def test_studies_check_every_name_before_simulating(monkeypatch, study, setup, k
     def no_simulation(*a, **k):
         raise AssertionError("simulated before the names were checked")
 
-    monkeypatch.setattr(cmp, "_simulate", no_simulation)
+    monkeypatch.setattr("cranelib.studies.comparison.study._simulate", no_simulation)
     with pytest.raises(ValueError, match=match):
         study(setup=cmp.ComparisonSetup(**setup), **kw)
 
