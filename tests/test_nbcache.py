@@ -483,7 +483,10 @@ def _processes_in(folder: Path) -> list[str]:
 def test_a_ctrl_c_stops_the_running_chapters_within_a_second(tmp_path):
     """The builder answers a Ctrl-C within a second: the running chapters (each its own process group: papermill,
     its kernel, chapter 12's Dask workers) are stopped, not waited for; one line says so, exit 130; none of their
-    processes is left, and no run of theirs is stored (before: a traceback after the next chapter ended, 2.7 s)."""
+    processes is left, and no run of theirs is stored (before: a traceback after the next chapter ended, 2.7 s).
+    The real chapters, kernels and Dask cluster here; the windows where a signal could once hang the builder
+    (a store, the next start, an orphan holding a chapter's output) are provoked on purpose in
+    tests/test_build_interrupt.py."""
     import signal
     import time
 

@@ -12,10 +12,18 @@ import time
 from pathlib import Path
 
 import nbformat
+import psutil
 import yaml
 
 from .errors import BuildError
 from .sources import ROOT
+
+
+def papermill_command(nb_in: Path, nb_out: Path, pfile: Path, cwd: Path) -> list[str]:
+    """The command executing the notebook ``nb_in`` into ``nb_out`` with the parameters of the YAML file ``pfile``,
+    its kernel working in ``cwd``."""
+    return [sys.executable, "-m", "papermill", str(nb_in), str(nb_out), "-f", str(pfile), "-k", "python3",
+            "--cwd", str(cwd), "--log-output", "--no-progress-bar"]
 
 
 def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, live: bool) -> float:
@@ -25,8 +33,7 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
     nb_out.parent.mkdir(parents=True, exist_ok=True)
     pfile = logs / f"{Path(stem).name}.params.yaml"
     pfile.write_text(yaml.safe_dump(params, sort_keys=True))
-    cmd = [sys.executable, "-m", "papermill", str(nb_in), str(nb_out), "-f", str(pfile), "-k", "python3",
-           "--cwd", str(cwd), "--log-output", "--no-progress-bar"]
+    cmd = papermill_command(nb_in, nb_out, pfile, cwd)
     log = logs / f"{Path(stem).name}.log"
     # one OpenBLAS thread: multithreaded BLAS inside a Jupyter kernel, next to numba's and torch's threads,
     # thrashes on a small machine (a 1501 x 1501 eigh went from 0.5 s to 7 s on 2 cores)
@@ -34,21 +41,23 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
                MPLBACKEND="Agg", PYDEVD_DISABLE_FILE_VALIDATION="1", OPENBLAS_NUM_THREADS="1")
     t0 = time.perf_counter()
     with open(log, "w") as fh:
-        # a session of its own: a terminal's Ctrl-C is the builder's to handle, which stops the chapter with all
-        # its descendants at once (stop_chapters)
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True, bufsize=1,
-                                start_new_session=True)
+        # its output goes to the log, never through a pipe: a process the chapter leaves behind (an orphan holding
+        # the pipe) cannot keep the builder reading. A session of its own: a terminal's Ctrl-C is the builder's to
+        # handle, which stops the chapter with every process of its sessions (stop_chapters). Started and listed
+        # under one lock, so that a stop either sees it or keeps it from starting.
         with _RUNNING_LOCK:
+            if _STOPPING.is_set():
+                raise ChapterStopped(f"chapter {stem} was not started: the build is stopping")
+            proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True)
             RUNNING.add(proc)
+        echo = _Echo(log) if live else None
         try:
-            for line in proc.stdout:
-                fh.write(line)
-                if live:
-                    sys.stdout.write(f"  {line}")
             rc = _wait_counting_cpu(proc, stem)
         finally:
             with _RUNNING_LOCK:
                 RUNNING.discard(proc)
+            if echo is not None:
+                echo.finish()
     secs = time.perf_counter() - t0
     if rc != 0:
         raise BuildError(f"chapter {stem} failed after {secs:.1f} s: {_failure_summary(log)}\n"
@@ -56,33 +65,110 @@ def run_chapter(stem: str, params: dict, src_dir: Path, logs: Path, cwd: Path, l
     return secs
 
 
+class ChapterStopped(BuildError):
+    """A chapter was not started because the build is stopping (a Ctrl-C, a failed chapter)."""
+
+
+class _Echo(threading.Thread):
+    """Streams a chapter's log to the terminal while it runs (``--jobs 1``), each line indented."""
+
+    def __init__(self, path: Path):
+        super().__init__(daemon=True)
+        self.path, self.done = path, threading.Event()
+        self.start()
+
+    def run(self):
+        with open(self.path, errors="replace") as fh:
+            part = ""
+            while True:
+                chunk = fh.read()
+                if chunk:
+                    *lines, part = (part + chunk).split("\n")
+                    sys.stdout.write("".join(f"  {ln}\n" for ln in lines))
+                    sys.stdout.flush()
+                elif self.done.is_set():
+                    if part:
+                        sys.stdout.write(f"  {part}\n")
+                    return
+                else:
+                    time.sleep(0.05)
+
+    def finish(self):
+        self.done.set()
+        self.join(timeout=2.0)
+
+
 #: The chapters' processes now running, each in a session of its own (see :func:`stop_chapters`).
 RUNNING: set = set()
 _RUNNING_LOCK = threading.Lock()
+_STOPPING = threading.Event()
 
 
-def stop_chapters() -> None:
-    """Stop every running chapter at once: papermill and every process descended from it
-    (the kernel runs in a session of its own, jupyter_client's choice, and would go only when its parent poll
-    noticed, about a second later; then the processes the kernel started), by SIGKILL: a stopped run is thrown
-    away, never stored in the cache, and what a chapter writes is written atomically, so nothing needs its
-    goodbye."""
-    import psutil
+def allow_starts() -> None:
+    """Let chapters start (again): a new schedule after a stop (:func:`stop_chapters`)."""
+    _STOPPING.clear()
 
+
+def stop_chapters(within: float = 2.0) -> None:
+    """Stop every running chapter at once, and keep any other from starting (until :func:`allow_starts`).
+
+    A chapter's processes are papermill (the leader of a session of its own), its descendants (the kernel, which
+    jupyter_client puts in a session of its own, and the processes the kernel started) and every process in
+    one of those sessions: also one no longer a descendant, left behind by a parent that went first. All are
+    killed by SIGKILL, in rounds until none is left (a process forked while the first round was listed is
+    found by the next), for at most ``within`` seconds: a stopped run is thrown away, never stored in the
+    cache, and what a chapter writes is written atomically, so nothing needs its goodbye."""
     with _RUNNING_LOCK:
+        _STOPPING.set()
         procs = [p for p in RUNNING if p.returncode is None]  # a reaped one's ids may be another's by now
-    victims = []
-    for proc in procs:  # all of them listed before any goes (an orphan is no longer papermill's descendant)
+    tops, sessions = [], {p.pid for p in procs}
+    for proc in procs:
         try:
-            top = psutil.Process(proc.pid)
-            victims += [top, *top.children(recursive=True)]
+            tops.append(psutil.Process(proc.pid))
         except psutil.Error:
             pass
-    for v in victims:
+    deadline = time.monotonic() + within
+    while tops:
+        victims = _chapter_processes(tops, sessions)
+        for v in victims:
+            try:
+                v.kill()
+            except psutil.Error:  # gone already
+                pass
+        if not victims or time.monotonic() > deadline:
+            return
+        psutil.wait_procs(victims, timeout=0.05)
+
+
+def _chapter_processes(tops: list, sessions: set) -> list:
+    """The live (not zombie) processes of the chapters led by ``tops``: their descendants and the members of
+    ``sessions`` (grown by the sessions the descendants lead); never the builder's own session."""
+    found = {}
+    for top in tops:
         try:
-            v.kill()
-        except psutil.Error:  # gone already
+            found.update({p.pid: p for p in [top, *top.children(recursive=True)]})
+        except psutil.Error:
             pass
+    for p in list(found.values()):
+        try:
+            sessions.add(os.getsid(p.pid))
+        except OSError:
+            pass
+    sessions.discard(os.getsid(0))
+    for p in psutil.process_iter():
+        try:
+            if p.pid not in found and p.pid != os.getpid() and os.getsid(p.pid) in sessions:
+                found[p.pid] = p
+        except (OSError, psutil.Error):
+            pass
+    alive = []
+    for p in found.values():
+        try:
+            if p.pid != os.getpid() and p.status() != psutil.STATUS_ZOMBIE:
+                alive.append(p)
+        except psutil.Error:
+            pass
+    return alive
 
 
 #: CPU seconds (user, system) of each chapter executed in this process: papermill, its kernel and the processes

@@ -4,12 +4,14 @@ a cached run reused instead of executed; a Ctrl-C stops the running chapters at 
 from __future__ import annotations
 
 import json
+import signal
 import sys
+import threading
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 
 from .cache import BuildCache
-from .chapter import CPU_SECONDS, check_notebook, run_chapter, stop_chapters
+from .chapter import CPU_SECONDS, allow_starts, check_notebook, run_chapter, stop_chapters
 from .errors import BuildError
 
 #: The chapters that run longest in the paper profile (measured 2026-12-24 on 2 cores, record
@@ -74,9 +76,12 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
         else:
             print(msg, flush=True)
 
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
+    allow_starts()
+    pool = ThreadPoolExecutor(max_workers=jobs)
+    with Interrupts() as signals:
         try:
             while todo or running:
+                signals.check()
                 ready = [s for s in todo if needs[s] <= done]
                 for stem in ready:  # reuse first: it frees the consumers early
                     if stem in keys:
@@ -91,6 +96,7 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                     keys[stem] = (key, why)
                 if any(needs[s] <= done and s not in keys for s in todo):
                     continue  # a reuse made more chapters ready
+                signals.check()
                 for stem in [s for s in todo if needs[s] <= done][: max(0, jobs - len(running))]:
                     todo.remove(stem)
                     if live:
@@ -102,8 +108,9 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                         break
                     raise BuildError(f"cannot order the chapters (dependency cycle among {todo})")
                 finished = ()
-                while not finished:  # in short waits: a Ctrl-C reaches this thread within a tenth of a second
+                while not finished:  # in short waits: a Ctrl-C is answered within a tenth of a second
                     finished, _ = wait(running, timeout=0.1, return_when=FIRST_COMPLETED)
+                    signals.check()
                 for fut in finished:
                     stem = running.pop(fut)
                     timings[stem] = fut.result()  # re-raises BuildError
@@ -115,12 +122,37 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                     cpu = CPU_SECONDS.get(stem)
                     used = f", CPU {cpu['user'] + cpu['system']:.0f} s" if cpu else ""
                     say(f"  {stem}: executed in {timings[stem]:.1f} s{used} ({why})")
-        except KeyboardInterrupt:  # stop the running chapters now (the pool's exit would wait for them)
+        except BaseException:  # a Ctrl-C, a failed chapter: the others stop now (the pool would wait for them)
             stop_chapters()
+            raise
+        finally:
             pool.shutdown(wait=True, cancel_futures=True)
             if bar is not None:
                 bar.close()
-            raise
-    if bar is not None:
-        bar.close()
     return timings
+
+
+class Interrupts:
+    """While the chapters run, a SIGINT (Ctrl-C) or SIGTERM only sets a flag, which the scheduler reads between
+    its steps (:meth:`check` raises KeyboardInterrupt there): a signal never lands inside a step, such as a
+    finished chapter's store (it completes, and the chapter is kept), the start of the next chapter, or the
+    locks of the thread pool and the progress bar, where an exception raised at any bytecode could leave a lock
+    held and the builder waiting for ever. The previous handlers are restored on exit."""
+
+    def __enter__(self):
+        self.stop, self.saved = threading.Event(), {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.saved[sig] = signal.signal(sig, self._received)
+        return self
+
+    def _received(self, signum, frame):
+        self.stop.set()
+
+    def check(self) -> None:
+        if self.stop.is_set():
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)

@@ -234,12 +234,18 @@ def main(argv=None) -> int:
     if a.params == "":
         a.params = None
 
-    def terminated(signum, frame):  # a kill of the builder alone: the chapters (their own groups) stop with it
+    return reporting(lambda: build(a.profile, a.params, a.output, max(1, a.jobs), a.only, use_cache=not a.no_cache))
+
+
+def reporting(run) -> int:
+    """Call ``run()`` and turn its end into the exit status: 0; 1 after a BuildError (its message printed); 130
+    after a Ctrl-C or a SIGTERM (:data:`INTERRUPTED` printed)."""
+    def terminated(signum, frame):  # a kill of the builder alone: the chapters (their own sessions) stop with it
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, terminated)
     try:
-        build(a.profile, a.params, a.output, max(1, a.jobs), a.only, use_cache=not a.no_cache)
+        run()
     except BuildError as exc:
         print(f"book: error: {exc}", file=sys.stderr)
         return 1
