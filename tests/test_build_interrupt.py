@@ -8,7 +8,6 @@ finished chapters stored."""
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -207,3 +206,41 @@ def test_a_failed_chapter_stops_the_others_at_once(tmp_path):
     time.sleep(0.2)
     assert not _processes_in(tmp_path / "work"), _processes_in(tmp_path / "work")
     assert not any((tmp_path / "_build" / "cache").rglob("notebook.ipynb"))
+
+
+def test_a_ctrl_c_stops_the_running_chapters_within_a_second(tmp_path):
+    """The builder answers a Ctrl-C within a second: the running chapters (each its own process group: papermill,
+    its kernel, chapter 12's Dask workers) are stopped, not waited for; one line says so, exit 130; none of their
+    processes is left, and no run of theirs is stored (before: a traceback after the next chapter ended, 2.7 s).
+    The real chapters, kernels and Dask cluster here; the windows where a signal could once hang the builder
+    (a store, the next start, an orphan holding a chapter's output) are provoked on purpose by the tests above."""
+    import signal
+    import time
+
+    cmd = [sys.executable, str(ROOT / "book" / "build.py"), "--profile", "quick", "--output", str(tmp_path),
+           "--only", "book/11_uq", "book/12_scale", "--no-cache"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    logs = tmp_path / "_build" / "logs"
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and p.poll() is None and not (
+                logs.exists() and len(list(logs.glob("*.log"))) >= 2):
+            time.sleep(0.05)  # both chapters started (each takes 20 s or more in the quick profile)
+        time.sleep(5.0)  # into their work: kernels running, chapter 12's cluster started
+        assert p.poll() is None, p.communicate()
+        t0 = time.monotonic()
+        os.killpg(p.pid, signal.SIGINT)  # a terminal's Ctrl-C: the builder's process group (not the chapters')
+        out, err = p.communicate(timeout=30)
+        answered = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130, err[-3000:]
+    assert err.strip().splitlines()[-1].startswith("book: interrupted; the running chapters were stopped"), err
+    assert "Traceback" not in err
+    assert answered <= 1.0, f"Ctrl-C answered after {answered:.2f} s"
+    time.sleep(0.2)  # for init to reap them (their kernel runs in a session of its own: killed one by one)
+    assert not _processes_in(tmp_path), _processes_in(tmp_path)
+    executed = {c for c in ("11_uq", "12_scale") if f"book/{c}: executed" in out}
+    stored = {d.name for d in (tmp_path / "_build" / "cache").glob("*") if any(d.rglob("notebook.ipynb"))}
+    assert stored == executed and len(executed) < 2, (stored, executed)
