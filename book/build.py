@@ -7,7 +7,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repository: cranelib
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # book/: the builder package
 
-from builder.stages import main  # noqa: E402
+from builder.stages import leave, main  # noqa: E402
 
 if __name__ == "__main__":
-    sys.exit(main())
+    leave(main())

@@ -105,7 +105,7 @@ HARNESS = textwrap.dedent("""
                   "exit": int(window == "fail" and seconds[c] < 1)} for c in chapters}
     cache = bcache.BuildCache(out / "cache", repo=os.environ["FAKE_REPO"], build_dir=out, artifacts=art,
                               record={"chapters": {}}, producers={}, artifact_files={})
-    sys.exit(stages.reporting(lambda: schedule.execute(chapters, params, src, logs, work, jobs, cache=cache)))
+    stages.leave(stages.reporting(lambda: schedule.execute(chapters, params, src, logs, work, jobs, cache=cache)))
 """)
 
 

@@ -255,5 +255,16 @@ def reporting(run) -> int:
     return 0
 
 
+def leave(status: int) -> None:
+    """Exit with ``status``; after a Ctrl-C (130) or a failure (1) at once, without the interpreter's teardown of
+    the modules loaded (a second with numba's on a busy machine): every chapter is stopped and every file
+    written atomically, so nothing is left to finish, and the terminal is given back now."""
+    if status in (1, 130):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    leave(main())
