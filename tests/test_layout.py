@@ -106,12 +106,8 @@ def test_layers_point_one_way():
     assert not bad, "imports against the layers:\n" + "\n".join(bad)
 
 
-def test_no_import_circles():
-    graph = {}
-    for name, tgt, _, _, _ in EDGES:
-        if tgt != name:
-            graph.setdefault(name, set()).add(tgt)
-    known = {n for n, _, _ in MODULES}
+def _cycles(graph: dict, follow=lambda n, m: True) -> list:
+    """The import circles of ``graph`` (``{module: imported modules}``), following an edge n -> m where ``follow``."""
     seen, stack, cycles = set(), [], []
 
     def visit(n):
@@ -123,13 +119,23 @@ def test_no_import_circles():
         seen.add(n)
         stack.append(n)
         for m in sorted(graph.get(n, ())):
-            # a package's __init__ importing its own submodules is not a circle of modules
-            if m in known and not (n.startswith(m + ".") and m != n):
+            if follow(n, m):
                 visit(m)
         stack.pop()
 
     for n in sorted(graph):
         visit(n)
+    return cycles
+
+
+def test_no_import_circles():
+    graph = {}
+    for name, tgt, _, _, _ in EDGES:
+        if tgt != name:
+            graph.setdefault(name, set()).add(tgt)
+    known = {n for n, _, _ in MODULES}
+    # a package's __init__ importing its own submodules is not a circle of modules
+    cycles = _cycles(graph, lambda n, m: m in known and not (n.startswith(m + ".") and m != n))
     assert not cycles, "import circles: " + "; ".join(" -> ".join(c) for c in cycles[:5])
 
 
@@ -188,6 +194,103 @@ def test_readme_map_has_one_line_per_folder():
     assert len(rows) == len(set(rows)), f"README map rows repeated: {rows}"
     assert sorted(rows) == folders, (f"README's map is out of date: folders without a row "
                                      f"{sorted(set(folders) - set(rows))}, rows without a folder {sorted(set(rows) - set(folders))}")
+
+
+# ----------------------------------------------------------------------------------------------- the builder
+BUILDER = ROOT / "book" / "builder"
+
+
+def _builder_imports():
+    """``{builder module: set of builder modules it imports}`` and ``{builder module: cranelib modules it imports}``
+    (the builder package ``book/builder/``, imported as ``builder``)."""
+    mine, lib = {}, {}
+    for path in sorted(BUILDER.glob("*.py")):
+        name = "builder" if path.stem == "__init__" else f"builder.{path.stem}"
+        mine[name], lib[name] = set(), set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                mod = node.module or ""
+                if node.level:
+                    mod = "builder" + (f".{mod}" if mod else "")
+                targets = [mod] if mod != "builder" else [f"builder.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            for t in targets:
+                if t == "builder" or t.startswith("builder."):
+                    mine[name].add(t)
+                elif t == "cranelib" or t.startswith("cranelib."):
+                    lib[name].add(t)
+    return mine, lib
+
+
+def test_the_library_never_imports_the_builder():
+    bad = [f"{name} imports {tgt}" for name, tgt, _, _, _ in EDGES if tgt.split(".")[0] in ("builder", "book")]
+    for _, _, path in MODULES:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else \
+                    [a.name for a in node.names] if isinstance(node, ast.Import) else []
+                bad += [f"{path.relative_to(ROOT)}:{node.lineno} imports {n}" for n in names
+                        if n.split(".")[0] in ("builder", "book")]
+    assert not bad, "the library imports the builder (book/builder/ sits above it):\n" + "\n".join(bad)
+
+
+def test_the_builder_imports_the_library_without_circles_and_no_private_names():
+    mine, lib = _builder_imports()
+    assert set(mine) >= {"builder", "builder.stages", "builder.cache", "builder.schedule"}, sorted(mine)
+    cycles = _cycles(mine)
+    assert not cycles, "import circles in the builder: " + "; ".join(" -> ".join(c) for c in cycles[:5])
+    private = [f"{n} imports {t}" for n, ts in lib.items() for t in ts
+               if any(p.startswith("_") and p not in ("_io", "_validation") for p in t.split(".")[1:])]
+    assert not private, private
+    assert any(lib.values()), "the builder imports nothing of the library"  # it does: the test reads its imports
+
+
+def test_no_builder_module_over_550_lines():
+    long = [f"{p.relative_to(ROOT)} ({n} lines)" for p in sorted(BUILDER.glob("*.py"))
+            if (n := len(p.read_text().splitlines())) > 550]
+    assert not long, f"builder modules over 550 lines: {long}"
+
+
+def _notebook_imports() -> set[str]:
+    """The cranelib modules the notebooks of book/ import (``from cranelib import book`` names the package)."""
+    import nbformat
+
+    out = set()
+    for path in sorted((ROOT / "book").glob("*.ipynb")):
+        for cell in nbformat.read(path, as_version=4).cells:
+            if cell.cell_type != "code":
+                continue
+            for node in ast.walk(ast.parse(cell.source)):
+                if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cranelib"):
+                    out |= {f"{node.module}.{a.name}" for a in node.names} | {node.module}
+                elif isinstance(node, ast.Import):
+                    out |= {a.name for a in node.names if a.name.startswith("cranelib")}
+    return out
+
+
+def test_cranelib_book_holds_only_what_the_chapters_import():
+    """Every module of cranelib/book is reached from the notebooks' imports (directly, through the package's face
+    or a chapter module): what only the builder uses lives in book/builder/."""
+    known = {n for n, _, _ in MODULES}
+    graph = {}
+    for name, tgt, _, _, _ in EDGES:
+        graph.setdefault(name, set()).add(tgt)
+    todo = [m for m in _notebook_imports() if m in known]
+    reached = set()
+    while todo:
+        m = todo.pop()
+        if m in reached:
+            continue
+        reached.add(m)
+        todo += [t for t in graph.get(m, ()) if t in known]
+        if "." in m:  # a module's package is imported with it
+            todo.append(m.rpartition(".")[0])
+    book = sorted(n for n in known if n == "cranelib.book" or n.startswith("cranelib.book."))
+    unreached = [n for n in book if n not in reached]
+    assert not unreached, f"cranelib/book modules no chapter imports (move them to book/builder/): {unreached}"
 
 
 # ----------------------------------------------------------------------------------------------- extras

@@ -59,6 +59,43 @@ def test_source_is_output_free_with_one_parameters_cell(path):
     assert "bu.check(globals()" in nb.cells[i + 1].source
 
 
+#: The longest code cell a chapter may hold (its parameters cell aside, which declares what a profile may set):
+#: longer logic belongs in the chapter's module of cranelib/book/chapters, where it is read, tested and reused.
+MAX_CELL_LINES = 15
+
+
+def _defines_a_function(tree) -> list[str]:
+    """What ``tree`` (a cell's code) defines that is a function or a class: a ``def``, a ``class``, a lambda
+    assigned to a name (a lambda passed as an argument, e.g. ``key=lambda ...``, defines nothing)."""
+    out = [f"{type(n).__name__} {n.name} (line {n.lineno})" for n in ast.walk(tree)
+           if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))]
+    out += [f"a lambda assigned on line {n.lineno}" for n in ast.walk(tree)
+            if isinstance(n, (ast.Assign, ast.AnnAssign, ast.NamedExpr)) and isinstance(n.value, ast.Lambda)]
+    return out
+
+
+def test_the_rule_sees_defs_classes_and_assigned_lambdas():
+    found = _defines_a_function(ast.parse("def f():\n    pass\nclass C:\n    pass\ng = lambda x: x\n"
+                                          "(h := lambda: 1)\nsorted([2, 1], key=lambda v: -v)\n"))
+    assert [w.split()[0] for w in found] == ["FunctionDef", "ClassDef", "a", "a"], found
+
+
+@pytest.mark.parametrize("path", sorted(BOOK.glob("*.ipynb")), ids=lambda p: p.stem)
+def test_no_code_cell_is_long_and_none_defines_a_function(path):
+    """Every notebook of book/ (the chapters and the explorer): no code cell over MAX_CELL_LINES lines (the
+    parameters cell aside) and no function or class defined in a cell."""
+    nb = nbformat.read(path, as_version=4)
+    bad = []
+    for i, cell in enumerate(nb.cells):
+        if cell.cell_type != "code":
+            continue
+        n = len(cell.source.splitlines())
+        if n > MAX_CELL_LINES and "parameters" not in cell.metadata.get("tags", []):
+            bad.append(f"cell {i}: {n} lines (at most {MAX_CELL_LINES})")
+        bad += [f"cell {i}: {what}" for what in _defines_a_function(ast.parse(cell.source))]
+    assert not bad, f"{path.name}: move the logic into cranelib/book/chapters: " + "; ".join(bad)
+
+
 def test_profiles_only_use_declared_parameters():
     declared = {Path(c).name: sources.declared_parameters(ROOT / f"{c}.ipynb") for c in CHAPTERS}
     for prof in sorted((BOOK / "profiles").glob("*.yaml")):

@@ -10,9 +10,10 @@ Every display is checked against the derivation it shows (a layout that changed 
 from __future__ import annotations
 
 from ..glue import derivation_latex as _latex
+from ..glue import fmt_sci
 
 __all__ = ["LINE_BUDGET", "derivation_width", "pack_lines", "kinetic_energy_display", "mass_matrix_display",
-           "payload_equation_display"]
+           "payload_equation_display", "differs"]
 
 #: Width of one line of a display (characters of sympy's 2-D print, see :func:`derivation_width`).
 LINE_BUDGET = 26
@@ -129,3 +130,11 @@ def payload_equation_display(d, budget: int = LINE_BUDGET) -> str:
     lines = _sum_lines(d, sp.Add.make_args(e), budget)
     lines[-1] += " = 0"
     return _aligned([(r"\tfrac{1}{m_p l}\,\mathcal{E}_\theta", lines)])
+
+
+def differs(r) -> str:
+    """The column a reader needs first for a row ``r`` of the Eq. 5 check (:func:`cranelib.paper.errata`): does the
+    printed block agree, and if not, what differs (and by how much)."""
+    if not r.misprinted:
+        return "agrees" + (f" ({r.note})" if r.note else "")
+    return f"**differs**: {r.note} (by {fmt_sci(r.err_printed)})" if r.note else f"**differs** (by {fmt_sci(r.err_printed)})"

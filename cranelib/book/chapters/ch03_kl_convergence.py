@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["orders_text", "printed_verdict", "variants_note", "orders_verdict", "verdict", "orders_change",
-           "err_change", "ERR_STEADY"]
+from ...kl.expansion import KLExpansion, truncation_orders
+from ..glue import glue_all, glue_text
+
+__all__ = ["orders_text", "order_word", "printed_verdict", "variants_note", "orders_verdict", "verdict", "orders_change",
+           "err_change", "ERR_STEADY", "glue_half_estimates"]
 
 #: ``err_change`` calls a relative change of Err(p) within this fraction "about the same".
 ERR_STEADY = 0.1
@@ -15,6 +18,11 @@ ERR_STEADY = 0.1
 def orders_text(orders) -> str:
     """``"3, 5, unreachable"``: truncation orders, ``None`` (no order reaches the tolerance) as "unreachable"."""
     return ", ".join("unreachable" if o is None else str(o) for o in orders)
+
+
+def order_word(o) -> str:
+    """A truncation order as the tables print it: ``"unreachable"`` for ``None`` (no order reaches the tolerance)."""
+    return "unreachable" if o is None else str(o)
 
 
 def printed_verdict(printed_orders, paper_orders) -> str:
@@ -81,3 +89,15 @@ def err_change(before: float, after: float) -> str:
     ratio = after / before
     return f"rises by a factor of {ratio:.2g}" if ratio > 1 else f"falls by a factor of {1 / ratio:.2g}"
 
+
+def glue_half_estimates(curves, t, tolerances, kl, orders, n_samples: int) -> None:
+    """Glue how the estimates move from the first half of the ``curves`` (m, on the times ``t``, s) to all of them:
+    Err(p) at the shown order and the truncation orders at ``tolerances`` (``kl``, ``orders``: those of all)."""
+    n_part, p_shown = max(2, n_samples // 2), min(10, kl.rank)
+    part = KLExpansion.fit(curves[:n_part], t)
+    part_orders = truncation_orders(part, tolerances)
+    glue_all(n_part=n_part, p_shown=p_shown)
+    glue_text("part_err_move", err_change(part.err(min(p_shown, part.rank)), kl.err(p_shown)))
+    glue_text("part_orders_move", orders_change(part_orders, orders))
+    glue_text("part_orders", orders_text(part_orders))
+    glue_text("all_orders", orders_text(orders))

@@ -1,14 +1,17 @@
-"""Chapter 5 (training the network): the trainer's defaults the chapter states, the labels of the testing
-rows and the "In short" verdict."""
+"""Chapter 5 (training the network): the trainer's defaults the chapter states, the regressions of the network's
+outputs, the glued details of the fit, the labels of the testing rows and the "In short" verdict."""
 
 from __future__ import annotations
 
+import numpy as np
 
+from ...kl.metrics import r2_columns, regression_line
 from ...nn import trainer_defaults
 from ...paper.numbers import PAPER
-from ..glue import fmt_sci
+from ..glue import fmt_sci, glue_all, glue_text
+from ..wording import dominance_phrase, worst_coordinate_phrase
 
-__all__ = ["LM_STATED", "lm_defaults", "n_meeting", "row_labels", "verdict"]
+__all__ = ["LM_STATED", "lm_defaults", "n_meeting", "row_labels", "verdict", "regressions", "glue_fit_details"]
 
 #: The Levenberg–Marquardt settings the chapter states (defaults of :func:`cranelib.nn.train_lm`).
 LM_STATED = ("mu", "mu_inc", "max_fail")
@@ -37,3 +40,25 @@ def verdict(mse_eta: dict, mse_norm: dict, best_epoch: int) -> str:
     return (f"The paper's MSE < {fmt_sci(PAPER['mse_max'], 0)} holds on {n_meeting(mse_eta)} of the 3 sets in "
             f"KL-coordinate units and on {n_meeting(mse_norm)} of 3 on the normalized scale; best epoch {best_epoch} (the paper: "
             f"{PAPER['best_epoch']}), a property of one run.")
+
+
+def regressions(res) -> tuple[dict, dict]:
+    """``(network data, R)``: the (targets, outputs) of each split of the trained network of ``res`` (a
+    :class:`~cranelib.studies.reproduce.PipelineResult`) and the regression R of each."""
+    reg = res.network_data()
+    return reg, {k: regression_line(*v).r for k, v in reg.items()}
+
+
+def glue_fit_details(res, reg: dict, R_split: dict, mse_eta: dict, mse_norm: dict) -> None:
+    """Glue the details of the fit: each split's R to the decimals that show its distance from 1, how many sets
+    meet the paper's MSE bound (``mse_eta``, ``mse_norm``: ``{set: MSE}``), the worst coordinate errors (m of a KL
+    coordinate) and the testing R² per coordinate, and which configuration carries the testing error."""
+    for k in ("train", "val", "test"):  # R near 1: enough decimals for its distance from 1
+        glue_text(f"R_{k}_txt", fmt_sci(R_split[k], near_one=True))
+    glue_all(n_meet_eta=n_meeting(mse_eta), n_meet_norm=n_meeting(mse_norm))
+    r2c = r2_columns(*reg["test"])
+    glue_all(r2_first=r2c[0], worst_val=np.abs(reg["val"][0] - reg["val"][1]).max(),
+             worst_train=np.abs(reg["train"][0] - reg["train"][1]).max())
+    glue_text("worst_coord", worst_coordinate_phrase(r2c))
+    rows = res.network_row_errors("test")   # which configuration carries the testing error, and how far out it lies
+    glue_text("test_dominance", dominance_phrase(rows["mse"], row_labels(rows), "testing"))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..glue import fmt_sci, fmt_time, table
-from .ch03_kl_convergence import err_change, orders_change, orders_text
+from .ch03_kl_convergence import err_change, order_word, orders_change, orders_text
 
 __all__ = ["slope_wording", "scatter_wording", "phi_wording", "comparison_wording", "texts", "verdict",
            "scale_sentence", "PHASE_NAMES", "time_table", "time_parts", "time_words"]

@@ -1,12 +1,20 @@
 """Chapter 13 (designing the girder): the words chosen from the numbers of :func:`cranelib.studies.design.design`,
-its peer and its checks, each with its threshold (tested on both sides in ``tests/test_design_wording.py``)."""
+its peer and its checks, each with its threshold (tested on both sides in ``tests/test_design_wording.py``); the
+chapter's held-out check of the design surrogate, the amplification of each design, and its glued numbers."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...physics.simulate import simulate_batch
+from ...studies.design import DesignSettings
+from ..glue import glue_all, glue_text
 
 __all__ = ["cost_wording", "time_wording", "accuracy_wording", "certified_wording", "curve_wording",
-           "inertia_wording", "verdict"]
+           "inertia_wording", "verdict", "heldout_runs", "design_daf", "design_dafs", "DesignRun", "glue_numbers"]
 
 
 def cost_wording(n_surrogate: int, n_peer: int) -> str:
@@ -78,3 +86,104 @@ def verdict(n_certified: int, n: int, cost: str, mass_first: float, mass_last: f
     return (f"{c[0].upper() + c[1:]} by direct simulation; the lightest girder goes from "
             f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s, and the surrogate "
             f"route took {cost} bisection on the solver{t}.")
+
+
+# ------------------------------------------------------------------------------------ the chapter's checks
+def heldout_runs(gp, family, speeds, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """The held-out check of the design surrogate ``gp`` (``design(...).surrogate``): ``n`` solver runs over the
+    design space it covers (the scale s log-uniform in its box, the speed v uniform over the range of
+    ``speeds`` (m/s), z ~ N(0, I); seed ``seed + 1``) and its predictions there: ``(q_direct, q_sur)``, peak
+    midspan deflections, m."""
+    rng = np.random.default_rng(seed + 1)
+    S = np.exp(rng.uniform(gp.s_box[0], gp.s_box[1], n))
+    V = rng.uniform(min(speeds), max(speeds), n) if len(set(speeds)) > 1 else np.full(n, speeds[0])
+    Z = rng.standard_normal((n, 5))
+    q_direct = np.array([simulate_batch(family.physical(s, z[None]), base=family.params(s, v), validity="ignore",
+                                        outputs="peak").u_max[0] for s, v, z in zip(S, V, Z)])
+    q_sur = np.array([math.exp(gp.predict(gp.features(s, v, z[None]), std=False)[0]) * family.u_static(s, z[None])[0]
+                      for s, v, z in zip(S, V, Z)])
+    return q_direct, q_sur
+
+
+def design_daf(family, d, model: str) -> float:
+    """The dynamic amplification factor of design ``d``'s mean configuration under ``model`` (``"moving_mass"``,
+    the book's, or ``"moving_force"``): its peak midspan deflection over its static deflection."""
+    p = family.params(d.s_design, d.v)
+    return float(simulate_batch(p.inputs()[None], base=p, model=model, validity="ignore", outputs="peak").u_max[0]
+                 / family.u_static(d.s_design, np.zeros((1, 5)))[0])
+
+
+def design_dafs(family, designs) -> tuple[np.ndarray, np.ndarray]:
+    """``(moving mass, moving force)`` amplification factors of each design (:func:`design_daf`)."""
+    return (np.array([design_daf(family, d, "moving_mass") for d in designs]),
+            np.array([design_daf(family, d, "moving_force") for d in designs]))
+
+
+@dataclass
+class DesignRun:
+    """What chapter 13 computed: the design route ``res`` and its peer ``peer`` for ``family`` and requirement
+    ``req``, the route's wall time (s), the static design scale, the held-out check (:func:`heldout_runs`, m) and
+    the designs' amplification factors (:func:`design_dafs`)."""
+
+    res: object
+    peer: list
+    family: object
+    req: object
+    seconds: float
+    s_static: float
+    q_direct: np.ndarray
+    q_sur: np.ndarray
+    daf_mass: np.ndarray
+    daf_force: np.ndarray
+
+
+def glue_numbers(run: DesignRun, *, sigma: float, span_ratio: float, pf: float, population: int,
+                 peer_samples: int) -> str:
+    """Glue the chapter's numbers and words; return its verdict (for ``verdict_box``). The other arguments are the
+    chapter's parameters (``sigma``, ``design_span_ratio``, ``design_pf``, ``design_population``,
+    ``design_peer_samples``)."""
+    res, peer, family, req = run.res, run.peer, run.family, run.req
+    gp, D = res.surrogate, res.designs
+    v, mass = np.array([d.v for d in D]), np.array([d.mass for d in D])
+    err = run.q_sur / run.q_direct - 1
+    daf_mass, daf_force, s_static = run.daf_mass, run.daf_force, run.s_static
+    n_cert = sum(d.certified for d in D)
+    peer_runs = float(np.mean([b.n_direct for b in peer]))
+    peer_t = float(np.mean([b.seconds for b in peer]))
+    peer_total = peer_runs * len(D)
+    cost = cost_wording(res.n_direct, peer_total)
+    i_paper = int(np.argmin(np.abs(v - 0.4)))
+    s_p = D[i_paper].s_design
+    u1 = float(family.u_static(1.0, np.zeros((1, 5)))[0])
+    acc = res.accuracy
+    st = DesignSettings()
+    glue_all(ei1=family.base.EI, mb1=family.base.m_b, m_c=family.base.m_c, m_p=family.base.m_p, l=family.base.l,
+             L=family.base.L, sigma=sigma, v_min=family.v_range[0], v_max=family.v_range[1], span_ratio=span_ratio,
+             pf=pf, limit_mm=1e3 * req.limit, margin_pct=100 * (1 / math.sqrt(0.995) - 1),
+             n_init=st.n_init, batch=st.batch, mis_pct=100 * st.misclassified, s_rtol=st.s_rtol,
+             design_population=population, s_box_lo=math.exp(gp.s_box[0]), s_box_hi=math.exp(gp.s_box[1]),
+             s_static=s_static, mass_static=family.mass(s_static),
+             n_speeds=len(D), n_cert=n_cert, n_train=res.n_train, n_verify=res.n_verify, n_route=res.n_direct,
+             n_train_final=gp.n_train, t_route=res.seconds, t_learning=res.seconds_learning,
+             t_verification=res.seconds_verification, t_chapter=run.seconds,
+             peer_n_speeds=len(peer), peer_runs=peer_runs, peer_t=peer_t, peer_total=peer_total,
+             peer_t_total=peer_t * len(D), peer_samples=peer_samples,
+             peer_steps=float(np.mean([b.steps for b in peer])), peer_form=float(np.mean([b.n_form for b in peer])),
+             peer_certified=sum(b.certified for b in peer),
+             heldout_n=len(run.q_direct), heldout_rms=100 * float(np.sqrt(np.mean(err ** 2))),
+             heldout_max=100 * float(np.max(np.abs(err))), ver_points=acc["n_points"],
+             ver_rms=100 * acc["rms_rel_error"], ver_max=100 * acc["max_rel_error"], ver_agree=100 * acc["side_agreement"],
+             v_first=v[0], v_last=v[-1], mass_first=mass[0], mass_last=mass[-1], s_first=D[0].s_design,
+             s_last=D[-1].s_design, alpha_first=D[0].alpha, alpha_last=D[-1].alpha, daf_first=daf_mass[0],
+             daf_last=daf_mass[-1], daf_force_last=daf_force[-1], f1_last=family.f1(D[-1].s_design),
+             Tp=family.base.pendulum_period, pass_last=family.base.L / v[-1], pass_first=family.base.L / v[0],
+             static_ratio=family.base.L / u1, paper_factor=u1 / req.limit, v_paper=v[i_paper], s_paper=s_p,
+             ei_factor=s_p ** 4, mass_factor=s_p ** 2, mass_paper=family.mass(s_p))
+    for name, text in dict(cost_words=cost, time_words=time_wording(res.seconds, peer_t * len(D)),
+                           heldout_words=accuracy_wording(float(np.max(np.abs(err)))),
+                           ver_words=accuracy_wording(acc["max_rel_error"]),
+                           certified_words=certified_wording(n_cert, len(D)),
+                           curve_words=curve_wording(mass[0], mass[-1]),
+                           inertia_words=inertia_wording(daf_mass[-1], daf_force[-1])).items():
+        glue_text(name, text)
+    return verdict(n_cert, len(D), cost, mass[0], mass[-1], v[0], v[-1], time_wording(res.seconds, peer_t * len(D)))
