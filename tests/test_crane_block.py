@@ -201,7 +201,9 @@ def test_reproduce_with_another_crane_uses_it():
     rows = fast.network_row_errors("test")  # its distances in the block's sigma
     z = np.abs((fast.X[rows["index"]] / mu - 1) / 0.05).max(axis=1)
     assert np.allclose(rows["z_max"], z)
-    settings = bu.settings_from({"crane": {"v": 1.5}, "n_samples": 40, "seed": 1, "n_show": 3})
+    from cranelib.studies.reproduce import settings_from
+
+    settings = settings_from({"crane": {"v": 1.5}, "n_samples": 40, "seed": 1, "n_show": 3})
     assert settings == {"crane": {"v": 1.5}, "n_samples": 40}
 
 

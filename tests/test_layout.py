@@ -293,6 +293,19 @@ def test_cranelib_book_holds_only_what_the_chapters_import():
     assert not unreached, f"cranelib/book modules no chapter imports (move them to book/builder/): {unreached}"
 
 
+def test_the_chapters_face_exports_its_own_names_only():
+    """``from cranelib import book as bu``: the face re-exports nothing of cranelib.studies or cranelib.paper (the
+    chapters import those from their own modules), and every name it exports is its own package's."""
+    import cranelib.book as face
+
+    imported = [(tgt, attr) for name, tgt, attr, _, _ in EDGES if name == "cranelib.book"]
+    foreign = [f"{tgt}{'.' + attr if attr else ''}" for tgt, attr in imported if not tgt.startswith("cranelib.book")]
+    assert not foreign, f"cranelib/book/__init__.py re-exports {foreign}"
+    for n in face.__all__:
+        mod = getattr(getattr(face, n), "__module__", None) or "cranelib.book"
+        assert mod.startswith("cranelib.book"), f"bu.{n} comes from {mod}"
+
+
 # ----------------------------------------------------------------------------------------------- extras
 _BLOCKER = textwrap.dedent("""
     import importlib.abc, sys

@@ -13,13 +13,12 @@ The package knows nothing of the physics: computations live in the library (:mod
 - :mod:`.chapters`: one module per chapter that needs its own sentences, selections or tables
   (``ch05_training``, ``ch10_surrogates``, ``ch11_uq``, ``ch12_scale``, ...).
 
-Every chapter's "In short" box places its verdict with :func:`verdict_box`.
+Every chapter's "In short" box places its verdict with :func:`verdict_box`. The face exports what the chapters
+use of this package only: the paper's numbers (:data:`cranelib.paper.numbers.PAPER`) and the pipeline
+(:mod:`cranelib.studies.reproduce`) are imported from their own modules. What only the builder uses lives in
+``book/builder/``.
 """
 
-from ..paper.numbers import PAPER
-from ..studies.reproduce import (
-    best_time, check_heldout, heldout_split, results_from_pipeline, run_pipeline, settings_from
-)
 from .artifacts import (ChapterSurrogate, artifact_path, build_info, build_table, load_surrogate, monte_carlo, read_json,
                         results_for, save_surrogate, surrogate_for, surrogate_key, update_json, write_json,
                         cached_study)
@@ -30,11 +29,10 @@ from .params import (SPECS, ParameterError, Spec, chapter_crane, check, check_cr
 from .scorecard import CLAIM_NOTES, scorecard_notes, scorecard_table, scorecard_verdict
 
 __all__ = [
-    "PAPER", "SPECS", "Spec", "ParameterError", "start", "declare", "check", "check_crane", "validate",
+    "SPECS", "Spec", "ParameterError", "start", "declare", "check", "check_crane", "validate",
     "glue", "glue_text", "glue_markdown", "glue_all", "glue_figure", "glue_paper", "figure_png", "markdown", "table", "plain",
     "fmt_sci", "fmt_pct", "fmt_time", "Stopwatch", "aligned_sum", "crane_table", "derivation_latex", "artifact_path", "read_json",
     "write_json", "update_json", "monte_carlo", "build_info", "build_table", "surrogate_key", "save_surrogate",
-    "load_surrogate", "scorecard_table", "scorecard_notes", "CLAIM_NOTES", "heldout_split", "check_heldout",
-    "results_from_pipeline", "run_pipeline", "settings_from", "best_time", "verdict_box", "VERDICT_KEY",
+    "load_surrogate", "scorecard_table", "scorecard_notes", "CLAIM_NOTES", "verdict_box", "VERDICT_KEY",
     "parameter_errors", "check_split", "check_values", "chapter_crane", "crane_sigma", "crane_note", "scorecard_verdict", "ChapterSurrogate", "surrogate_for", "results_for", "cached_study",
 ]
