@@ -5,7 +5,7 @@ author: cranelib
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, "**.ipynb_checkpoints", "book/profiles", "book/build.py", "book/README.md"]
+exclude_patterns: [_build, "**.ipynb_checkpoints", "book/profiles", "book/build.py", "book/builder", "book/README.md"]
 
 execute:
   execute_notebooks: "off"   # book/build.py runs papermill; the staged notebooks already hold their outputs
