@@ -92,6 +92,7 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                         done.add(stem)
                         timings[stem] = 0.0
                         say(f"  {stem}: {why}")
+                        signals.check()
                         continue
                     keys[stem] = (key, why)
                 if any(needs[s] <= done and s not in keys for s in todo):
@@ -110,7 +111,8 @@ def execute(chapters: list[str], params: dict[str, dict], src_dir: Path, logs: P
                 finished = ()
                 while not finished:  # in short waits: a Ctrl-C is answered within a tenth of a second
                     finished, _ = wait(running, timeout=0.1, return_when=FIRST_COMPLETED)
-                    signals.check()
+                    if not finished:  # a chapter that has finished is stored first (kept, as the message says)
+                        signals.check()
                 for fut in finished:
                     stem = running.pop(fut)
                     timings[stem] = fut.result()  # re-raises BuildError
