@@ -29,7 +29,7 @@ from cranelib._io import write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))
-from builder.stages import wait_with_cpu  # noqa: E402  (book/builder/: the build's own CPU accounting)
+from builder.chapter import wait_with_cpu  # noqa: E402  (book/builder/: the build's own CPU accounting)
 
 
 def build(profile: str, jobs: int, output: Path) -> dict:
