@@ -19,9 +19,15 @@ Parameters
 Cache
     A chapter is executed only when its key changed: its code cells, its resolved parameters, the cranelib
     sources it depends on, the environment (Python, the lock, installed versions) or the artifacts of other
-    chapters it reads (:mod:`builder.key`, :mod:`builder.cache`). Otherwise the executed notebook of ``cache/`` is reused,
-    with the current markdown spliced in (a prose edit executes nothing). The build prints one line per
-    chapter: ``executed (why)`` or ``reused``. ``--no-cache`` executes every chapter (and refreshes the cache).
+    chapters it reads (:mod:`builder.key`, :mod:`builder.cache`). Otherwise the executed notebook of ``cache/`` is
+    reused, with the current markdown spliced in (a prose edit executes nothing), once it and the artifacts it
+    restores match the digests its entry recorded (a damaged entry is named, dropped and executed again). The
+    build prints one line per chapter: ``executed (why)`` or ``reused``. ``--no-cache`` executes every chapter
+    (and refreshes the cache).
+
+Ctrl-C
+    A Ctrl-C (or a SIGTERM) stops the running chapters at once, with every process of their sessions, starts no
+    other, lets a finished chapter's store complete, prints one line and exits with 130 (:mod:`builder.schedule`).
 
 Layout (all under ``<output>/_build``, ``<output>`` = the repository root by default)
     ``html/``       the book (open ``html/index.html``)
