@@ -19,9 +19,15 @@ Parameters
 Cache
     A chapter is executed only when its key changed: its code cells, its resolved parameters, the cranelib
     sources it depends on, the environment (Python, the lock, installed versions) or the artifacts of other
-    chapters it reads (:mod:`builder.key`, :mod:`builder.cache`). Otherwise the executed notebook of ``cache/`` is reused,
-    with the current markdown spliced in (a prose edit executes nothing). The build prints one line per
-    chapter: ``executed (why)`` or ``reused``. ``--no-cache`` executes every chapter (and refreshes the cache).
+    chapters it reads (:mod:`builder.key`, :mod:`builder.cache`). Otherwise the executed notebook of ``cache/`` is
+    reused, with the current markdown spliced in (a prose edit executes nothing), once it and the artifacts it
+    restores match the digests its entry recorded (a damaged entry is named, dropped and executed again). The
+    build prints one line per chapter: ``executed (why)`` or ``reused``. ``--no-cache`` executes every chapter
+    (and refreshes the cache).
+
+Ctrl-C
+    A Ctrl-C (or a SIGTERM) stops the running chapters at once, with every process of their sessions, starts no
+    other, lets a finished chapter's store complete, prints one line and exits with 130 (:mod:`builder.schedule`).
 
 Layout (all under ``<output>/_build``, ``<output>`` = the repository root by default)
     ``html/``       the book (open ``html/index.html``)
@@ -234,12 +240,18 @@ def main(argv=None) -> int:
     if a.params == "":
         a.params = None
 
-    def terminated(signum, frame):  # a kill of the builder alone: the chapters (their own groups) stop with it
+    return reporting(lambda: build(a.profile, a.params, a.output, max(1, a.jobs), a.only, use_cache=not a.no_cache))
+
+
+def reporting(run) -> int:
+    """Call ``run()`` and turn its end into the exit status: 0; 1 after a BuildError (its message printed); 130
+    after a Ctrl-C or a SIGTERM (:data:`INTERRUPTED` printed)."""
+    def terminated(signum, frame):  # a kill of the builder alone: the chapters (their own sessions) stop with it
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, terminated)
     try:
-        build(a.profile, a.params, a.output, max(1, a.jobs), a.only, use_cache=not a.no_cache)
+        run()
     except BuildError as exc:
         print(f"book: error: {exc}", file=sys.stderr)
         return 1
@@ -249,5 +261,16 @@ def main(argv=None) -> int:
     return 0
 
 
+def leave(status: int) -> None:
+    """Exit with ``status``; after a Ctrl-C (130) or a failure (1) at once, without the interpreter's teardown of
+    the modules loaded (a second with numba's on a busy machine): every chapter is stopped and every file
+    written atomically, so nothing is left to finish, and the terminal is given back now."""
+    if status in (1, 130):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    leave(main())
