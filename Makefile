@@ -6,6 +6,9 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.cranelib-installed
+# numba's cache of the compiled solver, warmed by the install and again after an upgrade of the kernels' sources
+WARM   := $(VENV)/.cranelib-compiled
+KERNEL_SOURCES := $(wildcard cranelib/physics/*.py cranelib/kl/covariance.py cranelib/_jit.py)
 PROFILE ?= paper
 PARAMS ?=
 
@@ -20,17 +23,24 @@ $(STAMP): environment/requirements.txt pyproject.toml
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	@touch $(STAMP)
 
-venv: $(STAMP)
+$(WARM): $(STAMP) $(KERNEL_SOURCES)
+	@echo "compiling the solver into numba's cache (once per install or upgrade, ~20 s)"
+	$(PY) -c "import cranelib; cranelib.warmup()"
+	@touch $(WARM)
 
-book: $(STAMP)
+venv: $(WARM)
+
+book: $(WARM)
 	@environment/system-deps.sh book
 	$(PY) book/build.py --profile $(PROFILE) $(if $(PARAMS),--params $(PARAMS),)
 
-# The suite runs on a fresh numba cache, so that no test can pass on stale compiled code.
+# The suite runs on a fresh numba cache, so that no test can pass on stale compiled code; the kernels it uses are
+# compiled into it once up front (not in each test process that first needs them, two chapters at a time).
 test: $(STAMP)
 	@environment/system-deps.sh test
 	@cache=$$(mktemp -d) && trap 'rm -rf "$$cache"' EXIT && \
-	  echo "numba cache for this run: $$cache (fresh)" && NUMBA_CACHE_DIR="$$cache" $(PY) -m pytest -q
+	  echo "numba cache for this run: $$cache (fresh)" && export NUMBA_CACHE_DIR="$$cache" && \
+	  $(PY) -c "import cranelib; cranelib.warmup(kernels=('simulate', 'lanes', 'reference'))" && $(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -r environment/requirements-bench.txt

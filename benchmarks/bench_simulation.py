@@ -125,12 +125,12 @@ def vector_width() -> int:
     from cranelib.physics import lanes
 
     S = importlib.import_module("cranelib.physics.simulate")
-    block = njit(error_model="numpy")(lanes._block.py_func)
+    block = njit(error_model="numpy")(lanes._block_paper.py_func)
     p = cl.CraneParams()
     X = S._f64(cl.sample_inputs(3, seed=1))
     c = S._prepare(p, None, None, "implicit", "moving_mass")
     st = np.zeros(3, np.int64)
-    block(0, np.int64(lanes.LANES), X, S._shared(p, "moving_mass"), 1, c.tables, S._newton(), 31,
+    block(0, np.int64(lanes.LANES), X, S._shared(p, "moving_mass"), c.tables, S._newton(), 31,
           tuple(np.empty((3, c.PH.shape[0])) for _ in range(4)),
           (np.empty(3), np.empty(3, np.int64), np.empty(3), np.empty(3)), np.empty((3, 4)), st, st.copy(), 0)
     ir = block.inspect_llvm(block.signatures[0])

@@ -17,6 +17,18 @@ from .physics import (INPUT_NAMES, INPUT_UNITS, AtRest, BatchResponse, ConstantS
                       simulate_batch)
 
 
+def warmup(schemes=("implicit", "paper"), kernels=("simulate", "lanes")) -> dict:
+    """Compile (or load from numba's cache) the solver's kernels and the KL's helpers: what the install runs.
+
+    Arguments as :func:`cranelib.physics.simulate.warmup`; returns ``{(kernel, scheme): seconds, "kl": seconds}``.
+    A first simulation in any later process then loads its kernel from numba's cache instead of compiling it
+    (``cranelib: compiling the solver ..., once: ~N s`` on stderr says when it has to).
+    """
+    times = physics.warmup(schemes, kernels)
+    times["kl"] = kl.covariance.warmup()
+    return times
+
+
 _LAZY = {"Surrogate": ("surrogate", "Surrogate"), "ExtrapolationWarning": ("surrogate", "ExtrapolationWarning")}
 
 
@@ -35,7 +47,7 @@ def __getattr__(name):
 
 
 __all__ = [
-    "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "InputDistribution", "sample_inputs", "simulate", "simulate_batch", "Response",
+    "INPUT_NAMES", "INPUT_UNITS", "CraneParams", "InputDistribution", "sample_inputs", "simulate", "simulate_batch", "warmup", "Response",
     "BatchResponse", "SimulationError", "PhysicalValidityWarning", "PhysicalValidityError", "AtRest", "ConstantSpeed", "KLExpansion", "covariance_norm_curve",
     "Surrogate", "ExtrapolationWarning", "quantities", "r2_score", "r2_fluctuation", "mse", "relative_l2", "max_abs_error", "error_split", "__version__",
 ]

@@ -242,6 +242,51 @@ def test_covariance_norm_curve_matches_direct():
 
 
 # --------------------------------------------------------------------------- bad input
+def test_curves_whose_covariance_overflows_are_named_before_the_moments_change():
+    """Curves of magnitude 1e200 are finite, their squares are not: the error names the overflow, the value and its
+    row (it failed inside numpy with 'array must not contain infs or NaNs'), and a streaming fit keeps its moments."""
+    x, t = lowrank_curves(ns=20)
+    huge = x * 1e200
+    with pytest.raises(ValueError, match=r"^curves: the covariance overflows float64 .* the curves reach \|value\| = "
+                                         r"\d.*e\+200 \(row \d+, point \d+\); rescale them"):
+        KLExpansion.fit(huge, t)
+    kl = KLExpansion(t).partial_fit(x[:10])
+    mean, cov = kl.mean.copy(), kl.covariance.copy()
+    with pytest.raises(ValueError, match=r"^chunk: the covariance overflows float64 .*\(row 20, point"):
+        kl.partial_fit(np.vstack([x[10:], huge[:1]]))  # a merge that would overflow: rows counted across chunks
+    np.testing.assert_array_equal(kl.mean, mean)
+    np.testing.assert_array_equal(kl.covariance, cov)
+    with pytest.raises(ValueError, match="covariance overflows"):
+        covariance_norm_curve(huge, [5, 20])
+    np.testing.assert_allclose(KLExpansion.fit(x * 1e150, t).eigenvalues[:3] / 1e300,
+                               KLExpansion.fit(x, t).eigenvalues[:3], rtol=1e-9)  # large but representable: fine
+
+
+def test_a_damaged_cache_of_the_covariance_helpers_is_repaired(tmp_path):
+    """The helpers are compiled on first use (numba is not imported with cranelib); a truncated cache file of theirs
+    is named in one warning, removed and rewritten (the generic repair every jitted call of cranelib goes through)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=str(root))
+    code = ("import sys, warnings, numpy as np, cranelib as cl; warnings.simplefilter('always'); "
+            "assert 'numba' not in sys.modules; x = np.random.default_rng(1).standard_normal((5, 4)); "
+            "print(repr(cl.KLExpansion.fit(x, np.arange(4.0)).covariance.sum()))")
+    run = lambda: subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    first = run()
+    assert first.returncode == 0 and "cranelib: compiling the covariance helpers, once: ~" in first.stderr, first.stderr
+    nbc = [os.path.join(d, f) for d, _, fs in os.walk(tmp_path) for f in fs if f.endswith(".nbc")]
+    assert len(nbc) == 1 and "covariance._mirror_upper" in nbc[0], nbc
+    os.truncate(nbc[0], 30)
+    second, third = run(), run()
+    assert second.returncode == 0 and second.stdout == first.stdout, second.stderr
+    assert second.stderr.count("numba's cache of cranelib was unreadable (UnpicklingError") == 1, second.stderr
+    assert third.returncode == 0 and third.stdout == first.stdout and third.stderr == "", third.stderr
+
+
 def test_bad_input_raises():
     x, t = lowrank_curves(ns=20)
     nt = t.size

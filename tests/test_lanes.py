@@ -164,11 +164,11 @@ def test_a_batch_without_all_curves_is_not_saved(tmp_path):
 def test_the_lane_loops_are_vectorized():
     from numba import njit
 
-    block = njit(error_model="numpy")(lanes._block.py_func)
+    block = njit(error_model="numpy")(lanes._block_paper.py_func)
     X = S._f64(cl.sample_inputs(3, seed=1))
     c = S._prepare(P0, None, None, "implicit", "moving_mass")
     st = np.zeros(3, np.int64)
-    block(0, np.int64(W), X, S._shared(P0, "moving_mass"), 1, c.tables, S._newton(), 31,
+    block(0, np.int64(W), X, S._shared(P0, "moving_mass"), c.tables, S._newton(), 31,
           tuple(np.empty((3, c.PH.shape[0])) for _ in range(4)),
           (np.empty(3), np.empty(3, np.int64), np.empty(3), np.empty(3)),
           np.empty((3, 4)), st, st.copy(), 0)

@@ -18,7 +18,7 @@ PKG = ROOT / "cranelib"
 # Layers, lowest first: a module may import its own layer and those below it. kl and nn stand side by side
 # (neither knows the crane nor the other); figures stands alone.
 LAYERS = [
-    {"_validation", "_io"},
+    {"_validation", "_io", "_jit"},
     {"physics"},
     {"inputs"},
     {"kl", "nn"},
@@ -138,17 +138,18 @@ def test_no_private_name_crosses_a_folder():
     for name, tgt, attr, _, _ in EDGES:
         if _area_of_file(name) == _area(tgt):
             continue
-        private_mod = any(p.startswith("_") and p not in ("_io", "_validation", "__init__", "__main__")
+        private_mod = any(p.startswith("_") and p not in ("_io", "_validation", "_jit", "__init__", "__main__")
                           for p in tgt.split(".")[1:])
         if private_mod or (attr and attr.startswith("_") and attr != "__version__"):
             bad.append(f"{name} imports {tgt}{'.' + attr if attr else ''}")
     assert not bad, "private names imported across a folder:\n" + "\n".join(bad)
 
 
-#: folders whose import pulls a heavy third-party library (torch, dask, zarr, matplotlib, sympy): the only cranelib
-#: imports that may wait inside a function, so that e.g. the simulate command starts without torch
+#: folders whose import pulls a heavy third-party library (torch, dask, zarr, matplotlib, sympy, numba): the only
+#: cranelib imports that may wait inside a function, so that e.g. the simulate command starts without torch and
+#: ``import cranelib`` without numba (the jitted kernels, imported when a simulation first runs)
 DEFERRABLE = ("cranelib.surrogate", "cranelib.nn", "cranelib.studies.sweep", "cranelib.studies.reproduce",
-              "cranelib.figures", "cranelib.paper.derivation")
+              "cranelib.figures", "cranelib.paper.derivation", "cranelib.physics.newmark", "cranelib.physics.lanes")
 
 
 def test_intra_package_imports_are_at_the_top():

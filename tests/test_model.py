@@ -7,7 +7,8 @@ import pytest
 
 import cranelib as cl
 from cranelib.paper.derivation import derive
-from cranelib.physics.model import mode_tables, modal_stiffness, residual, solve_structured, system_matrices
+from cranelib.physics.model import mode_tables, modal_stiffness, system_matrices
+from cranelib.physics.newmark import residual, solve_structured
 
 
 def _random_state(rng, N, L):

@@ -1,10 +1,17 @@
 """The simulation API: batch equals single, reproducibility, outputs, and clear errors."""
 
+import importlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import cranelib as cl
-import importlib
+
+ROOT = Path(__file__).resolve().parent.parent
 
 simmod = importlib.import_module("cranelib.physics.simulate")
 
@@ -110,8 +117,11 @@ def test_new_parameter_values_do_not_recompile():
     cl.simulate(model="moving_force", x=1)
     cl.simulate_batch(cl.sample_inputs(5, seed=1), chunk_size=2)
     cl.simulate_batch(cl.sample_inputs(5, seed=1), scheme="paper", x=2)
-    assert len(newmark.integrate_single.signatures) == 1
-    assert len(newmark.integrate_batch.signatures) == 1
+    cl.simulate_batch(cl.sample_inputs(3, seed=1), kernel="lanes_fast", outputs="peak")
+    from cranelib.physics import lanes
+
+    assert [len(k.signatures) for k in (*newmark.SINGLE, *lanes.KERNELS)] == [1, 1, 1, 1]
+    assert all(len(k.signatures) <= 1 for k in newmark.BATCH)
 
 
 def test_prepare_returns_a_named_record():
@@ -130,8 +140,35 @@ def test_failure_diagnosis_and_validity_keep_one_kernel_signature():
     with pytest.warns(cl.PhysicalValidityWarning):
         cl.simulate_batch(np.tile(P0.replace(m_p=1e7).inputs(), (2, 1)))
     cl.simulate(trolley=cl.AtRest(2.0))  # read-only kinematics arrays are coerced too
-    assert len(newmark.integrate_single.signatures) == 1
-    assert len(newmark.integrate_batch.signatures) == 1
+    assert len(newmark.SINGLE[0].signatures) == 1 and len(newmark.BATCH[0].signatures) == 1  # the diagnosis' kernel
+    assert all(len(k.signatures) <= 1 for k in (*newmark.SINGLE, *newmark.BATCH))
+
+
+def _in_child(code, **env):
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT), **env), cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r
+
+
+_ONE_SCHEME = ("import sys, cranelib as cl; before = 'numba' in sys.modules; cl.simulate(cl.CraneParams(n_modes=2)); "
+               "from cranelib.physics import newmark as n, lanes; "
+               "print(before, [len(k.signatures) for k in (*n.SINGLE, *n.BATCH, *lanes.KERNELS)], "
+               "len(n._integrate_paper.signatures), len(n._integrate_implicit.signatures))")
+
+
+def test_numba_is_imported_by_the_first_simulation_which_loads_one_kernel():
+    out = _in_child(_ONE_SCHEME).stdout.split()
+    assert out[:7] == ["False", "[1,", "0,", "0,", "0,", "0,", "0]"], out
+
+
+@pytest.mark.slow  # compiles the implicit single-run kernel in a private cache (~5 s on a quiet core)
+def test_a_call_compiles_the_kernel_of_its_own_scheme_only(tmp_path):
+    """The scheme is a constant of the compiled code: compiling the implicit kernel never types the paper's step."""
+    r = _in_child(_ONE_SCHEME, NUMBA_CACHE_DIR=str(tmp_path))
+    assert r.stdout.split() == ["False", "[1,", "0,", "0,", "0,", "0,", "0]", "0", "1"], r.stdout
+    assert r.stderr.count("cranelib: compiling the solver (simulate, implicit scheme), once: ~") == 1, r.stderr
+
 
 
 def test_batch_rows_are_independent_of_internal_chunks(monkeypatch):

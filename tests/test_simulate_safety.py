@@ -107,10 +107,10 @@ def test_chunking_does_not_change_the_numbers(monkeypatch):
     X = cl.sample_inputs(40, seed=5)
     ref = cl.simulate_batch(X, scheme="paper")
     calls = []
-    real = simmod._run_kernel
+    real = simmod.solver.run
     monkeypatch.setattr(simmod, "FIRST_CHUNK_WORK", 1.0)  # one row first, then chunks sized by time
     monkeypatch.setattr(simmod, "CHUNK_SECONDS", 1e-4)
-    monkeypatch.setattr(simmod, "_run_kernel", lambda k, *a: (calls.append(a[0].shape[0]), real(k, *a))[1])
+    monkeypatch.setattr(simmod.solver, "run", lambda kind, code, *a: (calls.append(a[0].shape[0]), real(kind, code, *a))[1])
     R = cl.simulate_batch(X, scheme="paper")
     assert len(calls) > 3 and sum(calls) == 40 and calls[0] == 1
     for name in ("displacement", "velocity", "acceleration", "theta"):
@@ -264,26 +264,41 @@ def test_failure_says_when_the_configuration_is_outside_the_model():
 
 
 # ------------------------------------------------------------------------------------------------- cache
-@pytest.mark.slow  # compiles the single-run kernel twice in a private cache (~15 s)
-def test_corrupted_numba_cache_is_repaired_with_one_warning(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    code = ("import warnings, cranelib as cl; warnings.simplefilter('always'); "
-            "print(repr(cl.simulate(cl.CraneParams(n_modes=2)).displacement[750]))")
+def _cache_files(folder, prefix, ext):
+    return sorted(os.path.join(d, f) for d, _, fs in os.walk(folder) for f in fs if f.startswith(prefix) and f.endswith(ext))
+
+
+@pytest.mark.slow  # compiles the single-run and the lanes kernels twice in a private cache (~30 s on a quiet core)
+def test_a_damaged_numba_cache_is_repaired_with_one_warning(tmp_path):
+    """A truncated ``.nbc`` (the lanes kernel's) and a scrambled ``.nbi`` (the single run's) made every simulate and
+    simulate_batch fail with an UnpicklingError; now one warning names the repair, the kernels are recompiled and
+    the cache rewritten (the next run is silent), with the same numbers."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=ROOT)
+    code = ("import warnings, cranelib as cl; warnings.simplefilter('always'); p = cl.CraneParams(n_modes=2); "
+            "r = cl.simulate(p); b = cl.simulate_batch(cl.sample_inputs(3, seed=1), base=p); "
+            "print(repr(r.displacement[750]), repr(b.displacement[1, 700]))")
     run = lambda: subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env,
-                                 timeout=300)
+                                 timeout=600)
     first = run()
     assert first.returncode == 0, first.stderr
-    files = [os.path.join(d, f) for d, _, fs in os.walk(tmp_path / "cache") for f in fs
-             if f.startswith("newmark.integrate_single") and f.endswith((".nbc", ".nbi"))]
-    assert len(files) == 2
-    for f in files:
-        os.truncate(f, 40)
-    second = run()
-    assert second.returncode == 0, second.stderr
-    assert second.stdout == first.stdout
-    assert second.stderr.count("cache of the cranelib solver was unreadable") == 1
-    third = run()  # repaired: silent again
-    assert third.returncode == 0 and "unreadable" not in third.stderr and third.stdout == first.stdout
+    assert first.stderr.count("cranelib: compiling the solver") == 2, first.stderr  # the notice, once per kernel
+    nbc = _cache_files(tmp_path / "cache", "lanes._lanes_kernel", ".nbc")
+    nbi = _cache_files(tmp_path / "cache", "newmark._single_kernel", ".nbi")
+    assert len(nbc) == 1 and len(nbi) == 1, os.listdir(os.path.dirname(nbc[0]))
+    os.truncate(nbc[0], 40)
+    data = bytearray(open(nbi[0], "rb").read())
+    data[len(data) // 3:] = bytes(reversed(data[len(data) // 3:]))
+    open(nbi[0], "wb").write(bytes(data))
+    for damaged in ("index", "data"):
+        second = run()
+        assert second.returncode == 0, second.stderr
+        assert second.stdout == first.stdout
+        assert second.stderr.count("numba's cache of cranelib was unreadable") == 1, second.stderr
+        assert "recompiled the solver" in second.stderr
+        third = run()  # repaired, the cache rewritten: silent again
+        assert third.returncode == 0 and third.stderr == "" and third.stdout == first.stdout, third.stderr
+        if damaged == "index":  # now the data file alone, of the kernel the first call loads
+            os.truncate(_cache_files(tmp_path / "cache", "newmark._single_kernel", ".nbc")[0], 40)
 
 
 # ------------------------------------------------------------------------------------------- batch files

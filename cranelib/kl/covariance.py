@@ -5,16 +5,15 @@ mean and covariance (Chan's pairwise update), and the convergence curve ``Cov(Ns
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable
 
 import numpy as np
-import scipy.linalg
-import scipy.linalg.blas
-from numba import njit
 
+from .._jit import lazy_njit
 from .._validation import as_real_array
 
-__all__ = ["MomentAccumulator", "covariance_norm_curve", "quadrature_weights"]
+__all__ = ["MomentAccumulator", "covariance_norm_curve", "quadrature_weights", "warmup"]
 
 
 def _check_grid(t) -> np.ndarray:
@@ -95,7 +94,7 @@ def _check_curves(curves, nt: int | None, name: str = "curves", *, allow_1d: boo
     return x
 
 
-@njit(cache=True)
+@lazy_njit("the covariance helpers", 0.5, cache=True)
 def _add_upper(m2, m2_b, d, dc):
     """``m2[j, i] += m2_b[j, i] + d[j] dc[i]`` on the upper triangle (``i >= j``), in place, one pass."""
     nt = m2.shape[0]
@@ -105,7 +104,7 @@ def _add_upper(m2, m2_b, d, dc):
             m2[j, i] = m2[j, i] + (m2_b[j, i] + dj * dc[i])
 
 
-@njit(cache=True)
+@lazy_njit("the covariance helpers", 0.5, cache=True)
 def _mirror_upper(m2):
     """Copy the upper triangle of ``m2`` onto its lower one, in place (tiles of 64 x 64 for the cache)."""
     nt = m2.shape[0]
@@ -116,7 +115,7 @@ def _mirror_upper(m2):
                     m2[i, j] = m2[j, i]
 
 
-@njit(cache=True)
+@lazy_njit("the covariance helpers", 0.5, cache=True)
 def _pack_upper(m2):
     """The upper triangle of ``m2``, row by row, as one vector of ``nt (nt + 1) / 2`` values."""
     nt = m2.shape[0]
@@ -129,7 +128,7 @@ def _pack_upper(m2):
     return out
 
 
-@njit(cache=True)
+@lazy_njit("the covariance helpers", 0.5, cache=True)
 def _unpack_upper(packed, nt):
     """The ``(nt, nt)`` matrix whose upper triangle :func:`_pack_upper` packed (lower triangle not filled)."""
     m2 = np.empty((nt, nt))
@@ -144,6 +143,8 @@ def _unpack_upper(packed, nt):
 def _gram_upper(xc: np.ndarray) -> np.ndarray:
     """``xc.T @ xc`` with only its upper triangle filled (one BLAS ``dsyrk``, the product NumPy runs for
     ``xc.T @ xc`` before it mirrors it), C-ordered."""
+    import scipy.linalg.blas  # lazy: scipy.linalg takes 0.2 s to import
+
     xc = np.asarray(xc, dtype=np.float64)
     # dsyrk on the F-ordered nt x n view: its lower triangle, transposed, is the C-ordered upper one
     return scipy.linalg.blas.dsyrk(1.0, xc.T, trans=0, lower=1).T
@@ -181,12 +182,30 @@ class MomentAccumulator:
     def m2(self, value: np.ndarray) -> None:
         self._m2, self._full = value, True
 
-    def update(self, x: np.ndarray) -> None:
+    def update(self, x: np.ndarray, name: str = "curves") -> None:
+        """Add the curves ``x`` (rows, shape ``(nb, nt)``); ``name`` is what an error calls them."""
         nb = x.shape[0]
         if nb == 0:
             return
         mean_b = x.mean(axis=0)
-        self._add(nb, mean_b, _gram_upper(x - mean_b))  # a new array: consumed
+        m2_b = _gram_upper(x - mean_b)
+        self._check_overflow(nb, mean_b, m2_b, x, name)
+        self._add(nb, mean_b, m2_b)  # a new array: consumed
+
+    def _check_overflow(self, nb: int, mean_b, m2_b, x, name: str) -> None:
+        """Refuse, before the moments change, curves whose covariance overflows float64 (its diagonal, sums of
+        squared deviations, bounds every entry: finite diagonal, finite matrix)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            diag = np.diagonal(m2_b)
+            if self.n:
+                diag = np.diagonal(self._m2) + diag + (mean_b - self.mean) ** 2 * (self.n * nb / (self.n + nb))
+            if np.all(np.isfinite(diag)) and np.all(np.isfinite(mean_b)):
+                return
+        i, k = np.unravel_index(int(np.argmax(np.abs(x))), x.shape)
+        big = float(abs(x[i, k]))
+        raise ValueError(f"{name}: the covariance overflows float64 (a sum of squared deviations exceeds "
+                         f"{np.finfo(np.float64).max:.3g}): the curves reach |value| = {big:.3g} (row {self.n + i}, "
+                         f"point {k}); rescale them (e.g. divide by {big:.3g}) before the KL expansion")
 
     def _add(self, nb: int, mean_b: np.ndarray, m2_b: np.ndarray) -> None:
         """Chan's pairwise update with the moments ``(nb, mean_b, m2_b)`` of another set (the upper triangle of
@@ -351,6 +370,8 @@ def covariance_norm_curve(curves, ns_values, *, norm="fro", t=None, weights=None
         if norm == "fro":
             values[j] = np.linalg.norm(c, "fro")
         else:
+            import scipy.linalg  # lazy: 0.2 s to import
+
             top = scipy.linalg.eigh(c, eigvals_only=True, subset_by_index=[nt - 1, nt - 1])
             values[j] = max(float(top[0]), 0.0)
     out = values[np.searchsorted(uniq, ns)].reshape(np.shape(ns))
@@ -378,3 +399,14 @@ def _check_ns_values(ns_values, n_total: int) -> np.ndarray:
         bad = arr.min() if arr.min() < 2 else arr.max()
         raise ValueError(f"ns_values contains {int(bad)}, out of range; allowed range: 2 <= Ns <= len(curves) = {n_total}")
     return arr
+
+
+def warmup() -> float:
+    """Compile (or load from numba's cache) the moment helpers, as :func:`cranelib.warmup` does; return the seconds."""
+    t0 = time.perf_counter()
+    x = np.arange(12.0).reshape(4, 3) ** 2
+    acc = MomentAccumulator(3)
+    acc.update(x[:2])
+    acc.update(x[2:])  # the merge
+    MomentAccumulator.from_packed(acc.n, acc.mean, acc.packed_m2()).m2  # noqa: B018 - packing, unpacking, mirroring
+    return time.perf_counter() - t0

@@ -37,7 +37,6 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
-import scipy.linalg
 
 from .covariance import (
     _check_curves, _check_grid, _iter_chunks, MomentAccumulator, covariance_norm_curve, quadrature_weights
@@ -347,7 +346,7 @@ class KLExpansion(_KLBasis):
 
     def _accumulate(self, chunk, name: str) -> "KLExpansion":
         x = _check_curves(chunk, self.nt, name)
-        self._acc.update(x)
+        self._acc.update(x, name)
         self._cov = None
         self._eig = None
         return self
@@ -373,6 +372,8 @@ class KLExpansion(_KLBasis):
         s = self._sqrt_w
         a = s[:, None] * self.covariance * s[None, :]
         trace = float(np.trace(a))
+        import scipy.linalg  # lazy: 0.2 s to import
+
         lam, psi = scipy.linalg.eigh(a)
         lam = np.maximum(lam[::-1], 0.0)
         phi = psi[:, ::-1] / s[:, None]

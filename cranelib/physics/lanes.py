@@ -23,6 +23,9 @@ live lane has converged or ``maxit`` is reached, a converged lane's state being 
 so each lane takes exactly the iterations the reference takes. The last block of a batch whose size is
 not a multiple of :data:`LANES` is padded with copies of its last row, which write nothing.
 
+Each kernel is compiled per scheme (:data:`KERNELS`; the scheme is a constant of the compiled block, whose
+other branch numba prunes before compiling), so a batch compiles its own scheme's step only.
+
 Where the time goes (measured on one thread, AMD EPYC with AVX-512 at 2.25 GHz, 10 modes, 1501 samples, per
 configuration-step; ``benchmarks/bench_simulation.py`` records it): the reference 75 to 80 ns (paper) and
 about 157 ns (implicit); the lanes 42 and 65 ns, of which the library's sin-cos pairs (scalar calls,
@@ -59,19 +62,8 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-from .newmark import GAMMA, _constants, _initial_state, _workspace
-
-#: Configurations per block. The block size reaches the kernel as a run-time value, so that LLVM's loop
-#: vectorizer (numba leaves the SLP vectorizer off) vectorizes the lane loops instead of unrolling them;
-#: 32 lanes amortize the loop overhead (measured: 4, 8, 16, 32, 64, 128 lanes; 32 to 128 equal, fewer slower).
-LANES = 32
-#: Largest number of modes the stack-allocated block supports (about 600 N bytes of stack per block).
-MAX_MODES = 256
-#: Bits of ``keep``: which outputs are written.
-KEEP_BITS = {"displacement": 1, "velocity": 2, "acceleration": 4, "theta": 8, "peak": 16}
-#: Bit of ``keep`` (not an output name): the peak ``|w|`` and ``|theta|`` per configuration, what the model's
-#: validity check needs, without either curve.
-RANGE_BIT = 32
+from .newmark import _constants, _initial_state, _workspace
+from .schemes import GAMMA, KEEP_BITS, LANES, MAX_MODES, RANGE_BIT  # noqa: F401  (the sizes live without numba)
 
 
 @intrinsic
@@ -447,79 +439,103 @@ def _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail
     return n_alive
 
 
-@njit(cache=True, error_model="numpy")
-def _block(i0, W, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step, exact):
-    """Integrate rows ``i0 .. i0 + W - 1`` of ``X`` (those below ``len(X)``) in lockstep."""
-    ns = X.shape[0]
-    a, k_unit = tables[0], tables[1]
-    nt, N = tables[2].shape
-    L, g, th0, dth0, e = shared
-    lpa = _stack(7, W)
-    lsa = _stack(18, W)
-    Ha = _stack(1, N)
-    lp = (lpa[0], lpa[1], lpa[2], lpa[3], lpa[4], lpa[5], lpa[6])
-    ls = (lsa[0], lsa[1], lsa[2], lsa[3], lsa[4], lsa[5], lsa[6], lsa[7], lsa[8], lsa[9], lsa[10], lsa[11],
-          lsa[12], lsa[13], lsa[14], lsa[15], lsa[16], lsa[17])
-    # one alloca per modal vector: LLVM can then tell them apart (offsets of N rows inside one would not)
-    lv = (_stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W),
-          _stack(N, W))
-    act = _stack(1, W)[0]
-    # per-lane set-up with the reference's own functions (a padding lane copies the last row, and is dead)
-    for i in range(W):
-        r = min(i0 + i, ns - 1)
-        cfg = (X[r, 0], X[r, 1], X[r, 2], X[r, 3], X[r, 4], L, g, th0, dth0, e)
-        con = _constants(cfg, a)
-        work = _workspace(cfg, a, k_unit, con[0])
-        th, dth, ddth = _initial_state(cfg, tables, con, work)
-        lpa[0, i] = cfg[3]
-        lpa[1, i] = cfg[4]
-        lpa[2, i] = con[0]
-        lpa[3, i] = con[1]
-        lpa[4, i] = con[2]
-        lpa[5, i] = con[3]
-        lpa[6, i] = con[5]
-        lsa[0, i] = th
-        lsa[1, i] = dth
-        lsa[2, i] = ddth
-        lsa[3, i] = 1.0 if i0 + i < ns else 0.0
-        for j in range(N):
-            for v in range(5):
-                lv[v][j, i] = work[v][j]
-    sh = (g, e, a[7] / GAMMA, Ha[0], exact)
-    alive = ls[3]
-    for n in range(nt):
-        if n > 0:
+def _block_kernel(scheme):
+    """The jitted block of :data:`LANES` rows with ``scheme`` (:data:`SCHEMES`), a constant of the code."""
+    @njit(cache=True, error_model="numpy")
+    def block(i0, W, X, shared, tables, newton, keep, outs, peak, last, status, fail_step, exact):
+        """Integrate rows ``i0 .. i0 + W - 1`` of ``X`` (those below ``len(X)``) in lockstep."""
+        ns = X.shape[0]
+        a, k_unit = tables[0], tables[1]
+        nt, N = tables[2].shape
+        L, g, th0, dth0, e = shared
+        lpa = _stack(7, W)
+        lsa = _stack(18, W)
+        Ha = _stack(1, N)
+        lp = (lpa[0], lpa[1], lpa[2], lpa[3], lpa[4], lpa[5], lpa[6])
+        ls = (lsa[0], lsa[1], lsa[2], lsa[3], lsa[4], lsa[5], lsa[6], lsa[7], lsa[8], lsa[9], lsa[10], lsa[11],
+              lsa[12], lsa[13], lsa[14], lsa[15], lsa[16], lsa[17])
+        # one alloca per modal vector: LLVM can then tell them apart (offsets of N rows inside one would not)
+        lv = (_stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W), _stack(N, W),
+              _stack(N, W))
+        act = _stack(1, W)[0]
+        # per-lane set-up with the reference's own functions (a padding lane copies the last row, and is dead)
+        for i in range(W):
+            r = min(i0 + i, ns - 1)
+            cfg = (X[r, 0], X[r, 1], X[r, 2], X[r, 3], X[r, 4], L, g, th0, dth0, e)
+            con = _constants(cfg, a)
+            work = _workspace(cfg, a, k_unit, con[0])
+            th, dth, ddth = _initial_state(cfg, tables, con, work)
+            lpa[0, i] = cfg[3]
+            lpa[1, i] = cfg[4]
+            lpa[2, i] = con[0]
+            lpa[3, i] = con[1]
+            lpa[4, i] = con[2]
+            lpa[5, i] = con[3]
+            lpa[6, i] = con[5]
+            lsa[0, i] = th
+            lsa[1, i] = dth
+            lsa[2, i] = ddth
+            lsa[3, i] = 1.0 if i0 + i < ns else 0.0
+            for j in range(N):
+                for v in range(5):
+                    lv[v][j, i] = work[v][j]
+        sh = (g, e, a[7] / GAMMA, Ha[0], exact)
+        alive = ls[3]
+        for n in range(nt):
+            if n > 0:
+                if scheme == 1:
+                    _lstep_paper(n, lp, ls, lv, sh, tables)
+                else:
+                    for i in range(W):
+                        act[i] = alive[i]
+                    _lstep_implicit(n, lp, ls, lv, sh, tables, newton, act)
+                    for i in range(W):
+                        if act[i] != 0.0:  # alive, not converged
+                            status[i0 + i] = 2
+                            fail_step[i0 + i] = n
+                            alive[i] = 0.0
+            if _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail_step) == 0:
+                break
+        for i in range(W):
+            if alive[i] != 0.0:
+                status[i0 + i] = 0
+                fail_step[i0 + i] = nt - 1
+
+    return block
+
+
+_block_implicit, _block_paper = _block_kernel(0), _block_kernel(1)
+
+
+def _lanes_kernel(scheme):
+    @njit(cache=True, parallel=True)
+    def integrate(X, shared, tables, newton, keep, outs, peak, last, status, fail_step, lanes, exact):
+        ns = X.shape[0]
+        nb = (ns + lanes - 1) // lanes
+        for b in prange(nb):
             if scheme == 1:
-                _lstep_paper(n, lp, ls, lv, sh, tables)
+                _block_paper(b * lanes, lanes, X, shared, tables, newton, keep, outs, peak, last, status, fail_step,
+                             exact)
             else:
-                for i in range(W):
-                    act[i] = alive[i]
-                _lstep_implicit(n, lp, ls, lv, sh, tables, newton, act)
-                for i in range(W):
-                    if act[i] != 0.0:  # alive, not converged
-                        status[i0 + i] = 2
-                        fail_step[i0 + i] = n
-                        alive[i] = 0.0
-        if _lrecord(n, i0, ns, lp, ls, lv, tables, keep, outs, peak, last, status, fail_step) == 0:
-            break
-    for i in range(W):
-        if alive[i] != 0.0:
-            status[i0 + i] = 0
-            fail_step[i0 + i] = nt - 1
+                _block_implicit(b * lanes, lanes, X, shared, tables, newton, keep, outs, peak, last, status,
+                                fail_step, exact)
+
+    return integrate
 
 
-@njit(cache=True, parallel=True)
-def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step, lanes,
-                    exact=1):
+#: The compiled kernels per scheme code (:data:`cranelib.physics.schemes.SCHEMES`), the arguments of
+#: :func:`integrate_lanes` but the scheme.
+KERNELS = (_lanes_kernel(0), _lanes_kernel(1))
+
+
+def integrate_lanes(X, shared, scheme, tables, newton, keep, outs, *rest):
     """Integrate every row of ``X = [EI, m_b, m_c, m_p, l]`` (shape ``(ns, 5)``), :data:`LANES` at a time.
 
-    The arguments are those of :func:`cranelib.physics.newmark.integrate_batch` plus ``keep`` (bit mask
-    of :data:`KEEP_BITS`, and :data:`RANGE_BIT`), ``peak = (u_max (ns,), k_max (ns,) int64, |w| max (ns,),
-    |theta| max (ns,))`` and ``last`` (ns, 4). A curve of
-    ``outs`` is written only when its bit is set. Each block writes only its own rows.
+    ``rest = (peak, last, status, fail_step, lanes, exact)``. The arguments are those of
+    :func:`cranelib.physics.newmark.integrate_batch` plus ``keep`` (bit mask of :data:`KEEP_BITS`, and
+    :data:`RANGE_BIT`), ``peak = (u_max (ns,), k_max (ns,) int64, |w| max (ns,), |theta| max (ns,))``, ``last``
+    (ns, 4), the block size ``lanes`` and ``exact`` (1: the library's sin/cos, 0: :func:`sincos`). A curve of
+    ``outs`` is written only when its bit is set. Each block writes only its own rows. ``scheme`` picks the
+    compiled kernel (:data:`KERNELS`).
     """
-    ns = X.shape[0]
-    nb = (ns + lanes - 1) // lanes
-    for b in prange(nb):
-        _block(b * lanes, lanes, X, shared, scheme, tables, newton, keep, outs, peak, last, status, fail_step,
-               exact)
+    return KERNELS[scheme](X, shared, tables, newton, keep, outs, *rest)

@@ -19,8 +19,9 @@ that the trolley and payload put on the girder.
 Written as ``M u'' + C u' + K u = P`` (the paper's Eq. 4 with its K and C in the right places), every
 matrix that the Newmark schemes need has the same shape: a diagonal plus a rank-one block for the
 girder, ``D + phi h^T``, one payload row and one payload column proportional to ``phi``. The linear
-systems are therefore solved in O(N) by :func:`solve_structured` (Sherman–Morrison plus a Schur
-complement) instead of a dense O(N^3) solve.
+systems are therefore solved in O(N) by :func:`cranelib.physics.newmark.solve_structured` (Sherman–Morrison plus
+a Schur complement) instead of a dense O(N^3) solve. The jitted forms of these equations
+(:func:`~cranelib.physics.newmark.residual`, ...) live with the solver, so that this module needs no numba.
 
 ``coupling`` (1.0 or 0.0) switches the interaction terms on or off: 0.0 is the *moving-force*
 idealisation, in which the girder only feels the weight ``(m_c + m_p) g`` of a moving point load and the
@@ -32,7 +33,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 
 def mode_tables(x, L, n_modes):
@@ -56,79 +56,12 @@ def modal_stiffness(EI, L, n_modes):
     return EI * math.pi**4 * j**4 / (2.0 * L**3)
 
 
-@njit(cache=True)
-def trolley_vertical_acceleration(q, dq, ddq, ph, dph, ddph, xd, xdd):
-    """``w_c''``, the vertical acceleration of the trolley riding on the deflected girder (m/s²)."""
-    a = 0.0
-    b = 0.0
-    c = 0.0
-    for j in range(q.shape[0]):
-        a += ph[j] * ddq[j]
-        b += dph[j] * (2.0 * xd * dq[j] + xdd * q[j])
-        c += ddph[j] * q[j]
-    return a + b + xd * xd * c
-
-
-@njit(cache=True)
-def residual(th, dth, ddth, q, dq, ddq, ph, dph, ddph, xd, xdd, half_mbL, k, m_c, m_p, l, g, coupling, r_q):
-    """Residual of the equations of motion, ``M u'' + C u' + K u - P``.
-
-    Writes the girder part into ``r_q`` (shape ``(N,)``, N) and returns ``(r_theta, w_c'')`` with
-    ``r_theta`` in N·m.
-    """
-    wdd = trolley_vertical_acceleration(q, dq, ddq, ph, dph, ddph, xd, xdd)
-    s = math.sin(th)
-    c = math.cos(th)
-    load = coupling * ((m_c + m_p) * wdd - m_p * l * (ddth * s + dth * dth * c)) - (m_c + m_p) * g
-    for j in range(q.shape[0]):
-        r_q[j] = half_mbL * ddq[j] + k[j] * q[j] + ph[j] * load
-    r_th = m_p * l * (l * ddth - coupling * wdd * s + g * s + xdd * c)
-    return r_th, wdd
-
-
-@njit(cache=True)
-def solve_structured(s, r, c, dinv, ph, w, f_th, f_q, q_out):
-    """Solve the bordered system with a diagonal-plus-rank-one block in O(N).
-
-    The system is::
-
-        [ s      r^T               ] [theta]   [f_th]
-        [ c*phi  diag(d) + phi w^T ] [ q   ] = [f_q ]
-
-    ``s, c`` scalars; ``r, ph, w, f_q`` vectors of length N and ``dinv = 1/d``. Writes ``q`` into
-    ``q_out`` and returns ``theta``. Sherman–Morrison for the girder block, a scalar Schur complement
-    for theta; about 12 N flops.
-    """
-    n = ph.shape[0]
-    alpha = 0.0
-    beta = 0.0
-    for j in range(n):
-        alpha += w[j] * ph[j] * dinv[j]
-        beta += w[j] * f_q[j] * dinv[j]
-    den = 1.0 + alpha
-    bd = beta / den
-    ry0 = 0.0
-    rz = 0.0
-    for j in range(n):
-        dphi = ph[j] * dinv[j]
-        y0 = f_q[j] * dinv[j] - dphi * bd
-        q_out[j] = y0
-        ry0 += r[j] * y0
-        rz += r[j] * dphi
-    rz /= den
-    th = (f_th - ry0) / (s - c * rz)
-    ct = c * th / den
-    for j in range(n):
-        q_out[j] -= ct * ph[j] * dinv[j]
-    return th
-
-
 def system_matrices(params, theta, dtheta, x, xd, xdd, coupling=1.0):
     """Dense ``M, C, K, P`` of Eq. (4) at one state (NumPy, for tests and the book; not used by the solver).
 
     The nonlinear terms are split as the paper's Eq. (7) needs them: ``K_theta_theta = m_p g l sinc(theta)``
     and the centripetal payload force ``m_p l theta'^2 cos(theta) phi`` sits in ``C`` (column theta), so that
-    ``M u'' + C u' + K u - P`` equals :func:`residual` exactly.
+    ``M u'' + C u' + K u - P`` equals :func:`cranelib.physics.newmark.residual` exactly.
 
     Returns
     -------

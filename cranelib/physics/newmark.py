@@ -1,6 +1,6 @@
 """Newmark-β time integration of the crane equations (β = 1/4, γ = 1/2: the average-acceleration rule).
 
-Two schemes, both numba-jitted and O(N) per step thanks to :func:`cranelib.physics.model.solve_structured`:
+Two schemes, both numba-jitted and O(N) per step thanks to :func:`solve_structured`:
 
 ``"implicit"`` (default)
     Consistent implicit Newmark: at every step the full nonlinear residual of the equations of motion
@@ -19,7 +19,9 @@ Layout: each scheme is its own small step function (:func:`_step_implicit` with 
 :func:`_step_paper`), marched by its own time loop (:func:`_integrate_implicit`, :func:`_integrate_paper`)
 and sharing the set-up (:func:`_constants`, :func:`_workspace`, :func:`_initial_state`) and the output
 and checks (:func:`_record`). The public kernels are :func:`integrate_single` (one configuration, full
-state kept) and :func:`integrate_batch` (``prange`` over configurations, each writing its own rows).
+state kept) and :func:`integrate_batch` (``prange`` over configurations, each writing its own rows). Each
+is compiled per scheme (:data:`SINGLE`, :data:`BATCH`: the scheme is a constant of the compiled code, so a
+call compiles the step of its own scheme only, about half the compile time of both).
 Arguments travel as a few tuples (the record layouts are described below). The step functions and the
 time loops allocate nothing; they are compiled without reference counting (``_nrt=False``) and the step
 functions are inlined into the loops (``inline="always"``), so that the split costs no speed against a
@@ -38,34 +40,78 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .model import residual, solve_structured
+from .schemes import BETA, DEFLECTION_LIMIT, GAMMA, SCHEMES, STATUS_MESSAGES, newmark_constants  # noqa: F401
 
-BETA = 0.25
-GAMMA = 0.5
-SCHEMES = {"implicit": 0, "paper": 1}
-STATUS_MESSAGES = {
-    1: "the state became non-finite (NaN or inf)",
-    2: "Newton's iteration did not converge",
-    3: "the swing angle left the physical range |theta| < pi/2",
-    4: "the girder deflection grew beyond 1000 times the static deflection",
-}
-DEFLECTION_LIMIT = 1000.0
+# ------------------------------------------------------------------------------------------------------
+# The model's equations in the solver's form (see :mod:`cranelib.physics.model` for their derivation)
+# ------------------------------------------------------------------------------------------------------
 
 
-def newmark_constants(dt, beta=BETA, gamma=GAMMA):
-    """The eight Newmark constants ``a0..a7`` (see the module docstring)."""
-    return np.array(
-        [
-            1.0 / (beta * dt * dt),
-            gamma / (beta * dt),
-            1.0 / (beta * dt),
-            1.0 / (2.0 * beta) - 1.0,
-            gamma / beta - 1.0,
-            0.5 * dt * (gamma / beta - 2.0),
-            dt * (1.0 - gamma),
-            gamma * dt,
-        ]
-    )
+@njit(cache=True)
+def trolley_vertical_acceleration(q, dq, ddq, ph, dph, ddph, xd, xdd):
+    """``w_c''``, the vertical acceleration of the trolley riding on the deflected girder (m/s²)."""
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    for j in range(q.shape[0]):
+        a += ph[j] * ddq[j]
+        b += dph[j] * (2.0 * xd * dq[j] + xdd * q[j])
+        c += ddph[j] * q[j]
+    return a + b + xd * xd * c
+
+
+@njit(cache=True)
+def residual(th, dth, ddth, q, dq, ddq, ph, dph, ddph, xd, xdd, half_mbL, k, m_c, m_p, l, g, coupling, r_q):
+    """Residual of the equations of motion, ``M u'' + C u' + K u - P``.
+
+    Writes the girder part into ``r_q`` (shape ``(N,)``, N) and returns ``(r_theta, w_c'')`` with
+    ``r_theta`` in N·m.
+    """
+    wdd = trolley_vertical_acceleration(q, dq, ddq, ph, dph, ddph, xd, xdd)
+    s = math.sin(th)
+    c = math.cos(th)
+    load = coupling * ((m_c + m_p) * wdd - m_p * l * (ddth * s + dth * dth * c)) - (m_c + m_p) * g
+    for j in range(q.shape[0]):
+        r_q[j] = half_mbL * ddq[j] + k[j] * q[j] + ph[j] * load
+    r_th = m_p * l * (l * ddth - coupling * wdd * s + g * s + xdd * c)
+    return r_th, wdd
+
+
+@njit(cache=True)
+def solve_structured(s, r, c, dinv, ph, w, f_th, f_q, q_out):
+    """Solve the bordered system with a diagonal-plus-rank-one block in O(N).
+
+    The system is::
+
+        [ s      r^T               ] [theta]   [f_th]
+        [ c*phi  diag(d) + phi w^T ] [ q   ] = [f_q ]
+
+    ``s, c`` scalars; ``r, ph, w, f_q`` vectors of length N and ``dinv = 1/d``. Writes ``q`` into
+    ``q_out`` and returns ``theta``. Sherman–Morrison for the girder block, a scalar Schur complement
+    for theta; about 12 N flops.
+    """
+    n = ph.shape[0]
+    alpha = 0.0
+    beta = 0.0
+    for j in range(n):
+        alpha += w[j] * ph[j] * dinv[j]
+        beta += w[j] * f_q[j] * dinv[j]
+    den = 1.0 + alpha
+    bd = beta / den
+    ry0 = 0.0
+    rz = 0.0
+    for j in range(n):
+        dphi = ph[j] * dinv[j]
+        y0 = f_q[j] * dinv[j] - dphi * bd
+        q_out[j] = y0
+        ry0 += r[j] * y0
+        rz += r[j] * dphi
+    rz /= den
+    th = (f_th - ry0) / (s - c * rz)
+    ct = c * th / den
+    for j in range(n):
+        q_out[j] -= ct * ph[j] * dinv[j]
+    return th
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -95,7 +141,7 @@ def newmark_constants(dt, beta=BETA, gamma=GAMMA):
 #
 # Eliminating ``q = D^-1 f_q - D^-1 phi sigma`` with ``sigma = w_h (h . q) + c theta`` leaves a 2 x 2
 # system for ``eta = h . q`` and ``theta``. Each step is then a few fused O(N) passes over the modes (the
-# same algebra as :func:`cranelib.physics.model.solve_structured`, which the tests check against a dense solve;
+# same algebra as :func:`solve_structured`, which the tests check against a dense solve;
 # the batch is also checked against a dense NumPy Newmark in ``benchmarks/``).
 # ------------------------------------------------------------------------------------------------------
 
@@ -374,44 +420,76 @@ def _integrate_implicit(th, dth, ddth, cfg, tables, con, work, newton, outs, sto
     return 0, nt - 1
 
 
-@njit(cache=True)
-def _integrate_one(cfg, scheme, tables, newton, outs, store_state, state):
-    """Integrate one configuration with scheme ``scheme`` (:data:`SCHEMES`); return ``(status, step)``.
+def _one_kernel(scheme):
+    """The jitted integration of one configuration with ``scheme`` (:data:`SCHEMES`), a constant of the code.
 
-    Allocates the workspace and the initial state; the time loops and the steps allocate nothing, so
-    they are compiled without reference counting (``_nrt=False``), which keeps the inner loop as lean as
-    a single hand-fused kernel.
+    It allocates the workspace and the initial state; the time loops and the steps allocate nothing, so they are
+    compiled without reference counting (``_nrt=False``), which keeps the inner loop as lean as a single
+    hand-fused kernel. numba prunes the other scheme's branch before compiling (a closure variable is a constant).
     """
-    con = _constants(cfg, tables[0])
-    work = _workspace(cfg, tables[0], tables[1], con[0])
-    th, dth, ddth = _initial_state(cfg, tables, con, work)
-    if scheme == 1:
-        return _integrate_paper(th, dth, ddth, cfg, tables, con, work, outs, store_state, state)
-    return _integrate_implicit(th, dth, ddth, cfg, tables, con, work, newton, outs, store_state, state)
+    @njit(cache=True)
+    def integrate_one(cfg, tables, newton, outs, store_state, state):
+        con = _constants(cfg, tables[0])
+        work = _workspace(cfg, tables[0], tables[1], con[0])
+        th, dth, ddth = _initial_state(cfg, tables, con, work)
+        if scheme == 1:
+            return _integrate_paper(th, dth, ddth, cfg, tables, con, work, outs, store_state, state)
+        return _integrate_implicit(th, dth, ddth, cfg, tables, con, work, newton, outs, store_state, state)
+
+    return integrate_one
 
 
-@njit(cache=True, parallel=True)
+_one_implicit, _one_paper = _one_kernel(0), _one_kernel(1)
+
+
+def _single_kernel(scheme):
+    @njit(cache=True)
+    def integrate_single(cfg, tables, newton, outs, state):
+        if scheme == 1:
+            return _one_paper(cfg, tables, newton, outs, True, state)
+        return _one_implicit(cfg, tables, newton, outs, True, state)
+
+    return integrate_single
+
+
+def _batch_kernel(scheme):
+    @njit(cache=True, parallel=True)
+    def integrate_batch(X, shared, tables, newton, outs, status, fail_step):
+        ns = X.shape[0]
+        N = tables[2].shape[1]
+        L, g, th0, dth0, e = shared
+        w, dw, ddw, th = outs
+        for i in prange(ns):
+            dummy = np.empty((1, N + 1))
+            cfg = (X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], L, g, th0, dth0, e)
+            row = (w[i], dw[i], ddw[i], th[i])
+            if scheme == 1:
+                st, step = _one_paper(cfg, tables, newton, row, False, (dummy, dummy, dummy))
+            else:
+                st, step = _one_implicit(cfg, tables, newton, row, False, (dummy, dummy, dummy))
+            status[i] = st
+            fail_step[i] = step
+
+    return integrate_batch
+
+
+#: The compiled kernels per scheme code (:data:`SCHEMES`): ``SINGLE[code](cfg, tables, newton, outs, state)``,
+#: ``BATCH[code](X, shared, tables, newton, outs, status, fail_step)``.
+SINGLE = (_single_kernel(0), _single_kernel(1))
+BATCH = (_batch_kernel(0), _batch_kernel(1))
+
+
 def integrate_batch(X, shared, scheme, tables, newton, outs, status, fail_step):
     """Integrate every row of ``X = [EI, m_b, m_c, m_p, l]`` (shape ``(ns, 5)``) in parallel.
 
     ``shared = (L, g, theta0, dtheta0, coupling)`` completes each row's ``cfg``; ``outs`` holds four
     ``(ns, nt)`` arrays. Each configuration writes only its own output rows (``outs[k][i]``),
     ``status[i]`` and ``fail_step[i]``, so the results do not depend on how a batch is split.
+    ``scheme`` picks the compiled kernel (:data:`BATCH`).
     """
-    ns = X.shape[0]
-    N = tables[2].shape[1]
-    L, g, th0, dth0, e = shared
-    w, dw, ddw, th = outs
-    for i in prange(ns):
-        dummy = np.empty((1, N + 1))
-        cfg = (X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], L, g, th0, dth0, e)
-        st, step = _integrate_one(cfg, scheme, tables, newton, (w[i], dw[i], ddw[i], th[i]), False,
-                                  (dummy, dummy, dummy))
-        status[i] = st
-        fail_step[i] = step
+    return BATCH[scheme](X, shared, tables, newton, outs, status, fail_step)
 
 
-@njit(cache=True)
 def integrate_single(cfg, scheme, tables, newton, outs, state):
     """Integrate one configuration and keep the full state ``state = (U, U', U'')``, each ``(nt, N + 1)``."""
-    return _integrate_one(cfg, scheme, tables, newton, outs, True, state)
+    return SINGLE[scheme](cfg, tables, newton, outs, state)

@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from .._io import atomic_write
 from .._io import describe_load_error
-from . import newmark
+from .schemes import SCHEMES
 from .checks import MODELS, _check_choice, _check_positions
 from .model import energy, mode_tables
 from .params import INPUT_NAMES, CraneParams
@@ -225,7 +225,7 @@ class BatchResponse:
         for k in _BATCH_ARRAYS[2:]:
             if arr[k].shape != (ns, nt):
                 raise ValueError(f"{k} has shape {arr[k].shape}, expected {(ns, nt)}")
-        _check_choice("scheme", meta["scheme"], newmark.SCHEMES)
+        _check_choice("scheme", meta["scheme"], SCHEMES)
         _check_choice("model", meta["model"], MODELS)
         names = tuple(str(n) for n in meta.get("input_names", INPUT_NAMES))
         return cls(t=arr["t"], X=arr["X"], x=float(meta["x"]), displacement=arr["displacement"],

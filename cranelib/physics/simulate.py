@@ -17,14 +17,12 @@ and of its result (time step, physical validity) in :mod:`cranelib.physics.check
 from __future__ import annotations
 
 import math
-import os
 import time
-import warnings
 from typing import NamedTuple
 
 import numpy as np
 
-from . import lanes, newmark
+from . import solver
 from .._validation import as_positive_int, as_real, check_memory
 from .model import modal_stiffness, mode_tables
 from .params import INPUT_NAMES, CraneParams
@@ -35,6 +33,8 @@ from .checks import (
     _check_positions, _check_resolution, _check_validity, _periods, _validity_problems
 )
 from .response import BatchResponse, Response
+from .schemes import (DEFLECTION_LIMIT, KEEP_BITS, LANES, MAX_MODES, RANGE_BIT, SCHEMES, STATUS_MESSAGES,
+                      newmark_constants)
 from .. import _validation  # looked up at call time: tests stand in for the machine's memory
 
 
@@ -115,14 +115,14 @@ def _tables(motion, t, L, n_modes, x, dt) -> _Prepared:
     PH, DPH, DDPH = mode_tables(xc, L, n_modes)
     ph_out = mode_tables([x], L, n_modes)[0][0]
     return _Prepared(t=t, x=x, xc=xc, vc=_f64(vc), ac=_f64(ac), PH=_f64(PH), DPH=_f64(DPH), DDPH=_f64(DDPH),
-                     ph_out=_f64(ph_out), a=_f64(newmark.newmark_constants(dt)),
+                     ph_out=_f64(ph_out), a=_f64(newmark_constants(dt)),
                      k_unit=_f64(modal_stiffness(1.0, L, n_modes)), motion=motion)
 
 
 def _check_call(p, trolley, x, scheme, model):
     if not isinstance(p, CraneParams):
         raise TypeError(f"params must be a CraneParams, got {type(p).__name__}")
-    _check_choice("scheme", scheme, newmark.SCHEMES)
+    _check_choice("scheme", scheme, SCHEMES)
     _check_choice("model", model, MODELS)
     x = p.L / 2 if x is None else as_real("x", x, unit="m")
     _check_positions(np.array([x]), p.L)
@@ -148,60 +148,6 @@ def _shared(p: CraneParams, model):
     return tuple(float(v) for v in (p.L, p.g, p.theta0, p.dtheta0, MODELS[model]))
 
 
-# ------------------------------------------------------------------------------- compiled-cache repair
-_cache_repaired = False
-
-
-def _run_kernel(kernel, *args):
-    """Call a jitted kernel; if its first compilation fails on an unreadable numba cache, repair and retry.
-
-    A truncated or corrupted ``.nbi``/``.nbc`` file of the solver's modules (``newmark``, ``model``) makes
-    numba fail with an unpickling error while loading the cached machine code. The solver's cache
-    entries are then removed and the kernel recompiled, with one warning per process.
-    """
-    global _cache_repaired
-    if kernel.signatures or _cache_repaired:
-        return kernel(*args)
-    try:
-        return kernel(*args)
-    except Exception as exc:  # noqa: BLE001 - cache loading fails with many types (pickle, EOF, ...)
-        from numba.core.errors import NumbaError
-
-        if isinstance(exc, NumbaError):  # a compilation error, not an unreadable cache
-            raise
-        removed = _clear_solver_cache(kernel)
-        if not removed:
-            raise
-        _cache_repaired = True
-        result = kernel(*args)  # a genuine error raises again here
-        warnings.warn(
-            f"numba's cache of the cranelib solver was unreadable ({type(exc).__name__}: {exc}); removed "
-            f"{len(removed)} cache file(s) in {os.path.dirname(removed[0])!r} and recompiled",
-            RuntimeWarning, stacklevel=3,
-        )
-        return result
-
-
-def _clear_solver_cache(kernel):
-    cache = getattr(kernel, "_cache", None)
-    folder = getattr(cache, "_cache_path", None) or os.path.join(os.path.dirname(newmark.__file__), "__pycache__")
-    try:
-        names = os.listdir(folder)
-    except OSError:
-        return []
-    removed = []
-    for name in names:
-        if name.startswith(("newmark.", "model.")) and name.endswith((".nbi", ".nbc")):
-            try:
-                os.remove(os.path.join(folder, name))
-                removed.append(os.path.join(folder, name))
-            except FileNotFoundError:
-                pass
-            except OSError:
-                return []
-    return removed
-
-
 # --------------------------------------------------------------------------------- failures, validity
 def _failure_detail(status, step, values, cfg, x):
     """What the kernel's check found at ``step``, with the quantity and its value (``values``: the outputs
@@ -222,10 +168,10 @@ def _failure_detail(status, step, values, cfg, x):
                 f"would rise above the trolley and the rope go slack)")
     if status == 4:
         EI, m_c, m_p, L, g = cfg[0], cfg[2], cfg[3], cfg[5], cfg[6]
-        limit = newmark.DEFLECTION_LIMIT * (m_c + m_p) * g * L**3 / (48.0 * EI)
-        return (f"the girder deflection grew beyond {newmark.DEFLECTION_LIMIT:g} times the static deflection: "
+        limit = DEFLECTION_LIMIT * (m_c + m_p) * g * L**3 / (48.0 * EI)
+        return (f"the girder deflection grew beyond {DEFLECTION_LIMIT:g} times the static deflection: "
                 f"|w| = {abs(w):.6g} m at x = {x:.6g} m, bound {limit:.6g} m")
-    return newmark.STATUS_MESSAGES.get(int(status), f"unknown failure code {status}")
+    return STATUS_MESSAGES.get(int(status), f"unknown failure code {status}")
 
 
 def _retry_finer(cfg, scheme, c: _Prepared, L, n_modes, dt, step, t_end):
@@ -250,7 +196,7 @@ def _retry_finer(cfg, scheme, c: _Prepared, L, n_modes, dt, step, t_end):
     outs = tuple(np.empty((1, m)) for _ in range(4))
     status, fail = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
     X = _f64(np.array([cfg[:5]]))
-    _run_kernel(newmark.integrate_batch, X, tuple(cfg[5:]), int(scheme), ct.tables, _newton(), outs, status, fail)
+    solver.run("batch", int(scheme), X, tuple(cfg[5:]), ct.tables, _newton(), outs, status, fail)
     return dt_try, int(status[0]), float(t[fail[0]])
 
 
@@ -267,7 +213,7 @@ def _raise_failure(status, step, c: _Prepared, p: CraneParams, cfg, scheme, valu
                       f"dt = {p.dt!r} s is too large for it: use dt <= {dt_try:.4g} s.")
         else:
             advice = (f"With dt = {dt_try:.4g} s it fails too (at t = {t2:.6g} s: "
-                      f"{newmark.STATUS_MESSAGES.get(st2, st2)}), so a smaller time step does not help: the "
+                      f"{STATUS_MESSAGES.get(st2, st2)}), so a smaller time step does not help: the "
                       f"configuration itself is outside the model's range")
             advice += (f" (or the Newton settings, NEWTON_MAXIT = {NEWTON_MAXIT}, are too tight)." if st2 == 2
                        else ".")
@@ -327,8 +273,8 @@ def simulate(params: CraneParams | None = None, *, scheme: str = "implicit", x: 
     outs = tuple(np.empty(nt) for _ in range(4))
     state = tuple(np.empty((nt, N + 1)) for _ in range(3))
     cfg = _cfg(p.inputs(), p, model)
-    code = int(newmark.SCHEMES[scheme])
-    status, step = _run_kernel(newmark.integrate_single, cfg, code, c.tables, _newton(), outs, state)
+    code = int(SCHEMES[scheme])
+    status, step = solver.run("single", code, cfg, c.tables, _newton(), outs, state)
     if status != 0:
         _raise_failure(status, step, c, p, cfg, code, tuple(o[step] for o in outs), "the configuration")
     w, dw, ddw, th = outs
@@ -373,14 +319,14 @@ def _check_outputs(outputs) -> int:
         names = tuple(names)
     except TypeError:
         names = (outputs,)
-    allowed = ", ".join(lanes.KEEP_BITS)
+    allowed = ", ".join(KEEP_BITS)
     if not names:
         raise ValueError(f"outputs = {outputs!r} is empty; allowed: one or more of {allowed}")
     keep = 0
     for k in names:
-        if not isinstance(k, str) or k not in lanes.KEEP_BITS:
+        if not isinstance(k, str) or k not in KEEP_BITS:
             raise ValueError(f"outputs = {outputs!r} is invalid: {k!r}; allowed: one or more of {allowed}")
-        keep |= lanes.KEEP_BITS[k]
+        keep |= KEEP_BITS[k]
     return keep
 
 
@@ -424,12 +370,10 @@ def _run_chunked(X, shared, code, tables, run, cap, progress):
             t0 = time.perf_counter()
             part = tuple(o[s0:s1] if o.shape[0] == ns else o for o in outs)
             if kernel == "reference":
-                _run_kernel(newmark.integrate_batch, X[s0:s1], shared, code, tables, newton, part, status[s0:s1],
-                            fail[s0:s1])
+                solver.run("batch", code, X[s0:s1], shared, tables, newton, part, status[s0:s1], fail[s0:s1])
             else:
-                _run_kernel(lanes.integrate_lanes, X[s0:s1], shared, code, tables, newton, keep, part,
-                            tuple(a[s0:s1] for a in peak), last[s0:s1], status[s0:s1], fail[s0:s1], lanes.LANES,
-                            _exact_sincos(kernel))
+                solver.run("lanes", code, X[s0:s1], shared, tables, newton, keep, part, tuple(a[s0:s1] for a in peak),
+                           last[s0:s1], status[s0:s1], fail[s0:s1], LANES, _exact_sincos(kernel))
             if bar is not None:
                 bar.update(s1 - s0)
             try:
@@ -502,9 +446,9 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     _check_call(p, trolley, x, scheme, model)
     keep = _check_outputs(outputs)
     _check_choice("kernel", kernel, KERNELS)
-    if kernel != "reference" and p.n_modes > lanes.MAX_MODES:
+    if kernel != "reference" and p.n_modes > MAX_MODES:
         kernel = "reference"
-    n_curves = 4 if kernel == "reference" else sum(1 for k in CURVES if keep & lanes.KEEP_BITS[k])
+    n_curves = 4 if kernel == "reference" else sum(1 for k in CURVES if keep & KEEP_BITS[k])
     shape = np.shape(X)
     if len(shape) == 2 and shape[0] >= 1:
         memory_guard("simulate_batch", p, ns=shape[0], n_curves=n_curves)
@@ -515,15 +459,15 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
     _check_resolution(p.dt, X[i, 0], X[i, 1], p.L, X[j, 4], p.g, check_dt)
     ns = X.shape[0]
     nt, N = c.PH.shape
-    wanted = [kernel == "reference" or bool(keep & lanes.KEEP_BITS[k]) for k in CURVES]
+    wanted = [kernel == "reference" or bool(keep & KEEP_BITS[k]) for k in CURVES]
     outs = tuple(np.empty((ns, nt)) if on else np.empty((1, 1)) for on in wanted)
     if kernel != "reference" and validity != "ignore":
-        keep |= lanes.RANGE_BIT  # the validity check's peaks, whatever curves are kept
+        keep |= RANGE_BIT  # the validity check's peaks, whatever curves are kept
     peak = (np.empty(ns), np.zeros(ns, dtype=np.int64), np.empty(ns), np.empty(ns))
     last = np.empty((ns, 4))
     status = np.zeros(ns, dtype=np.int64)
     fail = np.zeros(ns, dtype=np.int64)
-    code = int(newmark.SCHEMES[scheme])
+    code = int(SCHEMES[scheme])
     _run_chunked(X, _shared(p, model), code, c.tables, (kernel, keep, outs, peak, last, status, fail),
                  ns if cap is None else cap, progress)
     bad = np.flatnonzero(status)
@@ -535,16 +479,52 @@ def simulate_batch(X, base: CraneParams | None = None, *, scheme: str = "implici
                        sample=i)
     w, dw, ddw, th = (o if on else None for o, on in zip(outs, wanted))
     if kernel == "reference":
-        wanted = [bool(keep & lanes.KEEP_BITS[k]) for k in CURVES]
-        if keep & lanes.KEEP_BITS["peak"]:
+        wanted = [bool(keep & KEEP_BITS[k]) for k in CURVES]
+        if keep & KEEP_BITS["peak"]:
             peak = (np.max(w, axis=1), np.argmax(w, axis=1))
     if kernel == "reference":
         _check_validity(w, th, p.L, c.x, validity, batch=True)
     else:
         _check_validity(None, None, p.L, c.x, validity, batch=True, peaks=peak[2:])
-    u_max, t_max = (peak[0], c.t[peak[1]]) if keep & lanes.KEEP_BITS["peak"] else (None, None)
+    u_max, t_max = (peak[0], c.t[peak[1]]) if keep & KEEP_BITS["peak"] else (None, None)
     w, dw, ddw, th = (o if on else None for o, on in zip((w, dw, ddw, th), wanted))
     return BatchResponse(
         t=c.t, X=X, x=c.x, displacement=w, velocity=dw, acceleration=ddw, theta=th, base=p, scheme=scheme,
         model=model, u_max=u_max, t_max=t_max,
     )
+
+
+def warmup(schemes=("implicit", "paper"), kernels=("simulate", "lanes")) -> dict:
+    """Compile (or load from numba's cache) the solver's kernels, so that a first simulation compiles nothing.
+
+    The install (``make venv``) runs it once; numba keeps the machine code in its cache (``__pycache__`` beside
+    the sources, or ``NUMBA_CACHE_DIR``), where every later process finds it.
+
+    Parameters
+    ----------
+    schemes : sequence of {"implicit", "paper"}
+        The schemes to prepare (default both: the calls default to ``"implicit"``, the book uses ``"paper"`` too).
+    kernels : sequence of {"simulate", "lanes", "reference", "lanes_fast"}
+        ``"simulate"``: :func:`simulate`'s kernel; the others: :func:`simulate_batch`'s ``kernel=``.
+
+    Returns
+    -------
+    dict
+        ``{(kernel, scheme): seconds}``, what each took (compiling, or loading from the cache).
+    """
+    allowed = ("simulate", *KERNELS)
+    for name, values, ok in (("schemes", schemes, SCHEMES), ("kernels", kernels, allowed)):
+        bad = [v for v in ([values] if isinstance(values, str) else values) if v not in ok]
+        if bad:
+            raise ValueError(f"{name} = {values!r} is invalid: {bad[0]!r}; allowed: any of {', '.join(ok)}")
+    p = CraneParams(n_modes=2)  # a short run: the kernels' types do not depend on the sizes
+    times = {}
+    for kernel in kernels:
+        for scheme in schemes:
+            t0 = time.perf_counter()
+            if kernel == "simulate":
+                simulate(p, scheme=scheme, validity="ignore")
+            else:
+                simulate_batch(p.inputs()[None, :], base=p, scheme=scheme, validity="ignore", kernel=kernel)
+            times[(kernel, scheme)] = time.perf_counter() - t0
+    return times
