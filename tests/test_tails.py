@@ -117,6 +117,34 @@ def test_bad_target_options_are_one_line_errors(data):
         sur.sobol_indices()
 
 
+def test_fit_and_predict_check_a_row_the_same_way(data, static_rbf):
+    """A training row with m_c < 0 under the crane's input names: fit accepted it (and divided its curve by the static
+    deflection, whatever its sign) while predict refused the same row; now both refuse it, with the same message."""
+    X, C, t = data
+    Xneg = X.copy()
+    Xneg[4, 2] = -10.0  # m_c < 0, the static deflection still positive
+    msg = r"^X row 4: m_c = -10.0 kg is invalid; allowed range: m_c > 0"
+    with pytest.raises(ValueError, match=msg):
+        Surrogate.fit(Xneg, C, t, p=1, regressor="rbf", target="static", input_names=INPUT_NAMES)
+    with pytest.raises(ValueError, match=msg):
+        static_rbf.predict(Xneg)
+
+
+@pytest.mark.parametrize("m_c, s", [(-97.9, r"0\.0"), (-300.0, r"-0\.\d+")])
+def test_a_row_without_a_positive_static_deflection_is_named_at_fit_and_at_predict(data, m_c, s):
+    """m_c + m_p = 0 failed inside the KL as 'curves contains 1501 NaN/inf entries', m_c + m_p < 0 flipped the
+    curve's sign silently: the row, its inputs and its static deflection are named, in fit and in predict alike."""
+    X, C, t = data
+    Xbad = X.copy()
+    Xbad[7, 2:4] = [m_c, 97.9]
+    msg = rf"^X\[7\] \(EI = .*, m_c = {m_c}, m_p = 97.9, l = .*\) has the static deflection .* = {s} m \(1 such row"
+    with pytest.raises(ValueError, match=msg):
+        Surrogate.fit(Xbad, C, t, p=1, regressor="rbf", target="static")
+    fitted = Surrogate.fit(X, C, t, p=1, regressor="rbf", target="static")  # default names: no crane-input check
+    with pytest.raises(ValueError, match=msg):
+        fitted.predict(Xbad)
+
+
 # ------------------------------------------------------------------------------ ensemble
 @pytest.fixture(scope="module")
 def ensemble(data):

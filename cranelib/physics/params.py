@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validation import check_finite_rows
+
 #: Names of the five random inputs of the paper (Sec. 4.1), in the column order used everywhere.
 INPUT_NAMES: tuple[str, ...] = ("EI", "m_b", "m_c", "m_p", "l")
 
@@ -27,6 +29,14 @@ def check_positive_inputs(X, name: str = "X") -> None:
         i, j = bad[0]
         raise ValueError(f"{name} row {i}: {INPUT_NAMES[j]} = {float(X[i, j])!r} {INPUT_UNITS[j]} is invalid; allowed "
                          f"range: {INPUT_NAMES[j]} > 0 (a crane's five inputs are positive)")
+
+
+def check_named_inputs(X, input_names, name: str = "X") -> None:
+    """The check of every row of a model's named inputs ``X`` (n, k), the same at fit and at predict: finite, and
+    positive when the names are the crane's (:data:`INPUT_NAMES`: stiffness, masses and rope)."""
+    check_finite_rows(name, X)
+    if tuple(map(str, input_names)) == INPUT_NAMES:
+        check_positive_inputs(X, name)
 
 
 def _check_finite(name: str, value) -> float:

@@ -33,9 +33,9 @@ import warnings
 import numpy as np
 
 from ..kl import metrics
-from ..physics.params import INPUT_NAMES, check_positive_inputs
+from ..physics.params import check_named_inputs
 from ..kl.expansion import KLExpansion, TruncatedKL
-from .._validation import as_2d_finite, as_positive_int, as_real, check_finite_rows
+from .._validation import as_2d_finite, as_positive_int, as_real
 from .band import band_level, band_scale, coverage, z_of
 from .browser import browser_json
 from .fileformat import load as _load, save as _save
@@ -172,9 +172,7 @@ class Surrogate:
                 f"{name} must have shape (n, {self.n_in}) (columns {', '.join(self.input_names)}) "
                 f"or ({self.n_in},), got shape {np.shape(X)}"
             )
-        check_finite_rows(name, Xa)
-        if self.input_names == INPUT_NAMES:  # a crane's inputs: stiffness, masses, rope, all positive
-            check_positive_inputs(Xa, name)
+        check_named_inputs(Xa, self.input_names, name)  # the same check as fit's
         return Xa, single
 
     def outside_domain(self, X) -> np.ndarray:
@@ -235,6 +233,7 @@ class Surrogate:
         band states that level only. Any other regressor raises a one-line ValueError.
         """
         Xa, single = self._check_X(X)
+        s = self.target.scale(Xa)  # refuses a row it cannot scale, before any work
         if level is not None and not return_band:
             raise ValueError("level is given without return_band=True; allowed: level with return_band=True")
         if return_band:
@@ -246,7 +245,6 @@ class Surrogate:
         eta1[:, self.p] = 1.0
         self._eta(Xa, out=eta1[:, : self.p])
         out = eta1 @ self._recon
-        s = self.target.scale(Xa)
         if s is not None:
             out *= s[:, None]
         if not return_band:
@@ -430,6 +428,7 @@ class Surrogate:
         Ns = X.shape[0]
         p = as_positive_int("p", p)
         check_split(reg, Ns, split)
+        check_named_inputs(X, () if input_names is None else input_names)  # the same check as predict's
         target.check_inputs(X.shape[1])
         s = target.scale(X)
         if s is not None:

@@ -86,11 +86,21 @@ class StaticTarget(Target):
                              f"({', '.join(INPUT_NAMES)}), got {n_in} columns; allowed: target = 'curve'")
 
     def scale(self, X: np.ndarray) -> np.ndarray:
+        """The static deflections (m); refuses a row whose deflection is not positive (fit and predict alike: the
+        curves are divided by it, a zero gave NaN curves and a negative one flipped them)."""
         EI = X[:, 0]
         if np.any(EI <= 0):
             i = int(np.flatnonzero(EI <= 0)[0])
             raise ValueError(f"X[{i}] has EI = {float(EI[i])!r} N·m²; allowed range with target = 'static': EI > 0")
-        return (X[:, 2] + X[:, 3]) * self.coefficient / EI
+        s = (X[:, 2] + X[:, 3]) * self.coefficient / EI
+        bad = np.flatnonzero(~(np.isfinite(s) & (s > 0)))
+        if bad.size:
+            i = int(bad[0])
+            inputs = ", ".join(f"{n} = {float(v)!r}" for n, v in zip(INPUT_NAMES, X[i]))
+            raise ValueError(f"X[{i}] ({inputs}) has the static deflection (m_c + m_p) g L³ / (48 EI) = "
+                             f"{float(s[i])!r} m ({bad.size} such row(s)); allowed range with target = 'static': > 0 "
+                             "(the curves are divided by it): m_c + m_p > 0")
+        return s
 
     def to_arrays(self) -> dict:
         return {"coefficient": self.coefficient}
