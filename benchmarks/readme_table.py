@@ -219,6 +219,34 @@ def _book(rec: dict) -> list[str]:
             f"{_minutes(w['wall_s'])} ({w['n_reused']} of {w['n_chapters']} chapters reused) | |"]
 
 
+def _first_minute(rec: dict) -> list[str]:
+    """A fresh environment's first minute: import, first simulate and simulate_batch, against the code before."""
+    m, rows, n = rec["summary"], [], rec["rows"]
+    before = f"the code of commit {rec['before']}" if rec.get("before") else "no peer"
+
+    def runs(who, sc):
+        key = f"{who}.{sc}."
+        if key + "simulate_s" not in m:
+            return ""
+        return (f"{_t(m[key + 'simulate_s'])} + {_t(m[key + 'batch_s'])} (load {m[key + 'load_1min']:.1f})")
+
+    imp = rec["importtime"]
+    peer = f"{before}: {_t(imp['peer']['cranelib_s'])}" if "peer" in imp else ""
+    rows.append(f"| `import cranelib` (`python -X importtime`, median of {imp['after']['runs']}; load "
+                f"{imp['after']['load_1min']:.1f}) | {_t(imp['after']['cranelib_s'])} | {peer} | |")
+    what = f"first `simulate` + first `simulate_batch` ({n} rows) in a fresh environment"
+    rows.append(f"| {what}, after the install's warm-up (`cranelib.warmup()`, {_t(m['after.install.warmup_s'])}) | "
+                f"{runs('after', 'after_install')}; a later process {runs('after', 'cached')} | {before}, no warm-up: "
+                f"cached {runs('peer', 'cached')} | |")
+    rows.append(f"| {what}, nothing compiled (an empty numba cache); after an upgrade of the kernels' sources | "
+                f"{runs('after', 'cold')}; upgrade {runs('after', 'upgrade')} | {before}: {runs('peer', 'cold')} | |")
+    if "fast_loop" in rec:
+        f = rec["fast_loop"]
+        rows.append(f"| `pytest -m \"not slow\"` (the fast loop; {f['passed']} passed, load {f['load_1min']:.1f}) | "
+                    f"{_minutes(f['wall_s'])} | | |")
+    return rows
+
+
 def _date_of(path: Path) -> str:
     """``YYYY-MM-DD`` of a record named ``<prefix>_<YYYYMMDDTHHMMSSZ>.json`` (records without a date field)."""
     stamp = path.stem.rsplit("_", 1)[-1]
@@ -232,7 +260,8 @@ RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation
              "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq),
              "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq),
              "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq),
-             "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq)}
+             "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq),
+             "bench_first_minute_*.json": ("`benchmarks/bench_first_minute.py`", _first_minute, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:
