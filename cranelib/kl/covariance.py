@@ -243,7 +243,7 @@ class MomentAccumulator:
     def from_packed(cls, n: int, mean, packed) -> "MomentAccumulator":
         """An accumulator from a count, a mean and the output of :meth:`packed_m2` (checked: its length)."""
         mean = np.array(mean, dtype=np.float64)
-        packed = np.asarray(packed, dtype=np.float64)
+        packed = np.require(packed, np.float64, ("C", "A", "W"))  # one compiled type (a store's read-only view too)
         nt = mean.size
         if mean.ndim != 1 or packed.shape != (nt * (nt + 1) // 2,):
             raise ValueError(f"packed M2 must have shape ({nt * (nt + 1) // 2},) for a mean of {nt} points, got "
