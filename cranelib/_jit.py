@@ -114,6 +114,10 @@ def call(disp, args, what: str, seconds: float):
     except Exception as exc:  # noqa: BLE001 - a cache file fails to load with many types (pickle, EOF, ...)
         if disp.signatures or problem:  # it ran (the error is the kernel's own), or it was repaired already
             raise
+        from numba.core.errors import NumbaError
+
+        if isinstance(exc, NumbaError) and not any(w in str(exc) for w in ("pickle", "EOFError", "truncated")):
+            raise  # a compilation error, not an unreadable cache (a callee's load fails inside numba's typing)
         removed = remove_cache_files(cache_folder(disp))
         if not removed:
             raise

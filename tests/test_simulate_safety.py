@@ -268,6 +268,30 @@ def _cache_files(folder, prefix, ext):
     return sorted(os.path.join(d, f) for d, _, fs in os.walk(folder) for f in fs if f.startswith(prefix) and f.endswith(ext))
 
 
+def test_a_kernel_s_own_error_or_a_compile_error_is_not_taken_for_a_damaged_cache(monkeypatch, capsys):
+    """Only a load that fails before anything is compiled counts as a damaged cache: an error raised by the compiled
+    code itself, or numba's typing error, propagates and no cache file is removed."""
+    from numba import njit
+
+    from cranelib import _jit
+
+    removed = []
+    monkeypatch.setattr(_jit, "remove_cache_files", lambda folder: removed.append(folder) or ["x"])
+
+    @njit
+    def boom(x):
+        if x > 0:
+            raise ValueError("the kernel's own error")
+        return x
+
+    with pytest.raises(ValueError, match="the kernel's own error"):
+        _jit.call(boom, (1.0,), "a test kernel", 1.0)
+    with pytest.raises(Exception, match="No implementation|Cannot determine|non-precise|Invalid use"):
+        _jit.call(njit(lambda x: x.no_such_attribute), (1.0,), "another test kernel", 1.0)
+    assert removed == []
+    assert capsys.readouterr().err.count("cranelib: compiling a test kernel, once: ~") == 1
+
+
 @pytest.mark.slow  # compiles the single-run and the lanes kernels twice in a private cache (~30 s on a quiet core)
 def test_a_damaged_numba_cache_is_repaired_with_one_warning(tmp_path):
     """A truncated ``.nbc`` (the lanes kernel's) and a scrambled ``.nbi`` (the single run's) made every simulate and
