@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validation import check_finite_rows
+
 #: Names of the five random inputs of the paper (Sec. 4.1), in the column order used everywhere.
 INPUT_NAMES: tuple[str, ...] = ("EI", "m_b", "m_c", "m_p", "l")
 
@@ -45,6 +47,14 @@ def time_step(t_end: float, dt_max: float, min_steps: int = 1) -> tuple[float, i
         raise ValueError(f"dt_max = {dt_max!r} s is invalid; allowed range: a finite dt_max > 0")
     n = max(int(min_steps), math.ceil(t_end / dt_max - 1e-9))
     return t_end / n, n
+
+
+def check_named_inputs(X, input_names, name: str = "X") -> None:
+    """The check of every row of a model's named inputs ``X`` (n, k), the same at fit and at predict: finite, and
+    positive when the names are the crane's (:data:`INPUT_NAMES`: stiffness, masses and rope)."""
+    check_finite_rows(name, X)
+    if tuple(map(str, input_names)) == INPUT_NAMES:
+        check_positive_inputs(X, name)
 
 
 def _check_finite(name: str, value) -> float:
