@@ -219,6 +219,20 @@ def _book(rec: dict) -> list[str]:
             f"{_minutes(w['wall_s'])} ({w['n_reused']} of {w['n_chapters']} chapters reused) | |"]
 
 
+def _fe(rec: dict) -> list[str]:
+    """One FE run (the OpenSees girder) against one modal run, and FE runs as tasks on the sweep's cluster."""
+    c = rec["cost"]
+    fe, r = c["fe_s"], c["ratio_fe_over_modal20"]
+    others = " / ".join(f"{n}: {_t(fe[n])}" for n in fe if n != "40")
+    rows = [f"| one run on the OpenSees girder (`cranelib.fe`, 40 elements; {others}) | {_t(fe['40'])} | one modal run "
+            f"(N = 20) {_t(c['modal_s']['20'])}: the FE run costs {r['40']:.0f}x | |"]
+    d = rec.get("dask")
+    if d:
+        rows.append(f"| {d['configurations']} FE runs as {d['tasks']} tasks on the sweep's LocalCluster ({d['workers']} "
+                    f"workers) | {_t(d['dask_s'])} | in one process {_t(d['serial_s'])} ({d['speedup']:.2f}x) | |")
+    return rows
+
+
 def _date_of(path: Path) -> str:
     """``YYYY-MM-DD`` of a record named ``<prefix>_<YYYYMMDDTHHMMSSZ>.json`` (records without a date field)."""
     stamp = path.stem.rsplit("_", 1)[-1]
@@ -232,7 +246,8 @@ RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation
              "bench_sweep_*.json": ("`benchmarks/bench_sweep.py`", _sweep, _machine_uq),
              "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq),
              "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq),
-             "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq)}
+             "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq),
+             "bench_fe_*.json": ("`benchmarks/bench_fe.py`", _fe, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:

@@ -152,6 +152,7 @@ CASES = [
     (simulate_fe, dict(model="beam"), ValueError, r"^model = 'beam' is invalid; allowed: one of \('moving_mass', 'moving_force'\)$"),
     (simulate_fe, dict(x=7.0), ValueError, r"^x = 7.0 m is invalid; allowed range: 0 <= x <= L = 6.0 m$"),
     (simulate_fe, dict(mass="diagonal"), ValueError, r"^mass = 'diagonal' is invalid; allowed: one of \('consistent', 'lumped'\)$"),
+    (simulate_fe, dict(iteration="newton"), ValueError, r"^iteration = 'newton' is invalid; allowed: one of \('superpose', 'resolve'\)$"),
     (simulate_fe, dict(rtol=0.0), ValueError, r"^rtol = 0.0 is invalid; allowed range: 0 < rtol < 1$"),
     (simulate_fe, dict(maxit=1), ValueError, r"^maxit = 1 is invalid; allowed: an integer >= 2$"),
     (FESimulator(n_elements=4).run, (X4[:, :4],), ValueError, r"^X has shape \(4, 4\); allowed: \(n >= 1, 5\)"),

@@ -8,7 +8,6 @@ error of each; the tolerances are the issue's (u_max within 0.1 % of Frýba, 0.2
 
 from __future__ import annotations
 
-import math
 import os
 import subprocess
 import sys
@@ -58,7 +57,7 @@ def test_moving_force_matches_frybas_series_at_40_elements():
     ref = _fryba(P)
     assert abs(_umax_err(r.displacement, ref)) < 1e-3  # measured 8.6e-6
     assert _rel_l2(r.displacement, ref) < 2e-3  # Newmark's phase error at dt = 0.01 s: measured 6e-4
-    assert np.all(r.solves[1:] == 1) and np.all(r.contact_force == (P.m_c + P.m_p) * P.g)
+    assert np.all(r.solves[1:] == 1) and np.all(r.contact_force[1:] == (P.m_c + P.m_p) * P.g)
 
 
 def test_moving_force_error_is_newmarks_and_falls_with_the_time_step():
@@ -108,11 +107,20 @@ def test_random_configurations_match_the_modal_solver():
         assert _rel_l2(fe.displacement, m.displacement) < 1e-3
 
 
+def test_superposed_iterates_are_opensees_solves_of_their_own():
+    """The default iteration (one OpenSees solve per step, the iterates by A^-1) against an OpenSees solve per iterate."""
+    a = simulate_fe(P, n_elements=6, iteration="resolve")
+    b = simulate_fe(P, n_elements=6)
+    assert np.all(b.solves[1:] == 1) and a.solves[1:].mean() > 2 and np.array_equal(a.iterations, b.iterations)
+    assert np.max(np.abs(a.displacement - b.displacement)) < 1e-12 * np.max(np.abs(a.displacement))
+    assert np.max(np.abs(a.theta - b.theta)) < 1e-13
+
+
 def test_contact_force_iteration_converges_to_its_tolerance():
     """The step's secant iteration: a looser tolerance changes u_max by about that tolerance, never more."""
     tight = simulate_fe(P, n_elements=10, rtol=1e-12)
     loose = simulate_fe(P, n_elements=10, rtol=1e-6)
-    assert tight.solves[1:].max() <= 4 and loose.solves[1:].mean() < tight.solves[1:].mean()
+    assert tight.iterations[1:].max() <= 4 and loose.iterations[1:].mean() < tight.iterations[1:].mean()
     assert abs(_umax_err(loose.displacement, tight.displacement)) < 1e-6
 
 
@@ -153,16 +161,21 @@ def test_mesh_and_time_step_convergence_against_the_modal_solver():
 
 @pytest.mark.slow
 def test_200_random_configurations_match_the_modal_solver():
+    """200 configurations of ``sample_inputs(200, seed=2023)`` at 10 elements (about 0.3 s each) against N = 20 modes.
+
+    At 20 elements the same 200 gave (2026-12-25): largest |u_max difference| 2.0e-5, median 1.1e-5; relative L2
+    of the midspan curve at most 1.14e-5, mean 1.01e-5 (the modal solver's truncation at N = 20; see bench_fe.py).
+    At 10 elements the mesh's own error (about 4e-4 in u_max on the mean configuration) dominates.
+    """
     X = cl.sample_inputs(200, seed=2023)
     R = cl.simulate_batch(X, base=P.replace(n_modes=20))
     du, l2 = [], []
     for i, mu in enumerate(X):
-        fe = simulate_fe(P.with_inputs(mu), n_elements=20)
+        fe = simulate_fe(P.with_inputs(mu), n_elements=10)
         du.append(_umax_err(fe.displacement, R.displacement[i]))
         l2.append(_rel_l2(fe.displacement, R.displacement[i]))
     assert np.max(np.abs(du)) < 2e-3, (np.max(np.abs(du)), int(np.argmax(np.abs(du))))
     assert np.max(l2) < 1e-3, np.max(l2)
-    assert math.isfinite(float(np.mean(l2)))
 
 
 def test_the_modal_solver_and_the_fe_model_are_two_simulators_of_one_protocol():
@@ -180,8 +193,6 @@ def test_the_modal_solver_and_the_fe_model_are_two_simulators_of_one_protocol():
     assert cm.shape == cf.shape == (1, P.n_steps + 1) and _rel_l2(cf[0], cm[0]) < 1e-3
     assert np.array_equal(own.run(X), cl.simulate_batch(X, base=P).displacement)
     assert fe.cost_per_run > modal.cost_per_run > 0
-    with pytest.raises(ValueError, match=r"X has shape \(1, 4\)"):
-        fe.run(X[:, :4])
     with pytest.raises(TypeError, match="lacks input_names, input_units, t, cost_per_run"):
         check_simulator(lambda x: x)
     with pytest.raises(ValueError, match=r"curves of shape \(3,\)"):

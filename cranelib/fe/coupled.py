@@ -23,13 +23,21 @@ equation at ``t + dt`` solved by Newton's method on ``theta''`` to round-off).
 masses' inertia) and on the pendulum's state there, so each step is a fixed point ``F = Phi(F)``: apply ``F``,
 take OpenSees's step, read ``w_c''``, solve the payload, evaluate the contact force ``Phi(F)``. The residual
 ``r(F) = Phi(F) - F`` is affine in ``F`` but for the pendulum's ``sin(theta)`` (the girder is linear), so the
-iteration is a secant (quasi-Newton) one on this scalar: the first trial is the contact force extrapolated
-linearly from the last two steps; each next trial is ``F - r / s``, with ``s`` the secant slope of ``r`` (the
-first step starts from ``s = -1``, plain fixed-point substitution; later steps start from the previous step's
-slope, which changes little from step to step as the trolley moves). A redo starts OpenSees's step again from
-the committed state at ``t`` (nodal displacements, velocities and accelerations set back and the analysis
-rebuilt, so that the integrator reads them). On the paper's crane a step takes three OpenSees solves (the
-previous step's slope brings the residual to about 1e-7 of the weight, the step's own secant to round-off).
+iteration is a secant (quasi-Newton) one on this scalar: the first iterate is the contact force extrapolated
+linearly from the last two steps; each next one is ``F - r / s``, with ``s`` the secant slope of ``r`` (the first
+step starts from ``s = -1``, plain substitution; later steps from the previous step's slope, which changes
+little as the trolley moves). On the paper's crane a step takes three iterates (the previous step's slope brings
+the residual to about 1e-7 of the weight, the step's own secant to round-off).
+
+How an iterate is evaluated (``iteration``): ``"resolve"`` takes OpenSees's step again from the committed state
+at ``t`` for each iterate (nodal displacements, velocities and accelerations set back and the analysis rebuilt,
+so that the integrator reads them): three OpenSees solves per step. ``"superpose"`` (the default) takes one
+OpenSees step under the first iterate and obtains the others from the girder's exact linear response: a change
+``dF`` of the force changes the end-of-step displacements by ``dF A^-1 N`` (velocities by ``2/dt``,
+accelerations by ``4/dt^2`` times that), with ``A = K + 4/dt^2 M`` OpenSees's own effective stiffness, read
+once (:meth:`~cranelib.fe.girder.Girder.flexibility`); the converged state is then set in OpenSees and
+committed. For the linear girder the two are the same computation (their curves agree to 2e-14, tested);
+the second costs one OpenSees solve per step instead of three.
 
 **Tolerance.** The step is accepted when ``|r| <= rtol (m_c + m_p) g`` (default ``rtol = 1e-9``). An error
 ``dF`` in the contact force changes the deflection by about ``dF / ((m_c + m_p) g)`` of the static deflection,
@@ -53,9 +61,11 @@ from ..physics.trolley import ConstantSpeed, trolley_kinematics
 from .girder import Girder, check_elements
 
 MODELS = ("moving_mass", "moving_force")
+#: How a step's contact-force iterates are evaluated (see the module docstring).
+ITERATIONS = ("superpose", "resolve")
 #: Relative tolerance on the step's contact-force residual (see the module docstring for the choice).
 RTOL = 1e-9
-#: Most OpenSees solves per step before the iteration is declared failed.
+#: Most iterates per step before the iteration is declared failed.
 MAXIT = 30
 
 
@@ -73,8 +83,8 @@ class FEResponse:
         Downward force of trolley and payload on the girder, N.
     x_c : ndarray (nt,)
         Trolley position, m.
-    solves : ndarray (nt,) of int
-        OpenSees solves each step took (0 at ``t = 0``).
+    solves, iterations : ndarray (nt,) of int
+        OpenSees solves and contact-force iterates each step took (0 at ``t = 0``).
     params : CraneParams
     n_elements : int
     model : str
@@ -93,6 +103,7 @@ class FEResponse:
     contact_force: np.ndarray
     x_c: np.ndarray
     solves: np.ndarray
+    iterations: np.ndarray
     params: CraneParams
     n_elements: int
     model: str
@@ -132,8 +143,8 @@ def _check_model(model, x, L):
 
 
 def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, model: str = "moving_mass",
-                x: float | None = None, trolley=None, mass: str = "consistent", rtol: float = RTOL,
-                maxit: int = MAXIT) -> FEResponse:
+                x: float | None = None, trolley=None, mass: str = "consistent", iteration: str = "superpose",
+                rtol: float = RTOL, maxit: int = MAXIT) -> FEResponse:
     """One crossing of the trolley on the OpenSees girder (see the module docstring).
 
     Parameters
@@ -151,10 +162,13 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
         Trolley motion (default :class:`~cranelib.physics.trolley.ConstantSpeed` at ``params.v`` from 0).
     mass : {"consistent", "lumped"}
         The girder elements' mass matrix (:class:`~cranelib.fe.girder.Girder`).
+    iteration : {"superpose", "resolve"}
+        How the step's iterates are evaluated (module docstring): by the girder's exact linear response to a
+        change of the force (one OpenSees solve per step, the default) or each by an OpenSees solve of its own.
     rtol : float
         Tolerance of the step's iteration on the contact force, relative to ``(m_c + m_p) g`` (> 0).
     maxit : int
-        Most OpenSees solves per step (>= 2).
+        Most iterates per step (>= 2).
 
     Returns
     -------
@@ -170,6 +184,8 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
     x = _check_model(model, x, p.L)
     if not (isinstance(rtol, (int, float)) and not isinstance(rtol, bool) and 0 < rtol < 1):
         raise ValueError(f"rtol = {rtol!r} is invalid; allowed range: 0 < rtol < 1")
+    if iteration not in ITERATIONS:
+        raise ValueError(f"iteration = {iteration!r} is invalid; allowed: one of {ITERATIONS}")
     if isinstance(maxit, bool) or not isinstance(maxit, int) or maxit < 2:
         raise ValueError(f"maxit = {maxit!r} is invalid; allowed: an integer >= 2")
     t0 = time.perf_counter()
@@ -178,68 +194,107 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
     coupled = model == "moving_mass"
     girder = Girder(p.EI, p.m_b, p.L, n_el, p.dt, mass=mass)
     try:
-        out = _march(girder, p, t, (xc, vc, ac), x, coupled, rtol * (p.m_c + p.m_p) * p.g, maxit)
+        out = _march(girder, p, t, (xc, vc, ac), x, coupled, rtol * (p.m_c + p.m_p) * p.g, maxit, iteration)
     finally:
         girder.close()
     return FEResponse(t=t, x=x, **out, x_c=xc, params=p, n_elements=n_el, model=model,
                       seconds=time.perf_counter() - t0)
 
 
-def _march(girder: Girder, p: CraneParams, t, kin, x, coupled, tol, maxit):
+class _Step:
+    """The contact-force iteration of one step (see the module docstring): ``residual(F)`` and its secant root."""
+
+    def __init__(self, p: CraneParams, pend: _Pendulum, tol, maxit):
+        self.p, self.pend, self.tol, self.maxit = p, pend, tol, maxit
+        self.mcp, self.mpl = p.m_c + p.m_p, p.m_p * p.l
+        self.slope = -1.0  # plain substitution at the first step, then the last step's secant slope
+
+    def residual(self, F, nodal, tables, kin, prev):
+        """``(Phi(F) - F, payload state at t + dt)`` for the element's nodal (u, v, a) after a step under ``F``."""
+        (u, v, a), (N, dN, ddN), (xd, xdd) = nodal, tables, kin
+        wdd = a @ N + 2.0 * xd * (v @ dN) + xd * xd * (u @ ddN) + xdd * (u @ dN)
+        new = self.pend.solve(*prev, wdd, xdd)
+        phi = self.mcp * (self.p.g - wdd) + self.mpl * (new[2] * math.sin(new[0]) + new[1] ** 2 * math.cos(new[0]))
+        if not math.isfinite(phi):
+            raise SimulationError("the FE crane's state became non-finite (contact force)")
+        return phi - F, new
+
+    def solve(self, F, evaluate, what):
+        """Secant iteration from ``F`` on ``evaluate(F) -> (residual, state)``; returns ``(F, state, iterations)``."""
+        F_old = r_old = None
+        for it in range(1, self.maxit + 1):
+            r, new = evaluate(F)
+            if abs(r) <= self.tol:
+                return F, new, it
+            if r_old is not None and F != F_old:
+                self.slope = (r - r_old) / (F - F_old)
+            F_old, r_old = F, r
+            F = F - r / self.slope
+        raise SimulationError(f"the FE crane's step to {what} did not converge in {self.maxit} iterations "
+                              f"(contact-force residual {abs(r):.3g} N > {self.tol:.3g} N)")
+
+
+def _march(girder: Girder, p: CraneParams, t, kin, x, coupled, tol, maxit, iteration):
     """The time loop: returns the recorded curves (a dict of the :class:`FEResponse` arrays)."""
     xc, vc, ac = kin
-    nt = len(t)
-    W = np.zeros((3, nt))
-    TH = np.zeros((3, nt))
-    Fc = np.zeros(nt)
-    solves = np.zeros(nt, dtype=int)
+    nt, dt = len(t), p.dt
+    W, TH, Fc = np.zeros((3, nt)), np.zeros((3, nt)), np.zeros(nt)
+    solves, iters = np.zeros(nt, dtype=int), np.zeros(nt, dtype=int)
     pend = _Pendulum(p, coupled)
-    mcp, mpl, weight = p.m_c + p.m_p, p.m_p * p.l, (p.m_c + p.m_p) * p.g
+    step = _Step(p, pend, tol, maxit)
+    weight = (p.m_c + p.m_p) * p.g
     th, dth = p.theta0, p.dtheta0
     ddth = -(p.g * math.sin(th) + ac[0] * math.cos(th)) / p.l
     TH[:, 0] = th, dth, ddth
-    Fc[0] = weight + (mpl * (ddth * math.sin(th) + dth * dth * math.cos(th)) if coupled else 0.0)
-    slope = -1.0
+    Fc[0] = weight + (step.mpl * (ddth * math.sin(th) + dth * dth * math.cos(th)) if coupled else 0.0)
+    G = girder.flexibility() if coupled and iteration == "superpose" else None
     for n in range(1, nt):
         e, N, dN, ddN = girder.locate(xc[n])
-        saved = girder.state() if coupled else None
-        t_prev = girder.time
-        F = 2.0 * Fc[n - 1] - Fc[n - 2] if (coupled and n > 1) else (Fc[n - 1] if coupled else weight)
-        F_old = r_old = None
-        for it in range(1, maxit + 1):
-            if it > 1:
-                girder.restore(saved, t_prev)
-            girder.set_point_load(xc[n], F)
+        prev, tables, k = (th, dth, ddth), (N, dN, ddN), (vc[n], ac[n])
+        what = f"t = {t[n]:.6g} s (step {n})"
+        if not coupled:
+            girder.set_point_load(xc[n], weight)
             girder.step()
-            if not coupled:
-                new = pend.solve(th, dth, ddth, 0.0, ac[n])
-                phi = weight
-                break
-            u, v, a = girder.element_state(e)
-            wdd = a @ N + 2.0 * vc[n] * (v @ dN) + vc[n] ** 2 * (u @ ddN) + ac[n] * (u @ dN)
-            new = pend.solve(th, dth, ddth, wdd, ac[n])
-            phi = mcp * (p.g - wdd) + mpl * (new[2] * math.sin(new[0]) + new[1] ** 2 * math.cos(new[0]))
-            r = phi - F
-            if not math.isfinite(r):
-                raise SimulationError(f"the FE crane's state became non-finite at t = {t[n]:.6g} s (step {n})")
-            if abs(r) <= tol:
-                break
-            if r_old is not None and F != F_old:
-                slope = (r - r_old) / (F - F_old)
-            F_old, r_old = F, r
-            F = F - r / slope
-        else:
-            raise SimulationError(f"the FE crane's step to t = {t[n]:.6g} s did not converge in {maxit} OpenSees "
-                                  f"solves (contact-force residual {abs(r):.3g} N > {tol:.3g} N)")
+            F, new, solves[n], iters[n] = weight, pend.solve(th, dth, ddth, 0.0, ac[n]), 1, 1
+        elif G is None:  # every iterate an OpenSees solve from the committed state at t
+            saved, t_prev, count = girder.state(), girder.time, [0]
+
+            def evaluate(F):
+                if count[0]:
+                    girder.restore(saved, t_prev)
+                count[0] += 1
+                girder.set_point_load(xc[n], F)
+                girder.step()
+                return step.residual(F, girder.element_state(e), tables, k, prev)
+
+            F, new, iters[n] = step.solve(2.0 * Fc[n - 1] - Fc[n - 2] if n > 1 else Fc[0], evaluate, what)
+            solves[n] = count[0]
+        else:  # one OpenSees solve under the predicted force, the iterates by the girder's exact linear response
+            F0 = 2.0 * Fc[n - 1] - Fc[n - 2] if n > 1 else Fc[0]
+            girder.set_point_load(xc[n], F0)
+            girder.step()
+            u0 = girder.element_state(e)
+            dofs = [3 * e + 1, 3 * e + 2, 3 * e + 4, 3 * e + 5]
+            dU = G[:, dofs] @ -N  # OpenSees displacements per newton of downward force at x_c
+            g = -dU[dofs] * np.array([[1.0], [2.0 / dt], [4.0 / (dt * dt)]])  # element's (u, v, a) per newton
+
+            def evaluate(F):
+                return step.residual(F, u0 + (F - F0) * g, tables, k, prev)
+
+            F, new, iters[n] = step.solve(F0, evaluate, what)
+            solves[n] = 1
+            if F != F0:
+                state = girder.state()
+                d = (F - F0) * dU.reshape(-1, 3)[:, 1:]
+                state += np.array([d, 2.0 / dt * d, 4.0 / (dt * dt) * d])
+                girder.restore(state, girder.time)
         th, dth, ddth = new
-        TH[:, n] = new
-        Fc[n] = F if coupled else phi
-        solves[n] = it
+        TH[:, n], Fc[n] = new, F
         W[:, n] = girder.deflection(x)
     if not np.all(np.isfinite(W)):
         raise SimulationError("the FE girder's deflection became non-finite")
     return dict(displacement=W[0], velocity=W[1], acceleration=W[2], theta=TH[0], dtheta=TH[1], ddtheta=TH[2],
-                contact_force=Fc, solves=solves)
+                contact_force=Fc, solves=solves, iterations=iters)
 
 
 class FESimulator(CraneSimulator):

@@ -110,6 +110,33 @@ class Girder:
         ops.integrator("Newmark", 0.5, 0.25)
         ops.analysis("Transient")
 
+    def flexibility(self):
+        """``A^-1`` of OpenSees's Newmark step, ``A = K + 4/dt^2 M``, over the nodal DOFs ``3 i + (0, 1, 2)``.
+
+        Read once from OpenSees itself (``printA`` of a full system, a step of the unloaded girder at rest, which
+        leaves it at rest), inverted, zero on the fixed DOFs. The girder is linear, so a change ``dF`` of the
+        step's nodal loads changes its end-of-step displacements by ``A^-1 dF`` (velocities by ``2/dt`` and
+        accelerations by ``4/dt^2`` times that). Call it before any load or step.
+        """
+        ops, n = self.ops, self.n
+        ops.wipeAnalysis()
+        ops.constraints("Plain")
+        ops.numberer("RCM")
+        ops.system("FullGeneral")
+        ops.algorithm("Linear")
+        ops.integrator("Newmark", 0.5, 0.25)
+        ops.analysis("Transient")
+        ops.analyze(1, self.dt)
+        m = ops.systemSize()
+        A = np.array(ops.printA("-ret")).reshape(m, m)
+        eq = np.array([ops.nodeDOFs(i + 1) for i in range(n + 1)]).reshape(-1)  # the equation of each nodal DOF
+        ops.setTime(0.0)
+        self._analysis()
+        free = np.flatnonzero(eq >= 0)
+        out = np.zeros((3 * (n + 1), 3 * (n + 1)))
+        out[np.ix_(free, free)] = np.linalg.inv(A)[np.ix_(eq[free], eq[free])]
+        return out
+
     # --------------------------------------------------------------------------------------- geometry
     def locate(self, x):
         """The element holding position ``x`` (m) and the Hermite tables there: ``(element, N, dN, ddN)``.
