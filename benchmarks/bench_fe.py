@@ -76,9 +76,12 @@ def agreement() -> list[dict]:
     return rows
 
 
-def fe_block(X) -> np.ndarray:
-    """One task: the FE midspan curves of a block of configurations (rows of ``X``), 20 elements."""
-    return np.array([simulate_fe(P.with_inputs(mu), n_elements=20).displacement for mu in X])
+def fe_block(X):
+    """One task: the FE midspan curves of a block of configurations (rows of ``X``), 20 elements, and the CPU
+    seconds the task's process spent on them."""
+    c0 = time.process_time()
+    curves = np.array([simulate_fe(P.with_inputs(mu), n_elements=20).displacement for mu in X])
+    return curves, time.process_time() - c0
 
 
 def dask_runs(n_blocks: int, block: int) -> dict:
@@ -96,9 +99,11 @@ def dask_runs(n_blocks: int, block: int) -> dict:
         par = client.gather(futures)
         t_dask = time.perf_counter() - t0
         workers = len(client.scheduler_info()["workers"])
-    same = all(np.array_equal(a, b) for a, b in zip(serial, par))
-    return {"configurations": n_blocks * block, "tasks": n_blocks, "workers": workers, "serial_s": t_serial,
-            "dask_s": t_dask, "speedup": t_serial / t_dask, "identical": same}
+    same = all(np.array_equal(a[0], b[0]) for a, b in zip(serial, par))
+    n = n_blocks * block
+    return {"configurations": n, "tasks": n_blocks, "workers": workers, "serial_s": t_serial, "dask_s": t_dask,
+            "speedup": t_serial / t_dask, "identical": same, "cpu_per_run_serial_s": sum(c for _, c in serial) / n,
+            "cpu_per_run_workers_s": sum(c for _, c in par) / n, "load_1min_end": os.getloadavg()[0]}
 
 
 def main(argv=None) -> dict:
@@ -120,7 +125,9 @@ def main(argv=None) -> dict:
     if a.dask:
         rec["dask"] = d = dask_runs(a.dask, a.block)
         print(f"\n{d['configurations']} FE runs in {d['tasks']} tasks on {d['workers']} workers: {d['dask_s']:.3g} s, "
-              f"in this process {d['serial_s']:.3g} s ({d['speedup']:.2f}x); identical curves: {d['identical']}")
+              f"in this process {d['serial_s']:.3g} s ({d['speedup']:.2f}x); identical curves: {d['identical']}; CPU per "
+              f"run {d['cpu_per_run_workers_s']:.3g} s on the workers, {d['cpu_per_run_serial_s']:.3g} s here "
+              f"(load {d['load_1min_end']:.1f} at the end)")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     path = os.path.join(ROOT, "results", f"bench_fe_{stamp}.json")
     write_json_atomic(path, rec)

@@ -229,7 +229,8 @@ def _fe(rec: dict) -> list[str]:
     d = rec.get("dask")
     if d:
         rows.append(f"| {d['configurations']} FE runs as {d['tasks']} tasks on the sweep's LocalCluster ({d['workers']} "
-                    f"workers) | {_t(d['dask_s'])} | in one process {_t(d['serial_s'])} ({d['speedup']:.2f}x) | |")
+                    f"workers) | {_t(d['dask_s'])} (CPU per run {_t(d['cpu_per_run_workers_s'])}) | in one process "
+                    f"{_t(d['serial_s'])} ({d['speedup']:.2f}x; CPU per run {_t(d['cpu_per_run_serial_s'])}) | |")
     return rows
 
 

@@ -129,8 +129,8 @@ class _Pendulum:
             da = -r / (l + b * (load * c - xdd * s))
             a += da
             if abs(da) <= 1e-14 * (abs(a) + self.g / l):
-                break
-        return base + b * a, dth + 0.5 * self.dt * (ddth + a), a
+                return base + b * a, dth + 0.5 * self.dt * (ddth + a), a
+        raise SimulationError(f"the payload's Newmark step did not converge (theta = {base + b * a!r} rad)")
 
 
 def _check_model(model, x, L):
