@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import cranelib as cl
-from cranelib.fe import hermite, simulate_fe
+from cranelib.fe import Girder, hermite, simulate_fe
 from cranelib.physics.analytic import moving_force_deflection
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -122,6 +122,31 @@ def test_contact_force_iteration_converges_to_its_tolerance():
     loose = simulate_fe(P, n_elements=10, rtol=1e-6)
     assert tight.iterations[1:].max() <= 4 and loose.iterations[1:].mean() < tight.iterations[1:].mean()
     assert abs(_umax_err(loose.displacement, tight.displacement)) < 1e-6
+
+
+def test_varying_section_and_elastic_support_match_the_unit_load_method():
+    """Static flexibility (dt huge: A -> K) at midspan under a midspan load: stiffer ends EI x 3 on x < 1 m and
+    x > 5 m give 79 / (18 EI) (the unit-load integral 2 int_0^{L/2} (x/2)^2 / EI(x) dx), an end spring k adds 1/(4 k)."""
+    EI, k = P.EI, 2.0e5
+    x = (np.arange(12) + 0.5) * P.L / 12
+    ends = np.where((x < 1) | (x > 5), 3.0, 1.0)
+    for spring, extra in ((None, 0.0), (k, 1 / (4 * k))):
+        G = Girder(EI * ends, P.m_b, P.L, 12, dt=1e6, end_spring=spring).flexibility()
+        assert G[3 * 6 + 1, 3 * 6 + 1] == pytest.approx(79 / (18 * EI) + extra, rel=1e-8)
+    G = Girder(EI, P.m_b, P.L, 12, dt=1e6).flexibility()
+    assert G[3 * 6 + 1, 3 * 6 + 1] == pytest.approx(P.L**3 / (48 * EI), rel=1e-8)
+
+
+def test_a_varying_section_in_the_coupled_crane():
+    """A factor 2 on EI everywhere is the uniform girder of twice the stiffness; stiffer, heavier ends deflect less."""
+    a = simulate_fe(P, n_elements=6, section=lambda x: (2.0, 1.0))
+    b = simulate_fe(P.replace(EI=2 * P.EI), n_elements=6)
+    assert np.max(np.abs(a.displacement - b.displacement)) <= 1e-12 * np.max(np.abs(b.displacement))
+    ends = simulate_fe(P, n_elements=6, section=lambda x: (np.where((x < 1) | (x > 5), 3.0, 1.0), 1.2))
+    rigid = simulate_fe(P, n_elements=6, end_spring=1e12)
+    u = simulate_fe(P, n_elements=6)
+    assert np.max(np.abs(ends.displacement)) < 0.99 * np.max(np.abs(u.displacement))
+    assert np.max(np.abs(rigid.displacement - u.displacement)) < 1e-6 * np.max(np.abs(u.displacement))
 
 
 def test_a_missing_openseespy_is_a_one_line_error_naming_the_extra():

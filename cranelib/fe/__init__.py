@@ -1,7 +1,8 @@
 """The paper's girder in OpenSees, the field's finite-element engine (optional extra ``[fe]``: ``openseespy``).
 
 - :mod:`.girder`: :class:`Girder`, the simply supported ``elasticBeamColumn`` model with consistent mass and
-  OpenSees's Newmark average-acceleration rule, loaded and read through the elements' Hermite shape functions;
+  OpenSees's Newmark average-acceleration rule, loaded and read through the elements' Hermite shape functions
+  (its section may vary element by element, its end at ``x = L`` may sit on a spring);
 - :mod:`.coupled`: :func:`simulate_fe`, the trolley and the swinging payload coupled to it step by step (the
   same physics as :func:`cranelib.simulate`, another discretization of the girder), returning an :class:`FEResponse`;
   :class:`FESimulator`, the same as a :class:`cranelib.physics.simulator.Simulator` (inputs in, curves out).

@@ -143,8 +143,9 @@ def _check_model(model, x, L):
 
 
 def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, model: str = "moving_mass",
-                x: float | None = None, trolley=None, mass: str = "consistent", iteration: str = "superpose",
-                rtol: float = RTOL, maxit: int = MAXIT) -> FEResponse:
+                x: float | None = None, trolley=None, mass: str = "consistent", section=None,
+                end_spring: float | None = None, iteration: str = "superpose", rtol: float = RTOL,
+                maxit: int = MAXIT) -> FEResponse:
     """One crossing of the trolley on the OpenSees girder (see the module docstring).
 
     Parameters
@@ -162,6 +163,12 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
         Trolley motion (default :class:`~cranelib.physics.trolley.ConstantSpeed` at ``params.v`` from 0).
     mass : {"consistent", "lumped"}
         The girder elements' mass matrix (:class:`~cranelib.fe.girder.Girder`).
+    section : callable, optional
+        A girder whose section varies along the span (where the modal model cannot go): ``section(x)`` of the
+        element midpoints ``x`` (m, an array) returns the factors ``(EI_factor, m_b_factor)`` (arrays or numbers,
+        > 0) that multiply ``params.EI`` and ``params.m_b`` element by element. Default: uniform.
+    end_spring : float, optional
+        Vertical stiffness of an elastic support at ``x = L``, N/m (> 0); default the rigid roller.
     iteration : {"superpose", "resolve"}
         How the step's iterates are evaluated (module docstring): by the girder's exact linear response to a
         change of the force (one OpenSees solve per step, the default) or each by an OpenSees solve of its own.
@@ -192,7 +199,13 @@ def simulate_fe(params: CraneParams | None = None, *, n_elements: int = 40, mode
     t = p.t
     xc, vc, ac = trolley_kinematics(ConstantSpeed(p.v) if trolley is None else trolley, t, p.L)
     coupled = model == "moving_mass"
-    girder = Girder(p.EI, p.m_b, p.L, n_el, p.dt, mass=mass)
+    EI, m_b = p.EI, p.m_b
+    if section is not None:
+        if not callable(section):
+            raise TypeError(f"section must be a callable x -> (EI_factor, m_b_factor), got {section!r}")
+        f_EI, f_mb = section((np.arange(n_el) + 0.5) * p.L / n_el)
+        EI, m_b = p.EI * np.asarray(f_EI, dtype=float), p.m_b * np.asarray(f_mb, dtype=float)
+    girder = Girder(EI, m_b, p.L, n_el, p.dt, mass=mass, end_spring=end_spring)
     try:
         out = _march(girder, p, t, (xc, vc, ac), x, coupled, rtol * (p.m_c + p.m_p) * p.g, maxit, iteration)
     finally:

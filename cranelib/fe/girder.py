@@ -62,10 +62,10 @@ class Girder:
 
     Parameters
     ----------
-    EI : float
-        Bending stiffness, N·m² (> 0).
-    m_b : float
-        Distributed mass, kg/m (> 0).
+    EI : float or array (n_elements,)
+        Bending stiffness, N·m² (> 0): one value, or one per element (a section varying along the span).
+    m_b : float or array (n_elements,)
+        Distributed mass, kg/m (> 0): one value or one per element.
     L : float
         Span, m (> 0).
     n_elements : int
@@ -75,25 +75,39 @@ class Girder:
     mass : {"consistent", "lumped"}
         The elements' mass matrix: consistent (the default, ``-cMass``) or OpenSees's lumped one (half the
         element's mass on each node's translations, no rotary inertia), for the mass matrix's share of the error.
+    end_spring : float, optional
+        Vertical stiffness of the support at ``x = L``, N/m (> 0): an elastic support (a ``zeroLength`` spring)
+        instead of the rigid roller.
     """
 
-    def __init__(self, EI: float, m_b: float, L: float, n_elements: int, dt: float, mass: str = "consistent"):
+    def __init__(self, EI, m_b, L: float, n_elements: int, dt: float, mass: str = "consistent",
+                 end_spring: float | None = None):
         if mass not in MASS_MATRICES:
             raise ValueError(f"mass = {mass!r} is invalid; allowed: one of {MASS_MATRICES}")
-        self.ops = ops = opensees()
         self.n = n = as_positive_int("n_elements", n_elements, 2)
+        EI, m_b = (_per_element(name, v, n) for name, v in (("EI", EI), ("m_b", m_b)))
+        if end_spring is not None and not (isinstance(end_spring, (int, float)) and not isinstance(end_spring, bool)
+                                           and math.isfinite(end_spring) and end_spring > 0):
+            raise ValueError(f"end_spring = {end_spring!r} N/m is invalid; allowed: None or a finite stiffness > 0")
+        self.ops = ops = opensees()
         self.L, self.dt, self.h = float(L), float(dt), float(L) / n
         ops.wipe()
         ops.model("basic", "-ndm", 2, "-ndf", 3)
         for i in range(n + 1):
             ops.node(i + 1, i * self.h, 0.0)
         ops.fix(1, 1, 1, 0)
-        ops.fix(n + 1, 0, 1, 0)
         ops.geomTransf("Linear", 1)
-        E, Iz = float(EI), 1.0
         cmass = ["-cMass"] if mass == "consistent" else []
-        for e in range(n):
-            ops.element("elasticBeamColumn", e + 1, e + 1, e + 2, _AXIAL_RATIO, E, Iz, 1, "-mass", float(m_b), *cmass)
+        for e in range(n):  # E = EI with Iz = 1 m^4; the axial stiffness E A set far above the bending one
+            ops.element("elasticBeamColumn", e + 1, e + 1, e + 2, _AXIAL_RATIO, float(EI[e]), 1.0, 1, "-mass",
+                        float(m_b[e]), *cmass)
+        if end_spring is None:
+            ops.fix(n + 1, 0, 1, 0)
+        else:  # a fixed node at the same place, tied to the girder's end by a vertical elastic spring
+            ops.node(n + 2, self.L, 0.0)
+            ops.fix(n + 2, 1, 1, 1)
+            ops.uniaxialMaterial("Elastic", 1, float(end_spring))
+            ops.element("zeroLength", n + 1, n + 2, n + 1, "-mat", 1, "-dir", 2)
         ops.timeSeries("Constant", 1)
         self._analysis()
         self._pattern = 0
@@ -202,6 +216,19 @@ class Girder:
     def close(self):
         """Wipe the OpenSees model (frees its memory; the process's domain is empty again)."""
         self.ops.wipe()
+
+
+def _per_element(name, value, n):
+    """``value`` (one number or one per element) as an array ``(n,)`` of finite positive floats, or a ValueError."""
+    unit = {"EI": "N·m²", "m_b": "kg/m"}[name]
+    a = np.broadcast_to(np.asarray(value, dtype=float), (n,)) if np.ndim(value) == 0 else np.asarray(value, dtype=float)
+    if a.shape != (n,):
+        raise ValueError(f"{name} has shape {a.shape}; allowed: one value or one per element, ({n},)")
+    bad = np.flatnonzero(~np.isfinite(a) | (a <= 0))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"{name}[{i}] = {float(a[i])!r} {unit} is invalid; allowed range: {name} > 0 and finite")
+    return a
 
 
 def check_elements(n_elements):
