@@ -107,7 +107,8 @@ class CraneSimulator(TimedRuns):
         return self.base.t
 
     def curves(self, X) -> np.ndarray:
-        raise NotImplementedError
+        """The solver's midspan curves of checked inputs ``X`` (``(n, 5)``), shape ``(n, nt)``, m: a subclass's."""
+        raise NotImplementedError(f"{type(self).__name__} does not define curves(X)")
 
     def run(self, X) -> np.ndarray:
         """Midspan deflection curves (m) of the rows of ``X`` (``(n, 5)``: EI, m_b, m_c, m_p, l), shape ``(n, nt)``."""
