@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from .._validation import MissingExtraError, as_positive_int, require
+from ..physics import SimulationError
 
 #: Element section area (m²) and Young's modulus: only ``E I = EI`` matters; the axial stiffness ``E A`` is
 #: set 1e4 times the bending stiffness per m² so that the (unloaded) axial DOFs stay at zero.
@@ -193,11 +194,10 @@ class Girder:
     def restore(self, state, time):
         """Set (and commit) the nodal state saved by :meth:`state` at ``time`` (s): a step can then be redone."""
         ops = self.ops
-        for k, put in enumerate((ops.setNodeDisp, ops.setNodeVel, ops.setNodeAccel)):
-            s = state[k]
-            for i in range(self.n + 1):
-                put(i + 1, 2, float(s[i, 0]), "-commit")
-                put(i + 1, 3, float(s[i, 1]), "-commit")
+        for put, rows in zip((ops.setNodeDisp, ops.setNodeVel, ops.setNodeAccel), np.asarray(state).tolist()):
+            for i, (uy, rz) in enumerate(rows, start=1):
+                put(i, 2, uy, "-commit")
+                put(i, 3, rz, "-commit")
         ops.setTime(float(time))
         self.time = float(time)
         self._analysis()  # OpenSees's Newmark keeps its own copy of the state: rebuilt, it reads the one set here
@@ -205,7 +205,7 @@ class Girder:
     def step(self):
         """One Newmark step of ``dt`` under the current load (OpenSees ``analyze(1, dt)``)."""
         if self.ops.analyze(1, self.dt) != 0:
-            raise RuntimeError(f"OpenSees's Newmark step to t = {self.time + self.dt:.6g} s failed")
+            raise SimulationError(f"OpenSees's Newmark step to t = {self.time + self.dt:.6g} s failed")
         self.time += self.dt
 
     def deflection(self, x):
