@@ -5,6 +5,7 @@
 - :mod:`.ensemble`: :class:`Ensemble`, several seeds of a surrogate with a calibrated pointwise band;
 - :mod:`.band`: the band shared by the ensemble and the ``gp`` surrogate's posterior (scale, level, coverage);
 - :mod:`.fileformat`: the safe ``.npz`` file format of a surrogate;
+- :mod:`.from_simulator`: :func:`fit_simulator`, a surrogate of any simulator's runs (modal, OpenSees, your own);
 - :mod:`.regressors`: the interchangeable regressors (``lm-mlp-fast``, ``lm-mlp``, ``mlp-lbfgs``, ``gp``,
   ``pce``, ``rbf``) behind one protocol.
 """
@@ -17,6 +18,7 @@ from .surrogate import ExtrapolationWarning, Surrogate
 from .regressors import REGRESSORS, FormatError, Regressor, make_regressor
 from .target import TARGETS, StaticTarget
 from .ensemble import Ensemble
+from .from_simulator import SimulatorFit, fit_simulator
 
 __all__ = ["Surrogate", "ExtrapolationWarning", "FormatError", "REGRESSORS", "Regressor", "make_regressor",
-           "TARGETS", "StaticTarget", "Ensemble"]
+           "TARGETS", "StaticTarget", "Ensemble", "SimulatorFit", "fit_simulator"]
