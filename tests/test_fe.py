@@ -149,13 +149,16 @@ def test_a_varying_section_in_the_coupled_crane():
     assert np.max(np.abs(rigid.displacement - u.displacement)) < 1e-6 * np.max(np.abs(u.displacement))
 
 
-def test_a_missing_openseespy_is_a_one_line_error_naming_the_extra():
-    code = textwrap.dedent("""
+@pytest.mark.parametrize("error, expect", [("ModuleNotFoundError(name)", "cranelib[fe]"),
+                                           ("RuntimeError('Failed to import openseespy on Linux.')", "libblas3")])
+def test_a_missing_openseespy_is_a_one_line_error_naming_the_extra(error, expect):
+    """No openseespy at all, or its Linux library unable to load BLAS / LAPACK (openseespy raises RuntimeError)."""
+    code = textwrap.dedent(f"""
         import importlib.abc, sys
         class Block(importlib.abc.MetaPathFinder):
             def find_spec(self, name, path=None, target=None):
                 if name.split(".")[0] in ("openseespy", "openseespylinux"):
-                    raise ModuleNotFoundError(name)
+                    raise {error}
         sys.meta_path.insert(0, Block())
         import cranelib.fe as fe
         try:
@@ -166,7 +169,7 @@ def test_a_missing_openseespy_is_a_one_line_error_naming_the_extra():
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env,
                          cwd=ROOT).stdout.strip()
-    assert out.startswith("MissingExtraError: ") and "cranelib[fe]" in out and "\n" not in out, out
+    assert out.startswith("MissingExtraError: ") and expect in out and "\n" not in out, out
 
 
 @pytest.mark.slow
