@@ -247,6 +247,21 @@ def _first_minute(rec: dict) -> list[str]:
     return rows
 
 
+def _fe(rec: dict) -> list[str]:
+    """One FE run (the OpenSees girder) against one modal run, and FE runs as tasks on the sweep's cluster."""
+    c = rec["cost"]
+    fe, r = c["fe_s"], c["ratio_fe_over_modal20"]
+    others = " / ".join(f"{n}: {_t(fe[n])}" for n in fe if n != "40")
+    rows = [f"| one run on the OpenSees girder (`cranelib.fe`, 40 elements; {others}) | {_t(fe['40'])} | one modal run "
+            f"(N = 20) {_t(c['modal_s']['20'])}: the FE run costs {r['40']:.0f}x | |"]
+    d = rec.get("dask")
+    if d:
+        rows.append(f"| {d['configurations']} FE runs as {d['tasks']} tasks on the sweep's LocalCluster ({d['workers']} "
+                    f"workers) | {_t(d['dask_s'])} (CPU per run {_t(d['cpu_per_run_workers_s'])}) | in one process "
+                    f"{_t(d['serial_s'])} ({d['speedup']:.2f}x; CPU per run {_t(d['cpu_per_run_serial_s'])}) | |")
+    return rows
+
+
 def _date_of(path: Path) -> str:
     """``YYYY-MM-DD`` of a record named ``<prefix>_<YYYYMMDDTHHMMSSZ>.json`` (records without a date field)."""
     stamp = path.stem.rsplit("_", 1)[-1]
@@ -261,7 +276,8 @@ RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation
              "bench_reliability_*.json": ("`benchmarks/bench_reliability.py`", _reliability, _machine_uq),
              "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq),
              "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq),
-             "bench_first_minute_*.json": ("`benchmarks/bench_first_minute.py`", _first_minute, _machine_uq)}
+             "bench_first_minute_*.json": ("`benchmarks/bench_first_minute.py`", _first_minute, _machine_uq),
+             "bench_fe_*.json": ("`benchmarks/bench_fe.py`", _fe, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:
