@@ -32,7 +32,7 @@ from scipy.stats import norm
 
 from .._validation import as_real
 
-__all__ = ["band_scale", "coverage", "band_level", "z_of"]
+__all__ = ["band_scale", "coverage", "band_level", "z_of", "running_mean_std"]
 
 #: The level of a band when none is asked for and none was calibrated.
 DEFAULT_LEVEL = 0.95
@@ -41,6 +41,24 @@ DEFAULT_LEVEL = 0.95
 def z_of(level: float) -> float:
     """The normal quantile ``Phi^-1((1 + level) / 2)`` of a two-sided band (1.96 for 0.95)."""
     return float(norm.ppf(0.5 * (1.0 + level)))
+
+
+def running_mean_std(curves):
+    """Mean and standard deviation (``ddof = 1``) of the arrays ``curves`` (an iterable of one shape, at least two),
+    accumulated one by one (``d = c - mean; mean += d / k; m2 += d (c - mean)``): the order of operations an
+    ensemble's prediction and the page's evaluation of it (:mod:`cranelib.surrogate.browser`) share."""
+    mean = m2 = None
+    k = 0
+    for k, c in enumerate(curves, 1):
+        if mean is None:
+            mean, m2 = np.array(c, dtype=np.float64), np.zeros_like(c, dtype=np.float64)
+            continue
+        d = c - mean
+        mean += d / k
+        m2 += d * (c - mean)
+    if k < 2:
+        raise ValueError(f"curves has {k} array(s); allowed: at least 2 for a standard deviation")
+    return mean, np.sqrt(m2 / (k - 1))
 
 
 def band_level(level, calibrated_level) -> float:

@@ -23,7 +23,7 @@ import numpy as np
 from .._validation import as_2d_finite, as_positive_int, as_real
 from ..kl.expansion import KLExpansion
 from . import fileformat
-from .band import band_level, band_scale, coverage, z_of
+from .band import band_level, band_scale, coverage, running_mean_std, z_of
 from .surrogate import Surrogate
 from .target import make_target
 
@@ -154,16 +154,7 @@ class Ensemble:
     def mean_std(self, X, *, warn: bool = True):
         """Mean and standard deviation (``ddof = 1``) of the members' curves at ``X``: two arrays ``(n, nt)``
         (or ``(nt,)`` for one row), curve units."""
-        mean = m2 = None
-        for k, m in enumerate(self.members, 1):
-            c = m.predict(X, warn=warn and k == 1)
-            if mean is None:
-                mean, m2 = c.copy(), np.zeros_like(c)
-                continue
-            d = c - mean
-            mean += d / k
-            m2 += d * (c - mean)
-        return mean, np.sqrt(m2 / (self.n_members - 1))
+        return running_mean_std(m.predict(X, warn=warn and k == 0) for k, m in enumerate(self.members))
 
     def predict_std(self, X) -> np.ndarray:
         """The members' pointwise standard deviation at ``X`` (curve units; as :meth:`Surrogate.predict_std

@@ -1,0 +1,124 @@
+"""How long one update of the book's explorer takes in the reader's browser: both surrogates, the solver in the page
+and the drawing, with the CPU throttled 4x (a phone-class budget: Chromium's DevTools ``Emulation.setCPUThrottlingRate``).
+
+The page is the explorer on a page of its own (:func:`cranelib.book.chapters.explorer.standalone_html`) with the
+book's shapes: a network of four hidden layers of 10 on p = 10 KL coordinates and a static-target ensemble of
+5 such networks (their weights from a few training epochs: the time of an update does not depend on them), on the
+paper's crane (1501 time steps, 10 modes). In headless Chromium, at each throttling rate, ``--updates`` updates
+with new inputs each (every field changed, then the page's ``update``, then a forced layout), timed with
+``performance.now()`` inside the page; the record holds the median and the maximum, and the median of each part
+(the solver, the surrogates, drawing and the rest). The peer in the same run is the same update unthrottled.
+The budget: the throttled median under 50 ms.
+
+Measured (2026-12-25, AMD EPYC, 2 cores shared with other work, load average 4 to 8, headless Chromium; 41 updates):
+see the newest ``benchmarks/results/bench_explorer_*.json``; the run that went with this change gave a throttled
+median of {throttled} (unthrottled {unthrottled}).
+
+Run: ``python benchmarks/bench_explorer.py [--updates 41]``; the record goes to
+``benchmarks/results/bench_explorer_<UTC time>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import shutil
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
+
+import cranelib as cl
+from cranelib._io import write_json_atomic
+from cranelib.book.chapters import explorer
+
+ROOT = Path(__file__).resolve().parent.parent
+BUDGET_MS = 50.0
+TIME = """
+const api = CraneExplorer.instances[0], X = arguments[0], out = {update: [], solver: [], surrogates: [], draw: [], other: []};
+for (const x of X) {
+  api.fields.forEach((f, j) => { f.number.value = x[j]; });
+  const t0 = performance.now();
+  api.update();
+  api.root.getBoundingClientRect();  // the layout of the redrawn page is part of the update
+  out.update.push(performance.now() - t0);
+  for (const k in api.lastParts) out[k].push(api.lastParts[k]);
+}
+return out;
+"""
+
+
+def page_html() -> str:
+    base = cl.CraneParams()
+    X = cl.sample_inputs(80, seed=1, mean=base)
+    R = cl.simulate_batch(X, base=base)
+    opts = dict(regressor="lm-mlp-fast", regressor_options={"hidden": (10, 10, 10, 10), "epochs": 3},
+                input_names=cl.INPUT_NAMES)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sur = cl.Surrogate.fit(X, R.displacement, R.t, p=10, seed=1, **opts)
+        ens = cl.surrogate.Ensemble.fit(X, R.displacement, R.t, 10, n_members=5, seed=1,
+                                        target=cl.surrogate.StaticTarget(base), **opts)
+    doc = explorer.page_json([("chapter 5's network", sur), ("static ensemble", ens)], base,
+                             input_units=cl.INPUT_UNITS, defaults=base.inputs(), curve_unit="m")
+    return explorer.standalone_html(doc), sur.domain, len(doc.encode())
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--updates", type=int, default=41)
+    ap.add_argument("--no-json", action="store_true")
+    a = ap.parse_args()
+    info = machine()
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    html, domain, size = page_html()
+    tmp = Path(tempfile.mkdtemp(prefix="bench-explorer-"))
+    (tmp / "page.html").write_text(html)
+    opts = webdriver.ChromeOptions()
+    for arg in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
+                f"--user-data-dir={tmp / 'profile'}"):
+        opts.add_argument(arg)
+    opts.binary_location = "/usr/bin/chromium"
+    driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
+    rec = {"benchmark": "explorer", "machine": info, "updates": a.updates, "json_bytes": size, "budget_ms": BUDGET_MS,
+           "browser": None, "rates": {}}
+    try:
+        driver.set_window_size(1400, 1600)
+        driver.get((tmp / "page.html").as_uri())
+        rec["browser"] = driver.capabilities.get("browserVersion")
+        X = np.random.default_rng(7).uniform(*domain, size=(a.updates, 5))
+        driver.execute_script(TIME, X[:5].tolist())  # warm the page's compiled code
+        for rate in (1, 4):
+            driver.execute_cdp_cmd("Emulation.setCPUThrottlingRate", {"rate": rate})
+            out = driver.execute_script(TIME, X.tolist())
+            rec["rates"][str(rate)] = {k: {"median_ms": float(np.median(v)), "max_ms": float(np.max(v))}
+                                       for k, v in out.items()}
+        driver.execute_cdp_cmd("Emulation.setCPUThrottlingRate", {"rate": 1})
+    finally:
+        driver.quit()
+        shutil.rmtree(tmp, ignore_errors=True)
+    rec["machine"]["load_average_end"] = list(os.getloadavg())
+    slow, fast = rec["rates"]["4"]["update"]["median_ms"], rec["rates"]["1"]["update"]["median_ms"]
+    rec["throttled_over_unthrottled"] = slow / fast
+    rec["within_budget"] = slow < BUDGET_MS
+    for rate, parts in rec["rates"].items():
+        print(f"CPU throttled {rate}x: " + ", ".join(f"{k} {v['median_ms']:.2f} ms (max {v['max_ms']:.1f})"
+                                                     for k, v in parts.items()))
+    print(f"one update, throttled 4x: median {slow:.1f} ms ({'within' if slow < BUDGET_MS else 'over'} the "
+          f"{BUDGET_MS:g} ms budget); {slow / fast:.2f} x the unthrottled {fast:.1f} ms")
+    if not a.no_json:
+        stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        path = ROOT / "benchmarks" / "results" / f"bench_explorer_{stamp}.json"
+        write_json_atomic(path, rec)
+        print(f"record: {path}")
+    return 0 if slow < BUDGET_MS else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
