@@ -39,13 +39,17 @@ from cranelib.book.chapters import explorer
 ROOT = Path(__file__).resolve().parent.parent
 BUDGET_MS = 50.0
 TIME = """
-const api = CraneExplorer.instances[0], X = arguments[0], out = {update: [], solver: [], surrogates: [], draw: [], other: []};
+const api = CraneExplorer.instances[0], X = arguments[0];
+const out = {update: [], solver: [], surrogates: [], draw: [], other: [], layout: []};
 for (const x of X) {
   api.fields.forEach((f, j) => { f.number.value = x[j]; });
   const t0 = performance.now();
   api.update();
+  const t1 = performance.now();
   api.root.getBoundingClientRect();  // the layout of the redrawn page is part of the update
-  out.update.push(performance.now() - t0);
+  const t2 = performance.now();
+  out.update.push(t2 - t0);
+  out.layout.push(t2 - t1);
   for (const k in api.lastParts) out[k].push(api.lastParts[k]);
 }
 return out;

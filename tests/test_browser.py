@@ -42,7 +42,8 @@ def test_the_json_alone_reproduces_predict(sur):
     assert np.array_equal([i["max"] for i in m["inputs"]], sur.domain[1])
     assert m["t"] == {"start": 0.0, "step": 0.05, "n": 301}
     # every float round-trips exactly through the text
-    assert np.array_equal(np.array(m["basis"] + [m["mean"]]), sur.reconstruction_matrix())
+    assert np.array_equal(np.vstack([browser.unpack(m["basis"]), browser.unpack(m["mean"])]), sur.reconstruction_matrix())
+    assert browser.unpack([1.5, 2.0]).tolist() == [1.5, 2.0]
     X = np.random.default_rng(0).uniform(sur.domain[0] * 0.9, sur.domain[1] * 1.1, size=(20, 5))
     ref = sur.predict(X, warn=False)
     assert explorer.agreement(ref, browser.evaluate(text, X)) < 1e-13
@@ -117,8 +118,8 @@ def test_agreement_and_verdict_on_both_sides():
     close = {"label": "the ensemble", "worst": -0.009, "u": 0.323, "u_solver": 0.326}
     high = {"label": "another", "worst": 0.03, "u": 0.336, "u_solver": 0.326}
     text = explorer.verdict([low, close, high], 3e-16, 20)
-    assert "the network 17.2% low, on the unsafe side (u_max 270 mm against the solver's 326 mm)" in text
-    assert "the ensemble within 1% of it" in text and "another 3.0% high, on the safe side" in text
+    assert "the network 17.2 % low, on the unsafe side (u_max 270 mm against the solver's 326 mm)" in text
+    assert "the ensemble within 1 % of the solver" in text and "another 3.0 % high, on the safe side" in text
     assert "reproduce predict to" in text
     assert "more than the 1 × 10⁻⁹ asked" in explorer.verdict([low], 2e-9, 20)
 

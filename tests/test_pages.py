@@ -1,5 +1,5 @@
 """The pages after the chapters, in the quick book (fixtures ``quick_book`` and ``browser`` of tests/conftest.py):
-the surrogate explorer (its curve against ``Surrogate.predict`` in headless Chromium), "Get the code", the
+the surrogate explorer (its curves against ``Surrogate.predict`` and ``simulate`` in headless Chromium), "Get the code", the
 glossary, the API reference and "Cite", each at 1400 and 390 px.
 """
 
@@ -68,14 +68,12 @@ def test_page_renders_and_fits_the_screen(quick_book, browser, stem, width):
 
 
 # --------------------------------------------------------------------------- the explorer
-SET_AND_TIME = """
+SET = """
 const api = CraneExplorer.instances[0], x = arguments[0];
-const t0 = performance.now();
 api.fields.forEach((f, j) => { f.number.value = x[j]; });
 api.fields[0].number.dispatchEvent(new Event('input'));
-api.root.getBoundingClientRect();  // the layout of the redrawn page is part of the update
-const ms = performance.now() - t0;
-return {ms, curve: api.curve ? Array.from(api.curve) : null, outside: api.outside,
+return {curves: api.curves ? api.curves.map(c => Array.from(c)) : null,
+        solver: api.solver ? Array.from(api.solver.w) : null, u: api.u, outside: api.outside,
         status: api.root.querySelector('.ce-status').textContent};
 """
 
@@ -87,63 +85,80 @@ def surrogate(quick_book):
     return cl.Surrogate.load(quick_book / "artifacts" / "surrogate.npz")
 
 
-def test_explorer_uses_chapter_5s_surrogate(quick_book):
+def test_explorer_uses_chapter_5s_surrogate_and_the_solver(quick_book):
     text = _page(quick_book, "book/explorer").read_text()
     assert "loaded from the file chapter 5 saved" in text
-    assert "crane-explorer.js" in text and 'type="application/json"' in text
+    assert "crane-explorer.js" in text and 'type="application/json"' in text and "cranelib-solver-browser" in text
 
 
-def test_explorer_curve_equals_predict_for_20_random_inputs(quick_book, browser, surrogate):
+def test_explorer_curves_equal_predict_and_simulate_for_20_random_inputs(quick_book, browser, surrogate):
+    import cranelib as cl
+
     _open(browser, quick_book, "book/explorer", 1400)
     assert browser.execute_script("return CraneExplorer.instances.length;") == 1
+    base = cl.CraneParams()
     lo, hi = surrogate.domain
     pad = (hi - lo) / 4
     X = np.random.default_rng(2023).uniform(np.maximum(lo - pad, lo / 2), hi + pad, size=(20, surrogate.n_in))
-    times, worst = [], 0.0
+    worst = 0.0
     for x in X:
-        got = browser.execute_script(SET_AND_TIME, [repr(float(v)) for v in x])
+        got = browser.execute_script(SET, [repr(float(v)) for v in x])
         ref = surrogate.predict(x, warn=False)
-        assert got["curve"] is not None, got["status"]
-        rel = np.max(np.abs(np.array(got["curve"]) - ref)) / np.max(np.abs(ref))
-        worst = max(worst, rel)
-        assert rel <= 1e-9, f"page curve differs from Surrogate.predict by {rel:.2e} (relative) at {x}"
+        assert got["curves"] is not None, got["status"]
+        rel = np.max(np.abs(np.array(got["curves"][0]) - ref)) / np.max(np.abs(ref))
+        sim = cl.simulate(base.with_inputs(x)).displacement
+        rel_sim = np.max(np.abs(np.array(got["solver"]) - sim)) / np.max(np.abs(sim))
+        worst = max(worst, rel, rel_sim)
+        assert rel <= 1e-9 and rel_sim <= 1e-9, f"page differs from predict / simulate by {rel:.2e} / {rel_sim:.2e} at {x}"
         flags = surrogate.outside_domain(x)
-        assert got["outside"] == [surrogate.input_names[j] for j in np.flatnonzero(flags)]
+        assert got["outside"][0] == [surrogate.input_names[j] for j in np.flatnonzero(flags)]
         if flags.any():
-            assert "Outside the training range" in got["status"] and "extrapolates" in got["status"]
-        else:
-            assert got["status"].startswith("Inside the training range")
-        times.append(got["ms"])
+            assert "extrapolates in" in got["status"]
+        d = (ref.max() - sim.max()) / sim.max()
+        assert got["u"]["diff"][0] == pytest.approx(d, rel=1e-9, abs=1e-12)
+        assert ("low: unsafe side" in got["status"]) == (got["u"]["diff"][0] < -0.01 or got["u"]["diff"][1] < -0.01)
     assert any(surrogate.outside_domain(X).any(axis=1)) and not all(surrogate.outside_domain(X).any(axis=1))
-    assert np.median(times) < 16, f"an update takes {np.median(times):.1f} ms (median of 20; max {max(times):.1f})"
-    print(f"worst relative difference {worst:.2e}; update median {np.median(times):.2f} ms, max {max(times):.2f} ms")
+    print(f"worst relative difference {worst:.2e}")
 
 
 def test_explorer_refuses_a_bad_value_without_drawing(quick_book, browser):
     _open(browser, quick_book, "book/explorer", 1400)
-    got = browser.execute_script(SET_AND_TIME, ["-1", "163.2", "", "97.9", "2"])
-    assert got["curve"] is None and "EI, m_c must be positive numbers" in got["status"]
-    d = browser.execute_script("return document.querySelector('.crane-explorer .ce-curve').getAttribute('d');")
-    assert d == ""
+    got = browser.execute_script(SET, ["-1", "163.2", "", "97.9", "2"])
+    assert got["curves"] is None and "EI, m_c must be positive numbers" in got["status"]
+    d = browser.execute_script("return Array.from(document.querySelectorAll('.crane-explorer path')).map(p => p.getAttribute('d'));")
+    assert set(d) == {""}
 
 
-def test_explorer_works_at_390_px(quick_book, browser, surrogate):
+@pytest.mark.parametrize("theme", ["light", "dark"])
+def test_explorer_works_at_390_px(quick_book, browser, surrogate, theme):
     _open(browser, quick_book, "book/explorer", 390)
+    browser.execute_script(f"document.documentElement.dataset.theme = '{theme}';")
     res = browser.execute_script("""
         const r = document.querySelector('.crane-explorer'), box = r.getBoundingClientRect();
         const parts = Array.from(r.querySelectorAll('.ce-field, .ce-plot, input'));
         return {width: box.width, right: box.right, view: document.documentElement.clientWidth,
                 over: parts.filter(e => e.getBoundingClientRect().right > box.right + 1).length,
                 plot: r.querySelector('.ce-plot').getBoundingClientRect().width,
-                labels: Array.from(r.querySelectorAll('.ce-field label')).map(l => l.textContent)};""")
+                labels: Array.from(r.querySelectorAll('.ce-field label')).map(l => l.textContent),
+                ylabel: Array.from(r.querySelectorAll('.ce-plot text')).map(t => t.textContent).pop()};""")
     assert res["right"] <= res["view"] + 1 and res["over"] == 0, res
     assert res["plot"] >= 0.9 * res["width"], res
+    assert res["ylabel"] == "midspan deflection u (mm)"
     assert res["labels"] == [f"{n} ({u})".replace("_", "") for n, u in zip(
         surrogate.input_names, ["N·m²", "kg/m", "kg", "kg", "m"])]
-    x = (surrogate.domain[0] + surrogate.domain[1]) / 2
-    got = browser.execute_script(SET_AND_TIME, [repr(float(v)) for v in x])
-    ref = surrogate.predict(x, warn=False)
-    assert np.max(np.abs(np.array(got["curve"]) - ref)) <= 1e-9 * np.max(np.abs(ref))
+    # the status stays on the screen while the reader is at the last input (the view is sticky on a phone)
+    pos = browser.execute_script("""
+        document.querySelectorAll('.crane-explorer .ce-field')[4].scrollIntoView({block: 'end'});
+        const s = document.querySelector('.crane-explorer .ce-status').getBoundingClientRect();
+        const h = document.querySelector('.bd-header, header') ? document.querySelector('.bd-header, header').getBoundingClientRect().bottom : 0;
+        return [s.top, s.bottom, window.innerHeight, h];""")
+    assert pos[0] >= 0 and pos[1] <= pos[2], pos
+    # the plot's text contrasts with the explorer's background, in both themes
+    colours = browser.execute_script("""
+        const r = document.querySelector('.crane-explorer');
+        return [getComputedStyle(r.querySelector('.ce-plot text')).fill, getComputedStyle(r).backgroundColor];""")
+    lum = [sum(int(v) for v in re.findall(r"\d+", c)[:3]) / 765 for c in colours]
+    assert abs(lum[0] - lum[1]) > 0.5, colours
 
 
 # --------------------------------------------------------------------------- the reader's path

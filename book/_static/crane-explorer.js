@@ -17,6 +17,24 @@
     return e / (1 + e);
   }
 
+  /** An array of the document: {shape, f64} (float64 bytes, little-endian, base64) as Float64Array rows, or as is. */
+  function unpack(v) {
+    if (Array.isArray(v)) return v;
+    const bin = atob(v.f64), view = new DataView(new ArrayBuffer(bin.length));
+    for (let i = 0; i < bin.length; i++) view.setUint8(i, bin.charCodeAt(i));
+    const n = bin.length / 8, flat = new Float64Array(n);
+    for (let i = 0; i < n; i++) flat[i] = view.getFloat64(8 * i, true);
+    if (v.shape.length === 1) return flat;
+    const cols = v.shape[1];
+    return Array.from({length: v.shape[0]}, (_, r) => flat.subarray(r * cols, (r + 1) * cols));
+  }
+
+  /** The document's packed arrays (mean, basis) unpacked, once. */
+  function prepare(model) {
+    if (!model._ready) { model.mean = unpack(model.mean); model.basis = unpack(model.basis); model._ready = true; }
+    return model;
+  }
+
   /** The KL coordinates of one network for inputs x. */
   function coordinates(net, x) {
     const act = net.activation === "tanh" ? Math.tanh : sigmoid;
@@ -36,6 +54,7 @@
   /** The predicted curve (Float64Array of nt) for inputs x (physical units), and for an ensemble its band
    *  {curve, lo, hi}: Surrogate.predict / Ensemble.predict(return_band=True), step by step. */
   function predict(model, x) {
+    prepare(model);
     const nt = model.mean.length, nets = model.networks;
     const s = model.target.name === "static" ? (x[2] + x[3]) * model.target.coefficient / x[0] : null;
     const mean = new Float64Array(nt), m2 = new Float64Array(nt), c = new Float64Array(nt);
@@ -384,11 +403,14 @@
     }
 
     // a path of one point per pixel column, two (the lowest and the highest) where the curve spans more than half a
-    // pixel within the column: the same drawing as one point per time step, its text a few times shorter
+    // pixel within the column: the same drawing as one point per time step, its text a few times shorter; the
+    // x coordinates' text is made once per axes
     const r1 = v => Math.round(v * 10) / 10;
+    let xText = null;
     function line(c, back) {
       const cols = Math.max(1, Math.round(W - M.l - M.r)), per = c.length / cols, pts = [];
       const f = (H - M.t - M.b) / (ymax - ymin) * scale;  // pixels per curve unit
+      if (!xText) xText = Array.from(t, v => r1(sx(v)) + " ");
       for (let b = 0; b < cols; b++) {
         const k0 = Math.floor(b * per), k1 = Math.min(c.length, Math.max(k0 + 1, Math.floor((b + 1) * per)));
         let lo = k0, hi = k0;
@@ -397,11 +419,9 @@
       }
       if (pts[pts.length - 1] !== c.length - 1) pts.push(c.length - 1);
       if (back) pts.reverse();
+      const y0 = M.t + ymax / (ymax - ymin) * (H - M.t - M.b);  // sy(v) = y0 - f v
       let d = "";
-      for (let i = 0; i < pts.length; i++) {
-        const k = pts[i];
-        d += (i ? "L" : "M") + r1(sx(t[k])) + " " + r1(sy(c[k] * scale));
-      }
+      for (let i = 0; i < pts.length; i++) d += (i ? "L" : "M") + xText[pts[i]] + r1(y0 - f * c[pts[i]]);
       return d;
     }
 
@@ -503,7 +523,7 @@
     return api;
   }
 
-  const CraneExplorer = {predict, outside, solverSetup, simulate, verdict, mount, instances: []};
+  const CraneExplorer = {predict, outside, unpack, solverSetup, simulate, verdict, mount, instances: []};
   window.CraneExplorer = CraneExplorer;
   function start() {
     document.querySelectorAll(".crane-explorer[data-model]").forEach(root => {

@@ -4,7 +4,7 @@ JavaScript.
 :func:`browser_model` turns a :class:`~cranelib.surrogate.Surrogate` whose regressor is a feed-forward network
 (``"lm-mlp-fast"``, ``"lm-mlp"``, ``"mlp-lbfgs"``), or an :class:`~cranelib.surrogate.Ensemble` of them, into plain
 numbers; :func:`browser_json` writes them as JSON (every float64 by its shortest round-trip representation,
-``repr``, so that a browser's ``JSON.parse`` reads back the very same doubles). A page evaluates it in a few lines
+``repr``, or by its bytes, so that a browser reads back the very same doubles). A page evaluates it in a few lines
 (the book's ``book/_static/crane-explorer.js``), for every network ``m`` of ``networks`` (one for a surrogate, one
 per member for an ensemble)::
 
@@ -19,7 +19,8 @@ An ensemble: the curve is the members' mean and ``band = {"level", "z", "scale"}
 ``mean ± scale z sd`` with ``sd`` their standard deviation (``ddof = 1``), both accumulated member by member as
 :meth:`Ensemble.mean_std <cranelib.surrogate.Ensemble.mean_std>` does (``d = c_m - mean; mean += d / m;
 m2 += d (c_m - mean)``, ``sd = sqrt(m2 / (n - 1))``). The time grid ``t`` is ``{"start", "step", "n"}`` for a
-uniform grid (``t_k = start + k step``), else the list. The curve equals :meth:`Surrogate.predict` (or
+uniform grid (``t_k = start + k step``), else the list; ``mean`` and ``basis`` are float64 arrays as
+``{"shape", "f64"}``, their bytes (little-endian) in base64 (:func:`unpack`), the network weights plain numbers. The curve equals :meth:`Surrogate.predict` (or
 :meth:`Ensemble.predict`) to rounding (about 1e-15 relative). ``inputs`` holds, per input column, its name, unit
 and the training range outside which :meth:`Surrogate.predict` warns
 (:class:`~cranelib.surrogate.ExtrapolationWarning`). :func:`evaluate` is that evaluation in numpy, from the
@@ -32,6 +33,7 @@ initial swing, the Newmark constants and Newton's tolerances of :func:`cranelib.
 
 from __future__ import annotations
 
+import base64
 import json
 
 import numpy as np
@@ -43,7 +45,7 @@ from ..physics.simulate import NEWTON_ATOL, NEWTON_MAXIT, NEWTON_RTOL
 from ..physics.params import CraneParams
 
 __all__ = ["FORMAT", "VERSION", "SOLVER_FORMAT", "SOLVER_VERSION", "browser_model", "browser_json", "evaluate",
-           "solver_model"]
+           "unpack", "solver_model"]
 
 #: ``format`` and ``version`` of the surrogate document (version 2: ``networks``, ``target`` and ``band``).
 FORMAT, VERSION = "cranelib-surrogate-browser", 2
@@ -56,6 +58,22 @@ def _floats(a) -> list:
     if not np.all(np.isfinite(a)):
         raise ValueError("the surrogate holds a non-finite number; it cannot be exported")
     return a.tolist()
+
+
+def _packed(a) -> dict:
+    """The float64 array ``a`` as ``{"shape", "f64"}``: its bytes, little-endian, in base64 (11 characters per number
+    instead of about 22 as decimal text, the very same doubles)."""
+    a = np.asarray(a, dtype=np.float64)
+    _floats(a)  # refuses a non-finite number
+    return {"shape": list(a.shape), "f64": base64.b64encode(a.astype("<f8").tobytes()).decode("ascii")}
+
+
+def unpack(v) -> np.ndarray:
+    """An array of the document: a ``{"shape", "f64"}`` record (:func:`browser_model`'s ``mean`` and ``basis``) or
+    a list of numbers."""
+    if isinstance(v, dict):
+        return np.frombuffer(base64.b64decode(v["f64"]), dtype="<f8").astype(np.float64).reshape(v["shape"])
+    return np.asarray(v, dtype=np.float64)
 
 
 def _grid(t: np.ndarray):
@@ -122,7 +140,7 @@ def browser_model(model, *, input_units=None, defaults=None, curve_unit=None) ->
         ``unit``, ``min``, ``max``, ``default``), ``networks`` (per network ``activation``, ``x_shift``,
         ``x_scale``, ``layers`` as ``[{"W": rows, "b": ...}]``, ``y_scale``, ``y_shift``), ``target``
         (``{"name": "curve"}`` or ``{"name": "static", "coefficient"}`` in m⁴/s²), ``band`` (None, or ``level``,
-        ``z``, ``scale`` for an ensemble), ``t``, ``mean`` (nt,) and ``basis`` (p rows of nt).
+        ``z``, ``scale`` for an ensemble), ``t``, ``mean`` (nt,) and ``basis`` (p, nt), packed (:func:`unpack`).
 
     Raises
     ------
@@ -152,8 +170,8 @@ def browser_model(model, *, input_units=None, defaults=None, curve_unit=None) ->
         "format": FORMAT, "version": VERSION, "regressor": sur.regressor.name, "p": int(sur.p), "nt": int(sur.nt),
         "curve_unit": curve_unit, "inputs": inputs, "networks": networks, "target": target, "band": band,
         "t": _grid(np.asarray(sur.t, dtype=np.float64)),
-        "mean": _floats(B[sur.p]),
-        "basis": _floats(B[: sur.p]),
+        "mean": _packed(B[sur.p]),
+        "basis": _packed(B[: sur.p]),
     }
 
 
@@ -178,7 +196,8 @@ def browser_json(model, path=None, *, overwrite: bool = False, **meta) -> str:
     Returns
     -------
     str
-        The JSON text (about 22 bytes per number: 0.35 MB for p = 10 and 1501 time steps, plus 3 kB per network).
+        The JSON text (about 11 bytes per number of the basis: 0.18 MB for p = 10 and 1501 time steps, plus 11 kB
+        per network).
     """
     text = _dumps(browser_model(model, **meta))
     if path is not None:
@@ -224,6 +243,8 @@ def evaluate(model, X, *, band: bool = False):
     target = m["target"]
     s = (Xa[:, 2] + Xa[:, 3]) * target["coefficient"] / Xa[:, 0] if target["name"] == "static" else None
 
+    mean_curve, basis = unpack(m["mean"]), unpack(m["basis"])
+
     def member(net):
         z = (Xa - np.array(net["x_shift"])) / np.array(net["x_scale"])
         layers = net["layers"]
@@ -232,7 +253,7 @@ def evaluate(model, X, *, band: bool = False):
             if i < len(layers) - 1:
                 z = _activate(z, net["activation"])
         eta = z * np.array(net["y_scale"]) + np.array(net["y_shift"])
-        c = np.array(m["mean"]) + eta @ np.array(m["basis"])
+        c = mean_curve + eta @ basis
         return c if s is None else c * s[:, None]
 
     if len(m["networks"]) == 1:

@@ -143,8 +143,8 @@ def agreement(reference, page) -> float:
 
 def _side(d: float) -> str:
     if abs(d) <= AGREE:
-        return f"within {AGREE:.0%} of it"
-    return f"{abs(d):.1%} low, on the unsafe side" if d < 0 else f"{d:.1%} high, on the safe side"
+        return f"within {100 * AGREE:g} % of the solver"
+    return f"{100 * abs(d):.1f} % low, on the unsafe side" if d < 0 else f"{100 * d:.1f} % high, on the safe side"
 
 
 def verdict(checks: list[dict], rel: float, n: int) -> str:
