@@ -46,6 +46,46 @@ def test_inertia_wording_and_verdict():
     assert v == ("Every one of the 2 designs is certified by direct simulation; the lightest girder goes from 894 kg/m "
                  "at 0.4 m/s to 948 kg/m at 3 m/s, and the surrogate route took 4.8 times fewer direct runs than "
                  "bisection on the solver.")
-    v = ch.verdict(1, 2, "4.8 times fewer direct runs than", 893.9, 947.9, 0.4, 3.0, ch.time_wording(73.5, 32.6))
-    assert v.startswith("1 of the 2 designs is certified") and v.endswith("bisection on the solver and more wall "
-                                                                           "time than it.")
+    t = ch.time_sentence(53.0, 16.0, 3, 8)
+    v = ch.verdict(1, 2, "4.8 times fewer direct runs than", 893.9, 947.9, 0.4, 3.0, t, "the mass rises with every step")
+    assert v.startswith("1 of the 2 designs is certified") and "3 m/s (the mass rises with every step)" in v
+    assert v.endswith("bisection on the solver, in 53 s of wall time against the peer's 128 s (2.4 times shorter; "
+                      "the peer's measured at 3 of the 8 speeds and scaled to all 8).")
+
+
+def test_time_sentence_states_both_times_and_how_the_peers_was_obtained():
+    # 53 s against 3 speeds x 16 s scaled to 3 speeds: 48 s -> 1.1 times as long, not "about the wall time"
+    assert ch.time_sentence(53.0, 16.0, 3, 3) == ("53 s of wall time against the peer's 48 s (1.1 times as long; "
+                                                  "the peer's measured at every speed)")
+    assert "(about as long;" in ch.time_sentence(52.0, 16.0, 3, 3)        # 52 / 48 = 1.083, within 10 %
+    assert "(about as long;" in ch.time_sentence(44.0, 16.0, 3, 3)        # 44 / 48 = 0.917
+    assert "(1.1 times shorter;" in ch.time_sentence(43.0, 16.0, 3, 3)    # 43 / 48 = 0.896
+    assert "scaled to all 8" in ch.time_sentence(53.0, 16.0, 3, 8)
+    assert ch.time_sentence(0.0, 16.0, 3, 8) == "an unmeasured wall time"
+
+
+def test_overhead_wording_on_both_sides():
+    # 400 runs of 0.5 ms in 50 s: the solver 0.4 %, the GP more than 99 %
+    assert ch.overhead_wording(50.0, 400, 5e-4) == "the GP's own fitting and prediction take more than 99 % of the learning time"
+    assert ch.overhead_wording(50.0, 400, 0.0125) == ("the GP's own fitting and prediction take 90 % of the learning "
+                                                      "time, the solver's runs the rest")   # 10 % solver: not "> 99 %"
+    assert ch.overhead_wording(50.0, 400, 0.1) == "the solver's runs take 80 % of the learning time, the GP's own work the rest"
+    assert ch.overhead_wording(50.0, 400, 1.0) == "the solver's runs take 100 % of the learning time, the GP's own work the rest"
+    assert ch.overhead_wording(0.0, 400, 1e-3) == "the split of the learning time was not measured"
+
+
+def test_shape_wording_names_a_lighter_faster_design_and_the_governing_one():
+    v = [0.2, 1.0, 2.5, 3.0]
+    rising = ch.shape_wording(v, [890, 900, 940, 948])
+    assert rising == "the mass rises with every speed step; the governing design (the heaviest) is the one at 3 m/s, 948 kg/m"
+    # 2.5 m/s heavier than 3.0 m/s by 0.42 %: inside the 1.0 % the certificates leave
+    dip = ch.shape_wording(v, [890, 900, 952, 948])
+    assert dip.startswith("not at every step: 2.5 m/s needs 0.4 % more than 3 m/s, within the 1.0 % the certificates")
+    assert dip.endswith("the governing design (the heaviest) is the one at 2.5 m/s, 952 kg/m")
+    # a 2 % step down: outside the tolerance, said so
+    big = ch.shape_wording(v, [890, 900, 967, 948])
+    assert "needs 2.0 % more than 3 m/s, more than the 1.0 %" in big and "one at 2.5 m/s, 967 kg/m" in big
+    assert ch.shape_wording([0.4], [900]) == "the governing design (the heaviest) is the one at 0.4 m/s, 900 kg/m"
+    # the largest step down is named, not the first
+    assert "1 m/s needs 3.0 % more than 3 m/s" in ch.shape_wording(v, [890, 970, 950, 941.7])
+    assert abs(1 / 0.995 ** 2 - 1 - 0.01005) < 1e-4     # the tolerance the sentence prints as 1.0 %

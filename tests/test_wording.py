@@ -578,11 +578,12 @@ def test_ch11_tails_sentence_both_sides():
 
     s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.22), "static": row(8, 1.0, 0.023, 0.02)})
     assert "at 8 of 8 limits (on the curves themselves: 4 of 8)" in s and "99.9 % quantile inside" in s
-    assert "falls from 22 % to 2 %" in s and "0.023 from the direct one, above the bound of 0.01" in s
+    assert "falls from 22 % to 2 %" in s and ("0.023 from the direct one (closer than the 0.04 of the same training on the curves themselves), "
+                                                    "above the bound of 0.01") in s
     assert "the KL order alone (10 coordinates, exact) puts it 0.02 away." in s and "wider network" not in s
     s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.02), "static": row(7, 0.5, 0.008, 0.03),
                              "static-p20-wide": row(6, 0.0, 0.012, 0.05, p=20, trunc=0.0063)})
-    assert "99.9 % quantile outside" in s and "0.008 from the direct one, below the bound of 0.01" in s
+    assert "99.9 % quantile outside" in s and "0.008 from the direct one (closer than the 0.04" in s and "below the bound of 0.01" in s
     assert "at 7 of 8 limits" in s and "rises from 2 % to 3 %" in s
     assert ("With 20 coordinates and a wider network the DAF distribution is 0.012 away, above the bound (the KL "
             "order alone: 0.0063), the exceedance inside at 6 of 8 limits and the 99.9 % quantile outside the direct "

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 __all__ = ["fig_uq_distribution", "fig_uq_exceedance", "fig_uq_sobol", "fig_uq_sobol_time", "fig_uq_speed",
-           "fig_uq_ray"]
+           "fig_uq_ray", "fig_uq_trust"]
 
 MM = 1e3
 _DIR, _SUR = "tab:blue", "tab:orange"
@@ -160,4 +160,35 @@ def fig_uq_band(radii, half_width, err, coverage, level, n_directions):
     b.set_ylabel("coverage (%)")
     b.grid(alpha=0.3)
     b.legend(fontsize="small", loc="lower left")
+    return fig
+
+
+def fig_uq_trust(distance, rel_err, spacing, outside=None, tol=0.01, n_bins=10, max_points=4000):
+    """Where to trust the surrogate: the relative error of ``u_max`` of each Monte Carlo input (``rel_err``, a
+    fraction, shown in %) against its distance from the nearest training input (``distance``, standard normal
+    space), with the median and 99th percentile over ``n_bins`` equal-count distance bins, the tolerance ``tol``
+    (dotted), the training inputs' own median nearest-neighbour distance ``spacing`` (dashed) and, given
+    ``outside`` (bool per input), the inputs outside the training box in another colour."""
+    d, e = np.asarray(distance, dtype=float), 100 * np.asarray(rel_err, dtype=float)
+    if d.shape != e.shape or d.ndim != 1 or d.size < n_bins:
+        raise ValueError(f"distance and rel_err of shapes {d.shape} and {e.shape} are invalid; allowed: equal 1-D "
+                         f"arrays of at least n_bins = {n_bins} values")
+    fig, (ax,) = _fig(size=(6.4, 3.6))
+    keep = np.unique(np.linspace(0, d.size - 1, min(d.size, max_points)).astype(int))
+    out = np.zeros(d.size, bool) if outside is None else np.asarray(outside, dtype=bool)
+    for mask, color, label in ((~out, "tab:gray", "inside the training box"), (out, "tab:red", "outside it")):
+        k = keep[mask[keep]]
+        if k.size:
+            ax.scatter(d[k], np.maximum(e[k], 1e-4), s=3, color=color, alpha=0.4, lw=0, label=label)
+    bins = np.array_split(np.argsort(d), n_bins)
+    centre = [np.median(d[b]) for b in bins]
+    ax.plot(centre, [np.median(e[b]) for b in bins], "-o", color=_DIR, ms=3, label="median per bin")
+    ax.plot(centre, [np.quantile(e[b], 0.99) for b in bins], "-s", color=_SUR, ms=3, label="99th percentile per bin")
+    ax.axhline(100 * tol, color="k", ls=":", lw=1)
+    ax.axvline(spacing, color="k", ls="--", lw=1, label="training inputs' own spacing")
+    ax.set_yscale("log")
+    ax.set_xlabel("distance to the nearest training input (standard normal space)")
+    ax.set_ylabel("relative error of $u_{max}$ (%)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize="x-small", markerscale=3)
     return fig

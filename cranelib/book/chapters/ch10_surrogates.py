@@ -8,7 +8,7 @@ import numpy as np
 
 from ...studies.comparison import MAX_REPLICATES_NEEDED, paired_difference, paired_ratio
 from ...studies.reproduce import check_heldout
-from ..glue import fmt_sci, fmt_time, table
+from ..glue import fmt_pct, fmt_sci, fmt_time, table
 from ..params import parameter_errors
 
 __all__ = ["paper_position_phrase", "design_phrase", "failure_sentence", "verdict_text", "check_parameters", "values",
@@ -16,7 +16,8 @@ __all__ = ["paper_position_phrase", "design_phrase", "failure_sentence", "verdic
            "mode_share_table", "learning_table", "velocity_table", "timing_table", "paired_phrase", "ranking_table",
            "design_effect_word", "design_effect_sentence", "design_table", "replicate_counts",
            "learning_replicates_phrase", "truncation_phrase", "needed_words",
-           "rank_intervals", "design_ratios"]
+           "rank_intervals", "design_ratios", "mode_share_sentence", "mean_mode_shares", "raised_by_designs",
+           "shortfalls_sentence"]
 
 
 def paper_position_phrase(share_below: float) -> str:
@@ -50,12 +51,13 @@ def failure_sentence(fails: list, factor: float = 5.0) -> str:
 
 
 def verdict_text(r2_values, paper_r2: float, best: str, best_fl: float, lm_fl: float, second: str | None = None,
-                 lead=None) -> str:
+                 lead=None, *, lead_lm=None) -> str:
     """The chapter's one-line verdict: in how many replicates the paper's network with the paper's training
     (``lm-mlp``) reaches the paper's R² (``r2_values``, its replicates' paper-R²), and which regressor ranks
     first by the fluctuation R²; with ``second`` and ``lead`` (the paired interval of ``best`` minus
     ``second``, :func:`cranelib.studies.comparison.stats.paired_difference`) whether that first place is
-    distinguishable at these replicates."""
+    distinguishable at these replicates; with ``lead_lm`` (the paired interval of ``best`` minus ``lm-mlp``, when
+    ``best`` is not ``lm-mlp`` and ``lm-mlp`` is not ``second``) against the paper's training too."""
     v = np.asarray(r2_values, dtype=float)
     k, n = int(np.sum(v >= paper_r2)), v.size
     how = "in every one" if k == n else ("in none" if k == 0 else f"in {k} of them")
@@ -66,7 +68,72 @@ def verdict_text(r2_values, paper_r2: float, best: str, best_fl: float, lm_fl: f
            f"R², {lead_words}")
     if second is not None and lead is not None:
         out += f"; paired over the replicates, {best} against {second}: {paired_phrase(lead)}"
+    if lead_lm is not None and best != "lm-mlp" and second != "lm-mlp":
+        out += f"; against lm-mlp: {paired_phrase(lead_lm)}"
     return out
+
+
+def mean_mode_shares(records, ranked) -> dict:
+    """``{regressor: mean over its replicates of the per-mode share of the regression error}`` (each adds to 1)."""
+    return {n: np.mean(values(records, "mode_error_share", n), axis=0) for n in ranked}
+
+
+def mode_share_sentence(shares: dict) -> str:
+    """Which KL coordinate carries the largest share of each regressor's error (``shares``: :func:`mean_mode_shares`),
+    grouped: ``"KL coordinate 1 carries the largest share of the error for every regressor (from 85 % to 95 %)"``, or
+    per coordinate ``"KL coordinate 1 for lm-mlp, gp (85 % to 91 %) and KL coordinate 3 for rbf (41 %)"``."""
+    groups: dict = {}
+    for n, s in shares.items():
+        s = np.asarray(s, dtype=float)
+        k = int(np.argmax(s))
+        groups.setdefault(k, []).append((n, float(s[k])))
+
+    def span(items):
+        lo, hi = fmt_pct(min(x for _, x in items)), fmt_pct(max(x for _, x in items))
+        return lo if lo == hi else f"from {lo} to {hi}"
+
+    if len(groups) == 1:
+        (k, items), = groups.items()
+        who = "every regressor" if len(items) > 1 else items[0][0]
+        return f"KL coordinate {k + 1} carries the largest share of the error for {who} ({span(items)})"
+    parts = [f"KL coordinate {k + 1} for {', '.join(n for n, _ in items)} ({span(items)})"
+             for k, items in sorted(groups.items())]
+    return "the largest share of the error lies on " + "; ".join(parts)
+
+
+def raised_by_designs(ratios: dict) -> list:
+    """``[(design, regressor, PairedInterval)]`` where a training design raises the far-tail error
+    (:func:`design_effect_word`; ``ratios``: :func:`design_ratios`)."""
+    return [(d, n, iv) for d, per in ratios.items() for n, iv in per.items() if design_effect_word(iv) == "raises"]
+
+
+def shortfalls_sentence(share_lm, tail_ratio: float, n_small: int, small_fl: float, raised, v_fl: dict,
+                        d_fl: float) -> str:
+    """Where the chapter's surrogates fail, in one clause for the verdict: the KL coordinate that carries the paper
+    network's error (``share_lm``, its mean shares), the far-tail curves' error against the others' (``tail_ratio``;
+    NaN leaves it out), the paper's network with the fewest simulations (``small_fl``, its fluctuation R² at
+    ``n_small``), every design that raises a far-tail error (``raised``, :func:`raised_by_designs`), and the velocity
+    surrogates' fluctuation R² range (``v_fl``) beside the displacement's ``d_fl``."""
+    share = np.asarray(share_lm, dtype=float)
+    k = int(np.argmax(share))
+    parts = [f"KL coordinate {k + 1} carries {fmt_pct(share[k])} of lm-mlp's error"]
+    if np.isfinite(tail_ratio):
+        if tail_ratio > 1.1:
+            parts.append(f"its far-tail curves err {tail_ratio:.2g} times as much as the others (median)")
+        elif tail_ratio < 1 / 1.1:
+            parts.append(f"its far-tail curves err less than the others ({tail_ratio:.2g} times, median)")
+        else:
+            parts.append("its far-tail curves err about as much as the others (median)")
+    parts.append(f"with {n_small} simulations it reaches a fluctuation R² of {fmt_sci(small_fl, near_one=True)}")
+    if raised:
+        parts.append("; ".join(f"the {d} design raises {n}'s far-tail error ({iv.mean:.2f}×)" for d, n, iv in raised))
+    else:
+        parts.append("no training design raises a far-tail error")
+    lo, hi = min(v_fl.values()), max(v_fl.values())
+    vel = (f"a fluctuation R² of {fmt_sci(hi, near_one=True)}" if f"{lo:.3g}" == f"{hi:.3g}"
+           else f"fluctuation R² from {fmt_sci(lo, near_one=True)} to {fmt_sci(hi, near_one=True)}")
+    parts.append(f"the velocity surrogates reach {vel} (the displacement {fmt_sci(d_fl, near_one=True)})")
+    return "where it falls short: " + "; ".join(parts)
 
 
 # ------------------------------------------------------------------ parameters

@@ -12,7 +12,12 @@ from ..params import parameter_errors
 
 __all__ = ["interval_verdict", "interaction_wording", "peak_wording", "rare_wording", "estimate_wording",
            "departure_wording", "summary_wording", "speed_regime_wording", "faster_wording", "check_parameters",
-           "sobol_wording", "tail_summary", "TAIL_VARIANTS", "tails_sentence", "tails_rows", "band_sentence", "tails_short", "band_scale_words", "band_short"]
+           "sobol_wording", "tail_summary", "TAIL_VARIANTS", "tails_sentence", "tails_rows", "band_sentence", "tails_short",
+           "band_scale_words", "band_short", "answer_rows", "box_verdict", "remedy_wording", "trust_sentence",
+           "nearest_distance", "training_spacing", "BOX_VERDICT_WORDS"]
+
+#: The most words :func:`box_verdict` may give (the box's two other lines hold 26: at most 120 in all).
+BOX_VERDICT_WORDS = 92
 
 
 def interval_verdict(value: float, lo: float, hi: float) -> str:
@@ -193,7 +198,8 @@ def tails_sentence(summary: dict) -> str:
             return f"{'inside' if row['targets']['q999'] == 1.0 else 'outside'} the direct interval"
         return f"inside the direct interval in {round(row['targets']['q999'] * n)} of {n} replicates"
 
-    ks = b["ks_daf"]["worst"]
+    ks, ks_a = b["ks_daf"]["worst"], a["ks_daf"]["worst"]
+    than = "closer than" if ks < ks_a else "farther than" if ks > ks_a else "as far as"
     ea, eb = a["max_rel_err_mc"]["worst"], b["max_rel_err_mc"]["worst"]
     moves = "falls" if eb < ea else "rises" if eb > ea else "stays"
     n_rep = int(b.get("n_replicates", 1))
@@ -201,8 +207,8 @@ def tails_sentence(summary: dict) -> str:
     out = (f"With the curves divided by their static deflection before the KL{worst}, the surrogate's exceedance lies "
            f"inside the direct interval at {inside(b)} limits (on the curves themselves: {inside(a)}), its 99.9 % "
            f"quantile {q(b)}, and its largest error in the peak deflection {moves} from "
-           f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one, "
-           f"{_ks_words(ks)} the bound of {KS_AGREE:g}, and the KL order alone ({b['p']} coordinates, exact) puts it "
+           f"{100 * ea:.3g} % to {100 * eb:.3g} %; the DAF distribution is {ks:.3g} from the direct one ({than} the "
+           f"{ks_a:.3g} of the same training on the curves themselves), {_ks_words(ks)} the bound of {KS_AGREE:g}, and the KL order alone ({b['p']} coordinates, exact) puts it "
            f"{b['ks_daf_truncation']['worst']:.3g} away.")
     c = summary.get("static-p20-wide")
     if c is not None:
@@ -285,3 +291,153 @@ def tails_rows(summary: dict) -> list:
                      f"{r['ks_daf']['worst']:.3g}", f"{r['ks_daf_truncation']['worst']:.3g}"])
     rows.append(["direct solver", "", "", "", "", f"{d['q999_mm']:.1f} [{d['q999_lo_mm']:.1f}, {d['q999_hi_mm']:.1f}]", "", ""])
     return rows
+
+
+# ------------------------------------------------------------------ the box, its table and the trust map (issue 32)
+def _mark(inside: bool) -> str:
+    return "inside" if inside else "**outside**"
+
+
+def answer_rows(mc, rare_direct, rare_surrogate, sobol_direct, sobol_surrogate, names, fmt=str) -> list:
+    """Every answer of the surrogate beside the direct solver's 95 % interval on the same inputs, as table rows
+    ``[question, direct [95 %], surrogate, verdict]``: the exceedance probability at each limit (Clopper–Pearson),
+    each quantile of u_max (mm) and DAF (order statistics), the rare limit (importance sampling), and each input's
+    first-order and total Sobol' index (bootstrap; the verdict of :func:`~cranelib.studies.uq.study.sobol_agreement`:
+    apart by more than the two half-widths). The DAF's Kolmogorov–Smirnov distance is the last row, against its
+    bound of agreement."""
+    rows = []
+    e, es = mc.exc_direct, mc.exc_surrogate
+    for u, p, lo, hi, ps in zip(mc.limits, e.p, e.lo, e.hi, es.p):
+        rows.append([f"P(u_max > {1e3 * u:.0f} mm)", f"{fmt(p)} [{fmt(lo)}, {fmt(hi)}]", fmt(ps), _mark(lo <= ps <= hi)])
+    for k, scale, label in (("u_max", 1e3, "u_max (mm)"), ("daf", 1.0, "DAF")):
+        d, s_ = mc.quantiles[k]["direct"], mc.quantiles[k]["surrogate"]
+        for q, v, lo, hi, vs in zip(d.levels, d.value, d.lo, d.hi, s_.value):
+            rows.append([f"{100 * q:g} % quantile of {label}", f"{v * scale:.4g} [{lo * scale:.4g}, {hi * scale:.4g}]",
+                         f"{vs * scale:.4g}", _mark(lo <= vs <= hi)])
+    if rare_direct is not None and rare_surrogate is not None:
+        d, s_ = rare_direct, rare_surrogate
+        rows.append(["P at the rare limit (importance sampling)", f"{fmt(d.pf)} [{fmt(d.lo)}, {fmt(d.hi)}]",
+                     fmt(s_.pf), _mark(d.lo <= s_.pf <= d.hi)])
+    a, b = sobol_direct, sobol_surrogate
+    for which, S, C in (("first-order", "S1", "S1_conf"), ("total", "ST", "ST_conf")):
+        for i, n in enumerate(names):
+            sa, ca, sb, cb = (float(getattr(x, f)[i]) for x, f in ((a, S), (a, C), (b, S), (b, C)))
+            rows.append([f"Sobol' {which} index of {n}", f"{sa:.3f} ± {ca:.3f}", f"{sb:.3f} ± {cb:.3f}",
+                         _mark(abs(sa - sb) <= ca + cb)])
+    ks = float(mc.ks["daf"][0])
+    rows.append(["Kolmogorov–Smirnov distance of the DAF", f"agreement: below {KS_AGREE:g}", f"{ks:.3g}",
+                 _mark(ks < KS_AGREE)])
+    return rows
+
+
+def _names(items) -> str:
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def box_verdict(rows, ks_u: float, ranking_same: bool, sobol_differ, tails: dict, rel_rows, tol: float = 0.10) -> str:
+    """The "In short" verdict of chapter 11 in at most :data:`BOX_VERDICT_WORDS` words, whatever the numbers: the
+    bulk distribution and the ranking, how many of the answers of ``rows`` (:func:`answer_rows`) lie outside the
+    direct intervals and which kinds, the tail study like for like (``tails``: :func:`cranelib.studies.tails.summarize`
+    with ``"paper"`` and ``"static"``: the same training set on the curves and on the scaled curves), and active
+    learning at the limits of ``rel_rows`` (as :func:`reliability_verdict`)."""
+    out = [r for r in rows if r[3] != "inside"]
+    kinds = []
+    n_exc = sum(r[0].startswith("P(u_max >") for r in out)
+    if n_exc:
+        n_lim = sum(r[0].startswith("P(u_max >") for r in rows)
+        kinds.append(f"exceedance at {n_exc} of {n_lim} limits")
+    n_q = sum("quantile" in r[0] for r in out)
+    if n_q:
+        kinds.append(f"{n_q} quantile{'s' if n_q > 1 else ''}")
+    if any(r[0].startswith("P at the rare") for r in out):
+        kinds.append("the rare limit")
+    if sobol_differ:
+        kinds.append(f"Sobol' indices of {_names(sobol_differ)}" if len(sobol_differ) <= 2
+                     else f"Sobol' indices of {len(sobol_differ)} inputs")
+    if any(r[0].startswith("Kolmogorov") for r in out):
+        kinds.append("the DAF distribution")
+    bulk = ks_u < KS_AGREE
+    verb = "reproduces" if bulk else "misses"
+    rank = ("and the input ranking" if bulk == ranking_same else
+            "but not the input ranking" if bulk else "but keeps the input ranking")
+    head = f"The surrogate {verb} u_max's distribution (KS {ks_u:.2g}) {rank}"
+    if out:
+        head += f", but {len(out)} of its {len(rows)} answers lie outside the direct 95 % intervals (table below): {_names(kinds)}."
+    else:
+        head += f"; all {len(rows)} of its answers lie inside the direct 95 % intervals (table below)."
+    a, b = tails["paper"], tails["static"]
+    ka, kb = a["ks_daf"]["worst"], b["ks_daf"]["worst"]
+    moves = "lower" if kb < ka else "raise" if kb > ka else "keep"
+    tail = (f" Curves scaled by their static deflection put the exceedance inside at {b['n_inside']['fewest']:g} of "
+            f"{b['n_inside']['of']} limits (unscaled: {a['n_inside']['fewest']:g}) and {moves} the DAF's distance from "
+            f"{ka:.2g} to {kb:.2g} (same training).")
+    bad = [lim for lim, d, x in rel_rows if not (abs(x.prob / d.prob - 1) <= tol and x.lo <= d.hi and d.lo <= x.hi)]
+    most = max(x.n_direct for _, _, x in rel_rows)
+    rel = (f" Active learning misses direct importance sampling at {len(bad)} of {len(rel_rows)} limits." if bad else
+           f" Active learning matches direct importance sampling at {len(rel_rows)} of {len(rel_rows)} limits with at "
+           f"most {most:,} solver runs.")
+    return head + tail + rel
+
+
+def remedy_wording(u_lim: float, rel_limits, reached: bool) -> str:
+    """Where the page answers the rare question another way: the scaled target (next section) and active learning,
+    whose limits (``rel_limits``, m) reach the rare limit ``u_lim`` (m) or not (within 1 mm of the largest counts
+    as reaching it); ``reached``: whether the scaled target's study evaluates it (it does not: its limits are the
+    Monte Carlo's)."""
+    top = max(float(x) for x in rel_limits)
+    mm = ", ".join(f"{1e3 * float(x):.0f}" for x in rel_limits)
+    where = ("up to this limit" if top >= u_lim - 1e-3
+             else f"up to {1e3 * top:.0f} mm, short of this limit of {1e3 * u_lim:.0f} mm")
+    first = ("the next section's target that knows the statics is checked at this limit" if reached
+             else "the next section's target that knows the statics is checked only at the Monte Carlo's limits, not "
+                  "at this one")
+    return f"{first}; active learning (below) places its solver runs near the limit, at {mm} mm ({where})"
+
+
+def nearest_distance(Z, Z_train) -> np.ndarray:
+    """Euclidean distance (standard normal space) of each row of ``Z`` (n, d) to its nearest row of ``Z_train``."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(np.asarray(Z_train, dtype=float)).query(np.asarray(Z, dtype=float))[0]
+
+
+def training_spacing(Z_train) -> float:
+    """The training inputs' own spacing: the median distance of each row of ``Z_train`` to its nearest other row."""
+    from scipy.spatial import cKDTree
+
+    Z = np.asarray(Z_train, dtype=float)
+    if Z.ndim != 2 or Z.shape[0] < 2:
+        raise ValueError(f"Z_train of shape {Z.shape} is invalid; allowed: (n, d) with n >= 2")
+    return float(np.median(cKDTree(Z).query(Z, k=2)[0][:, 1]))
+
+
+def trust_sentence(distance, rel_err, spacing: float, tol: float = 0.01) -> str:
+    """Where the surrogate can be trusted, from the paired relative error ``rel_err`` of u_max against the distance
+    to the nearest training input (``distance``, standard normal space; ``spacing``: the training inputs' own median
+    nearest-neighbour distance). Inputs are grouped by distance in ten equal-count bins; the sentence names the
+    farthest bin edge up to which the 99th percentile of the error stays below ``tol``, and the largest error
+    beyond it."""
+    d, e = np.asarray(distance, dtype=float), np.asarray(rel_err, dtype=float)
+    if d.size != e.size or d.size < 20:
+        raise ValueError(f"distance and rel_err = {d.size} and {e.size} values are invalid; allowed: equal, at least 20")
+    order = np.argsort(d)
+    bins = np.array_split(order, 10)
+    ok = 0
+    for b in bins:
+        if np.quantile(e[b], 0.99) >= tol:
+            break
+        ok += 1
+    pct = f"{100 * tol:g} %"
+    if ok == 10:
+        return (f"for every input of the Monte Carlo, out to {d.max():.2g} from the nearest training input "
+                f"({d.max() / spacing:.2g} times the training inputs' own spacing of {spacing:.2g}), 99 % of the errors "
+                f"of u_max stay below {pct} (largest {100 * e.max():.2g} %)")
+    if ok == 0:
+        return (f"even among the inputs nearest to the training data (within {d[bins[0]].max():.2g}) 1 % of the errors "
+                f"of u_max exceed {pct} (largest {100 * e.max():.2g} %)")
+    edge = d[bins[ok - 1]].max()
+    rest = np.concatenate(bins[ok:])
+    return (f"up to a distance of {edge:.2g} from the nearest training input ({edge / spacing:.2g} times the training "
+            f"inputs' own spacing of {spacing:.2g}; {10 * ok} % of the Monte Carlo's inputs) 99 % of the errors of u_max "
+            f"stay below {pct}; beyond it they reach {100 * e[rest].max():.2g} %")

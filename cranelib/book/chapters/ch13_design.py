@@ -5,8 +5,14 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["cost_wording", "time_wording", "accuracy_wording", "certified_wording", "curve_wording",
-           "inertia_wording", "verdict"]
+__all__ = ["cost_wording", "time_wording", "time_sentence", "overhead_wording", "accuracy_wording",
+           "certified_wording", "curve_wording", "shape_wording", "governing", "inertia_wording", "verdict",
+           "MASS_TOLERANCE"]
+
+#: The certificates put the lightest girder's s in (0.995 s_design, s_design] (P > p_f at 0.995 s_design, P <= p_f
+#: at s_design), so its mass per metre, proportional to s², in (0.995² m, m]: two reported masses whose ratio is
+#: below 1 / 0.995² may be in either order.
+MASS_TOLERANCE = 1 - 0.995
 
 
 def cost_wording(n_surrogate: int, n_peer: int) -> str:
@@ -31,6 +37,37 @@ def time_wording(t_surrogate: float, t_peer: float) -> str:
     if t_surrogate > 1.25 * t_peer:
         return "more wall time than"
     return "about the wall time of"
+
+
+def time_sentence(t_route: float, t_peer_per_speed: float, n_peer_speeds: int, n_speeds: int) -> str:
+    """The route's wall time against the peer's, with both numbers and how the peer's was obtained: ``"53 s of wall
+    time against the peer's 48 s (1.1 times as long; the peer's measured at 3 speeds and scaled to 8)"``; within
+    10 % ``"about as long"``."""
+    t_peer = t_peer_per_speed * n_speeds
+    if not (t_route > 0 and t_peer > 0):
+        return "an unmeasured wall time"
+    r = t_route / t_peer
+    how = ("about as long" if 1 / 1.1 <= r <= 1.1 else f"{r:.2g} times as long" if r > 1
+           else f"{1 / r:.2g} times shorter")
+    src = ("measured at every speed" if n_peer_speeds >= n_speeds
+           else f"measured at {n_peer_speeds} of the {n_speeds} speeds and scaled to all {n_speeds}")
+    return f"{t_route:.0f} s of wall time against the peer's {t_peer:.0f} s ({how}; the peer's {src})"
+
+
+def overhead_wording(t_learning: float, n_runs: int, t_per_run: float) -> str:
+    """What the GP itself costs in the learning time, from the solver's measured cost per run: ``"the GP's own
+    fitting and prediction take more than 99 % of the learning time"``, or ``"... take 62 % of it, the solver's
+    n runs the rest"``; when the solver's runs take most of it, ``"the solver's runs take 80 % of the learning
+    time"``."""
+    if not (t_learning > 0 and t_per_run > 0 and n_runs >= 0):
+        return "the split of the learning time was not measured"
+    solver = min(n_runs * t_per_run / t_learning, 1.0)
+    gp = 1.0 - solver
+    if gp > 0.99:
+        return "the GP's own fitting and prediction take more than 99 % of the learning time"
+    if gp >= 0.5:
+        return f"the GP's own fitting and prediction take {100 * gp:.0f} % of the learning time, the solver's runs the rest"
+    return f"the solver's runs take {100 * solver:.0f} % of the learning time, the GP's own work the rest"
 
 
 def accuracy_wording(max_rel_error: float) -> str:
@@ -60,6 +97,39 @@ def curve_wording(mass_first: float, mass_last: float) -> str:
     return f"{'rises' if r > 0 else 'falls'} by {100 * abs(r):.0f} %"
 
 
+def governing(v, mass) -> int:
+    """Index of the governing design: the heaviest girder of the curve (a crane that runs at every speed of the
+    curve needs it); the fastest of equal masses."""
+    m = [float(x) for x in mass]
+    k = max(range(len(m)), key=lambda i: (m[i], float(v[i])))
+    return k
+
+
+def shape_wording(v, mass, tol: float = MASS_TOLERANCE) -> str:
+    """Whether the lightest girder's mass grows with the speed along the whole curve, and which design governs.
+
+    ``"rises with every speed step"``; or, where a faster speed needs a lighter girder, the largest such step
+    and whether it lies within the certificates' tolerance (the lightest girder's mass lies in ``((1 - tol)² m, m]``,
+    so a ratio below ``1 / (1 - tol)²`` may be in either order), ``"not at every step: 2.5 m/s needs 0.4 % more
+    than 3 m/s, within the 1.0 % ..."``; then ``"the governing design (the heaviest) is the one at 3 m/s, 948
+    kg/m"``."""
+    v, m = [float(x) for x in v], [float(x) for x in mass]
+    if len(v) != len(m) or not v:
+        raise ValueError(f"v and mass = {len(v)} and {len(m)} values are invalid; allowed: equal, non-empty lists")
+    k = governing(v, m)
+    gov = f"the governing design (the heaviest) is the one at {v[k]:g} m/s, {m[k]:.0f} kg/m"
+    if len(v) == 1:
+        return gov
+    drops = [(m[i] / m[j] - 1, i, j) for i in range(len(v)) for j in range(i + 1, len(v)) if m[j] < m[i]]
+    if not drops:
+        return f"the mass rises with every speed step; {gov}"
+    d, i, j = max(drops)
+    band = 1 / (1 - tol) ** 2 - 1
+    within = (f"within the {100 * band:.1f} % the certificates leave between two masses" if d < band
+              else f"more than the {100 * band:.1f} % the certificates leave between two masses")
+    return f"not at every step: {v[i]:g} m/s needs {100 * d:.1f} % more than {v[j]:g} m/s, {within}; {gov}"
+
+
 def inertia_wording(daf_mass: float, daf_force: float) -> str:
     """The trolley's and payload's inertia and swing against a moving force: ``"changes it by less than 1 %"``
     within 1 %, else ``"adds 4 % to it"`` / ``"takes 4 % off it"``."""
@@ -70,11 +140,13 @@ def inertia_wording(daf_mass: float, daf_force: float) -> str:
 
 
 def verdict(n_certified: int, n: int, cost: str, mass_first: float, mass_last: float, v_first: float,
-            v_last: float, time_words: str | None = None) -> str:
-    """The "In short" verdict: the certificates, the mass from the slowest to the fastest speed, the cost in direct
-    runs and (``time_words`` of :func:`time_wording`) in wall time."""
+            v_last: float, time_words: str | None = None, shape_words: str | None = None) -> str:
+    """The "In short" verdict: the certificates, the mass from the slowest to the fastest speed (``shape_words`` of
+    :func:`shape_wording`: whether it rises at every step, the governing design), the cost in direct runs and
+    (``time_words`` of :func:`time_sentence`) in wall time."""
     c = certified_wording(n_certified, n)
-    t = f" and {time_words} it" if time_words else ""
+    t = f", in {time_words}" if time_words else ""
+    shape = f" ({shape_words})" if shape_words else ""
     return (f"{c[0].upper() + c[1:]} by direct simulation; the lightest girder goes from "
-            f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s, and the surrogate "
-            f"route took {cost} bisection on the solver{t}.")
+            f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s{shape}, and the "
+            f"surrogate route took {cost} bisection on the solver{t}.")
