@@ -174,3 +174,91 @@ def test_fig_uq_trust_draws_and_refuses_bad_shapes():
     assert fig.axes[0].get_yscale() == "log" and len(fig.axes[0].lines) >= 2
     with pytest.raises(ValueError, match="distance and rel_err"):
         fig_uq_trust(d, d[:10], 0.6)
+
+
+# ------------------------------------------------------------------ chapter 2: the Monte Carlo reproduced, not its cost
+def test_ch02_cost_words_and_verdict_on_both_sides():
+    from cranelib.book.chapters import ch02_simulation as ch02
+
+    assert ch02.cost_words(0.5, 1000, 800.0, 1000) == "1,600 times less per configuration than the paper's"
+    assert ch02.cost_words(0.17, 200, 800.0, 1000).startswith("940 times less")       # per configuration
+    assert ch02.cost_words(401.0, 1000, 800.0, 1000) == "about the paper's cost per configuration"   # factor 1.995
+    assert ch02.cost_words(399.0, 1000, 800.0, 1000).startswith("2 times less")
+    assert ch02.cost_words(1601.0, 1000, 800.0, 1000) == "2 times more per configuration than the paper's"
+    with pytest.raises(ValueError, match="seconds = 0"):
+        ch02.cost_words(0, 1000, 800.0, 1000)
+    v = ch02.verdict(1000, 0.5, 800.0, 1000, 200.19, 1.0422)
+    assert v.startswith("1000 configurations simulated in 0.50 s") and "the Monte Carlo is reproduced, its cost is not" in v
+    assert not v.startswith("Reproduced") and v.endswith("peaks at 200.2 mm, a dynamic amplification of 1.042.")
+    assert "the Monte Carlo and its cost are reproduced" in ch02.verdict(1000, 600.0, 800.0, 1000, 200.0, 1.04)
+
+
+# ------------------------------------------------------------------ the scorecard: one definition of the covariance's last step
+def test_scorecard_defines_the_covariance_step_once_as_its_row_does():
+    import json
+    from pathlib import Path
+
+    from cranelib.book.scorecard import CLAIM_NOTES
+    from cranelib.paper.numbers import CLAIMS
+
+    row = next(c for c in CLAIMS if c.id == "kl_cov_last_step")
+    statement = row.describe(n_step=50, n_last=1000)
+    assert "over its last 50 curves, to Ns = 1000" in statement
+    note = CLAIM_NOTES["kl_cov"]
+    assert "the one its statement names" in note and "over the last curves of its grid" in note
+    assert "quick profile" not in note      # the note holds whatever the profile
+    nb = json.loads((Path(__file__).resolve().parent.parent / "book" / "08_scorecard.ipynb").read_text())
+    md = "".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
+    assert "over the last curves of its grid (the step its statement names)" in md
+
+
+# ------------------------------------------------------------------ chapters 1 and 7: one account of the paper scheme's order
+def test_chapters_1_and_7_state_the_paper_schemes_order_alike():
+    import json
+    from pathlib import Path
+
+    book = Path(__file__).resolve().parent.parent / "book"
+
+    def md(name):
+        nb = json.loads((book / name).read_text())
+        import re
+
+        return re.sub(r"\s+", " ", " ".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"))
+
+    ch1, ch7 = md("01_model.ipynb"), md("07_verification.ipynb")
+    for text in (ch1, ch7):   # the measured orders (2 at coarse steps, lower at fine ones) contradict "only first order"
+        assert "only first-order consistent for this time-varying system" in text
+        assert "only first order for" not in text
+    assert "at coarse steps the second-order term still dominates" in ch1
+
+
+# ------------------------------------------------------------------ chapter 9: the schemes' errors said once, the verdict from them
+def test_ch09_scheme_sentences_on_both_sides():
+    from cranelib.book.wording import scheme_matters_phrase, two_values_phrase
+
+    same = two_values_phrase("Err(10)", ("the implicit scheme", "the paper scheme"), (1.3696e-5, 1.3679e-5))
+    assert same == "the implicit scheme and the paper scheme give the same Err(10), 1.37 × 10⁻⁵"   # not twice
+    assert scheme_matters_phrase(3.2e-4, 1.3696e-5, 1.3679e-5) == "the choice of scheme is immaterial for the surrogate"
+    assert scheme_matters_phrase(0.011, 1.0, 1.0) == "the choice of scheme shows in the curves, which the surrogate learns"
+    assert scheme_matters_phrase(0.001, 1.0, 0.89).endswith("shows in the truncation errors, which the surrogate learns")
+    assert "immaterial" in scheme_matters_phrase(0.0099, 1.0, 0.91)
+    assert "the curves and the truncation errors" in scheme_matters_phrase(0.02, 1.0, 0.5)
+    import json
+    from pathlib import Path
+
+    nb = json.loads((Path(__file__).resolve().parent.parent / "book" / "09_beyond.ipynb").read_text())
+    md = "".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
+    assert "{glue:text}`err_a_sci` and {glue:text}`err_b_sci`" not in md and "{glue:text}`scheme_errs`" in md
+
+
+# ------------------------------------------------------------------ chapter 12: one wall time, split into the table's parts
+def test_ch12_wall_split_on_both_sides():
+    from cranelib.book.chapters import ch12_scale as ch12
+
+    t = {"compute_s": 16.9, "kl_s": 2.91}
+    assert ch12.wall_split(34.5, t) == ("34.5 s in all: 16.9 s on the cluster, 2.91 s for the eigen-solve on the driver "
+                                        "and 14.7 s starting and stopping the LocalCluster and its store")
+    assert ch12.wall_split(20.5, t) == "20.5 s in all: 16.9 s on the cluster and 2.91 s for the eigen-solve on the driver"
+    assert "starting and stopping" in ch12.wall_split(20.9, t)     # a rest of 1.09 s: 5.2 % of the total
+    with pytest.raises(ValueError, match="total_s = 0"):
+        ch12.wall_split(0.0, t)

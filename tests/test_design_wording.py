@@ -44,11 +44,11 @@ def test_inertia_wording_and_verdict():
     assert ch.inertia_wording(0.96, 1.0) == "takes 4 % off it"
     v = ch.verdict(2, 2, "4.8 times fewer direct runs than", 893.9, 947.9, 0.4, 3.0)
     assert v == ("Every one of the 2 designs is certified by direct simulation; the lightest girder goes from 894 kg/m "
-                 "at 0.4 m/s to 948 kg/m at 3 m/s, and the surrogate route took 4.8 times fewer direct runs than "
+                 "at 0.4 m/s to 948 kg/m at 3 m/s; the surrogate route took 4.8 times fewer direct runs than "
                  "bisection on the solver.")
     t = ch.time_sentence(53.0, 16.0, 3, 8)
     v = ch.verdict(1, 2, "4.8 times fewer direct runs than", 893.9, 947.9, 0.4, 3.0, t, "the mass rises with every step")
-    assert v.startswith("1 of the 2 designs is certified") and "3 m/s (the mass rises with every step)" in v
+    assert v.startswith("1 of the 2 designs is certified") and "3 m/s; the mass rises with every step; the surrogate" in v
     assert v.endswith("bisection on the solver, in 53 s of wall time against the peer's 128 s (2.4 times shorter; "
                       "the peer's measured at 3 of the 8 speeds and scaled to all 8).")
 
@@ -66,26 +66,38 @@ def test_time_sentence_states_both_times_and_how_the_peers_was_obtained():
 
 def test_overhead_wording_on_both_sides():
     # 400 runs of 0.5 ms in 50 s: the solver 0.4 %, the GP more than 99 %
-    assert ch.overhead_wording(50.0, 400, 5e-4) == "the GP's own fitting and prediction take more than 99 % of the learning time"
-    assert ch.overhead_wording(50.0, 400, 0.0125) == ("the GP's own fitting and prediction take 90 % of the learning "
-                                                      "time, the solver's runs the rest")   # 10 % solver: not "> 99 %"
-    assert ch.overhead_wording(50.0, 400, 0.1) == "the solver's runs take 80 % of the learning time, the GP's own work the rest"
-    assert ch.overhead_wording(50.0, 400, 1.0) == "the solver's runs take 100 % of the learning time, the GP's own work the rest"
-    assert ch.overhead_wording(0.0, 400, 1e-3) == "the split of the learning time was not measured"
+    assert ch.overhead_wording(50.0, 0.2) == "the GP's own fitting and prediction take more than 99 % of the learning time"
+    assert ch.overhead_wording(50.0, 0.6) == ("the GP's own fitting and prediction take 99 % of the learning time, the "
+                                              "solver's runs the rest")   # 1.2 % solver: not "more than 99 %"
+    assert ch.overhead_wording(50.0, 5.0).startswith("the GP's own fitting and prediction take 90 %")
+    assert ch.overhead_wording(50.0, 40.0) == "the solver's runs take 80 % of the learning time, the GP's own work the rest"
+    assert ch.overhead_wording(50.0, 60.0).startswith("the solver's runs take 100 %")
+    assert ch.overhead_wording(0.0, 1.0) == "the split of the learning time was not measured"
+
+
+def test_timed_model_splits_the_solver_time_by_runs():
+    import numpy as np
+
+    m = ch.TimedModel(lambda X, params: np.ones(len(X)))
+    for n in (3, 3, 4):
+        m(np.zeros((n, 5)), None)
+    assert m.runs == 10 and [r for r, _ in m.calls] == [3, 3, 4]
+    assert m.seconds(6) == m.calls[0][1] + m.calls[1][1] and m.seconds() == sum(s for _, s in m.calls)
+    assert m.seconds(0) == 0.0
 
 
 def test_shape_wording_names_a_lighter_faster_design_and_the_governing_one():
     v = [0.2, 1.0, 2.5, 3.0]
     rising = ch.shape_wording(v, [890, 900, 940, 948])
-    assert rising == "the mass rises with every speed step; the governing design (the heaviest) is the one at 3 m/s, 948 kg/m"
+    assert rising == "the mass rises with every speed step and the fastest design, the heaviest, governs"
     # 2.5 m/s heavier than 3.0 m/s by 0.42 %: inside the 1.0 % the certificates leave
     dip = ch.shape_wording(v, [890, 900, 952, 948])
-    assert dip.startswith("not at every step: 2.5 m/s needs 0.4 % more than 3 m/s, within the 1.0 % the certificates")
-    assert dip.endswith("the governing design (the heaviest) is the one at 2.5 m/s, 952 kg/m")
+    assert dip.startswith("not at every step (2.5 m/s needs 0.4 % more than 3 m/s, within the 1.0 % the certificates")
+    assert dip.endswith("), and the design at 2.5 m/s (952 kg/m), the heaviest, governs")
     # a 2 % step down: outside the tolerance, said so
     big = ch.shape_wording(v, [890, 900, 967, 948])
-    assert "needs 2.0 % more than 3 m/s, more than the 1.0 %" in big and "one at 2.5 m/s, 967 kg/m" in big
-    assert ch.shape_wording([0.4], [900]) == "the governing design (the heaviest) is the one at 0.4 m/s, 900 kg/m"
+    assert "needs 2.0 % more than 3 m/s, more than the 1.0 %" in big and "at 2.5 m/s (967 kg/m), the heaviest" in big
+    assert ch.shape_wording([0.4], [900]) == "the fastest design, the heaviest, governs"
     # the largest step down is named, not the first
     assert "1 m/s needs 3.0 % more than 3 m/s" in ch.shape_wording(v, [890, 970, 950, 941.7])
     assert abs(1 / 0.995 ** 2 - 1 - 0.01005) < 1e-4     # the tolerance the sentence prints as 1.0 %

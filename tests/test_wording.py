@@ -423,7 +423,9 @@ def test_ch05_defaults_labels_and_verdict():
     mse = {"train": bound / 2, "val": bound * 2, "test": bound}   # the bound is strict: equal does not meet it
     assert ch05.n_meeting(mse) == 1
     v = ch05.verdict(mse, {k: bound / 10 for k in mse}, 7)
-    assert "holds on 1 of the 3 sets" in v and "on 3 of 3 on the normalized scale" in v and "best epoch 7" in v
+    assert "holds on the training set alone in KL" in v and "on all 3 sets on the normalized scale" in v and "best epoch 7" in v
+    assert ch05.sets_phrase({"train": bound / 2, "val": bound * 2, "test": bound / 2}) == "the training and testing sets"
+    assert ch05.sets_phrase({"train": bound, "val": bound, "test": bound}) == "none of the 3 sets"
 
 
 # ------------------------------------------------------------------ the verdict box and the chapter plumbing
@@ -782,7 +784,7 @@ def test_ch05_verdict_is_a_capitalized_sentence_with_the_bound_as_given():
     from cranelib.book.chapters import ch05_training as ch05
 
     v = ch05.verdict({"a": 1.0, "b": 1.0, "c": 1.0}, {"a": 0.0, "b": 0.0, "c": 0.0}, 3)
-    assert v.startswith("The paper's MSE < 1 × 10⁻⁴ holds on 0 of the 3 sets") and v.endswith(".")
+    assert v.startswith("The paper's MSE < 1 × 10⁻⁴ holds on none of the 3 sets") and v.endswith(".")
 
 
 def test_learned_model_finding_both_sides():

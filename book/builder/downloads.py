@@ -30,7 +30,7 @@ from cranelib.physics.params import INPUT_NAMES
 from cranelib.physics.qoi import QOI_NAMES, quantities
 
 __all__ = ["Download", "BUDGET_BYTES", "OTHER_ALLOWANCE_BYTES", "SMALL_FILES", "INPUT_UNITS", "QOI_UNITS", "batch_stem", "batch_downloads",
-           "write_downloads", "downloads_list", "total_bytes", "size_words"]
+           "write_downloads", "downloads_list", "total_bytes", "size_words", "relative_paths"]
 
 #: The site's downloads in all (data files and executed notebooks) must stay below this, bytes (issue 22: 30 MB).
 BUDGET_BYTES = 30_000_000
@@ -53,7 +53,7 @@ QOI_UNITS = {"u_max": "m (peak midspan deflection)", "t_max": "s (time of the pe
              "u_static": "m (static midspan deflection)", "daf": "1 (dynamic amplification u_max / u_static)"}
 #: How each Newmark scheme is named in a file's description.
 SCHEME_WORDS = {"implicit": "the consistent implicit Newmark scheme (the book's, second order in Δt)",
-                "paper": "the paper's Eq. (7) Newmark scheme (matrices frozen at t, first order in Δt)"}
+                "paper": "the paper's Eq. (7) Newmark scheme (matrices frozen at t, only first-order consistent in Δt)"}
 
 
 @dataclass(frozen=True)
@@ -137,9 +137,31 @@ def write_downloads(artifacts, dest, *, samples=None, load=None) -> list[Downloa
                 out += batch_downloads(R, dest)
     for f in files:
         if f.is_file() and f.name in SMALL_FILES:
-            shutil.copy2(f, dest / f.name)
-            out.append(Download(f.name, SMALL_FILES[f.name], f.stat().st_size))
+            if f.name == "build.json":   # the build machine's paths stay on it
+                (dest / f.name).write_text(json.dumps(relative_paths(json.loads(f.read_text()), artifacts.parent.parent),
+                                                      indent=1))
+            else:
+                shutil.copy2(f, dest / f.name)
+            out.append(Download(f.name, SMALL_FILES[f.name], (dest / f.name).stat().st_size))
     return out
+
+
+def relative_paths(value, root):
+    """``value`` (parsed JSON) with every string that is an absolute path under ``root`` written relative to it
+    (``/home/u/cranelib/_build/artifacts`` -> ``_build/artifacts``), and any other absolute path reduced to its
+    file name: the published build record names no folder of the build machine."""
+    root = Path(root).resolve()
+    if isinstance(value, dict):
+        return {k: relative_paths(v, root) for k, v in value.items()}
+    if isinstance(value, list):
+        return [relative_paths(v, root) for v in value]
+    if isinstance(value, str) and value.startswith("/"):
+        path = Path(value)
+        try:
+            return str(path.resolve().relative_to(root))
+        except ValueError:
+            return path.name
+    return value
 
 
 def total_bytes(downloads, notebooks=()) -> int:

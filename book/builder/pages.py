@@ -16,11 +16,12 @@ import nbformat
 
 from cranelib.book.glue import table
 
+from .citing import HOW_TO_SET, resolve_repository, write_citing
 from .downloads import BUDGET_BYTES, downloads_list, size_words, total_bytes, write_downloads
 from .sources import ROOT
 
 __all__ = ["write_execution_page", "software_rows", "machine_rows", "duration", "chapter_durations", "repository_url", "get_code_page",
-           "write_get_code_page", "example_section", "EXAMPLE"]
+           "write_get_code_page", "example_section", "EXAMPLE", "timings_note", "checksum_rows", "sha256"]
 
 
 def software_rows() -> list[tuple[str, str]]:
@@ -82,7 +83,8 @@ def chapter_durations(src_dir, chapters) -> dict:
 
 
 def repository_url(config_path) -> str:
-    """``repository.url`` of the Jupyter Book configuration ``config_path`` (``""`` when unset)."""
+    """``repository.url`` of the Jupyter Book configuration ``config_path`` (``""`` when unset; the build's URL, with
+    the build parameter and the git remote, is :func:`builder.citing.resolve_repository`)."""
     import yaml
 
     cfg = yaml.safe_load(Path(config_path).read_text()) or {}
@@ -142,11 +144,11 @@ def get_code_page(url: str, durations: dict, profile: str, params_file: str | No
         The worked example's section (:func:`example_section`); empty: none.
     """
     if url:
-        where = f"The code lives at <{url}> (the `repository.url` of the book's `_config.yml`):"
+        where = f"The code lives at <{url}> (the repository URL of this build):"
         clone = f"git clone {url} cranelib"
     else:
-        where = ("This copy of the book names no repository: `repository.url` in its `_config.yml` is empty. Clone "
-                 "the repository you received the book from:")
+        where = (f"This copy of the book names no repository (to name one, {HOW_TO_SET}). Clone the repository you "
+                 "received the book from:")
         clone = "git clone <repository URL> cranelib"
     overlay = f" --params {params_file}" if params_file else ""
     rows, total = [], 0.0
@@ -206,8 +208,8 @@ def write_get_code_page(src_dir, chapters, config_path, profile: str, params_fil
     names = [Path(c).name for c in chapters]
     others = [n for n in names if reached is not None and n not in reached]
     section = example_section(example.read_text(), reached, others) if example.is_file() else ""
-    text = get_code_page(repository_url(config_path), chapter_durations(src_dir, chapters), profile, params_file,
-                         section)
+    url = write_citing(src_dir, Path(config_path).parent, _commit())   # cite page, CITATION.cff, footer; says once if none
+    text = get_code_page(url, chapter_durations(src_dir, chapters), profile, params_file, section)
     path = Path(src_dir) / "book" / "get_code.md"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
@@ -225,6 +227,33 @@ def _commit() -> str:
     if head.returncode != 0:
         return "unknown (not a git checkout)"
     return head.stdout.strip() + (" with uncommitted changes" if dirty.stdout.strip() else "")
+
+
+def timings_note(n_reused: int, n_chapters: int) -> str:
+    """Where the chapters' timings come from: this build, or, for chapters reused from the cache, the earlier run
+    named in their status (the same code, parameters and environment, hence the same key)."""
+    if n_reused <= 0:
+        return "Timings quoted in the chapters were measured on this machine, in this build."
+    which = "every chapter" if n_reused >= n_chapters else f"{n_reused} of the {n_chapters} chapters"
+    return (f"This build reused {which} from its cache: the numbers and timings of a reused chapter are those of the "
+            "earlier run its status names (the same code, parameters and environment), measured then, not in this "
+            "build; the others were executed, and timed, in this build.")
+
+
+def sha256(path) -> str:
+    """The SHA-256 of a file, hex."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def checksum_rows(paths) -> list[tuple[str, str]]:
+    """``(file name, SHA-256)`` of each existing file of ``paths``, in order."""
+    return [(Path(x).name, sha256(x)) for x in paths if Path(x).is_file()]
 
 
 def write_execution_page(src_dir: Path, chapters: list[str], artifacts: Path, info: dict) -> Path:
@@ -251,12 +280,14 @@ def write_execution_page(src_dir: Path, chapters: list[str], artifacts: Path, in
     if total > BUDGET_BYTES:
         print(f"book: warning: the downloads total {size_words(total)}, over the budget of {size_words(BUDGET_BYTES)}",
               flush=True)
+    sums = checksum_rows([down / d.name for d in downloads] + notebooks)
+    (down / "SHA256SUMS").write_text("".join(f"{h}  {n}\n" for n, h in sums))
+    n_reused = sum(1 for r in rows if "(reused:" in r)
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     table = lambda pairs: "\n".join(f"| {k} | {v} |" for k, v in pairs)  # noqa: E731
     text = f"""# Execution and downloads
 
-Every number in this book was computed by the build described here. Timings quoted in the chapters are
-measured on this machine, in this build.
+Every number in this book was computed by the build described here. {timings_note(n_reused, len(rows))}
 
 | build | |
 |:--|:--|
@@ -287,6 +318,15 @@ A Monte Carlo batch with all four curves (deflection, velocity, acceleration, sw
 offered: `python -m cranelib simulate --samples N --seed SEED --scheme SCHEME --out batch.npz` recomputes it.
 
 {downloads_list(downloads)}
+
+### Checksums
+
+The SHA-256 of every download and executed notebook of this build (also as {{download}}`SHA256SUMS
+<downloads/SHA256SUMS>`, for `sha256sum -c SHA256SUMS` in the folder of the files):
+
+| file | SHA-256 |
+|:--|:--|
+{chr(10).join(f"| `{n}` | `{h}` |" for n, h in sums)}
 """
     path = src_dir / "book" / "execution.md"
     path.write_text(text)

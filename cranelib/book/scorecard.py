@@ -126,8 +126,10 @@ def scorecard_table(results: dict) -> str:
 CLAIM_NOTES = {
     "kl_err": "Err(p) at the paper's orders is computed on our curves; where it is above the tolerance the "
               "expansion converges more slowly than the paper's (chapter 3).",
-    "kl_cov": "Cov(Ns) is a random estimate that keeps fluctuating like 1/sqrt(Ns); with a small Monte Carlo "
-              "(the quick profile) the last step can still move it by more than the claim's threshold.",
+    "kl_cov": "The row's last step is the one its statement names: the change of Cov(Ns) over the last curves of "
+              "its grid, relative to Cov at the largest Ns. Cov(Ns) is a random estimate whose fluctuations shrink "
+              "like 1/sqrt(Ns) without reaching a fixed value, so that step can exceed the threshold at any Ns this "
+              "build runs (chapter 3 shows the same step on its own curves).",
     "nn_mse": "The paper does not state the scale of its MSE. In units of the unit-variance KL coordinates "
               f"ours is above {PAPER['mse_max']:g}; on the min–max normalized scale of Eq. 19 (the quantity the "
               "training minimizes; the `_normalized` rows) it is far smaller. Where a set still misses the bound "

@@ -9,7 +9,8 @@ import numpy as np
 from .glue import fmt_pct, fmt_sci
 
 __all__ = ["order_phrase", "stop_phrase", "worst_coordinate_phrase", "dominance_phrase", "error_share_phrase",
-           "verdict_word", "speed_phrase", "accuracy_phrase", "two_values_phrase", "largest_share_phrase"]
+           "verdict_word", "speed_phrase", "accuracy_phrase", "two_values_phrase", "largest_share_phrase",
+           "scheme_matters_phrase"]
 
 #: How far an observed convergence order may be from a theoretical one and still be called "that order".
 ORDER_TOLERANCE = 0.3
@@ -140,3 +141,14 @@ def two_values_phrase(what: str, labels, values, fmt=fmt_sci) -> str:
     if fa == fb:
         return f"{la} and {lb} give the same {what}, {fa}"
     return f"{la} gives {what} = {fa} and {lb} {fb}"
+
+
+def scheme_matters_phrase(curve_diff: float, err_a: float, err_b: float) -> str:
+    """Whether the time scheme matters for the surrogate: its curves differ by ``curve_diff`` (relative to the largest
+    deflection) and the KL truncation errors are ``err_a`` and ``err_b``. Immaterial when the curves differ by less
+    than 1 % and the errors by less than 10 % of the larger; otherwise which of the two shows."""
+    e = abs(err_a - err_b) / max(abs(err_a), abs(err_b)) if max(abs(err_a), abs(err_b)) > 0 else 0.0
+    if curve_diff < 0.01 and e < 0.1:
+        return "the choice of scheme is immaterial for the surrogate"
+    what = [w for w, bad in (("the curves", curve_diff >= 0.01), ("the truncation errors", e >= 0.1)) if bad]
+    return f"the choice of scheme shows in {' and '.join(what)}, which the surrogate learns"

@@ -2,6 +2,7 @@
 wording from the numbers it states (tested on both sides of each threshold in ``tests/test_wording.py``).
 
 - :mod:`.ch00_intro`: the front page's summary of the paper's misprints (chapter 1's count);
+- :mod:`.ch02_simulation`: the simulation's verdict (the Monte Carlo reproduced, its cost not) and the note on its times;
 - :mod:`.ch03_kl_convergence`: the sentences on the truncation orders and the verdict;
 - :mod:`.ch05_training`: the trainer's stated defaults, the testing rows' labels, the verdict;
 - :mod:`.ch10_surrogates`: the comparison's sentences, selections of its records and its tables;

@@ -8,7 +8,7 @@ from ...nn import trainer_defaults
 from ...paper.numbers import PAPER
 from ..glue import fmt_sci
 
-__all__ = ["LM_STATED", "lm_defaults", "n_meeting", "row_labels", "verdict"]
+__all__ = ["LM_STATED", "lm_defaults", "n_meeting", "sets_phrase", "row_labels", "verdict"]
 
 #: The Levenberg–Marquardt settings the chapter states (defaults of :func:`cranelib.nn.train_lm`).
 LM_STATED = ("mu", "mu_inc", "max_fail")
@@ -26,6 +26,25 @@ def n_meeting(mse: dict) -> int:
     return sum(v < PAPER["mse_max"] for v in mse.values())
 
 
+#: How the sets are named in the sentences, in their order.
+SET_NAMES = {"train": "training", "val": "validation", "test": "testing"}
+
+
+def sets_phrase(mse: dict) -> str:
+    """Which of the sets (``{set: MSE}``) meet the paper's bound, by name, so that a reader can check the count against
+    the three MSEs the page states: ``"none of the 3 sets"``, ``"the validation set alone"``, ``"the training and
+    testing sets"``, ``"all 3 sets"``."""
+    ok = [SET_NAMES.get(k, k) for k, v in mse.items() if v < PAPER["mse_max"]]
+    n = len(mse)
+    if not ok:
+        return f"none of the {n} sets"
+    if len(ok) == n:
+        return f"all {n} sets"
+    if len(ok) == 1:
+        return f"the {ok[0]} set alone"
+    return f"the {', '.join(ok[:-1])} and {ok[-1]} sets"
+
+
 def row_labels(rows: dict) -> list:
     """``"configuration 412 (3.6 σ from the mean in m_c)"`` for each row of
     :meth:`~cranelib.studies.reproduce.PipelineResult.network_row_errors` (``index``, ``z_max``, ``z_input``)."""
@@ -34,6 +53,6 @@ def row_labels(rows: dict) -> list:
 
 def verdict(mse_eta: dict, mse_norm: dict, best_epoch: int) -> str:
     """The "In short" verdict: on how many sets the paper's MSE bound holds, on both scales, and the best epoch."""
-    return (f"The paper's MSE < {fmt_sci(PAPER['mse_max'], 0)} holds on {n_meeting(mse_eta)} of the 3 sets in "
-            f"KL-coordinate units and on {n_meeting(mse_norm)} of 3 on the normalized scale; best epoch {best_epoch} (the paper: "
-            f"{PAPER['best_epoch']}), a property of one run.")
+    return (f"The paper's MSE < {fmt_sci(PAPER['mse_max'], 0)} holds on {sets_phrase(mse_eta)} in KL-coordinate units "
+            f"and on {sets_phrase(mse_norm)} on the normalized scale the training minimizes; best epoch {best_epoch} "
+            f"(the paper: {PAPER['best_epoch']}), a property of one run.")

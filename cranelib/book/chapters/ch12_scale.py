@@ -10,7 +10,7 @@ from ..glue import fmt_sci, fmt_time, table
 from .ch03_kl_convergence import err_change, orders_change, orders_text
 
 __all__ = ["slope_wording", "scatter_wording", "phi_wording", "comparison_wording", "texts", "verdict",
-           "scale_sentence", "PHASE_NAMES", "time_table", "time_parts", "time_words"]
+           "scale_sentence", "PHASE_NAMES", "time_table", "time_parts", "time_words", "wall_split"]
 
 
 def slope_wording(slope: float) -> str:
@@ -113,3 +113,19 @@ def time_words(timings: dict) -> str:
     time (35%)"`` (:func:`time_parts`)."""
     phase, how, share = time_parts(timings)
     return f"{phase} {how} the workers' time ({share:.0%})"
+
+
+def wall_split(total_s: float, timings: dict) -> str:
+    """The chapter's one wall time of the sweep call (``total_s``, around ``sweep()``) split into the parts the
+    time table gives, so that its two wall times read as one: ``"34.5 s in all: 16.9 s on the cluster, 2.91 s for
+    the eigen-solve on the driver and 14.7 s starting and stopping the LocalCluster"``; a rest under 5 % of the
+    total is not named."""
+    c, k = float(timings["compute_s"]), float(timings["kl_s"])
+    if not (total_s > 0 and c >= 0 and k >= 0):
+        raise ValueError(f"total_s = {total_s!r} and timings = {timings!r} are invalid; allowed: positive times")
+    rest = total_s - c - k
+    head = f"{fmt_time(total_s)} in all: {fmt_time(c)} on the cluster"
+    if rest < 0.05 * total_s:
+        return f"{head} and {fmt_time(k)} for the eigen-solve on the driver"
+    return (f"{head}, {fmt_time(k)} for the eigen-solve on the driver and {fmt_time(rest)} starting and stopping the "
+            "LocalCluster and its store")

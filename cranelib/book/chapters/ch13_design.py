@@ -7,7 +7,7 @@ import math
 
 __all__ = ["cost_wording", "time_wording", "time_sentence", "overhead_wording", "accuracy_wording",
            "certified_wording", "curve_wording", "shape_wording", "governing", "inertia_wording", "verdict",
-           "MASS_TOLERANCE"]
+           "MASS_TOLERANCE", "TimedModel"]
 
 #: The certificates put the lightest girder's s in (0.995 s_design, s_design] (P > p_f at 0.995 s_design, P <= p_f
 #: at s_design), so its mass per metre, proportional to s², in (0.995² m, m]: two reported masses whose ratio is
@@ -54,20 +54,49 @@ def time_sentence(t_route: float, t_peer_per_speed: float, n_peer_speeds: int, n
     return f"{t_route:.0f} s of wall time against the peer's {t_peer:.0f} s ({how}; the peer's {src})"
 
 
-def overhead_wording(t_learning: float, n_runs: int, t_per_run: float) -> str:
-    """What the GP itself costs in the learning time, from the solver's measured cost per run: ``"the GP's own
-    fitting and prediction take more than 99 % of the learning time"``, or ``"... take 62 % of it, the solver's
-    n runs the rest"``; when the solver's runs take most of it, ``"the solver's runs take 80 % of the learning
-    time"``."""
-    if not (t_learning > 0 and t_per_run > 0 and n_runs >= 0):
+def overhead_wording(t_learning: float, t_solver: float) -> str:
+    """What the GP itself costs in the learning time, from the time the solver's own calls took in it (``t_solver``,
+    measured around each call by :class:`TimedModel`): ``"the GP's own fitting and prediction take more than 99 % of
+    the learning time"``, ``"... take 62 % of it, the solver's runs the rest"``, or, when the solver takes most of
+    it, ``"the solver's runs take 80 % of the learning time, the GP's own work the rest"``."""
+    if not (t_learning > 0 and t_solver >= 0):
         return "the split of the learning time was not measured"
-    solver = min(n_runs * t_per_run / t_learning, 1.0)
+    solver = min(t_solver / t_learning, 1.0)
     gp = 1.0 - solver
     if gp > 0.99:
         return "the GP's own fitting and prediction take more than 99 % of the learning time"
     if gp >= 0.5:
         return f"the GP's own fitting and prediction take {100 * gp:.0f} % of the learning time, the solver's runs the rest"
     return f"the solver's runs take {100 * solver:.0f} % of the learning time, the GP's own work the rest"
+
+
+class TimedModel:
+    """A design model ``(X, params) -> u_max`` that records the runs and wall time of each call (``calls``: a list of
+    ``(runs, seconds)`` in order), so that the solver's share of a phase can be read off the run counts."""
+
+    def __init__(self, model):
+        self.model, self.calls = model, []
+
+    def __call__(self, X, params):
+        import time
+
+        t0 = time.perf_counter()
+        u = self.model(X, params)
+        self.calls.append((len(X), time.perf_counter() - t0))
+        return u
+
+    def seconds(self, first_runs: int | None = None) -> float:
+        """Wall time of the calls that make up the first ``first_runs`` runs (all calls when None)."""
+        total, n = 0.0, 0
+        for runs, secs in self.calls:
+            if first_runs is not None and n >= first_runs:
+                break
+            total, n = total + secs, n + runs
+        return total
+
+    @property
+    def runs(self) -> int:
+        return sum(r for r, _ in self.calls)
 
 
 def accuracy_wording(max_rel_error: float) -> str:
@@ -112,22 +141,23 @@ def shape_wording(v, mass, tol: float = MASS_TOLERANCE) -> str:
     and whether it lies within the certificates' tolerance (the lightest girder's mass lies in ``((1 - tol)² m, m]``,
     so a ratio below ``1 / (1 - tol)²`` may be in either order), ``"not at every step: 2.5 m/s needs 0.4 % more
     than 3 m/s, within the 1.0 % ..."``; then ``"the governing design (the heaviest) is the one at 3 m/s, 948
-    kg/m"``."""
+    kg/m"``; then which design governs (the heaviest: :func:`governing`)."""
     v, m = [float(x) for x in v], [float(x) for x in mass]
     if len(v) != len(m) or not v:
         raise ValueError(f"v and mass = {len(v)} and {len(m)} values are invalid; allowed: equal, non-empty lists")
     k = governing(v, m)
-    gov = f"the governing design (the heaviest) is the one at {v[k]:g} m/s, {m[k]:.0f} kg/m"
+    gov = ("the fastest design, the heaviest, governs" if k == len(v) - 1 else
+           f"the design at {v[k]:g} m/s ({m[k]:.0f} kg/m), the heaviest, governs")
     if len(v) == 1:
         return gov
     drops = [(m[i] / m[j] - 1, i, j) for i in range(len(v)) for j in range(i + 1, len(v)) if m[j] < m[i]]
     if not drops:
-        return f"the mass rises with every speed step; {gov}"
+        return f"the mass rises with every speed step and {gov}"
     d, i, j = max(drops)
     band = 1 / (1 - tol) ** 2 - 1
     within = (f"within the {100 * band:.1f} % the certificates leave between two masses" if d < band
               else f"more than the {100 * band:.1f} % the certificates leave between two masses")
-    return f"not at every step: {v[i]:g} m/s needs {100 * d:.1f} % more than {v[j]:g} m/s, {within}; {gov}"
+    return f"not at every step ({v[i]:g} m/s needs {100 * d:.1f} % more than {v[j]:g} m/s, {within}), and {gov}"
 
 
 def inertia_wording(daf_mass: float, daf_force: float) -> str:
@@ -146,7 +176,7 @@ def verdict(n_certified: int, n: int, cost: str, mass_first: float, mass_last: f
     (``time_words`` of :func:`time_sentence`) in wall time."""
     c = certified_wording(n_certified, n)
     t = f", in {time_words}" if time_words else ""
-    shape = f" ({shape_words})" if shape_words else ""
+    shape = f"; {shape_words}" if shape_words else ""
     return (f"{c[0].upper() + c[1:]} by direct simulation; the lightest girder goes from "
-            f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s{shape}, and the "
+            f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s{shape}; the "
             f"surrogate route took {cost} bisection on the solver{t}.")
