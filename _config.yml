@@ -78,6 +78,7 @@ sphinx:
     nb_render_markdown_format: myst
     nb_merge_streams: true
     html_show_sourcelink: false
+    html_copy_source: false  # no _sources/ copy of the notebooks (8 MB nobody links: the execution page offers them)
     html_context:
       default_mode: light    # pydata-sphinx-theme's mode; left empty it logs "Got invalid theme mode" on a first visit
     html_theme_options:

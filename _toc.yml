@@ -20,6 +20,15 @@ chapters:
   - file: book/get_code
   - file: book/glossary
   - file: book/api
+    sections:
+      - file: book/api_physics
+      - file: book/api_inputs
+      - file: book/api_kl
+      - file: book/api_nn
+      - file: book/api_surrogate
+      - file: book/api_uq
+      - file: book/api_reliability
+      - file: book/api_sweep
   - file: book/execution
   - file: book/references
   - file: book/cite

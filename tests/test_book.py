@@ -380,7 +380,7 @@ def test_every_internal_link_and_anchor_resolves(quick_book):
 
 def test_genindex_has_the_api_entries_and_fits_a_phone(quick_book, browser):
     page = _page(quick_book, "genindex")
-    n = len(re.findall(r'<a href="book/api\.html#', page.read_text()))
+    n = len(re.findall(r'<a href="book/api_\w+\.html#', page.read_text()))
     assert n >= 50, f"the index links {n} API entries"
     browser.set_window_size(390, 1600)
     browser.get(page.as_uri())

@@ -182,7 +182,9 @@ def test_glossary_names_both_meanings_of_beta_and_phi(quick_book, browser):
 def test_api_reference_documents_the_public_library(quick_book):
     import cranelib as cl
 
-    text = _page(quick_book, "book/api").read_text()
+    pages = [p for p in sources.toc_pages(ROOT / "_toc.yml") if p.startswith("book/api")]
+    assert len(pages) >= 9        # the index and one page per package
+    text = "".join(_page(quick_book, p).read_text() for p in pages)
     for name in set(cl.__all__) - {"__version__", "INPUT_NAMES", "INPUT_UNITS"}:
         assert re.search(rf'id="cranelib\.\w+\.{name}"', text), f"cl.{name} is not documented"
     for target in ("cranelib.surrogate.Surrogate.export_json", "cranelib.surrogate.browser.evaluate",
@@ -195,7 +197,8 @@ def test_api_reference_documents_the_public_library(quick_book):
 def test_cite_page_has_bibtex_for_the_paper_and_the_companion(quick_book):
     text = _page(quick_book, "book/cite").read_text()
     assert "@article{trinh2023" in _text(_page(quick_book, "book/cite"))
-    assert "@software{cranelib2026" in _text(_page(quick_book, "book/cite"))
+    assert "@misc{cranelib2026" in _text(_page(quick_book, "book/cite"))
+    assert "howpublished" in _text(_page(quick_book, "book/cite"))
     assert "CITATION.cff" in text
 
 

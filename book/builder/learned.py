@@ -1,6 +1,7 @@
 """The "What we learned" page (``book/learned.md``, written by the builder after the chapters ran): the findings
-beyond the paper, one sentence each, read from the values chapters 9–13 glued in this build and linking to
-their chapter.
+of the reproduction (chapters 1–8) and beyond the paper (chapters 9–13), one sentence each, read from the values the
+chapters glued in this build and linking to their chapter; and the front page's headline results
+(``book/headline.md``, included by ``00_intro``), from the same findings.
 
 Each finding chooses its wording from the numbers it states (tested on both sides of each threshold in
 ``tests/test_wording.py``). Where a chapter did not glue a value a finding needs (a chapter not executed, or a
@@ -17,12 +18,14 @@ from pathlib import Path
 from cranelib.book.glue import fmt_pct, fmt_sci
 from cranelib.studies.uq.study import KS_AGREE
 
-__all__ = ["glued_values", "FINDINGS", "model_finding", "kl_quantities_finding", "replicates_finding",
+__all__ = ["glued_values", "FINDINGS", "HEADLINE", "headline_page", "errata_finding", "claims_finding", "mse_finding",
+           "orders_finding", "r2_finding", "cost_finding", "verdict_finding", "model_finding", "kl_quantities_finding", "replicates_finding",
            "design_finding", "uq_finding", "reliability_finding", "scale_finding", "girder_finding", "learned_page",
            "write_learned_page"]
 
 #: The chapters the page reads, with the title its links show.
-CHAPTERS = {"09_beyond": "chapter 9", "10_surrogates": "chapter 10", "11_uq": "chapter 11", "12_scale": "chapter 12",
+CHAPTERS = {"01_model": "chapter 1", "02_simulation": "chapter 2", "03_kl_convergence": "chapter 3",
+            "05_training": "chapter 5", "06_prediction": "chapter 6", "08_scorecard": "chapter 8", "09_beyond": "chapter 9", "10_surrogates": "chapter 10", "11_uq": "chapter 11", "12_scale": "chapter 12",
             "13_design": "chapter 13"}
 
 
@@ -57,6 +60,56 @@ def _sentence(text: str) -> str:
     text = str(text).strip()
     text = text[0].upper() + text[1:] if text else text
     return text if text.endswith(".") else text + "."
+
+
+def errata_finding(v: dict) -> str:
+    """The printed equations against the derived ones (chapter 1: ``n_errata`` of ``n_terms``, and the mean
+    configuration's peak solved as printed, ``pk_printed`` against ``pk_derived``, mm)."""
+    n, of = int(v["n_errata"]), int(v["n_terms"])
+    d, pr = float(v["pk_derived"]), float(v["pk_printed"])
+    ch = pr / d - 1
+    head = (f"{n} of the {of} printed terms of the paper's Eq. 5 differ from a symbolic derivation from its own energies"
+            if n else f"all {of} printed terms of the paper's Eq. 5 agree with a symbolic derivation")
+    if abs(ch) < 0.001:
+        return _sentence(f"{head}; solved as printed, the equations give the mean configuration's peak within 0.1 % "
+                         f"of the derived one ({d:.1f} mm)")
+    return _sentence(f"{head}; solved as printed, they move the mean configuration's peak by {100 * ch:+.1f} % "
+                     f"({d:.1f} to {pr:.1f} mm)")
+
+
+def claims_finding(v: dict) -> str:
+    """The scorecard (chapter 8: its verdict, which counts the claims that hold)."""
+    return _sentence(f"of the paper's quantitative claims, {_lower_first(v['verdict_box'])}")
+
+
+def verdict_finding(v: dict) -> str:
+    """A chapter's own verdict as the finding: chapter 5's (the sets meeting the paper's MSE bound, by name) and
+    chapter 12's (the sweep against the book's sample, both sizes named)."""
+    return _sentence(v["verdict_box"])
+
+
+mse_finding = scale_finding = verdict_finding
+
+
+def orders_finding(v: dict) -> str:
+    """The KL truncation orders (chapter 3: its verdict, the paper's orders against the smallest that suffice)."""
+    return _sentence(f"on the KL expansion: {v['verdict_box']}")   # a symbol first (Err(p)): its case kept
+
+
+def r2_finding(v: dict) -> str:
+    """The paper's R² (chapter 6: its verdict)."""
+    return _sentence(f"on held-out curves, {_lower_first(v['verdict_box'])}")
+
+
+def cost_finding(v: dict) -> str:
+    """The cost the paper's surrogate is built to save (chapter 6: ``t_sim`` for 1000 simulations, ``ratio_sim``
+    against the paper's, ``speedup`` of the surrogate over the solver)."""
+    t, r, sp = float(v["t_sim"]), float(v["ratio_sim"]), float(v["speedup"])
+    less = (f"{r:,.0f} times less than the paper's" if r >= 2 else "about the paper's time" if r > 0.5
+            else f"{1 / r:.2g} times more than the paper's")
+    return _sentence(f"the compiled solver simulates 1000 configurations in {t:.2g} s, {less}, and the surrogate "
+                     f"predicts them {sp:,.0f} times faster still: at this cost the surrogate pays off only where "
+                     "millions of evaluations are needed")
 
 
 def model_finding(v: dict) -> str:
@@ -127,21 +180,23 @@ def reliability_finding(v: dict) -> str:
     return _sentence(v["rel_verdict"])
 
 
-def scale_finding(v: dict) -> str:
-    """The sweep against the book's sample (chapter 12: its verdict, which names both sizes)."""
-    return _sentence(v["verdict_box"])
-
-
 def girder_finding(v: dict) -> str:
     """Designing the girder (chapter 13: ``certified_words``, ``curve_words``, the speeds and masses, ``cost_words``)."""
     return (f"Designing the girder through the surrogate, {v['certified_words']} by direct simulation; the lightest "
             f"girder's mass {v['curve_words']} from {float(v['v_first']):g} to {float(v['v_last']):g} m/s "
-            f"({fmt_sci(float(v['mass_first']))} to {fmt_sci(float(v['mass_last']))} kg/m), and the route took "
+            f"({fmt_sci(float(v['mass_first']))} to {fmt_sci(float(v['mass_last']))} kg/m"
+            + (f"; {v['shape_words']}" if v.get("shape_words") else "") + "), and the route took "
             f"{v['cost_words']} bisection on the solver.")
 
 
 #: ``(label, chapter, finding)`` in the page's order.
 FINDINGS = [
+    ("The paper's equations", "01_model", errata_finding),
+    ("The paper's claims", "08_scorecard", claims_finding),
+    ("The MSE claim", "05_training", mse_finding),
+    ("The KL orders", "03_kl_convergence", orders_finding),
+    ("The R² claim", "06_prediction", r2_finding),
+    ("The cost", "06_prediction", cost_finding),
     ("The model", "09_beyond", model_finding),
     ("Velocity and acceleration", "09_beyond", kl_quantities_finding),
     ("The paper's R²", "10_surrogates", replicates_finding),
@@ -176,18 +231,38 @@ def learned_page(values: dict, profile: str) -> str:
                   "words, change in the paper profile")
     return f"""# What we learned
 
-The paper reproduced, chapters 9–13 go beyond it. Their findings, one sentence each, as this build computed
-them ({which}); each links to the chapter that shows how.
+Chapters 1–8 reproduce the paper and check its claims; chapters 9–13 go beyond it. Their findings, one sentence
+each, as this build computed them ({which}); each links to the chapter that shows how.
 
 {chr(10).join(items)}
 """
 
 
+#: The front page's headline results: ``(label, chapter, finding)`` of :data:`FINDINGS`' functions.
+HEADLINE = [
+    ("Claims held", "08_scorecard", claims_finding),
+    ("The printed equations", "01_model", errata_finding),
+    ("Where the surrogate fails", "11_uq", uq_finding),
+    ("Where it is fixed", "11_uq", tails_finding),
+    ("Rare events", "11_uq", reliability_finding),
+]
+
+
+def headline_page(values: dict) -> str:
+    """The MyST bullets the front page includes (``book/headline.md``): :data:`HEADLINE`, each linked to its
+    chapter, and the link to the full list."""
+    items = [f"- **{label}.** {_finding(fn, chapter, values)} ([{CHAPTERS[chapter]}]({chapter}.ipynb))"
+             for label, chapter, fn in HEADLINE]
+    return "\n".join(items) + "\n\nEvery finding, one sentence each: [What we learned](learned.md).\n"
+
+
 def write_learned_page(src_dir, profile: str) -> Path:
-    """Write ``<src_dir>/book/learned.md`` from the executed chapters in ``src_dir`` and return its path."""
+    """Write ``<src_dir>/book/learned.md`` (and the front page's ``headline.md``) from the executed chapters in
+    ``src_dir`` and return the page's path."""
     src = Path(src_dir)
     values = {c: glued_values(src / "book" / f"{c}.ipynb") for c in CHAPTERS}
     path = src / "book" / "learned.md"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(learned_page(values, profile))
+    (src / "book" / "headline.md").write_text(headline_page(values))
     return path

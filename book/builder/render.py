@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from .errors import BuildError
+from .slim import prune_mathjax, slim_site
 from .sources import ROOT
 
 MATHJAX_DEFAULT = Path("/usr/share/javascript/mathjax")
@@ -36,6 +37,7 @@ def copy_mathjax(src: Path, html: Path) -> Path:
         shutil.rmtree(dst)
     ignore = shutil.ignore_patterns("unpacked", "test")  # the unminified duplicate and MathJax's own tests
     shutil.copytree(src, dst, ignore=ignore, symlinks=False)
+    prune_mathjax(dst)   # the outputs, fonts and configurations the pages never load (book/builder/slim.py)
     return dst
 
 
@@ -59,4 +61,6 @@ def render(src_dir: Path, out_root: Path, logs: Path) -> float:
         shown = "\n  ".join(warnings[:20]) or log.strip()[-2000:]
         raise BuildError(f"Jupyter Book/Sphinx reported {len(warnings)} warning(s) (exit {proc.returncode}); "
                          f"the book must build cleanly:\n  {shown}\n  full log: {logs / 'sphinx.log'}")
+    saved = slim_site(build / "html")   # page weight: Font Awesome's icons the pages use, no source maps
+    print(f"book: the site slimmed by {saved / 1e6:.1f} MB (book/builder/slim.py)", flush=True)
     return time.perf_counter() - t0
