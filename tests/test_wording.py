@@ -423,7 +423,9 @@ def test_ch05_defaults_labels_and_verdict():
     mse = {"train": bound / 2, "val": bound * 2, "test": bound}   # the bound is strict: equal does not meet it
     assert ch05.n_meeting(mse) == 1
     v = ch05.verdict(mse, {k: bound / 10 for k in mse}, 7)
-    assert "holds on 1 of the 3 sets" in v and "on 3 of 3 on the normalized scale" in v and "best epoch 7" in v
+    assert "holds on the training set alone in KL" in v and "on all 3 sets on the normalized scale" in v and "best epoch 7" in v
+    assert ch05.sets_phrase({"train": bound / 2, "val": bound * 2, "test": bound / 2}) == "the training and testing sets"
+    assert ch05.sets_phrase({"train": bound, "val": bound, "test": bound}) == "none of the 3 sets"
 
 
 # ------------------------------------------------------------------ the verdict box and the chapter plumbing
@@ -578,11 +580,12 @@ def test_ch11_tails_sentence_both_sides():
 
     s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.22), "static": row(8, 1.0, 0.023, 0.02)})
     assert "at 8 of 8 limits (on the curves themselves: 4 of 8)" in s and "99.9 % quantile inside" in s
-    assert "falls from 22 % to 2 %" in s and "0.023 from the direct one, above the bound of 0.01" in s
+    assert "falls from 22 % to 2 %" in s and ("0.023 from the direct one (closer than the 0.04 of the same training on the curves themselves), "
+                                                    "above the bound of 0.01") in s
     assert "the KL order alone (10 coordinates, exact) puts it 0.02 away." in s and "wider network" not in s
     s = ch11.tails_sentence({"paper": row(4, 0.0, 0.04, 0.02), "static": row(7, 0.5, 0.008, 0.03),
                              "static-p20-wide": row(6, 0.0, 0.012, 0.05, p=20, trunc=0.0063)})
-    assert "99.9 % quantile outside" in s and "0.008 from the direct one, below the bound of 0.01" in s
+    assert "99.9 % quantile outside" in s and "0.008 from the direct one (closer than the 0.04" in s and "below the bound of 0.01" in s
     assert "at 7 of 8 limits" in s and "rises from 2 % to 3 %" in s
     assert ("With 20 coordinates and a wider network the DAF distribution is 0.012 away, above the bound (the KL "
             "order alone: 0.0063), the exceedance inside at 6 of 8 limits and the 99.9 % quantile outside the direct "
@@ -781,7 +784,7 @@ def test_ch05_verdict_is_a_capitalized_sentence_with_the_bound_as_given():
     from cranelib.book.chapters import ch05_training as ch05
 
     v = ch05.verdict({"a": 1.0, "b": 1.0, "c": 1.0}, {"a": 0.0, "b": 0.0, "c": 0.0}, 3)
-    assert v.startswith("The paper's MSE < 1 × 10⁻⁴ holds on 0 of the 3 sets") and v.endswith(".")
+    assert v.startswith("The paper's MSE < 1 × 10⁻⁴ holds on none of the 3 sets") and v.endswith(".")
 
 
 def test_learned_model_finding_both_sides():

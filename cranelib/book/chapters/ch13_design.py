@@ -13,8 +13,14 @@ from ...physics.simulate import simulate_batch
 from ...studies.design import DesignSettings
 from ..glue import glue_all, glue_text
 
-__all__ = ["cost_wording", "time_wording", "accuracy_wording", "certified_wording", "curve_wording",
-           "inertia_wording", "verdict", "heldout_runs", "design_daf", "design_dafs", "DesignRun", "glue_numbers"]
+__all__ = ["cost_wording", "time_wording", "time_sentence", "overhead_wording", "accuracy_wording",
+           "certified_wording", "curve_wording", "shape_wording", "governing", "inertia_wording", "verdict",
+           "MASS_TOLERANCE", "TimedModel", "heldout_runs", "design_daf", "design_dafs", "DesignRun", "glue_numbers"]
+
+#: The certificates put the lightest girder's s in (0.995 s_design, s_design] (P > p_f at 0.995 s_design, P <= p_f
+#: at s_design), so its mass per metre, proportional to s², in (0.995² m, m]: two reported masses whose ratio is
+#: below 1 / 0.995² may be in either order.
+MASS_TOLERANCE = 1 - 0.995
 
 
 def cost_wording(n_surrogate: int, n_peer: int) -> str:
@@ -39,6 +45,66 @@ def time_wording(t_surrogate: float, t_peer: float) -> str:
     if t_surrogate > 1.25 * t_peer:
         return "more wall time than"
     return "about the wall time of"
+
+
+def time_sentence(t_route: float, t_peer_per_speed: float, n_peer_speeds: int, n_speeds: int) -> str:
+    """The route's wall time against the peer's, with both numbers and how the peer's was obtained: ``"53 s of wall
+    time against the peer's 48 s (1.1 times as long; the peer's measured at 3 speeds and scaled to 8)"``; within
+    10 % ``"about as long"``."""
+    t_peer = t_peer_per_speed * n_speeds
+    if not (t_route > 0 and t_peer > 0):
+        return "an unmeasured wall time"
+    r = t_route / t_peer
+    how = ("about as long" if 1 / 1.1 <= r <= 1.1 else f"{r:.2g} times as long" if r > 1
+           else f"{1 / r:.2g} times shorter")
+    src = ("measured at every speed" if n_peer_speeds >= n_speeds
+           else f"measured at {n_peer_speeds} of the {n_speeds} speeds and scaled to all {n_speeds}")
+    return f"{t_route:.0f} s of wall time against the peer's {t_peer:.0f} s ({how}; the peer's {src})"
+
+
+def overhead_wording(t_learning: float, t_solver: float) -> str:
+    """What the GP itself costs in the learning time, from the time the solver's own calls took in it (``t_solver``,
+    measured around each call by :class:`TimedModel`): ``"the GP's own fitting and prediction take more than 99 % of
+    the learning time"``, ``"... take 62 % of it, the solver's runs the rest"``, or, when the solver takes most of
+    it, ``"the solver's runs take 80 % of the learning time, the GP's own work the rest"``."""
+    if not (t_learning > 0 and t_solver >= 0):
+        return "the split of the learning time was not measured"
+    solver = min(t_solver / t_learning, 1.0)
+    gp = 1.0 - solver
+    if gp > 0.99:
+        return "the GP's own fitting and prediction take more than 99 % of the learning time"
+    if gp >= 0.5:
+        return f"the GP's own fitting and prediction take {100 * gp:.0f} % of the learning time, the solver's runs the rest"
+    return f"the solver's runs take {100 * solver:.0f} % of the learning time, the GP's own work the rest"
+
+
+class TimedModel:
+    """A design model ``(X, params) -> u_max`` that records the runs and wall time of each call (``calls``: a list of
+    ``(runs, seconds)`` in order), so that the solver's share of a phase can be read off the run counts."""
+
+    def __init__(self, model):
+        self.model, self.calls = model, []
+
+    def __call__(self, X, params):
+        import time
+
+        t0 = time.perf_counter()
+        u = self.model(X, params)
+        self.calls.append((len(X), time.perf_counter() - t0))
+        return u
+
+    def seconds(self, first_runs: int | None = None) -> float:
+        """Wall time of the calls that make up the first ``first_runs`` runs (all calls when None)."""
+        total, n = 0.0, 0
+        for runs, secs in self.calls:
+            if first_runs is not None and n >= first_runs:
+                break
+            total, n = total + secs, n + runs
+        return total
+
+    @property
+    def runs(self) -> int:
+        return sum(r for r, _ in self.calls)
 
 
 def accuracy_wording(max_rel_error: float) -> str:
@@ -68,6 +134,40 @@ def curve_wording(mass_first: float, mass_last: float) -> str:
     return f"{'rises' if r > 0 else 'falls'} by {100 * abs(r):.0f} %"
 
 
+def governing(v, mass) -> int:
+    """Index of the governing design: the heaviest girder of the curve (a crane that runs at every speed of the
+    curve needs it); the fastest of equal masses."""
+    m = [float(x) for x in mass]
+    k = max(range(len(m)), key=lambda i: (m[i], float(v[i])))
+    return k
+
+
+def shape_wording(v, mass, tol: float = MASS_TOLERANCE) -> str:
+    """Whether the lightest girder's mass grows with the speed along the whole curve, and which design governs.
+
+    ``"rises with every speed step"``; or, where a faster speed needs a lighter girder, the largest such step
+    and whether it lies within the certificates' tolerance (the lightest girder's mass lies in ``((1 - tol)² m, m]``,
+    so a ratio below ``1 / (1 - tol)²`` may be in either order), ``"not at every step: 2.5 m/s needs 0.4 % more
+    than 3 m/s, within the 1.0 % ..."``; then ``"the governing design (the heaviest) is the one at 3 m/s, 948
+    kg/m"``; then which design governs (the heaviest: :func:`governing`)."""
+    v, m = [float(x) for x in v], [float(x) for x in mass]
+    if len(v) != len(m) or not v:
+        raise ValueError(f"v and mass = {len(v)} and {len(m)} values are invalid; allowed: equal, non-empty lists")
+    k = governing(v, m)
+    gov = ("the fastest design, the heaviest, governs" if k == len(v) - 1 else
+           f"the design at {v[k]:g} m/s ({m[k]:.0f} kg/m), the heaviest, governs")
+    if len(v) == 1:
+        return gov
+    drops = [(m[i] / m[j] - 1, i, j) for i in range(len(v)) for j in range(i + 1, len(v)) if m[j] < m[i]]
+    if not drops:
+        return f"the mass rises with every speed step and {gov}"
+    d, i, j = max(drops)
+    band = 1 / (1 - tol) ** 2 - 1
+    within = (f"within the {100 * band:.1f} % the certificates leave between two masses" if d < band
+              else f"more than the {100 * band:.1f} % the certificates leave between two masses")
+    return f"not at every step ({v[i]:g} m/s needs {100 * d:.1f} % more than {v[j]:g} m/s, {within}), and {gov}"
+
+
 def inertia_wording(daf_mass: float, daf_force: float) -> str:
     """The trolley's and payload's inertia and swing against a moving force: ``"changes it by less than 1 %"``
     within 1 %, else ``"adds 4 % to it"`` / ``"takes 4 % off it"``."""
@@ -78,14 +178,16 @@ def inertia_wording(daf_mass: float, daf_force: float) -> str:
 
 
 def verdict(n_certified: int, n: int, cost: str, mass_first: float, mass_last: float, v_first: float,
-            v_last: float, time_words: str | None = None) -> str:
-    """The "In short" verdict: the certificates, the mass from the slowest to the fastest speed, the cost in direct
-    runs and (``time_words`` of :func:`time_wording`) in wall time."""
+            v_last: float, time_words: str | None = None, shape_words: str | None = None) -> str:
+    """The "In short" verdict: the certificates, the mass from the slowest to the fastest speed (``shape_words`` of
+    :func:`shape_wording`: whether it rises at every step, the governing design), the cost in direct runs and
+    (``time_words`` of :func:`time_sentence`) in wall time."""
     c = certified_wording(n_certified, n)
-    t = f" and {time_words} it" if time_words else ""
+    t = f", in {time_words}" if time_words else ""
+    shape = f"; {shape_words}" if shape_words else ""
     return (f"{c[0].upper() + c[1:]} by direct simulation; the lightest girder goes from "
-            f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s, and the surrogate "
-            f"route took {cost} bisection on the solver{t}.")
+            f"{mass_first:.0f} kg/m at {v_first:g} m/s to {mass_last:.0f} kg/m at {v_last:g} m/s{shape}; the "
+            f"surrogate route took {cost} bisection on the solver{t}.")
 
 
 # ------------------------------------------------------------------------------------ the chapter's checks
@@ -137,9 +239,10 @@ class DesignRun:
     daf_force: np.ndarray
 
 
-def glue_numbers(run: DesignRun, *, sigma: float, span_ratio: float, pf: float, population: int,
-                 peer_samples: int) -> str:
-    """Glue the chapter's numbers and words; return its verdict (for ``verdict_box``). The other arguments are the
+def glue_numbers(run: DesignRun, solver: "TimedModel", *, sigma: float, span_ratio: float, pf: float,
+                 population: int, peer_samples: int) -> str:
+    """Glue the chapter's numbers and words; return its verdict (for ``verdict_box``). ``solver`` is the
+    :class:`TimedModel` the route ran (the solver's own time inside it). The other arguments are the
     chapter's parameters (``sigma``, ``design_span_ratio``, ``design_pf``, ``design_population``,
     ``design_peer_samples``)."""
     res, peer, family, req = run.res, run.peer, run.family, run.req
@@ -179,11 +282,15 @@ def glue_numbers(run: DesignRun, *, sigma: float, span_ratio: float, pf: float, 
              Tp=family.base.pendulum_period, pass_last=family.base.L / v[-1], pass_first=family.base.L / v[0],
              static_ratio=family.base.L / u1, paper_factor=u1 / req.limit, v_paper=v[i_paper], s_paper=s_p,
              ei_factor=s_p ** 4, mass_factor=s_p ** 2, mass_paper=family.mass(s_p))
-    for name, text in dict(cost_words=cost, time_words=time_wording(res.seconds, peer_t * len(D)),
+    time_words = time_sentence(res.seconds, peer_t, len(peer), len(D))
+    shape_words = shape_wording(v, mass)
+    for name, text in dict(cost_words=cost, time_words=time_words, shape_words=shape_words,
+                           overhead_words=overhead_wording(res.seconds_learning, solver.seconds(res.n_train)),
                            heldout_words=accuracy_wording(float(np.max(np.abs(err)))),
                            ver_words=accuracy_wording(acc["max_rel_error"]),
                            certified_words=certified_wording(n_cert, len(D)),
                            curve_words=curve_wording(mass[0], mass[-1]),
                            inertia_words=inertia_wording(daf_mass[-1], daf_force[-1])).items():
         glue_text(name, text)
-    return verdict(n_cert, len(D), cost, mass[0], mass[-1], v[0], v[-1], time_wording(res.seconds, peer_t * len(D)))
+    glue_all(t_run_ms=1e3 * solver.seconds() / solver.runs)
+    return verdict(n_cert, len(D), cost, mass[0], mass[-1], v[0], v[-1], time_words, shape_words)
