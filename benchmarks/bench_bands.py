@@ -39,7 +39,7 @@ def measure(n_train: int, target: str, p: int, X_fresh, C_fresh) -> dict:
     C, t = R.displacement, R.t
     out = {"n_train": n_train, "target": target, "p": p, "level": 0.95, "calibration": 0.1, "n_fresh": len(X_fresh)}
     t0 = time.perf_counter()
-    ens = Ensemble.fit(X, C, t, p, n_members=5, calibration=0.1, seed=5, target=target)
+    ens = Ensemble.fit(X, C, t, p, n_members=5, calibration=0.1, seed=5, kl={"target": target})
     out["ens_fit_s"] = time.perf_counter() - t0
     m, sd = ens.mean_std(X_fresh, warn=False)
     out.update(ens_raw=coverage(C_fresh, m - ens.z * sd, m + ens.z * sd), ens_scale=ens.scale,
@@ -48,7 +48,7 @@ def measure(n_train: int, target: str, p: int, X_fresh, C_fresh) -> dict:
     train = np.setdiff1d(np.arange(n_train), cal)
     opts = dict(n_restarts_optimizer=1, max_iter=200, hyper_rows=None if train.size <= 300 else 300)
     t0 = time.perf_counter()
-    gp = Surrogate.fit(X[train], C[train], t, p, regressor="gp", regressor_options=opts, target=target, seed=5)
+    gp = Surrogate.fit(X[train], C[train], t, p, regressor="gp", regressor_options=opts, kl={"target": target}, seed=5)
     out.update(gp_options=opts, gp_fit_s=time.perf_counter() - t0, gp_raw=gp.coverage(X_fresh, C_fresh))
     out["gp_calibration_rows_coverage"] = gp.calibrate_band(X[cal], C[cal])
     mean = ens.predict(X_fresh, warn=False)

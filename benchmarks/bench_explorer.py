@@ -66,7 +66,7 @@ def page_html() -> str:
         warnings.simplefilter("ignore")
         sur = cl.Surrogate.fit(X, R.displacement, R.t, p=10, seed=1, **opts)
         ens = cl.surrogate.Ensemble.fit(X, R.displacement, R.t, 10, n_members=5, seed=1,
-                                        target=cl.surrogate.StaticTarget(base), **opts)
+                                        kl={"target": cl.surrogate.StaticTarget(base)}, **opts)
     doc = explorer.page_json([("chapter 5's network", sur), ("static ensemble", ens)], base,
                              input_units=cl.INPUT_UNITS, defaults=base.inputs(), curve_unit="m")
     return explorer.standalone_html(doc), sur.domain, len(doc.encode())

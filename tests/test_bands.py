@@ -16,7 +16,7 @@ from cranelib.surrogate.fileformat import ENSEMBLE_FORMAT_ID, ENSEMBLE_FORMAT_VE
 @pytest.fixture(scope="module")
 def ens():
     X, C, t = scaled_data(120, 2, modes=2)
-    return Ensemble.fit(X, C, t, p=2, n_members=3, calibration=0.25, seed=3, target="static",
+    return Ensemble.fit(X, C, t, p=2, n_members=3, calibration=0.25, seed=3, kl={"target": "static"},
                         regressor="mlp-lbfgs", regressor_options=dict(hidden=(6,), max_iter=60))
 
 
@@ -105,7 +105,7 @@ def gp_data():
 def gp(gp_data):
     (X, C, t), _, _ = gp_data
     # a short hyper-parameter search on few rows: the posterior is not exact, so its band is not degenerate
-    return Surrogate.fit(X, C, t, p=2, regressor="gp", target="static",
+    return Surrogate.fit(X, C, t, p=2, regressor="gp", kl={"target": "static"},
                          regressor_options=dict(hyper_rows=30, n_restarts_optimizer=0, max_iter=15))
 
 
@@ -148,7 +148,7 @@ def test_gp_curve_band_is_the_coordinates_std_through_the_basis(gp, gp_data):
 
 def test_gp_band_calibrated_on_unseen_rows_and_measured_on_others(gp_data, tmp_path):
     (X, C, t), (Xc, Cc), (Xh, Ch) = gp_data
-    sur = Surrogate.fit(X, C, t, p=2, regressor="gp", target="static",
+    sur = Surrogate.fit(X, C, t, p=2, regressor="gp", kl={"target": "static"},
                         regressor_options=dict(hyper_rows=30, n_restarts_optimizer=0, max_iter=15))
     raw = sur.coverage(Xh, Ch)
     cal = sur.calibrate_band(Xc, Cc)

@@ -53,12 +53,12 @@ def test_the_json_alone_reproduces_predict(sur):
 def test_a_static_target_and_an_ensemble_with_its_band_reproduce_predict():
     X, w, t = _data(n=60)
     fast = dict(regressor="mlp-lbfgs", regressor_options={"max_iter": 20}, input_names=cl.INPUT_NAMES)
-    static = cl.Surrogate.fit(X, w, t, p=3, target="static", seed=1, **fast)
+    static = cl.Surrogate.fit(X, w, t, p=3, kl={"target": "static"}, seed=1, **fast)
     m = browser.browser_model(static)
     assert m["target"] == {"name": "static", "coefficient": static.target.coefficient} and m["band"] is None
     Xn = np.random.default_rng(1).uniform(*static.domain, size=(10, 5))
     assert explorer.agreement(static.predict(Xn), browser.evaluate(m, Xn)) < 1e-13
-    ens = cl.surrogate.Ensemble.fit(X, w, t, 3, n_members=3, seed=2, target=cl.surrogate.StaticTarget(), **fast)
+    ens = cl.surrogate.Ensemble.fit(X, w, t, 3, n_members=3, seed=2, kl={"target": cl.surrogate.StaticTarget()}, **fast)
     m = json.loads(browser.browser_json(ens))
     assert len(m["networks"]) == 3 and m["band"] == {"level": 0.95, "z": ens.z, "scale": ens.scale}
     for ref, got in zip(ens.predict(Xn, return_band=True, warn=False), browser.evaluate(m, Xn, band=True)):

@@ -304,3 +304,32 @@ def test_parallel_restarts_give_the_same_surrogate():
     assert np.array_equal(a.regressor.theta, b.regressor.theta)
     with pytest.raises(ValueError, match="n_jobs"):
         Surrogate.fit(X, curves, t, p=2, regressor="lm-mlp", regressor_options=dict(n_jobs=0, **kw))
+
+
+# ------------------------------------------------------------------ the KL choices in one record (issue 30)
+def test_fit_takes_its_kl_choices_in_one_record():
+    import inspect
+
+    from cranelib.surrogate import Ensemble, KLOptions
+
+    assert len(inspect.signature(Surrogate.fit).parameters) <= 10
+    X, C, t = make_data(40, 3, nt=31)
+    a = Surrogate.fit(X, C, t, p=2, regressor="rbf", kl={"target": "static", "weights": "none"},
+                         input_names=INPUT_NAMES)
+    b = Surrogate.fit(X, C, t, p=2, regressor="rbf", kl=KLOptions(target="static", weights="none"),
+                         input_names=INPUT_NAMES)
+    assert a.target.name == b.target.name == "static"
+    np.testing.assert_array_equal(a.predict(X, warn=False), b.predict(X, warn=False))
+    shared = KLExpansion.fit(C, t)
+    c, d = (Surrogate.fit(X, C, t, p=2, regressor="rbf", kl=k) for k in (shared, {"fitted": shared}))
+    assert c.kl is d.kl is shared
+    with pytest.raises(ValueError, match=r"^kl has unknown key 'target_name'; allowed: target, weights, fitted$"):
+        Surrogate.fit(X, C, t, p=2, regressor="rbf", kl={"target_name": "static"})
+    with pytest.raises(ValueError, match=r"^kl = 'static' is invalid; allowed: None, a KLOptions"):
+        Surrogate.fit(X, C, t, p=2, regressor="rbf", kl="static")
+    with pytest.raises(ValueError, match=r"^target = 'quasi' is invalid"):
+        KLOptions(target="quasi")
+    with pytest.raises(ValueError, match=r"^kl = a KLExpansion that was not fitted on these curves"):
+        Surrogate.fit(X, C, t, p=2, regressor="rbf", kl=KLExpansion.fit(C[:-1], t))
+    with pytest.raises(ValueError, match=r"^kl fitted cannot be given to Ensemble.fit"):
+        Ensemble.fit(X, C, t, 2, n_members=2, regressor="rbf", kl={"fitted": shared})

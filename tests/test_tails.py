@@ -5,6 +5,7 @@ import numpy as np
 from _npz import rewrite_npz
 import pytest
 
+from cranelib.kl.expansion import KLExpansion
 from cranelib.physics.params import INPUT_NAMES, CraneParams
 from cranelib.physics.qoi import static_midspan_deflection
 from cranelib.surrogate import Surrogate
@@ -36,7 +37,7 @@ def data():
 @pytest.fixture(scope="module")
 def static_rbf(data):
     X, C, t = data
-    return Surrogate.fit(X, C, t, p=1, regressor="rbf", target="static", input_names=INPUT_NAMES)
+    return Surrogate.fit(X, C, t, p=1, regressor="rbf", kl={"target": "static"}, input_names=INPUT_NAMES)
 
 
 # ------------------------------------------------------------------------------ target
@@ -56,14 +57,14 @@ def test_static_target_is_the_curve_fit_of_the_scaled_curves():
     X, C, t = scaled_data(60, 1, modes=2)
     s = StaticTarget().scale(X)[:, None]
     Xn = MEANS * (1.0 + 0.05 * np.random.default_rng(5).standard_normal((7, 5)))
-    a = Surrogate.fit(X, C, t, p=2, regressor="rbf", target="static")
-    b = Surrogate.fit(X, C / s, t, p=2, regressor="rbf", target="curve")
+    a = Surrogate.fit(X, C, t, p=2, regressor="rbf", kl={"target": "static"})
+    b = Surrogate.fit(X, C / s, t, p=2, regressor="rbf", kl={"target": "curve"})
     assert np.array_equal(a.predict(Xn), b.predict(Xn) * a.target.scale(Xn)[:, None])
     assert np.allclose(a.target.scale(Xn), static_midspan_deflection(Xn), rtol=1e-14, atol=0)
     assert np.array_equal(a.predict_eta(Xn), b.predict_eta(Xn))
     # another girder: L and g from a CraneParams
     base = CraneParams(L=12.0)
-    c = Surrogate.fit(X, C, t, p=2, regressor="rbf", target=StaticTarget(base))
+    c = Surrogate.fit(X, C, t, p=2, regressor="rbf", kl={"target": StaticTarget(base)})
     assert c.target.coefficient == pytest.approx(8.0 * a.target.coefficient, rel=1e-15)
     assert np.allclose(c.predict(Xn), a.predict(Xn), rtol=1e-9, atol=1e-12)  # the scale cancels out
 
@@ -102,18 +103,18 @@ def test_target_file_format_round_trip_and_older_versions(data, static_rbf, tmp_
 def test_bad_target_options_are_one_line_errors(data):
     X, C, t = data
     with pytest.raises(ValueError, match=r"^target = 'quasi' is invalid; allowed: 'curve', 'static'"):
-        Surrogate.fit(X, C, t, p=1, regressor="rbf", target="quasi")
+        Surrogate.fit(X, C, t, p=1, regressor="rbf", kl={"target": "quasi"})
     with pytest.raises(ValueError, match=r"^target = 'static' needs the crane's 5 input columns .* got 3"):
-        Surrogate.fit(X[:, :3], C, t, p=1, regressor="rbf", target="static")
+        Surrogate.fit(X[:, :3], C, t, p=1, regressor="rbf", kl={"target": "static"})
     Xneg = X.copy()
     Xneg[4, 0] = -1.0
     with pytest.raises(ValueError, match=r"^X\[4\] has EI = -1.0 N·m²; allowed range with target = 'static'"):
-        Surrogate.fit(Xneg, C, t, p=1, regressor="rbf", target="static")
+        Surrogate.fit(Xneg, C, t, p=1, regressor="rbf", kl={"target": "static"})
     with pytest.raises(ValueError, match=r"^coefficient = -2 is invalid; allowed range: 0 < coefficient"):
         StaticTarget(coefficient=-2)
     with pytest.raises(ValueError, match=r"^base = 3 is invalid"):
         make_target(StaticTarget(3))
-    sur = Surrogate.fit(X, C, t, p=1, regressor="pce", regressor_options={"max_degree": 1}, target="static")
+    sur = Surrogate.fit(X, C, t, p=1, regressor="pce", regressor_options={"max_degree": 1}, kl={"target": "static"})
     with pytest.raises(ValueError, match=r"^target = 'static': the chaos describes the scaled curve"):
         sur.sobol_indices()
 
@@ -126,7 +127,7 @@ def test_fit_and_predict_check_a_row_the_same_way(data, static_rbf):
     Xneg[4, 2] = -10.0  # m_c < 0, the static deflection still positive
     msg = r"^X row 4: m_c = -10.0 kg is invalid; allowed range: m_c > 0"
     with pytest.raises(ValueError, match=msg):
-        Surrogate.fit(Xneg, C, t, p=1, regressor="rbf", target="static", input_names=INPUT_NAMES)
+        Surrogate.fit(Xneg, C, t, p=1, regressor="rbf", kl={"target": "static"}, input_names=INPUT_NAMES)
     with pytest.raises(ValueError, match=msg):
         static_rbf.predict(Xneg)
 
@@ -140,8 +141,8 @@ def test_a_row_without_a_positive_static_deflection_is_named_at_fit_and_at_predi
     Xbad[7, 2:4] = [m_c, 97.9]
     msg = rf"^X\[7\] \(EI = .*, m_c = {m_c}, m_p = 97.9, l = .*\) has the static deflection .* = {s} m \(1 such row"
     with pytest.raises(ValueError, match=msg):
-        Surrogate.fit(Xbad, C, t, p=1, regressor="rbf", target="static")
-    fitted = Surrogate.fit(X, C, t, p=1, regressor="rbf", target="static")  # default names: no crane-input check
+        Surrogate.fit(Xbad, C, t, p=1, regressor="rbf", kl={"target": "static"})
+    fitted = Surrogate.fit(X, C, t, p=1, regressor="rbf", kl={"target": "static"})  # default names: no crane-input check
     with pytest.raises(ValueError, match=msg):
         fitted.predict(Xbad)
 
@@ -150,7 +151,7 @@ def test_a_row_without_a_positive_static_deflection_is_named_at_fit_and_at_predi
 @pytest.fixture(scope="module")
 def ensemble(data):
     X, C, t = scaled_data(120, 2, modes=2)
-    return Ensemble.fit(X, C, t, p=2, n_members=3, calibration=0.25, seed=3, target="static",
+    return Ensemble.fit(X, C, t, p=2, n_members=3, calibration=0.25, seed=3, kl={"target": "static"},
                         regressor="mlp-lbfgs", regressor_options=dict(hidden=(6,), max_iter=60))
 
 
@@ -186,7 +187,7 @@ def test_band_scale_hits_the_stated_level():
 def test_bad_ensemble_options_are_one_line_errors(data):
     X, C, t = data
     for kw, msg in ((dict(n_members=1), r"^n_members = 1 is invalid"), (dict(calibration=0.7), r"^calibration = 0.7"),
-                    (dict(level=1.5), r"^level = 1.5"), (dict(kl=None), r"^kl cannot be given"),
+                    (dict(level=1.5), r"^level = 1.5"), (dict(kl={"fitted": KLExpansion.fit(C, t)}), r"^kl fitted cannot be given"),
                     (dict(calibration=0.01), r"^calibration = 0.01 of 60 rows gives 1 rows")):
         with pytest.raises(ValueError, match=msg):
             Ensemble.fit(X, C, t, p=1, regressor="rbf", **kw)

@@ -142,7 +142,7 @@ def run_pipeline(profile: str = "paper", *, seed: int = 2023, crane: dict | None
     net = LMMLPRegressor(hidden=tuple(s["hidden"]), activation=s["activation"], trainer="lm", epochs=s["epochs"],
                          restarts=s["restarts"])
     sur = Surrogate.fit(X[train_idx], curves[train_idx], t, p=s["p"], regressor=net, input_names=INPUT_NAMES,
-                        seed=seed, kl_weights=s["kl_weights"])
+                        seed=seed, kl={"weights": s["kl_weights"]})
     t_train = time.perf_counter() - t0
     X1000 = sample_inputs(1000, seed=seed + 2, mean=base, sigma=sigma)
     sur.predict(X1000, warn=False)  # timing only: the extrapolation warning is for the held-out check

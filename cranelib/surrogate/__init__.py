@@ -2,6 +2,7 @@
 
 - :mod:`.surrogate`: :class:`Surrogate` (fit, predict, save, load) and :class:`ExtrapolationWarning`;
 - :mod:`.target`: what the KL expansion describes: the curves, or the curves divided by their static deflection;
+- :mod:`.kl_options`: :class:`KLOptions`, the KL choices of a fit in one record (target, weights, a shared fit);
 - :mod:`.ensemble`: :class:`Ensemble`, several seeds of a surrogate with a calibrated pointwise band;
 - :mod:`.band`: the band shared by the ensemble and the ``gp`` surrogate's posterior (scale, level, coverage);
 - :mod:`.fileformat`: the safe ``.npz`` file format of a surrogate;
@@ -17,8 +18,9 @@ require("torch", "surrogates", "cranelib.surrogate")
 from .surrogate import ExtrapolationWarning, Surrogate
 from .regressors import REGRESSORS, FormatError, Regressor, make_regressor
 from .target import TARGETS, StaticTarget
+from .kl_options import KLOptions
 from .ensemble import Ensemble
 from .from_simulator import SimulatorFit, fit_simulator
 
 __all__ = ["Surrogate", "ExtrapolationWarning", "FormatError", "REGRESSORS", "Regressor", "make_regressor",
-           "TARGETS", "StaticTarget", "Ensemble", "SimulatorFit", "fit_simulator"]
+           "TARGETS", "StaticTarget", "KLOptions", "Ensemble", "SimulatorFit", "fit_simulator"]

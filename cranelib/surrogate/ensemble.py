@@ -25,7 +25,7 @@ from ..kl.expansion import KLExpansion
 from . import fileformat
 from .band import band_level, band_scale, coverage, running_mean_std, z_of
 from .surrogate import Surrogate
-from .target import make_target
+from .kl_options import KLOptions, as_kl_options
 
 __all__ = ["Ensemble", "band_scale", "coverage"]
 
@@ -108,8 +108,9 @@ class Ensemble:
         seed : int
             Seeds the calibration rows and the members.
         **fit_options
-            Passed to every :meth:`Surrogate.fit` (``regressor``, ``regressor_options``, ``target``,
-            ``kl_weights``, ``input_names``, ``split``); not ``kl`` or ``seed``.
+            Passed to every :meth:`Surrogate.fit` (``regressor``, ``regressor_options``, ``input_names``, ``split``,
+            ``kl``: its ``target`` and ``weights``, e.g. ``kl={"target": "static"}``; the ensemble fits the one
+            expansion its members share, so not ``kl``'s ``fitted``); not ``seed``.
 
         Returns
         -------
@@ -119,9 +120,10 @@ class Ensemble:
         calibration = as_real("calibration", calibration, 0.0, 0.5)
         level = as_real("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
         seed = as_positive_int("seed", seed, 0)
-        for bad in ("kl", "seed"):
-            if bad in fit_options:
-                raise ValueError(f"{bad} cannot be given to Ensemble.fit; allowed: the other Surrogate.fit options")
+        options = as_kl_options(fit_options.pop("kl", None))
+        if options.fitted is not None:
+            raise ValueError("kl fitted cannot be given to Ensemble.fit; allowed: kl's target and weights (the "
+                             "ensemble fits the expansion its members share)")
         X = as_2d_finite("X", X)
         curves = as_2d_finite("curves", curves)
         if curves.shape[0] != X.shape[0]:
@@ -134,13 +136,14 @@ class Ensemble:
                              "rows (a larger share or more rows), or calibration = 0")
         perm = np.random.default_rng(ss_rows).permutation(n)
         cal, train = np.sort(perm[:n_cal]), np.sort(perm[n_cal:])
-        target = make_target(fit_options.pop("target", "curve"))
+        target = options.target
         target.check_inputs(X.shape[1])
         s = target.scale(X[train])
         scaled = curves[train] if s is None else curves[train] / s[:, None]
-        kl = KLExpansion.fit(scaled, t, weights=fit_options.pop("kl_weights", "trapezoid"))
+        kl = KLExpansion.fit(scaled, t, weights=options.weights)
         seeds = [int(v) for v in ss_members.generate_state(n_members)]
-        members = [Surrogate.fit(X[train], curves[train], t, p, seed=sd, kl=kl, target=target, **fit_options)
+        shared = KLOptions(target=target, weights=options.weights, fitted=kl)
+        members = [Surrogate.fit(X[train], curves[train], t, p, seed=sd, kl=shared, **fit_options)
                    for sd in seeds]
         ens = cls(members, 1.0, level)
         if n_cal:

@@ -39,7 +39,7 @@ def fit_simulator(simulator, X, p: int = 10, **options) -> SimulatorFit:
     p : int
         KL truncation order.
     **options
-        Passed to :meth:`Surrogate.fit` (``regressor``, ``regressor_options``, ``seed``, ``target``, ...);
+        Passed to :meth:`Surrogate.fit` (``regressor``, ``regressor_options``, ``seed``, ``kl``, ...);
         ``input_names`` is the simulator's.
 
     Returns

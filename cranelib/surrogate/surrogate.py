@@ -17,9 +17,9 @@ others (``"mlp-lbfgs"``, ``"gp"``, ``"pce"``, ``"rbf"``) replace steps 2–4 by 
 inputs) raise an :class:`ExtrapolationWarning` naming the columns; :meth:`Surrogate.outside_domain`
 gives the flags.
 
-With ``target="static"`` (:mod:`cranelib.surrogate.target`) steps 1–5 work on each curve divided by its
+With ``kl={"target": "static"}`` (:mod:`cranelib.surrogate.target`) steps 1–5 work on each curve divided by its
 configuration's static midspan deflection ``(m_c + m_p) g L³ / (48 EI)``, and the prediction is multiplied
-back; the default ``target="curve"`` is the paper's surrogate, unchanged. :class:`cranelib.surrogate.Ensemble`
+back; the default target ``"curve"`` is the paper's surrogate, unchanged. :class:`cranelib.surrogate.Ensemble`
 gives a prediction with a calibrated band from several seeds.
 
 A fitted surrogate is saved to a plain ``.npz`` file that holds only numeric and string arrays
@@ -40,6 +40,7 @@ from .band import band_level, band_scale, coverage, z_of
 from .browser import browser_json
 from .fileformat import load as _load, save as _save
 from .regressors import Regressor, check_split, fit_on_rows, make_regressor
+from .kl_options import as_kl_options
 from .target import CurveTarget, Target, make_target
 
 __all__ = ["Surrogate", "ExtrapolationWarning"]
@@ -50,18 +51,6 @@ class ExtrapolationWarning(UserWarning):
 
 
 # ------------------------------------------------------------------------------ helpers
-def _kl_for(kl, curves, t, kl_weights):
-    """``kl`` checked against ``curves`` (its sample count, grid and mean), or a new fit."""
-    if kl is None:
-        return KLExpansion.fit(curves, t, weights=kl_weights)
-    if (not isinstance(kl, KLExpansion) or kl.n_samples != curves.shape[0] or kl.nt != curves.shape[1]
-            or not np.array_equal(kl.t, np.asarray(t, dtype=np.float64))
-            or not np.allclose(kl.mean, curves.mean(axis=0), rtol=1e-10, atol=0.0)):
-        raise ValueError("kl = a KLExpansion that was not fitted on these curves; allowed: None or "
-                         "KLExpansion.fit(curves, t)")
-    return kl
-
-
 def _mode_shares(eta_err, lam):
     """Share of each KL mode in the (weighted) squared curve error ``sum_i lambda_i sum_n e_ni²``."""
     per = lam * np.sum(eta_err ** 2, axis=0)
@@ -364,7 +353,7 @@ class Surrogate:
     # ------------------------------------------------------------------ fit
     @classmethod
     def fit(cls, X, curves, t, p: int = 10, *, regressor="lm-mlp-fast", regressor_options=None, split=None,
-            seed=2023, kl_weights="trapezoid", input_names=None, kl=None, target="curve") -> "Surrogate":
+            seed=2023, input_names=None, kl=None) -> "Surrogate":
         """Fit the KL expansion and train the regressor of its coordinates.
 
         Parameters
@@ -393,20 +382,14 @@ class Surrogate:
         seed : int
             Seeds the random split and the regressor's own draws (network initialization). The same seed
             reproduces the fit exactly.
-        kl_weights : {"trapezoid", "none", None} or array_like
-            Quadrature weights of the KL inner product, see :class:`cranelib.kl.KLExpansion`.
         input_names : sequence of str, optional
             Column names of ``X`` (the crane's: :data:`cranelib.INPUT_NAMES`); default ``x0, x1, ...``.
-        kl : KLExpansion, optional
-            The expansion already fitted on exactly these ``curves`` (with these ``kl_weights``), to share one
-            fit between several regressors; checked by its sample count, grid and mean curve (with
-            ``target = "static"``: fitted on the scaled curves).
-        target : {"curve", "static"} or cranelib.surrogate.target.Target
-            What the KL expansion and the regressor learn (:mod:`cranelib.surrogate.target`). ``"curve"``
-            (default): the curves, as the paper. ``"static"``: each curve divided by its configuration's
-            static midspan deflection ``(m_c + m_p) g L³ / (48 EI)`` (the paper's ``L`` and ``g``;
-            ``StaticTarget(base)`` for another girder), the prediction multiplied back; needs the crane's
-            five input columns.
+        kl : KLOptions, dict, KLExpansion or None
+            The KL choices in one record (:class:`cranelib.surrogate.KLOptions`): ``target`` (``"curve"``, the
+            default and the paper's; ``"static"``: the curves divided by their static deflection), ``weights`` (the
+            quadrature, default ``"trapezoid"``) and ``fitted`` (an expansion already fitted on exactly these scaled
+            curves, to share one fit); e.g. ``kl={"target": "static"}``. A fitted ``KLExpansion`` alone is
+            ``KLOptions(fitted=kl)``.
 
         Returns
         -------
@@ -418,7 +401,8 @@ class Surrogate:
         the split. Normalizations use the training rows only.
         """
         reg = make_regressor(regressor, regressor_options)
-        target = make_target(target)
+        options = as_kl_options(kl)
+        target = options.target
         X = as_2d_finite("X", X)
         curves = as_2d_finite("curves", curves)
         if curves.shape[0] != X.shape[0]:
@@ -433,7 +417,7 @@ class Surrogate:
         s = target.scale(X)
         if s is not None:
             curves = curves / s[:, None]
-        kl = _kl_for(kl, curves, t, kl_weights)
+        kl = options.expansion(curves, t)
         if p > kl.rank:
             raise ValueError(
                 f"p = {p} is out of range; allowed range: 1 <= p <= KL rank = {kl.rank} "

@@ -93,7 +93,7 @@ def static_ensemble(R, train_idx, base, seed: int, variant: str = ENSEMBLE_VARIA
         raise ValueError(f"variant = {variant!r} is invalid; allowed: a static-target ensemble on the raw inputs")
     return Ensemble.fit(R.X[train_idx], R.displacement[train_idx], R.t, v.p, n_members=v.n_members,
                         calibration=v.calibration, seed=seed, regressor=v.regressor,
-                        regressor_options=dict(v.regressor_options), target=StaticTarget(base),
+                        regressor_options=dict(v.regressor_options), kl={"target": StaticTarget(base)},
                         input_names=INPUT_NAMES)
 
 

@@ -303,7 +303,7 @@ def _fit(variant: Variant, X, C, t, seed, base) -> _Model:
     if variant.features == "physical":
         s = make_target(target).scale(X)
         X, C, target = physical_features(X, base), (C if s is None else C / s[:, None]), "curve"
-    kw = dict(regressor=variant.regressor, regressor_options=dict(variant.regressor_options), target=target)
+    kw = dict(regressor=variant.regressor, regressor_options=dict(variant.regressor_options), kl={"target": target})
     with warnings.catch_warnings(), one_blas_thread():
         warnings.simplefilter("ignore", UserWarning)
         if variant.n_members > 1:
