@@ -7,8 +7,10 @@ book's shapes: a network of four hidden layers of 10 on p = 10 KL coordinates an
 paper's crane (1501 time steps, 10 modes). In headless Chromium, at each throttling rate, ``--updates`` updates
 with new inputs each (every field changed, then the page's ``update``, then a forced layout), timed with
 ``performance.now()`` inside the page; the record holds the median and the maximum, and the median of each part
-(the solver, the surrogates, drawing and the rest). The peer in the same run is the same update unthrottled.
-The budget: the throttled median under 50 ms.
+(the solver, the surrogates, drawing, the layout and the rest). The peer in the same run is the same update
+unthrottled. The budget: the throttled median under 50 ms. On a machine shared with other work the wall clock
+inside the page counts the time the browser waits for a core: the record holds the load averages, and the
+minimum beside the median.
 
 Measured (2026-12-25, AMD EPYC, 2 cores shared with other work, load average 4 to 8, headless Chromium; 41 updates):
 see the newest ``benchmarks/results/bench_explorer_*.json``; the run that went with this change gave a throttled
@@ -101,8 +103,8 @@ def main():
         for rate in (1, 4):
             driver.execute_cdp_cmd("Emulation.setCPUThrottlingRate", {"rate": rate})
             out = driver.execute_script(TIME, X.tolist())
-            rec["rates"][str(rate)] = {k: {"median_ms": float(np.median(v)), "max_ms": float(np.max(v))}
-                                       for k, v in out.items()}
+            rec["rates"][str(rate)] = {k: {"median_ms": float(np.median(v)), "min_ms": float(np.min(v)),
+                                           "max_ms": float(np.max(v))} for k, v in out.items()}
         driver.execute_cdp_cmd("Emulation.setCPUThrottlingRate", {"rate": 1})
     finally:
         driver.quit()
@@ -112,10 +114,11 @@ def main():
     rec["throttled_over_unthrottled"] = slow / fast
     rec["within_budget"] = slow < BUDGET_MS
     for rate, parts in rec["rates"].items():
-        print(f"CPU throttled {rate}x: " + ", ".join(f"{k} {v['median_ms']:.2f} ms (max {v['max_ms']:.1f})"
-                                                     for k, v in parts.items()))
-    print(f"one update, throttled 4x: median {slow:.1f} ms ({'within' if slow < BUDGET_MS else 'over'} the "
-          f"{BUDGET_MS:g} ms budget); {slow / fast:.2f} x the unthrottled {fast:.1f} ms")
+        print(f"CPU throttled {rate}x: " + ", ".join(f"{k} {v['median_ms']:.2f} ms (min {v['min_ms']:.1f}, max "
+                                                     f"{v['max_ms']:.1f})" for k, v in parts.items()))
+    print(f"one update, throttled 4x: median {slow:.1f} ms (min {rec['rates']['4']['update']['min_ms']:.1f}; "
+          f"{'within' if slow < BUDGET_MS else 'over'} the {BUDGET_MS:g} ms budget); {slow / fast:.2f} x the "
+          f"unthrottled {fast:.1f} ms; load average {rec['machine']['load_average_start'][0]:.1f} at the start")
     if not a.no_json:
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
         path = ROOT / "benchmarks" / "results" / f"bench_explorer_{stamp}.json"
