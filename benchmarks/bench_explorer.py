@@ -10,11 +10,15 @@ with new inputs each (every field changed, then the page's ``update``, then a fo
 (the solver, the surrogates, drawing, the layout and the rest). The peer in the same run is the same update
 unthrottled. The budget: the throttled median under 50 ms. On a machine shared with other work the wall clock
 inside the page counts the time the browser waits for a core: the record holds the load averages, and the
-minimum beside the median.
+minimum beside the median, and the renderer processes' CPU time per update (``psutil``; it does not count waiting
+for a core): four times the unthrottled one is what the update costs on a CPU four times slower, whatever the load.
 
-Measured (2026-12-25, AMD EPYC, 2 cores shared with other work, load average 4 to 8, headless Chromium; 41 updates):
-see the newest ``benchmarks/results/bench_explorer_*.json``; the run that went with this change gave a throttled
-median of {throttled} (unthrottled {unthrottled}).
+Measured (2026-12-25, AMD EPYC, 2 cores shared with other work, load average 6.5, headless Chromium 61 updates;
+``benchmarks/results/bench_explorer_20261225T143113Z.json``): throttled 4x, one update took 18.6 ms (median; at
+most 37.9 ms), unthrottled 2.6 ms; of the throttled median the solver 4.2 ms, the surrogates 1.1 ms, the drawing
+5.1 ms, the layout 6.8 ms; the renderer's CPU time 4.4 ms per unthrottled update (17.7 ms at a quarter of the
+speed). At a load average of 12 to 15 the same run gave throttled medians of 74 to 132 ms: the waiting for a core,
+not the page's work (the CPU time per update stayed at 4 to 7 ms).
 
 Run: ``python benchmarks/bench_explorer.py [--updates 41]``; the record goes to
 ``benchmarks/results/bench_explorer_<UTC time>.json``.
@@ -74,6 +78,22 @@ def page_html() -> str:
     return explorer.standalone_html(doc), sur.domain, len(doc.encode())
 
 
+def renderer_cpu_s(driver) -> float:
+    """CPU seconds (user + system) used so far by the browser's renderer processes (the page's script and layout)."""
+    import psutil
+
+    root = psutil.Process(driver.service.process.pid)
+    total = 0.0
+    for p in root.children(recursive=True):
+        try:
+            if any(a == "--type=renderer" for a in p.cmdline()):
+                t = p.cpu_times()
+                total += t.user + t.system
+        except psutil.Error:
+            pass
+    return total
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--updates", type=int, default=41)
@@ -102,7 +122,10 @@ def main():
         driver.execute_script(TIME, X[:5].tolist())  # warm the page's compiled code
         for rate in (1, 4):
             driver.execute_cdp_cmd("Emulation.setCPUThrottlingRate", {"rate": rate})
+            c0 = renderer_cpu_s(driver)
             out = driver.execute_script(TIME, X.tolist())
+            cpu_ms = 1e3 * (renderer_cpu_s(driver) - c0) / len(X)
+            rec.setdefault("renderer_cpu_ms_per_update", {})[str(rate)] = cpu_ms
             rec["rates"][str(rate)] = {k: {"median_ms": float(np.median(v)), "min_ms": float(np.min(v)),
                                            "max_ms": float(np.max(v))} for k, v in out.items()}
         driver.execute_cdp_cmd("Emulation.setCPUThrottlingRate", {"rate": 1})
@@ -113,6 +136,9 @@ def main():
     slow, fast = rec["rates"]["4"]["update"]["median_ms"], rec["rates"]["1"]["update"]["median_ms"]
     rec["throttled_over_unthrottled"] = slow / fast
     rec["within_budget"] = slow < BUDGET_MS
+    cpu = rec["renderer_cpu_ms_per_update"]["1"]
+    rec["phone_estimate_ms"] = 4 * cpu
+    print(f"renderer CPU per update (unthrottled): {cpu:.2f} ms, so {4 * cpu:.1f} ms on a CPU 4x slower")
     for rate, parts in rec["rates"].items():
         print(f"CPU throttled {rate}x: " + ", ".join(f"{k} {v['median_ms']:.2f} ms (min {v['min_ms']:.1f}, max "
                                                      f"{v['max_ms']:.1f})" for k, v in parts.items()))

@@ -495,9 +495,9 @@
         line1("Solver", "u_max " + fmt(u0 * scale, 3) + " " + unit + " at t = " + fmt(t[ks], 3) + " s" +
               (range.length ? " (outside the model's range: " + range.join(", ") + ")" : "") +
               (res.warn ? " (" + res.warn + ")" : ""));
-        api.u = {solver: u0, surrogates: us, diff: us.map(u => (u - u0) / u0)};
+        api.u = {solver: u0, surrogates: us, diff: us.map(u => u0 > 0 ? (u - u0) / u0 : NaN)};
         surs.forEach((s, i) => {
-          const v = verdict(api.u.diff[i]);
+          const v = u0 > 0 ? verdict(api.u.diff[i]) : {text: "no relative difference (the solver's peak is not downward)", unsafe: false};
           let text = "u_max " + fmt(us[i] * scale, 3) + " " + unit + ", " + v.text;
           if (preds[i].hi) {
             const lo = preds[i].lo[argmax(preds[i].lo)], hi = preds[i].hi[argmax(preds[i].hi)];
