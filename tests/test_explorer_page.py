@@ -144,3 +144,17 @@ def test_page_json_checks_the_grid_and_carries_the_crane(models):
         sbrowser.solver_model(BASE, scheme="paper")
     with pytest.raises(ValueError, match="models is empty"):
         explorer.page_json([], BASE)
+
+
+@pytest.mark.parametrize("crane", [dict(L=8.0, v=0.5, theta0=0.05, dtheta0=0.02, n_modes=6, dt=0.02),
+                                   dict(L=4.0, v=1.0, g=9.5, theta0=-0.3, n_modes=14, dt=0.005)],
+                         ids=["longer-swinging", "short-fast-large-swing"])
+def test_the_page_solver_on_other_cranes(page, crane):
+    base = BASE.replace(**crane)
+    sol = sbrowser.solver_model(base)
+    X = cl.sample_inputs(4, seed=11, mean=base)
+    got = page.execute_script("const tab = CraneExplorer.solverSetup(arguments[0]);"
+                              "return arguments[1].map(x => Array.from(CraneExplorer.simulate(tab, x).w));", sol, X.tolist())
+    for x, g in zip(X, got):
+        ref = cl.simulate(base.with_inputs(x), scheme="implicit").displacement
+        assert _rel(ref, g) <= 1e-9
