@@ -4,8 +4,9 @@
 whole curve and u_max, to 1e-9 relative; measured: bit for bit, 0.0), the surrogates equal ``predict`` (the
 ensemble's band too), and the verdict comes from their difference in u_max.
 
-How long one update takes (surrogates + solver + drawing, CPU throttled 4x in Chromium's DevTools protocol) is
-measured by ``benchmarks/bench_explorer.py``, not asserted here (speed is measured in benchmarks).
+How long one update takes (surrogates + solver + drawing + layout, CPU throttled 4x in Chromium's DevTools
+protocol) is measured by ``benchmarks/bench_explorer.py``, not asserted here (speed is measured in benchmarks):
+18.6 ms median of 61 updates, at most 37.9 ms, against the 50 ms budget (2026-12-25, 2 shared cores, load 6.5).
 """
 
 from __future__ import annotations
@@ -143,3 +144,17 @@ def test_page_json_checks_the_grid_and_carries_the_crane(models):
         sbrowser.solver_model(BASE, scheme="paper")
     with pytest.raises(ValueError, match="models is empty"):
         explorer.page_json([], BASE)
+
+
+@pytest.mark.parametrize("crane", [dict(L=8.0, v=0.5, theta0=0.05, dtheta0=0.02, n_modes=6, dt=0.02),
+                                   dict(L=4.0, v=1.0, g=9.5, theta0=-0.3, n_modes=14, dt=0.005)],
+                         ids=["longer-swinging", "short-fast-large-swing"])
+def test_the_page_solver_on_other_cranes(page, crane):
+    base = BASE.replace(**crane)
+    sol = sbrowser.solver_model(base)
+    X = cl.sample_inputs(4, seed=11, mean=base)
+    got = page.execute_script("const tab = CraneExplorer.solverSetup(arguments[0]);"
+                              "return arguments[1].map(x => Array.from(CraneExplorer.simulate(tab, x).w));", sol, X.tolist())
+    for x, g in zip(X, got):
+        ref = cl.simulate(base.with_inputs(x), scheme="implicit").displacement
+        assert _rel(ref, g) <= 1e-9
