@@ -48,7 +48,7 @@ def models():
         fast = dict(regressor="mlp-lbfgs", regressor_options={"max_iter": 30}, input_names=cl.INPUT_NAMES)
         sur = cl.Surrogate.fit(X, R.displacement, R.t, p=4, seed=1, **fast)
         ens = cl.surrogate.Ensemble.fit(X, R.displacement, R.t, 4, n_members=3, seed=1,
-                                        target=cl.surrogate.StaticTarget(BASE), **fast)
+                                        kl={"target": cl.surrogate.StaticTarget(BASE)}, **fast)
     return [("network", sur), ("static ensemble", ens)]
 
 
