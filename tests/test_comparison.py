@@ -7,6 +7,7 @@ from scipy.stats import norm
 
 import cranelib as cl
 from cranelib.studies import comparison as cmp
+from cranelib.studies.comparison import study as cmp_study
 from cranelib.studies.comparison.study import _streams
 from cranelib.inputs import DESIGNS, design_inputs
 
@@ -156,7 +157,7 @@ def test_studies_check_every_name_before_simulating(monkeypatch, study, setup, k
     def no_simulation(*a, **k):
         raise AssertionError("simulated before the names were checked")
 
-    monkeypatch.setattr(cmp, "_simulate", no_simulation)
+    monkeypatch.setattr(cmp_study, "_simulate", no_simulation)
     with pytest.raises(ValueError, match=match):
         study(setup=cmp.ComparisonSetup(**setup), **kw)
 
