@@ -24,7 +24,7 @@ $(STAMP): environment/requirements.txt pyproject.toml
 	@touch $(STAMP)
 
 $(WARM): $(STAMP) $(KERNEL_SOURCES)
-	@echo "compiling the solver into numba's cache (once per install or upgrade, ~20 s)"
+	@echo "compiling the solver into numba's cache (once per install, and after an upgrade of its sources)"
 	$(PY) -c "import cranelib; cranelib.warmup()"
 	@touch $(WARM)
 

@@ -228,13 +228,14 @@ def _first_minute(rec: dict) -> list[str]:
         key = f"{who}.{sc}."
         if key + "simulate_s" not in m:
             return ""
-        return (f"{_t(m[key + 'simulate_s'])} + {_t(m[key + 'batch_s'])} (load {m[key + 'load_1min']:.1f})")
+        return (f"import {_t(m[key + 'import_s'])}, simulate {_t(m[key + 'simulate_s'])}, batch "
+                f"{_t(m[key + 'batch_s'])} (load {m[key + 'load_1min']:.1f})")
 
     imp = rec["importtime"]
     peer = f"{before}: {_t(imp['peer']['cranelib_s'])}" if "peer" in imp else ""
     rows.append(f"| `import cranelib` (`python -X importtime`, median of {imp['after']['runs']}; load "
                 f"{imp['after']['load_1min']:.1f}) | {_t(imp['after']['cranelib_s'])} | {peer} | |")
-    what = f"first `simulate` + first `simulate_batch` ({n} rows) in a fresh environment"
+    what = f"a new process: `import cranelib`, first `simulate`, first `simulate_batch` ({n} rows)"
     rows.append(f"| {what}, after the install's warm-up (`cranelib.warmup()`, {_t(m['after.install.warmup_s'])}) | "
                 f"{runs('after', 'after_install')}; a later process {runs('after', 'cached')} | {before}, no warm-up: "
                 f"cached {runs('peer', 'cached')} | |")

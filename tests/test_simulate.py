@@ -177,3 +177,16 @@ def test_batch_rows_are_independent_of_internal_chunks(monkeypatch):
     monkeypatch.setattr(simmod, "FIRST_CHUNK_WORK", 1.0)
     R = cl.simulate_batch(X, chunk_size=4)
     assert np.array_equal(R.theta, ref.theta) and np.array_equal(R.acceleration, ref.acceleration)
+
+
+def test_warmup_prepares_the_kernels_asked_for_and_refuses_unknown_ones():
+    times = cl.warmup(schemes=("implicit",), kernels=("simulate", "lanes"))
+    assert set(times) == {("simulate", "implicit"), ("lanes", "implicit"), "kl"}
+    assert all(v >= 0 for v in times.values())
+    from cranelib.physics import lanes, newmark
+
+    assert len(newmark.SINGLE[0].signatures) == 1 and len(lanes.KERNELS[0].signatures) == 1
+    with pytest.raises(ValueError, match=r"^schemes = \('explicit',\) is invalid: 'explicit'; allowed: any of implicit"):
+        cl.warmup(schemes=("explicit",))
+    with pytest.raises(ValueError, match=r"^kernels = 'fast' is invalid: 'fast'; allowed: any of simulate, lanes"):
+        cl.warmup(kernels="fast")

@@ -15,7 +15,9 @@ from .. import _jit
 from .schemes import SCHEMES
 
 #: What each kernel is, for the notice: (the call it serves, compile time on a quiet core in s per scheme code).
-#: Measured with numba 0.61 on one core of an AMD EPYC (2.25 GHz), an empty cache.
+#: Estimates (numba 0.61, AMD EPYC at 2.25 GHz, an empty cache): before the split both schemes took 4.9 s
+#: (simulate) and 11 s (simulate_batch) at load 0.7; the split's shares were measured at load 3.5 (implicit
+#: 13.4 s, then paper 6.6 s for simulate; 30.9 s and 18.1 s for simulate_batch). The notice scales them by the load.
 KINDS = {"single": ("simulate", (3.5, 2.0)), "batch": ("simulate_batch, kernel='reference'", (5.0, 3.0)),
          "lanes": ("simulate_batch", (8.0, 4.5))}
 _NAMES = {code: name for name, code in SCHEMES.items()}
