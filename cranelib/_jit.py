@@ -116,8 +116,9 @@ def call(disp, args, what: str, seconds: float):
             raise
         from numba.core.errors import NumbaError
 
+        # numba's typing error is a compilation error, unless it reports a callee's unreadable cache
         if isinstance(exc, NumbaError) and not any(w in str(exc) for w in ("pickle", "EOFError", "truncated")):
-            raise  # a compilation error, not an unreadable cache (a callee's load fails inside numba's typing)
+            raise
         removed = remove_cache_files(cache_folder(disp))
         if not removed:
             raise
