@@ -103,7 +103,14 @@ def test_ch11_box_verdict_like_for_like_and_within_its_words_whatever_the_number
                         "answers lie inside")
     # the issue's case: 0.0179 on the curves, 0.023 scaled, same training: a rise, not an improvement
     assert "and raise the DAF's distance from 0.018 to 0.023 (same training)" in v
-    assert v.endswith("Active learning matches direct importance sampling at 2 of 2 limits with at most 160 solver runs.")
+    assert v.endswith("Active learning matches direct importance sampling at all 2 limits with at most 160 solver runs.")
+    assert ch11.box_verdict(good, 0.004, True, [], _tails(0.1, 0.1), _rel()[:1]).endswith(
+        "matches direct importance sampling at its limit with at most 160 solver runs.")
+    # the page's case: the distribution missed, the ranking kept: one "but", never two
+    two_buts = ch11.box_verdict(ch11.answer_rows(_mc([0.5, 0.5], [0.5, 0.5], 0.5), None, None, a, a, ["EI", "l"]),
+                                0.021, True, [], _tails(0.036, 0.046), _rel())
+    assert two_buts.startswith("The surrogate misses u_max's distribution (KS 0.021) but keeps the input ranking; ")
+    assert two_buts.count(" but ") == 1
     assert "lower the DAF's distance from 0.05 to 0.023" in ch11.box_verdict(good, 0.004, True, [], _tails(0.05, 0.023), _rel())
     # the worst case: every answer outside, every kind named, still within the bound
     names = ["EI", "m_b", "m_c", "m_p", "l"]
@@ -113,7 +120,7 @@ def test_ch11_box_verdict_like_for_like_and_within_its_words_whatever_the_number
                              names)
     assert all(r[3] != "inside" for r in worst)
     w = ch11.box_verdict(worst, 0.5, False, names, _tails(0.0123456, 0.0654321, 0, 0), _rel(False))
-    assert w.startswith("The surrogate misses u_max's distribution (KS 0.5) and the input ranking, but 18 of its 18 "
+    assert w.startswith("The surrogate misses u_max's distribution (KS 0.5) and the input ranking; 18 of its 18 "
                         "answers lie outside")
     assert "exceedance at 2 of 2 limits, 4 quantiles, the rare limit, Sobol' indices of 5 inputs and the DAF "\
            "distribution." in w

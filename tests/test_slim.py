@@ -58,3 +58,22 @@ def test_slim_site_and_prune_mathjax(tmp_path):
     left = sorted(str(p.relative_to(mj)) for p in mj.rglob("*") if p.is_file())
     assert left == ["MathJax.js", "config/TeX-AMS_CHTML.js", "extensions/MathMenu.js", "fonts/HTML-CSS/TeX/woff/a.woff",
                     "jax/output/CommonHTML/jax.js"]
+
+
+def test_quantize_png_shrinks_a_plot_and_keeps_its_look(tmp_path):
+    import numpy as np
+    from matplotlib.figure import Figure
+    from PIL import Image
+
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
+    x = np.linspace(0, 10, 2000)
+    ax.plot(x, np.sin(3 * x) * np.exp(-x / 5), lw=1)
+    ax.fill_between(x, -0.5, 0.5, alpha=0.2)
+    path = tmp_path / "f.png"
+    fig.savefig(path, dpi=110)
+    before = np.asarray(Image.open(path).convert("RGB"), dtype=float)
+    saved = slim.quantize_png(path)
+    after = np.asarray(Image.open(path).convert("RGB"), dtype=float)
+    assert saved > 0 and Image.open(path).mode == "P"
+    assert before.shape == after.shape and np.abs(before - after).mean() < 2.0   # of 255: no visible change

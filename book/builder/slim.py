@@ -1,6 +1,7 @@
 """Page weight (issue 32: every page under 1.5 MB): after Sphinx, the site keeps of pydata-sphinx-theme's Font Awesome
-(1.49 MB of JavaScript on every page) only the icons its pages name, and drops the source maps nobody loads. The
-book still builds and reads offline: nothing is fetched from elsewhere.
+(1.49 MB of JavaScript on every page) only the icons its pages name, drops the source maps nobody loads and writes
+the figures as palette PNGs (:func:`quantize_png`). The book still builds and reads offline: nothing is fetched from
+elsewhere.
 
 :func:`used_icons` collects the ``fa-<name>`` classes of the HTML and of the theme's scripts; :func:`subset_fontawesome`
 keeps those entries of the icon tables of ``fontawesome.js`` (``var p={name:[width,height,aliases,unicode,path],...}``)
@@ -12,7 +13,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["used_icons", "subset_fontawesome", "slim_site", "STYLE_CLASSES"]
+__all__ = ["used_icons", "subset_fontawesome", "slim_site", "STYLE_CLASSES", "quantize_png", "prune_mathjax"]
 
 #: Font Awesome classes that are styles or sizes, not icons.
 STYLE_CLASSES = {"fa-solid", "fa-regular", "fa-brands", "fa-lg", "fa-xs", "fa-sm", "fa-xl", "fa-2x", "fa-3x", "fa-fw",
@@ -90,6 +91,28 @@ def subset_fontawesome(text: str, keep: set[str]) -> tuple[str, int]:
     return "".join(out), kept
 
 
+def quantize_png(path: Path, colors: int = 256) -> int:
+    """Rewrite the PNG ``path`` as a palette image of ``colors`` colours (alpha kept, no dithering), when that is
+    smaller: a line or scatter plot of matplotlib loses nothing visible and shrinks about four times. Returns the
+    bytes saved (0 when the file is kept)."""
+    import io
+
+    from PIL import Image
+
+    path = Path(path)
+    before = path.stat().st_size
+    with Image.open(path) as im:
+        q = im.convert("RGBA").quantize(colors=colors, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    buf = io.BytesIO()
+    q.save(buf, format="PNG", optimize=True)
+    if buf.tell() >= before:
+        return 0
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(buf.getvalue())
+    tmp.replace(path)
+    return before - buf.tell()
+
+
 def slim_site(html: Path, say=print) -> int:
     """Slim the built site in ``html`` in place; returns the bytes saved."""
     html = Path(html)
@@ -105,6 +128,8 @@ def slim_site(html: Path, say=print) -> int:
             say("book: warning: fontawesome.js has an unexpected layout; left whole (1.5 MB on every page)")
         else:
             fa.write_text(text)
+    for png in html.joinpath("_images").glob("*.png"):   # the figures: about 4 times smaller as palette images
+        quantize_png(png)
     after = sum(f.stat().st_size for f in html.rglob("*") if f.is_file())
     return before - after
 

@@ -363,7 +363,7 @@ def box_verdict(rows, ks_u: float, ranking_same: bool, sobol_differ, tails: dict
             "but not the input ranking" if bulk else "but keeps the input ranking")
     head = f"The surrogate {verb} u_max's distribution (KS {ks_u:.2g}) {rank}"
     if out:
-        head += f", but {len(out)} of its {len(rows)} answers lie outside the direct 95 % intervals (table below): {_names(kinds)}."
+        head += f"; {len(out)} of its {len(rows)} answers lie outside the direct 95 % intervals (table below): {_names(kinds)}."
     else:
         head += f"; all {len(rows)} of its answers lie inside the direct 95 % intervals (table below)."
     a, b = tails["paper"], tails["static"]
@@ -375,8 +375,8 @@ def box_verdict(rows, ks_u: float, ranking_same: bool, sobol_differ, tails: dict
     bad = [lim for lim, d, x in rel_rows if not (abs(x.prob / d.prob - 1) <= tol and x.lo <= d.hi and d.lo <= x.hi)]
     most = max(x.n_direct for _, _, x in rel_rows)
     rel = (f" Active learning misses direct importance sampling at {len(bad)} of {len(rel_rows)} limits." if bad else
-           f" Active learning matches direct importance sampling at {len(rel_rows)} of {len(rel_rows)} limits with at "
-           f"most {most:,} solver runs.")
+           f" Active learning matches direct importance sampling at "
+           f"{'its limit' if len(rel_rows) == 1 else f'all {len(rel_rows)} limits'} with at most {most:,} solver runs.")
     return head + tail + rel
 
 
