@@ -207,7 +207,7 @@ def _start(gp, runs, family, rng, n_init, s_box, v_box):
     H = qmc.LatinHypercube(7, seed=rng).random(n_init)
     S = np.exp(np.log(s_box[0]) + H[:, 0] * (np.log(s_box[1]) - np.log(s_box[0])))
     V = v_box[0] + H[:, 1] * (v_box[1] - v_box[0])
-    U = norm.ppf(0.5 + (H[:, 2:] - 0.5) * (1 - 2 * norm.sf(4.5)))
+    U = engine.start_points(H[:, 2:], 4.5)
     F, y = [], []
     for s, v, u in zip(S, V, U):
         q = runs(s, v, u[None])

@@ -26,7 +26,7 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import norm
 
-from ..reliability.engine import TrendGP, design_point, estimate, is_weights, misclassified, u_function
+from ..reliability.engine import TrendGP, design_point, estimate, interval, is_weights, misclassified, u_function
 
 __all__ = ["DesignGP", "SurrogateRoot", "NoDesignError", "surrogate_root", "MAX_STEPS"]
 
@@ -96,8 +96,7 @@ class SurrogateRoot:
 
     def interval(self, conf=0.95):
         """``(lo, hi)``: sampling error at ``conf`` plus the expected misclassified share, as in AK-IS."""
-        half = norm.ppf(0.5 + conf / 2) * self.sd + self.misclassified * self.prob
-        return max(0.0, self.prob - half), self.prob + half
+        return interval(self.prob, self.sd, self.misclassified, norm.ppf(0.5 + conf / 2))
 
 
 def _design_point(gfun, start, beta_t, h=1e-4):

@@ -4,13 +4,14 @@ Written once, used by the ``"active"`` method of :func:`cranelib.studies.reliabi
 ``log u_max`` over the five standard normals) and by :mod:`cranelib.studies.design` (a GP of ``log(u_max /
 u_static)`` over the girder scale, the speed and the five standard normals):
 
+- :func:`start_points`: a space-filling start, a unit-cube design mapped to the normal space out to a radius;
 - :class:`TrendGP`: a Gaussian process (scikit-learn, Matérn 5/2 with white noise) on top of a least-squares
   linear trend;
 - :func:`is_weights`, :func:`is_population`: importance sampling from ``Normal(centre, I)`` in the standard
   normal space, zero weight where a physical input would not be positive;
 - :func:`estimate`: the importance-sampling estimate and its standard deviation;
 - :func:`u_function`, :func:`misclassified`: the U learning function ``|g| / std`` and the expected share of the
-  estimate carried by population points on the wrong side of the limit;
+  estimate carried by population points on the wrong side of the limit; :func:`interval`: the two together;
 - :func:`pick`: the points of smallest U, a little apart from each other (where the solver runs next);
 - :func:`design_point`: FORM on a limit-state function, the point of least norm on ``g(u) = 0`` (scipy SLSQP).
 """
@@ -26,8 +27,14 @@ from scipy.stats import norm
 
 from ..._validation import require
 
-__all__ = ["TrendGP", "is_weights", "is_population", "estimate", "u_function", "misclassified", "pick",
-           "design_point"]
+__all__ = ["start_points", "TrendGP", "is_weights", "is_population", "estimate", "u_function", "misclassified",
+           "interval", "pick", "design_point"]
+
+
+def start_points(H, radius: float = 4.5) -> np.ndarray:
+    """Points of a unit-cube design ``H`` (e.g. a Latin hypercube) in the standard normal space, each coordinate
+    mapped through the normal quantile of the range that keeps it within ``radius``."""
+    return norm.ppf(0.5 + (H - 0.5) * (1 - 2 * norm.sf(radius)))
 
 
 class TrendGP:
@@ -123,6 +130,13 @@ def u_function(g, sd):
 def misclassified(w, u, p) -> float:
     """The expected misclassified share of the estimate ``p``: ``sum(w Phi(-U)) / n / p`` (inf where ``p = 0``)."""
     return float(np.sum(w * norm.sf(u)) / w.size / p) if p > 0 else math.inf
+
+
+def interval(p, sd, mis, z):
+    """``(lo, hi)`` of AK-IS: the estimate ``p`` -+ (``z`` sampling standard deviations ``sd`` + the expected
+    misclassified share ``mis`` of ``p``), ``lo`` at least 0."""
+    half = z * sd + mis * p
+    return max(0.0, float(p - half)), float(p + half)
 
 
 def pick(P, u, batch: int, spacing: float = 0.1) -> list:

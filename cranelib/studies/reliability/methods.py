@@ -224,7 +224,7 @@ def active(f: Counted, req: Request, progress: Progress) -> dict:
     z = norm.ppf(0.5 + req.conf / 2)
     # 1. a space-filling start: a Latin hypercube mapped to the normal space out to radius ~4.5 in each input
     lhs = qmc.LatinHypercube(d, seed=rng).random(n_init)
-    U = norm.ppf(0.5 + (lhs - 0.5) * (1 - 2 * norm.sf(4.5)))
+    U = engine.start_points(lhs, 4.5)
     U = np.vstack([np.zeros(d), U])
     Y = np.log(f(inputs.x(U)))
     gp = engine.TrendGP(req.seed).fit(U, Y)
@@ -273,7 +273,7 @@ def active(f: Counted, req: Request, progress: Progress) -> dict:
                           rng.choice(ps, min(len(ps), n_check - min(len(pf), n_check // 2)), replace=False)])
     truth = np.log(f(inputs.x(fresh[idx]))) > log_lim
     agree = float(np.mean(truth == (fm[idx] > log_lim)))
-    half = z * sd + mis * p
-    return dict(prob=float(p), lo=max(0.0, float(p - half)), hi=float(p + half), cov=float(sd / p) if p else math.inf,
+    lo, hi = engine.interval(p, sd, mis, z)
+    return dict(prob=float(p), lo=lo, hi=hi, cov=float(sd / p) if p else math.inf,
                 beta=beta, design_u=tuple(map(float, u_star)), misclassified=mis, check_agreement=agree,
                 n_check=int(idx.size), history=tuple(history))
