@@ -164,7 +164,9 @@ def test_ch11_trust_sentence_every_branch():
     grows = ch11.trust_sentence(d, np.where(d > 2.0, 0.05, 0.002), spacing=0.5)
     assert grows.startswith("up to a distance of 1.8 from the nearest training input") and "60 % of the Monte" in grows
     assert grows.endswith("beyond it they reach 5 %")
-    assert ch11.trust_sentence(d, np.full(1000, 0.03), 0.5).startswith("even among the inputs nearest to the training")
+    near = ch11.trust_sentence(d, np.full(1000, 0.03), 0.5)
+    assert near.startswith("even among the inputs nearest to the training data (within 0.39 of it) the 99th percentile")
+    assert near.endswith("exceeds 1 % (the largest error: 3 %)")
     with pytest.raises(ValueError, match="distance and rel_err"):
         ch11.trust_sentence(d[:10], np.zeros(10), 0.5)
     z = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 3.0]])

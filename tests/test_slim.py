@@ -77,3 +77,23 @@ def test_quantize_png_shrinks_a_plot_and_keeps_its_look(tmp_path):
     after = np.asarray(Image.open(path).convert("RGB"), dtype=float)
     assert saved > 0 and Image.open(path).mode == "P"
     assert before.shape == after.shape and np.abs(before - after).mean() < 2.0   # of 255: no visible change
+
+
+def test_search_scripts_leave_every_page_but_the_search_page():
+    page = ('<head>\n    <script src="../_static/searchtools.js"></script>\n    <script src="../_static/language_data.js">'
+            '</script>\n    <script src="../searchindex.js"></script>\n  <script src="../_static/doctools.js?v=1">'
+            '</script>\n</head>')
+    out = slim.drop_search_scripts(page)
+    assert "searchtools" not in out and "searchindex" not in out and "language_data" not in out
+    assert '<script src="../_static/doctools.js?v=1"></script>' in out
+
+
+def test_the_theme_runs_no_search_as_you_type():
+    import configparser
+    import importlib.util
+
+    conf = Path(importlib.util.find_spec("pydata_sphinx_theme").origin).parent / "theme" / "pydata_sphinx_theme" / "theme.conf"
+    cp = configparser.ConfigParser()
+    cp.read(conf)
+    assert cp["options"]["search_as_you_type"] == "False"   # else the dropped scripts would be needed
+    assert "search_as_you_type" not in (ROOT / "_config.yml").read_text()

@@ -1,6 +1,7 @@
 """The repository URL as a build setting, and the citation pages and files that use it.
 
-Where the URL comes from, first found wins: the build parameter ``$CRANELIB_REPOSITORY_URL``, then
+Where the URL comes from, first found wins: the build parameter ``$CRANELIB_REPOSITORY_URL`` (an environment
+variable: ``CRANELIB_REPOSITORY_URL=https://host/owner/cranelib make book``), then
 ``repository.url`` of ``_config.yml``, then the ``origin`` remote of the git checkout (an ``https://``, ``ssh://`` or
 ``git@host:owner/name`` address, written as ``https://host/owner/name``; a local path is no URL). With none, the
 build says so once and the pages show how to set it.
@@ -25,8 +26,8 @@ __all__ = ["ENV", "HOW_TO_SET", "resolve_repository", "remote_url", "authors", "
 #: The build parameter that names the repository.
 ENV = "CRANELIB_REPOSITORY_URL"
 #: How to set it, in the words the pages and the build's message use.
-HOW_TO_SET = (f"set `repository.url` in `_config.yml`, or build with `{ENV}=https://host/owner/cranelib make book`; "
-              "by default the build reads the `origin` remote of its git checkout")
+HOW_TO_SET = (f"set `repository.url` in `_config.yml`, or set the environment variable `{ENV}` to the URL when "
+              "running `make book`; by default the build reads the `origin` remote of its git checkout")
 
 
 def remote_url(text: str) -> str:

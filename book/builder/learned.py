@@ -243,7 +243,7 @@ HEADLINE = [
     ("Claims held", "08_scorecard", claims_finding),
     ("The printed equations", "01_model", errata_finding),
     ("Where the surrogate fails", "11_uq", uq_finding),
-    ("Where it is fixed", "11_uq", tails_finding),
+    ("The remedies tried", "11_uq", tails_finding),
     ("Rare events", "11_uq", reliability_finding),
 ]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["used_icons", "subset_fontawesome", "slim_site", "STYLE_CLASSES", "quantize_png", "prune_mathjax"]
+__all__ = ["used_icons", "subset_fontawesome", "slim_site", "STYLE_CLASSES", "quantize_png", "prune_mathjax", "drop_search_scripts"]
 
 #: Font Awesome classes that are styles or sizes, not icons.
 STYLE_CLASSES = {"fa-solid", "fa-regular", "fa-brands", "fa-lg", "fa-xs", "fa-sm", "fa-xl", "fa-2x", "fa-3x", "fa-fw",
@@ -113,6 +113,17 @@ def quantize_png(path: Path, colors: int = 256) -> int:
     return before - buf.tell()
 
 
+#: The scripts pydata-sphinx-theme puts on every page for its search-as-you-type, which the book leaves off (the
+#: theme's ``search_as_you_type = False``): the search page loads its own.
+SEARCH_SCRIPTS = re.compile(r'[ \t]*<script src="[^"]*(?:_static/searchtools\.js|_static/language_data\.js|'
+                            r'searchindex\.js)[^"]*"></script>\n?')
+
+
+def drop_search_scripts(text: str) -> str:
+    """A page's HTML without :data:`SEARCH_SCRIPTS` (for every page but ``search.html``)."""
+    return SEARCH_SCRIPTS.sub("", text)
+
+
 def slim_site(html: Path, say=print) -> int:
     """Slim the built site in ``html`` in place; returns the bytes saved."""
     html = Path(html)
@@ -128,6 +139,12 @@ def slim_site(html: Path, say=print) -> int:
             say("book: warning: fontawesome.js has an unexpected layout; left whole (1.5 MB on every page)")
         else:
             fa.write_text(text)
+    for page in html.rglob("*.html"):   # 170 kB of search scripts a page without search-as-you-type never runs
+        if page.name != "search.html":
+            text = page.read_text()
+            slim = drop_search_scripts(text)
+            if slim != text:
+                page.write_text(slim)
     for png in html.joinpath("_images").glob("*.png"):   # the figures: about 4 times smaller as palette images
         quantize_png(png)
     after = sum(f.stat().st_size for f in html.rglob("*") if f.is_file())

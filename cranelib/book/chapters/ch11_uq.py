@@ -434,8 +434,8 @@ def trust_sentence(distance, rel_err, spacing: float, tol: float = 0.01) -> str:
                 f"({d.max() / spacing:.2g} times the training inputs' own spacing of {spacing:.2g}), 99 % of the errors "
                 f"of u_max stay below {pct} (largest {100 * e.max():.2g} %)")
     if ok == 0:
-        return (f"even among the inputs nearest to the training data (within {d[bins[0]].max():.2g}) 1 % of the errors "
-                f"of u_max exceed {pct} (largest {100 * e.max():.2g} %)")
+        return (f"even among the inputs nearest to the training data (within {d[bins[0]].max():.2g} of it) the 99th "
+                f"percentile of the error of u_max exceeds {pct} (the largest error: {100 * e.max():.2g} %)")
     edge = d[bins[ok - 1]].max()
     rest = np.concatenate(bins[ok:])
     return (f"up to a distance of {edge:.2g} from the nearest training input ({edge / spacing:.2g} times the training "
