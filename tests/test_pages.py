@@ -220,7 +220,7 @@ def test_learned_page_states_each_chapters_own_findings(quick_book):
     assert "was not executed" not in md and "finds:" not in md, "every finding read its numbers"
 
 
-def test_learned_page_fits_one_screen_and_links_every_chapter(quick_book, browser):
+def test_learned_page_fits_two_screens_and_links_every_chapter(quick_book, browser):
     _open(browser, quick_book, "book/learned", 1400)
     items = browser.execute_script("return Array.from(document.querySelectorAll('article li')).map(li => "
                                    "[li.textContent, Array.from(li.querySelectorAll('a')).map(a => a.href)]);")
@@ -235,4 +235,5 @@ def test_learned_page_fits_one_screen_and_links_every_chapter(quick_book, browse
         for h in hrefs:
             assert Path(unquote(urlparse(h).path)).is_file(), h
     height = browser.execute_script("return document.querySelector('article').getBoundingClientRect().height;")
-    assert height <= 1200, f"the findings take {height:.0f} px at 1400 px wide: more than one screen"
+    # issue 32: the page covers chapters 1-8 too (15 findings, 1630 px in the quick build of 2026-12-25): two screens
+    assert height <= 2000, f"the findings take {height:.0f} px at 1400 px wide: more than two screens"
