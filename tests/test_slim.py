@@ -97,3 +97,25 @@ def test_the_theme_runs_no_search_as_you_type():
     cp.read(conf)
     assert cp["options"]["search_as_you_type"] == "False"   # else the dropped scripts would be needed
     assert "search_as_you_type" not in (ROOT / "_config.yml").read_text()
+
+
+def test_figures_load_lazily_with_their_size(tmp_path):
+    from PIL import Image
+
+    (tmp_path / "_images").mkdir()
+    Image.new("RGB", (300, 200), "white").save(tmp_path / "_images" / "a.png")
+    page = tmp_path / "book" / "p.html"
+    page.parent.mkdir()
+    html = ('<img alt="x" src="../_images/a.png" style="width: 880px;" />'
+            '<img src="../_images/missing.png" /><img src="../_images/a.png" loading="eager" />')
+    out = slim.lazy_images(html, page)
+    assert ('<img alt="x" src="../_images/a.png" style="width: 880px;" width="300" height="200" loading="lazy" '
+            'decoding="async" />') in out
+    assert '<img src="../_images/missing.png" />' in out and 'loading="eager"' in out and out.count('loading="lazy"') == 1
+
+
+def test_icon_css_keeps_the_rules_of_the_icons_in_use():
+    css = ('.fa-stack{x:1}.fa-0:before{content:"\\30 "}.fa-bars:before,.fa-navicon:before{content:"\\f0c9"}'
+           '.fa-xmark:before{content:"\\f00d"}.fa-moon:before{content:"\\f186"}')
+    out = slim.prune_icon_css(css, {"bars", "moon"})
+    assert out == '.fa-stack{x:1}.fa-bars:before,.fa-navicon:before{content:"\\f0c9"}.fa-moon:before{content:"\\f186"}'

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["used_icons", "subset_fontawesome", "slim_site", "STYLE_CLASSES", "quantize_png", "prune_mathjax", "drop_search_scripts"]
+__all__ = ["used_icons", "subset_fontawesome", "slim_site", "STYLE_CLASSES", "quantize_png", "prune_mathjax", "drop_search_scripts", "lazy_images", "prune_icon_css"]
 
 #: Font Awesome classes that are styles or sizes, not icons.
 STYLE_CLASSES = {"fa-solid", "fa-regular", "fa-brands", "fa-lg", "fa-xs", "fa-sm", "fa-xl", "fa-2x", "fa-3x", "fa-fw",
@@ -124,6 +124,41 @@ def drop_search_scripts(text: str) -> str:
     return SEARCH_SCRIPTS.sub("", text)
 
 
+IMG = re.compile(r'<img (?![^>]*\bloading=)([^>]*?)src="([^"]+\.png)"([^>]*?)\s*/?>')
+
+
+def lazy_images(text: str, page: Path) -> str:
+    """A page's ``<img>`` of PNG figures with ``loading="lazy"`` and their ``width``/``height`` (read from the file,
+    so that the browser reserves their place): a figure below the first screen loads when the reader gets near it,
+    not with the page."""
+    from PIL import Image
+
+    def sub(m):
+        f = (page.parent / m.group(2)).resolve()
+        if not f.is_file():
+            return m.group(0)
+        with Image.open(f) as im:
+            w, h = im.size
+        attrs = f'{m.group(1)}src="{m.group(2)}"{m.group(3)}'
+        size = "" if re.search(r"\b(width|height)=", attrs) else f' width="{w}" height="{h}"'
+        return f'<img {attrs.strip()}{size} loading="lazy" decoding="async" />'
+
+    return IMG.sub(sub, text)
+
+
+ICON_RULE = re.compile(r'((?:\.fa-[a-z0-9-]+:before,)*\.fa-[a-z0-9-]+:before)\{content:"[^"]*"\}')
+
+
+def prune_icon_css(text: str, keep: set[str]) -> str:
+    """A style sheet without the ``.fa-<name>:before{content:...}`` rules of icons not in ``keep`` (a rule naming
+    several icons stays when one of them is kept): Font Awesome's 1,900 icon rules are 106 kB of the theme's CSS."""
+    def sub(m):
+        names = re.findall(r"\.fa-([a-z0-9-]+):before", m.group(1))
+        return m.group(0) if set(names) & keep else ""
+
+    return ICON_RULE.sub(sub, text)
+
+
 def slim_site(html: Path, say=print) -> int:
     """Slim the built site in ``html`` in place; returns the bytes saved."""
     html = Path(html)
@@ -134,15 +169,18 @@ def slim_site(html: Path, say=print) -> int:
     if fa.is_file():
         texts = [p.read_text(errors="ignore") for p in html.rglob("*.html")]
         texts += [p.read_text(errors="ignore") for p in html.joinpath("_static").rglob("*.js") if p != fa]
-        text, kept = subset_fontawesome(fa.read_text(), used_icons(texts))
+        keep = used_icons(texts)
+        text, kept = subset_fontawesome(fa.read_text(), keep)
         if kept < 0:
             say("book: warning: fontawesome.js has an unexpected layout; left whole (1.5 MB on every page)")
         else:
             fa.write_text(text)
+        for css in html.joinpath("_static", "styles").glob("*.css"):
+            css.write_text(prune_icon_css(css.read_text(), keep))
     for page in html.rglob("*.html"):   # 170 kB of search scripts a page without search-as-you-type never runs
         if page.name != "search.html":
             text = page.read_text()
-            slim = drop_search_scripts(text)
+            slim = lazy_images(drop_search_scripts(text), page)
             if slim != text:
                 page.write_text(slim)
     for png in html.joinpath("_images").glob("*.png"):   # the figures: about 4 times smaller as palette images
