@@ -14,10 +14,10 @@ def test_ch10_verdict_pairs_the_first_place_against_the_papers_training():
     ahead = PairedInterval(0.02, 0.01, 0.03, 10, 0.95)
     covers = PairedInterval(0.004, -0.001, 0.009, 10, 0.95)
     v = ch10.verdict_text([0.99], 0.9997, "lm-mlp-fast", 0.98, 0.97, "gp", covers, lead_lm=ahead)
-    assert v.endswith("; against lm-mlp: ahead by 0.02 (95 % interval 0.01 to 0.03)")
+    assert v.endswith("; lm-mlp-fast against lm-mlp: ahead by 0.02 (95 % interval 0.01 to 0.03)")
     # lm-mlp second: the pair is already stated once
     v2 = ch10.verdict_text([0.99], 0.9997, "lm-mlp-fast", 0.98, 0.97, "lm-mlp", covers, lead_lm=covers)
-    assert v2.count("not distinguishable") == 1 and "; against lm-mlp:" not in v2
+    assert v2.count("not distinguishable") == 1 and v2.count("against lm-mlp:") == 1
     # lm-mlp first: nothing to pair it with
     v3 = ch10.verdict_text([0.99], 0.9997, "lm-mlp", 0.97, 0.97, "gp", ahead, lead_lm=ahead)
     assert "against lm-mlp" not in v3
@@ -40,7 +40,7 @@ def test_ch10_shortfalls_on_both_sides():
     assert [(d, n) for d, n, _ in raised] == [("lhs", "gp")]
     s = ch10.shortfalls_sentence([0.91, 0.06, 0.03], 3.4, 50, 0.25, raised, {"gp": 0.93, "rbf": 0.17}, 0.97)
     assert s.startswith("where it falls short: KL coordinate 1 carries 91 % of lm-mlp's error; its far-tail curves err "
-                        "3.4 times as much as the others (median); with 50 simulations it reaches a fluctuation R² of 0.250")
+                        "3.4 times as much as the others (median); with 50 simulations lm-mlp reaches a fluctuation R² of 0.250")
     assert "the lhs design raises gp's far-tail error (0.60×)" in s
     assert s.endswith("the velocity surrogates reach fluctuation R² from 0.170 to 0.930 (the displacement 0.970)")
     calm = ch10.shortfalls_sentence([0.2, 0.5, 0.3], 1.05, 50, 0.9, [], {"gp": 0.93}, 0.97)

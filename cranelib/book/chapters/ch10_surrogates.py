@@ -69,7 +69,7 @@ def verdict_text(r2_values, paper_r2: float, best: str, best_fl: float, lm_fl: f
     if second is not None and lead is not None:
         out += f"; paired over the replicates, {best} against {second}: {paired_phrase(lead)}"
     if lead_lm is not None and best != "lm-mlp" and second != "lm-mlp":
-        out += f"; against lm-mlp: {paired_phrase(lead_lm)}"
+        out += f"; {best} against lm-mlp: {paired_phrase(lead_lm)}"
     return out
 
 
@@ -124,7 +124,7 @@ def shortfalls_sentence(share_lm, tail_ratio: float, n_small: int, small_fl: flo
             parts.append(f"its far-tail curves err less than the others ({tail_ratio:.2g} times, median)")
         else:
             parts.append("its far-tail curves err about as much as the others (median)")
-    parts.append(f"with {n_small} simulations it reaches a fluctuation R² of {fmt_sci(small_fl, near_one=True)}")
+    parts.append(f"with {n_small} simulations lm-mlp reaches a fluctuation R² of {fmt_sci(small_fl, near_one=True)}")
     if raised:
         parts.append("; ".join(f"the {d} design raises {n}'s far-tail error ({iv.mean:.2f}×)" for d, n, iv in raised))
     else:
