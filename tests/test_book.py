@@ -126,6 +126,15 @@ MathJax.Hub.Queue(function () { done("done"); });
 """
 
 
+def _load_all_images(browser):
+    """The figures load lazily (``loading="lazy"``, book/builder/slim.py): load every one now, and wait for them."""
+    browser.execute_async_script(
+        "const done = arguments[arguments.length - 1], imgs = Array.from(document.querySelectorAll('article img'));"
+        "imgs.forEach(i => { i.loading = 'eager'; });"
+        "Promise.all(imgs.map(i => i.complete && i.naturalWidth ? 0 : new Promise(r => { i.onload = i.onerror = r; "
+        "setTimeout(r, 10000); }))).then(() => done(true));")
+
+
 @pytest.mark.parametrize("stem", CHAPTERS, ids=lambda s: Path(s).name)
 def test_page_renders_in_chromium(quick_book, browser, stem):
     page = _page(quick_book, stem)
@@ -133,6 +142,7 @@ def test_page_renders_in_chromium(quick_book, browser, stem):
     assert browser.title and "404" not in browser.title
     state = browser.execute_async_script(WAIT_MATHJAX)
     article = browser.find_element("css selector", "article")
+    _load_all_images(browser)
     imgs = browser.execute_script(
         "return Array.from(document.querySelectorAll('article img')).map(i => [i.src, i.complete, i.naturalWidth]);")
     for src, complete, width in imgs:
@@ -249,6 +259,7 @@ def test_the_scorecard_reads_on_a_phone(quick_book, browser, width):
 def test_images_are_sharp_on_2x_screens(quick_book, browser, stem):
     browser.set_window_size(1400, 1600)
     _load(browser, _page(quick_book, stem))
+    _load_all_images(browser)
     imgs = browser.execute_script(
         "return Array.from(document.querySelectorAll('article img')).map(i => [i.src.slice(-40), i.naturalWidth, "
         "i.getBoundingClientRect().width]);")
