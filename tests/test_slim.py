@@ -77,3 +77,45 @@ def test_quantize_png_shrinks_a_plot_and_keeps_its_look(tmp_path):
     after = np.asarray(Image.open(path).convert("RGB"), dtype=float)
     assert saved > 0 and Image.open(path).mode == "P"
     assert before.shape == after.shape and np.abs(before - after).mean() < 2.0   # of 255: no visible change
+
+
+def test_search_scripts_leave_every_page_but_the_search_page():
+    page = ('<head>\n    <script src="../_static/searchtools.js"></script>\n    <script src="../_static/language_data.js">'
+            '</script>\n    <script src="../searchindex.js"></script>\n  <script src="../_static/doctools.js?v=1">'
+            '</script>\n</head>')
+    out = slim.drop_search_scripts(page)
+    assert "searchtools" not in out and "searchindex" not in out and "language_data" not in out
+    assert '<script src="../_static/doctools.js?v=1"></script>' in out
+
+
+def test_the_theme_runs_no_search_as_you_type():
+    import configparser
+    import importlib.util
+
+    conf = Path(importlib.util.find_spec("pydata_sphinx_theme").origin).parent / "theme" / "pydata_sphinx_theme" / "theme.conf"
+    cp = configparser.ConfigParser()
+    cp.read(conf)
+    assert cp["options"]["search_as_you_type"] == "False"   # else the dropped scripts would be needed
+    assert "search_as_you_type" not in (ROOT / "_config.yml").read_text()
+
+
+def test_figures_load_lazily_with_their_size(tmp_path):
+    from PIL import Image
+
+    (tmp_path / "_images").mkdir()
+    Image.new("RGB", (300, 200), "white").save(tmp_path / "_images" / "a.png")
+    page = tmp_path / "book" / "p.html"
+    page.parent.mkdir()
+    html = ('<img alt="x" src="../_images/a.png" style="width: 880px;" />'
+            '<img src="../_images/missing.png" /><img src="../_images/a.png" loading="eager" />')
+    out = slim.lazy_images(html, page)
+    assert ('<img alt="x" src="../_images/a.png" style="width: 880px;" width="300" height="200" loading="lazy" '
+            'decoding="async" />') in out
+    assert '<img src="../_images/missing.png" />' in out and 'loading="eager"' in out and out.count('loading="lazy"') == 1
+
+
+def test_icon_css_keeps_the_rules_of_the_icons_in_use():
+    css = ('.fa-stack{x:1}.fa-0:before{content:"\\30 "}.fa-bars:before,.fa-navicon:before{content:"\\f0c9"}'
+           '.fa-xmark:before{content:"\\f00d"}.fa-moon:before{content:"\\f186"}')
+    out = slim.prune_icon_css(css, {"bars", "moon"})
+    assert out == '.fa-stack{x:1}.fa-bars:before,.fa-navicon:before{content:"\\f0c9"}.fa-moon:before{content:"\\f186"}'
