@@ -8,7 +8,9 @@ import numpy as np
 
 from ...studies.comparison import MAX_REPLICATES_NEEDED, paired_difference, paired_ratio
 from ...studies.reproduce import check_heldout
-from ..glue import fmt_pct, fmt_sci, fmt_time, table
+from ...paper.numbers import PAPER
+from ...studies.comparison import percentile_of
+from ..glue import fmt_pct, fmt_sci, fmt_time, glue_text, table
 from ..params import parameter_errors
 
 __all__ = ["paper_position_phrase", "design_phrase", "failure_sentence", "verdict_text", "check_parameters", "values",
@@ -382,3 +384,18 @@ def timing_table(ranked, fit_med: dict, t_pred: dict, n_train: int, n_replicates
     """Median fit time over ``n_replicates`` (``n_train`` curves) and the time to predict 1000 curves."""
     return table(["regressor", f"fit on {n_train} curves (median of {n_replicates})", "predict 1000 curves"],
                  [[f"`{n}`", fmt_time(fit_med[n]), fmt_time(t_pred[n])] for n in ranked], ["l", "r", "r"])
+
+
+def glue_ranking(records, ranked, rank_iv: dict, lm_r2) -> tuple:
+    """Glue the ranking's words (the first and second regressors, their paired interval, the error's mode shares,
+    where the paper's R² falls among lm-mlp's replicates ``lm_r2``); return ``(lead_lm, shares)``: the paired
+    interval of the first minus lm-mlp (None where lm-mlp is first) and :func:`mean_mode_shares`."""
+    glue_text("best", ranked[0])
+    glue_text("second", ranked[1])
+    glue_text("lead_paired", paired_phrase(rank_iv[(ranked[0], ranked[1])]))
+    lead_lm = None if ranked[0] == "lm-mlp" else paired_difference(records, "r2_fluctuation", {"regressor": ranked[0]},
+                                                                   {"regressor": "lm-mlp"})
+    shares = mean_mode_shares(records, ranked)
+    glue_text("mode_words", mode_share_sentence(shares))
+    glue_text("paper_position", paper_position_phrase(percentile_of(PAPER["r2"], lm_r2)))
+    return lead_lm, shares

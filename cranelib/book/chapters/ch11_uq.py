@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...physics.qoi import quantities
 from ...studies.reproduce import check_heldout
+from ...studies.uq.models import DEFAULT_CHUNK, draw_in_chunks
 from ...studies.uq.sobol import sobol_design
 from ...studies.uq.study import KS_AGREE
+from ..glue import fmt_sci, glue_all, glue_text
 from ..params import parameter_errors
 
 __all__ = ["interval_verdict", "interaction_wording", "peak_wording", "rare_wording", "estimate_wording",
            "departure_wording", "summary_wording", "speed_regime_wording", "faster_wording", "check_parameters",
            "sobol_wording", "tail_summary", "TAIL_VARIANTS", "tails_sentence", "tails_rows", "band_sentence", "tails_short",
            "band_scale_words", "band_short", "answer_rows", "box_verdict", "remedy_wording", "trust_sentence",
-           "nearest_distance", "training_spacing", "BOX_VERDICT_WORDS"]
+           "nearest_distance", "training_spacing", "BOX_VERDICT_WORDS", "glue_monte_carlo", "trust_map"]
 
 #: The most words :func:`box_verdict` may give (the box's two other lines hold 26: at most 120 in all).
 BOX_VERDICT_WORDS = 92
@@ -441,3 +444,34 @@ def trust_sentence(distance, rel_err, spacing: float, tol: float = 0.01) -> str:
     return (f"up to a distance of {edge:.2g} from the nearest training input ({edge / spacing:.2g} times the training "
             f"inputs' own spacing of {spacing:.2g}; {10 * ok} % of the Monte Carlo's inputs) 99 % of the errors of u_max "
             f"stay below {pct}; beyond it they reach {100 * e[rest].max():.2g} %")
+
+
+def glue_monte_carlo(mc, n_direct: int, n_surrogate: int) -> None:
+    """Glue the numbers of the surrogate's Monte Carlo against the direct one (``mc``:
+    :func:`cranelib.studies.uq.study.compare_monte_carlo`, ``n_direct`` and ``n_surrogate`` runs): the KS distances,
+    the share of inputs outside the training range and the errors of u_max inside and outside it (%), how many of
+    the surrogate's exceedance probabilities lie inside the direct interval (:func:`interval_verdict`), the smallest
+    probabilities and the times."""
+    e, es, out, err = mc.exc_direct, mc.exc_surrogate, mc.outside, mc.paired_rel_err
+    inside = [interval_verdict(a, lo, hi) == "inside" for a, lo, hi in zip(es.p, e.lo, e.hi)]
+    glue_all(n_dir=n_direct, n_sur=n_surrogate, ks_u=mc.ks["u_max"][0], ks_daf=mc.ks["daf"][0],
+             share_out=100 * out.mean(), err_in=100 * err[~out].max(), err_out=100 * err[out].max() if out.any() else 0.0,
+             err_med=100 * np.median(err), n_inside=sum(inside), n_limits=len(inside), t_dir=mc.seconds["direct"],
+             t_sur=mc.seconds["surrogate"], share_out_tail=100 * out[mc.u_direct > np.quantile(mc.u_direct, 0.99)].mean())
+    glue_text("p_min_dir", fmt_sci(e.p[-1]))
+    glue_text("p_min_sur", fmt_sci(es.p[-1]))
+    glue_text("tail_verdict", "inside" if inside[-1] else "outside")
+
+
+def trust_map(inputs, X_train, mc, direct, base, n_direct: int, seed: int) -> tuple[np.ndarray, float]:
+    """Where to trust the surrogate: the distance (in standard deviations) of each input of the direct Monte Carlo
+    ``mc`` (``n_direct`` rows drawn from ``inputs`` with ``seed``, the same rows whatever the chunk; checked on two
+    of them with the model ``direct`` at ``base``) to its nearest training input ``X_train``, and the training
+    inputs' own spacing; glues the sentence (:func:`trust_sentence`). Returns ``(distance, spacing)``."""
+    X_mc = draw_in_chunks(inputs, n_direct, seed, DEFAULT_CHUNK)
+    if not np.allclose(quantities(X_mc[:2], direct(X_mc[:2]), base.t, base=base).u_max, mc.u_direct[:2]):
+        raise RuntimeError("the trust map's inputs are not those of the direct Monte Carlo (its draw changed)")
+    z_train = inputs.z(X_train)
+    d_near, spacing = nearest_distance(inputs.z(X_mc), z_train), training_spacing(z_train)
+    glue_text("trust_words", trust_sentence(d_near, mc.paired_rel_err, spacing))
+    return d_near, spacing

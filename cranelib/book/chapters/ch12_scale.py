@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..glue import fmt_sci, fmt_time, table
+from ..glue import fmt_sci, fmt_time, glue, glue_text, table
 from .ch03_kl_convergence import err_change, order_word, orders_change, orders_text
 
-__all__ = ["slope_wording", "scatter_wording", "phi_wording", "comparison_wording", "texts", "verdict",
+__all__ = ["glue_words", "slope_wording", "scatter_wording", "phi_wording", "comparison_wording", "texts", "verdict",
            "scale_sentence", "PHASE_NAMES", "time_table", "time_parts", "time_words", "wall_split"]
 
 
@@ -129,3 +129,19 @@ def wall_split(total_s: float, timings: dict) -> str:
         return f"{head} and {fmt_time(k)} for the eigen-solve on the driver"
     return (f"{head}, {fmt_time(k)} for the eigen-solve on the driver and {fmt_time(rest)} starting and stopping the "
             "LocalCluster and its store")
+
+
+def glue_words(numbers: dict, orders_small, orders_large, wall_s: float, timings: dict) -> None:
+    """Glue the chapter's words: those of :func:`texts`, how the error and the orders move from the small sample to
+    the sweep, how its wall time ``wall_s`` (s) splits (``timings``: the sweep's phases), and its time's parts."""
+    for name, text in texts(numbers).items():
+        glue_text(name, text)
+    glue_text("err_move", err_change(numbers["err_small"], numbers["err_large"]))  # the words of scale_sentence
+    glue_text("orders_move", orders_change(orders_small, orders_large))
+    glue_text("wall_split", wall_split(wall_s, timings))
+    glue_text("orders_small", orders_text(orders_small))
+    glue_text("orders_large", orders_text(orders_large))
+    time_phase, time_how, time_share = time_parts(timings)
+    glue_text("time_phase", time_phase)
+    glue_text("time_how", time_how)
+    glue("time_share", time_share)
