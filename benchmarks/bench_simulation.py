@@ -117,7 +117,7 @@ FLOPS_PER_MODE = {"paper": 14 + 12 + 9 + 6, "implicit_fixed": 14 + 4 + 6, "impli
 
 def vector_width() -> int:
     """Doubles per SIMD instruction in the compiled lanes block (its LLVM IR: ``fmul <8 x double>`` with AVX-512,
-    ``<4 x ...>`` with AVX2), compiled here as ``tests/test_lanes.py`` does."""
+    ``<4 x ...>`` with AVX2), compiled here as ``tests/physics/test_lanes.py`` does."""
     import importlib
 
     from numba import njit

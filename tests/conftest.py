@@ -1,4 +1,4 @@
-"""Fixtures shared by the rendered-book tests (tests/test_book.py, tests/test_pages.py): the quick book, built
+"""Fixtures shared by the rendered-book tests (tests/builder/test_book.py, tests/builder/test_pages.py): the quick book, built
 once per session, and a headless Chromium."""
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+if str(Path(__file__).resolve().parent) not in sys.path:  # tests/_npz.py, for the tests in the package folders
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
 if str(ROOT / "book") not in sys.path:  # the builder package, book/builder/, imported as ``builder``
     sys.path.insert(0, str(ROOT / "book"))
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")

@@ -360,3 +360,23 @@ def test_a_missing_extra_is_a_one_line_error_naming_it(module, extra):
     kind = "ImportError: " if module.startswith("cranelib.figures") else "MissingExtraError: "  # figures stand alone
     assert r.returncode == 0 and out.startswith(kind), (out, r.stderr[-1500:])
     assert f"cranelib[{extra}]" in out and "\n" not in out, out
+
+
+# ----------------------------------------------------------------------------------------------- tests
+#: the cross-cutting suites, at the top of tests/: every other test file lives in the folder of its package
+CROSS_CUTTING = {"test_bad_inputs", "test_citations", "test_cli", "test_io", "test_layout", "test_notebooks",
+                 "test_pipeline_joints", "test_readme"}
+
+
+def test_the_tests_mirror_the_packages():
+    """A change's tests are found beside it: tests/<package>/ for cranelib/<package>/ (tests/studies/<study>/ for
+    a study, tests/builder/ for book/builder/), and only the cross-cutting suites at the top."""
+    tests = ROOT / "tests"
+    top = {p.stem for p in tests.glob("test_*.py")}
+    assert top <= CROSS_CUTTING, f"test files at the top of tests/ that belong in a package's folder: {sorted(top - CROSS_CUTTING)}"
+    for path in sorted(tests.rglob("test_*.py")):
+        folder = path.parent.relative_to(tests)
+        if folder == Path("."):
+            continue
+        package = ROOT / "book" / "builder" if folder.parts == ("builder",) else PKG.joinpath(*folder.parts)
+        assert (package / "__init__.py").is_file(), f"{path.relative_to(ROOT)}: no package {package.relative_to(ROOT)}"

@@ -37,7 +37,7 @@ BUDGET_BYTES = 30_000_000
 #: What the executed notebooks and the small files may take of :data:`BUDGET_BYTES`, bytes: their size does not
 #: follow the Monte Carlo's shapes (the figures are PNGs of fixed size; the surrogate's file follows ``p``, the time
 #: grid and the network, the same in both profiles). The quick build measured 8.3 MB of them; the builder warns, and
-#: ``tests/test_book.py`` fails, if a build's notebooks and small files exceed it.
+#: ``tests/builder/test_book.py`` fails, if a build's notebooks and small files exceed it.
 OTHER_ALLOWANCE_BYTES = 12_000_000
 #: Files of ``_build/artifacts`` offered as they are, with what each holds.
 SMALL_FILES = {

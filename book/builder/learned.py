@@ -4,7 +4,7 @@ chapters glued in this build and linking to their chapter; and the front page's 
 (``book/headline.md``, included by ``00_intro``), from the same findings.
 
 Each finding chooses its wording from the numbers it states (tested on both sides of each threshold in
-``tests/test_wording.py``). Where a chapter did not glue a value a finding needs (a chapter not executed, or a
+``tests/book/test_wording.py``). Where a chapter did not glue a value a finding needs (a chapter not executed, or a
 value renamed), the finding falls back on that chapter's own verdict, or says that the chapter was not run: the
 page never states a number it did not read.
 """

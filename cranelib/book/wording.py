@@ -1,6 +1,6 @@
 """Sentences the chapters fill in from numbers: each chooses its wording from the numbers it states, so
 that it stays true for any numbers a chapter can produce (tested on both sides of every threshold in
-``tests/test_wording.py``)."""
+``tests/book/test_wording.py``)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Verification studies of the solver against what is known exactly (chapter 7, ``tests/test_newmark.py``).
+"""Verification studies of the solver against what is known exactly (chapter 7, ``tests/physics/test_newmark.py``).
 
 Each study runs :func:`cranelib.physics.simulate.simulate` on a configuration derived from ``p`` and returns a
 small frozen record; the closed forms it compares with live in :mod:`cranelib.physics.analytic`. The studies

@@ -4,7 +4,7 @@
 (a structure-of-arrays block: every modal quantity is stored ``(N, LANES)``, every scalar ``(LANES,)``),
 ``prange`` over the blocks. The innermost loop of every pass runs over the lanes with the same
 operations for each, which LLVM turns into SIMD instructions (``<4 x double>`` on AVX2; checked by
-``tests/test_lanes.py`` and reported by ``benchmarks/bench_simulation.py``).
+``tests/physics/test_lanes.py`` and reported by ``benchmarks/bench_simulation.py``).
 
 Same numbers as the reference kernels, bit for bit: each lane performs exactly the operations of
 :func:`cranelib.physics.newmark.integrate_batch` for its configuration, in the same order (the lanes are
@@ -88,7 +88,7 @@ def _stack(rows, cols):
 # reduction and the kernels are those of musl (fdlibm): x = k pi/2 + (y0 + y1), k rounded to nearest,
 # pi/2 in three pieces (Cody-Waite, 118 bits; exact products for |k| < 2^20), then minimax polynomials
 # on [-pi/4, pi/4] with the tail y1 folded in; the quadrant picks and signs by selects. Measured against
-# math.sin/math.cos (tests/test_lanes.py): at most 1 ulp off anywhere the reduction holds (|x| <= SINCOS_RANGE),
+# math.sin/math.cos (tests/physics/test_lanes.py): at most 1 ulp off anywhere the reduction holds (|x| <= SINCOS_RANGE),
 # bit for bit equal in about 97 % of the arguments. Beyond SINCOS_RANGE (and for inf, NaN) the library is called.
 # ------------------------------------------------------------------------------------------------------
 

@@ -1,7 +1,7 @@
 """Write ``surrogate_v2_gp.npz``, a ``gp`` surrogate saved by the code before the shared-kernel GP (issue 21:
 one scikit-learn optimization per coordinate from sklearn's default start), and ``surrogate_v2_gp_expected.npz``:
 probe inputs ``X`` and the file's ``predict`` / ``predict_eta`` of them, which today's reader must reproduce bit for
-bit (tests/test_fileformat_gp.py). Run once, with the code of commit f3109d8:
+bit (tests/surrogate/test_fileformat_gp.py). Run once, with the code of commit f3109d8:
 
     PYTHONPATH=$PWD python tests/data/make_surrogate_gp_v2.py
 """

@@ -2,7 +2,7 @@
 
 ``surrogate_v1_lm-mlp.npz`` (the network layout), ``surrogate_v1_lm-mlp-fast.npz`` and ``surrogate_v1_rbf.npz``
 (the regressor layout), and ``surrogate_v1_expected.npz``: probe inputs ``X`` and each file's ``predict`` /
-``predict_eta`` of them, which today's reader must reproduce bit for bit (tests/test_fileformat_v1.py).
+``predict_eta`` of them, which today's reader must reproduce bit for bit (tests/surrogate/test_fileformat_v1.py).
 
     PYTHONPATH=$PWD python tests/data/make_surrogate_v1.py
 """

@@ -1,5 +1,5 @@
 """One module per chapter that needs its own sentences, record selections or tables; each sentence chooses its
-wording from the numbers it states (tested on both sides of each threshold in ``tests/test_wording.py``).
+wording from the numbers it states (tested on both sides of each threshold in ``tests/book/test_wording.py``).
 
 - :mod:`.ch00_intro`: the front page's summary of the paper's misprints (chapter 1's count);
 - :mod:`.ch02_simulation`: the simulation's verdict (the Monte Carlo reproduced, its cost not) and the note on its times;

@@ -1,5 +1,5 @@
 """Chapter 2 (simulation): the paper's mean configuration on its own (:func:`mean_configuration`), and the "In short" verdict, which keeps what is reproduced (the Monte Carlo) apart from what is
-not (its cost), with the threshold of :func:`cost_words` (tested on both sides in ``tests/test_box_wording.py``)."""
+not (its cost), with the threshold of :func:`cost_words` (tested on both sides in ``tests/book/test_box_wording.py``)."""
 
 from __future__ import annotations
 

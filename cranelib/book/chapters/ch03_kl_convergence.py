@@ -1,5 +1,5 @@
 """Chapter 3 (KL convergence): the sentences chosen from the truncation orders (ours, the paper's, those of
-the variants), tested on both sides in ``tests/test_wording.py``."""
+the variants), tested on both sides in ``tests/book/test_wording.py``."""
 
 from __future__ import annotations
 

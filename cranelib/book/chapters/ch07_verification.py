@@ -1,5 +1,5 @@
 """Chapter 7 (verification): the sentences on the observed convergence orders, chosen from the regimes of
-:func:`cranelib.paper.verification.order_regimes` (tested on both sides in ``tests/test_wording.py``), and
+:func:`cranelib.paper.verification.order_regimes` (tested on both sides in ``tests/book/test_wording.py``), and
 the table of the local orders."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Chapter 9 (beyond the paper): the two Newmark schemes' Monte Carlos side by side, their KL errors and the words
 chosen from them (:func:`cranelib.book.wording.scheme_matters_phrase`, tested on both sides in
-``tests/test_wording.py``)."""
+``tests/book/test_wording.py``)."""
 
 from __future__ import annotations
 

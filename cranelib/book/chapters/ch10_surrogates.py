@@ -1,5 +1,5 @@
 """Chapter 10 (surrogates side by side): the sentences chosen from the records of
-:mod:`cranelib.studies.comparison` (tested on both sides in ``tests/test_wording.py``), the selections of
+:mod:`cranelib.studies.comparison` (tested on both sides in ``tests/book/test_wording.py``), the selections of
 those records the chapter states, and its tables."""
 
 from __future__ import annotations

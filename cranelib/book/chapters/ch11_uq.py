@@ -1,5 +1,5 @@
 """Chapter 11 (uncertainty quantification): the sentences chosen from the numbers of
-:mod:`cranelib.studies.uq.study`, each with its threshold (tested on both sides in ``tests/test_wording.py``)."""
+:mod:`cranelib.studies.uq.study`, each with its threshold (tested on both sides in ``tests/book/test_wording.py``)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Chapter 12 (the Monte Carlo as a Dask sweep): the words chosen from the numbers of
 :func:`cranelib.studies.sweep.kl_study.summarize`, each with its threshold (tested on both sides in
-``tests/test_wording.py``)."""
+``tests/book/test_wording.py``)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Chapter 13 (designing the girder): the words chosen from the numbers of :func:`cranelib.studies.design.design`,
-its peer and its checks, each with its threshold (tested on both sides in ``tests/test_design_wording.py``); the
+its peer and its checks, each with its threshold (tested on both sides in ``tests/book/test_design_wording.py``); the
 chapter's held-out check of the design surrogate, the amplification of each design, and its glued numbers."""
 
 from __future__ import annotations

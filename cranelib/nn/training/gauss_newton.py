@@ -6,7 +6,7 @@ The residual vector ``e`` stacks ``net(theta, X) - Y`` over all samples and outp
 by default computed layer-wise without forming ``J`` (:class:`_LayerwiseGN`, exact);
 ``method="jacrev"`` / ``"jacfwd"`` form ``J`` with :mod:`torch.func` (:func:`jacobian`) and
 multiply ``J.T @ J``, which costs ``n_out`` times more flops. All agree to rounding (see
-``tests/test_lm.py``). :mod:`cranelib.nn.training.lm` builds the Levenberg–Marquardt trainer on these.
+``tests/nn/test_lm.py``). :mod:`cranelib.nn.training.lm` builds the Levenberg–Marquardt trainer on these.
 """
 
 from __future__ import annotations
