@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import numpy as np  # noqa: E402
 
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic  # noqa: E402
+from cranelib._common.io import write_json_atomic  # noqa: E402
 from cranelib.inputs import sample_inputs  # noqa: E402
 from cranelib.physics import simulate_batch  # noqa: E402
 from cranelib.surrogate import Ensemble, Surrogate  # noqa: E402

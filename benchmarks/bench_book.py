@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "book"))

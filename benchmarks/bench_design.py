@@ -29,7 +29,7 @@ sys.path.insert(0, os.path.join(HERE, ".."))
 sys.path.insert(0, HERE)
 
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic  # noqa: E402
+from cranelib._common.io import write_json_atomic  # noqa: E402
 from cranelib.studies.design import Requirement, brute_force, design  # noqa: E402
 
 

@@ -39,7 +39,7 @@ import numpy as np
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
 
 import cranelib as cl
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 from cranelib.book.chapters import explorer
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -25,7 +25,7 @@ import numpy as np
 
 import cranelib as cl
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 from cranelib.fe import simulate_fe
 
 ROOT = os.path.dirname(os.path.abspath(__file__))

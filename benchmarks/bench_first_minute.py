@@ -211,7 +211,7 @@ def main(argv=None) -> dict:
     notices = res["after"][0]["cold"]["stderr"] if res["after"] else []
     print("cold run's stderr:", *notices, sep="\n  ")
     if not a.no_json:
-        from cranelib._io import write_json_atomic
+        from cranelib._common.io import write_json_atomic
 
         now = datetime.datetime.now(datetime.timezone.utc)
         path = write_json_atomic(ROOT / "benchmarks" / "results" / f"bench_first_minute_{now:%Y%m%dT%H%M%SZ}.json", res)

@@ -27,7 +27,7 @@ import numpy as np
 
 import cranelib as cl
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 from cranelib.kl import metrics
 from cranelib.studies.reproduce import best_time, heldout_split
 from cranelib.surrogate.surrogate import Surrogate

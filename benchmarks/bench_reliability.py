@@ -36,7 +36,7 @@ sys.path.insert(0, HERE)
 
 import cranelib as cl  # noqa: E402
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic  # noqa: E402
+from cranelib._common.io import write_json_atomic  # noqa: E402
 from cranelib.studies.reliability import reliability  # noqa: E402
 
 

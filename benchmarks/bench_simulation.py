@@ -188,7 +188,7 @@ def write_results(path, name: str, numbers: dict, info: dict | None = None) -> N
 
     from _machine import machine  # benchmarks/_machine.py, shared by the benchmarks
 
-    from cranelib._io import write_json_atomic
+    from cranelib._common.io import write_json_atomic
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     write_json_atomic(path, {"benchmark": name, "date": datetime.datetime.now(datetime.timezone.utc).isoformat(

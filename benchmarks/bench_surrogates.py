@@ -50,7 +50,7 @@ import cranelib as cl
 from cranelib.studies import comparison
 from cranelib.kl import metrics
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 from cranelib.studies.reproduce import best_time, heldout_split
 from cranelib.surrogate.surrogate import Surrogate
 

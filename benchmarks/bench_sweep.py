@@ -36,7 +36,7 @@ import numpy as np
 import cranelib as cl
 from cranelib.studies.sweep import run as sw
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 from cranelib.kl.covariance import MomentAccumulator
 
 

@@ -25,7 +25,7 @@ from dataclasses import asdict, replace
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic  # noqa: E402
+from cranelib._common.io import write_json_atomic  # noqa: E402
 from cranelib.studies import tails  # noqa: E402
 
 

@@ -28,7 +28,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import cranelib as cl  # noqa: E402
 from cranelib.studies import uq  # noqa: E402
 from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic  # noqa: E402
+from cranelib._common.io import write_json_atomic  # noqa: E402
 from cranelib.studies.uq import study  # noqa: E402
 
 

@@ -7,7 +7,7 @@ Data flow (one way): ``CraneParams`` → model → Newmark solver → ``simulate
 → ``Surrogate`` (KL + MLP trained by Levenberg–Marquardt) → figures / book.
 """
 
-from ._version import __version__
+from ._common.version import __version__
 
 from . import inputs, kl, physics
 from .inputs import CraneSpec, InputDistribution, sample_inputs

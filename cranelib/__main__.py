@@ -13,9 +13,9 @@ import math
 import sys
 import time
 
-from ._version import __version__
-from ._io import check_output_path, write_json_atomic
-from ._validation import as_positive_int, as_seed
+from ._common.version import __version__
+from ._common.io import check_output_path, write_json_atomic
+from ._common.validation import as_positive_int, as_seed
 from .inputs import CraneSpec, sample_inputs
 from .physics import SimulationError, simulate_batch
 from .physics.response import CURVES

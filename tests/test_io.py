@@ -7,7 +7,7 @@ import threading
 import numpy as np
 import pytest
 
-from cranelib._io import atomic_write, check_output_path, write_json_atomic
+from cranelib._common.io import atomic_write, check_output_path, write_json_atomic
 
 
 def _leftovers(folder, name):
@@ -89,7 +89,7 @@ def test_output_path_checks(tmp_path):
 def test_published_file_has_the_mode_of_an_ordinary_file(tmp_path):
     import stat
 
-    from cranelib import _io
+    from cranelib._common import io as _io
 
     plain = tmp_path / "plain.txt"
     with open(plain, "w") as fh:  # what any program's open() gives under this process's umask
@@ -106,7 +106,7 @@ def test_a_killed_writers_temporary_is_removed_by_the_next_write(tmp_path):
     import subprocess
     import sys
 
-    code = ("import os, sys; from cranelib._io import atomic_write\n"
+    code = ("import os, sys; from cranelib._common.io import atomic_write\n"
             "def w(fh):\n    fh.write(b'partial'); fh.flush(); print('writing', flush=True); os.kill(os.getpid(), 9)\n"
             f"atomic_write({str(tmp_path / 'runs.npz')!r}, w)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
@@ -123,7 +123,7 @@ def test_a_killed_writers_temporary_is_removed_by_the_next_write(tmp_path):
 
 
 def test_pid_reuse_does_not_keep_a_temporary_alive(tmp_path):
-    from cranelib._io import remove_stale_temporaries
+    from cranelib._common.io import remove_stale_temporaries
 
     ppid = os.getppid()  # alive, and started before this file was written ...
     young = tmp_path / f".a.npz.{ppid}-xyz.tmp"

@@ -19,7 +19,7 @@ PKG = ROOT / "cranelib"
 # (neither knows the crane nor the other); fe (the girder in OpenSees) stands beside them, knowing physics and
 # inputs only; figures stands alone.
 LAYERS = [
-    {"_validation", "_io", "_version", "_jit"},
+    {"_common"},
     {"physics"},
     {"inputs"},
     {"kl", "nn", "fe"},
@@ -146,7 +146,7 @@ def test_no_private_name_crosses_a_folder():
     for name, tgt, attr, _, _ in EDGES:
         if _area_of_file(name) == _area(tgt):
             continue
-        private_mod = any(p.startswith("_") and p not in ("_io", "_validation", "_version", "_jit", "__init__", "__main__")
+        private_mod = any(p.startswith("_") and p not in ("_common", "__init__", "__main__")
                           for p in tgt.split(".")[1:])
         if private_mod or (attr and attr.startswith("_") and attr != "__version__"):
             bad.append(f"{name} imports {tgt}{'.' + attr if attr else ''}")
@@ -246,7 +246,7 @@ def test_the_builder_imports_the_library_without_circles_and_no_private_names():
     cycles = _cycles(mine)
     assert not cycles, "import circles in the builder: " + "; ".join(" -> ".join(c) for c in cycles[:5])
     private = [f"{n} imports {t}" for n, ts in lib.items() for t in ts
-               if any(p.startswith("_") and p not in ("_io", "_validation") for p in t.split(".")[1:])]
+               if any(p.startswith("_") and p not in ("_common",) for p in t.split(".")[1:])]
     assert not private, private
     assert any(lib.values()), "the builder imports nothing of the library"  # it does: the test reads its imports
 

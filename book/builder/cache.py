@@ -4,7 +4,7 @@
 Layout: ``<build>/_build/cache/<chapter>/<key[:20]>/`` holds ``entry.json`` (the key, its parts with the
 details needed to say what changed, the run's time, the SHA-256 of every file the entry serves), ``notebook.ipynb`` (the executed notebook) and
 ``artifacts/`` (the files the chapter produces for others, e.g. ``surrogate.npz``, restored on reuse).
-An entry is built in a temporary folder (``.tmp-...``, every file written via :mod:`cranelib._io`) and
+An entry is built in a temporary folder (``.tmp-...``, every file written via :mod:`cranelib._common.io`) and
 published by one ``os.rename``: an interrupted build leaves no half-written entry, and its temporary folder
 is removed by the next build. The newest :data:`KEEP` entries of each chapter are kept (so that switching
 between profiles reuses both).
@@ -25,7 +25,7 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cranelib._io import atomic_write, write_json_atomic
+from cranelib._common.io import atomic_write, write_json_atomic
 
 from .key import CACHE_FORMAT, ChapterKey, code_cells, describe_changes, digest, environment_record, file_digest, input_files
 

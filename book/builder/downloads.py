@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cranelib._io import atomic_write
+from cranelib._common.io import atomic_write
 from cranelib.book.glue import fmt_sci
 from cranelib.physics import BatchResponse
 from cranelib.physics.params import INPUT_NAMES

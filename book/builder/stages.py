@@ -60,7 +60,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from cranelib._io import write_json_atomic
+from cranelib._common.io import write_json_atomic
 from cranelib.book.params import crane_note
 
 from .cache import BuildCache

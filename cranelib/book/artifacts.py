@@ -1,7 +1,7 @@
 """Files the chapters of one build pass each other (``_build/artifacts``): the Monte Carlo data set, the
 trained surrogate with the settings it was trained with, timings and the reproduce results.
 
-Every file is written atomically (:mod:`cranelib._io`); an artifact is replaced only once its successor
+Every file is written atomically (:mod:`cranelib._common.io`); an artifact is replaced only once its successor
 exists, and a cached file is reused only when the settings that produced it match exactly.
 """
 
@@ -12,7 +12,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._io import write_json_atomic
+from .._common.io import write_json_atomic
 from ..studies.comparison import load_records, save_records, study_key
 from ..studies.reproduce import load_results, reproduce, run_pipeline
 from .glue import Stopwatch, plain, table

@@ -40,7 +40,7 @@ differs as much as the coupled crane. The difference does not change with dt (th
 error: it is spatial). Against Frýba's series the moving force's u_max is within 1e-5 at 20–80 elements.
 
 OpenSees is imported when a girder is built: importing this package needs no extra; building a girder without
-it raises the one-line :class:`~cranelib._validation.MissingExtraError`. This layer imports ``physics`` (and
+it raises the one-line :class:`~cranelib._common.validation.MissingExtraError`. This layer imports ``physics`` (and
 ``inputs``) only. OpenSees's licence is not cranelib's MIT licence (see the README).
 """
 

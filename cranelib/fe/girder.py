@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from .._validation import MissingExtraError, as_positive_int, require
+from .._common.validation import MissingExtraError, as_positive_int, require
 from ..physics import SimulationError
 
 #: Element section area (m²) and Young's modulus: only ``E I = EI`` matters; the axial stiffness ``E A`` is

@@ -16,7 +16,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from .._validation import as_real
+from .._common.validation import as_real
 from ..physics.params import CraneParams, time_step
 from .distribution import SIGMA, InputDistribution
 

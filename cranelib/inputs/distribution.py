@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_2d_finite, as_positive_int, as_real, as_seed, check_memory
+from .._common.validation import as_2d_finite, as_positive_int, as_real, as_seed, check_memory
 from ..physics.params import INPUT_NAMES, CraneParams
 from .designs import DESIGNS, design_unit
 
@@ -112,7 +112,7 @@ class InputDistribution:
         ------
         ValueError
             A bad argument (one line naming it, its value and the allowed values), a non-positive input,
-            or a draw that would not fit in memory (:class:`cranelib._validation.InsufficientMemoryError`).
+            or a draw that would not fit in memory (:class:`cranelib._common.validation.InsufficientMemoryError`).
         """
         if not isinstance(design, str) or design not in DESIGNS:
             raise ValueError(f"design = {design!r} is invalid; allowed: {', '.join(map(repr, DESIGNS))}")

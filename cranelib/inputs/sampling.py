@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_positive_int, as_real, as_seed, check_memory
+from .._common.validation import as_positive_int, as_real, as_seed, check_memory
 from ..physics.params import INPUT_NAMES, CraneParams
 from .designs import DESIGNS
 from .distribution import SIGMA, InputDistribution
@@ -57,7 +57,7 @@ def sample_inputs(n_samples: int, seed=None, *, mean: CraneParams | None = None,
     ------
     ValueError
         A bad argument (one line naming it, its value and the allowed values), or a draw that would not
-        fit in the available memory (:class:`cranelib._validation.InsufficientMemoryError`).
+        fit in the available memory (:class:`cranelib._common.validation.InsufficientMemoryError`).
     """
     n_samples = as_positive_int("n_samples", n_samples)
     seed = as_seed("seed", seed)

@@ -10,8 +10,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .._jit import lazy_njit
-from .._validation import as_real_array
+from .._common.jit import lazy_njit
+from .._common.validation import as_real_array
 
 __all__ = ["MomentAccumulator", "covariance_norm_curve", "quadrature_weights", "warmup"]
 

@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validation import as_real_array
+from .._common.validation import as_real_array
 
 __all__ = [
     "RegressionLine",

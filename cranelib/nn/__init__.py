@@ -6,7 +6,7 @@
   the row division, restart and thread helpers, and the Gauss–Newton algebra.
 """
 
-from .._validation import require
+from .._common.validation import require
 
 require("torch", "surrogates", "cranelib.nn")
 

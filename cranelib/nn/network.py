@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .._validation import as_2d_finite, as_positive_int
+from .._common.validation import as_2d_finite, as_positive_int
 
 __all__ = ["ACTIVATIONS", "MLP", "MinMaxScaler", "nguyen_widrow_layer"]
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_finite_rows
+from .._common.validation import check_finite_rows
 
 #: Names of the five random inputs of the paper (Sec. 4.1), in the column order used everywhere.
 INPUT_NAMES: tuple[str, ...] = ("EI", "m_b", "m_c", "m_p", "l")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_2d_finite
+from .._common.validation import as_2d_finite
 from .params import INPUT_NAMES, CraneParams
 
 __all__ = ["Quantities", "quantities", "static_midspan_deflection", "QOI_NAMES"]

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._version import __version__
-from .._io import atomic_write
-from .._io import describe_load_error
+from .._common.version import __version__
+from .._common.io import atomic_write
+from .._common.io import describe_load_error
 from .schemes import SCHEMES
 from .checks import MODELS, _check_choice, _check_positions
 from .model import energy, mode_tables
@@ -134,7 +134,7 @@ class BatchResponse:
         The file holds the arrays ``X, t, displacement, velocity, acceleration, theta``, the format id
         ``"cranelib.batch"`` and its version, and ``meta``: a JSON string with ``base_params``, ``scheme``,
         ``model``, ``x``, ``input_names``, ``seed``, ``sigma`` and ``cranelib_version``. It is written
-        atomically (:func:`cranelib._io.atomic_write`): never half a file, and of two concurrent writers
+        atomically (:func:`cranelib._common.io.atomic_write`): never half a file, and of two concurrent writers
         without ``overwrite`` only one succeeds.
 
         Parameters

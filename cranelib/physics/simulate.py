@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import solver
-from .._validation import as_positive_int, as_real, check_memory
+from .._common.validation import as_positive_int, as_real, check_memory
 from .model import modal_stiffness, mode_tables
 from .params import INPUT_NAMES, CraneParams
 from .trolley import ConstantSpeed, trolley_kinematics
@@ -35,7 +35,7 @@ from .checks import (
 from .response import BatchResponse, Response
 from .schemes import (DEFLECTION_LIMIT, KEEP_BITS, LANES, MAX_MODES, RANGE_BIT, SCHEMES, STATUS_MESSAGES,
                       newmark_constants)
-from .. import _validation  # looked up at call time: tests stand in for the machine's memory
+from .._common import validation as _validation  # looked up at call time: tests stand in for the machine's memory
 
 
 #: Newton tolerances of the implicit scheme (relative to the state, absolute in m or rad).

@@ -1,7 +1,7 @@
 """The compiled solver as the drivers see it: its kernels imported on first use, one per scheme, and the warm-up.
 
 ``import cranelib`` does not import numba (0.2 s) nor the kernels: :func:`run` imports them when a simulation
-first needs one, and calls it through :func:`cranelib._jit.call` (a one-line notice on stderr when it has to be
+first needs one, and calls it through :func:`cranelib._common.jit.call` (a one-line notice on stderr when it has to be
 compiled, a damaged numba cache repaired). Each kernel is compiled per scheme (the scheme is a constant of the
 compiled code), so a first ``simulate`` compiles the implicit step only.
 :func:`cranelib.physics.simulate.warmup` compiles them ahead (the install runs it).
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 
-from .. import _jit
+from .._common import jit as _jit
 from .schemes import SCHEMES
 
 #: What each kernel is, for the notice: (the call it serves, compile time on a quiet core in s per scheme code).

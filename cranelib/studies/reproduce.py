@@ -26,7 +26,7 @@ from ..inputs.sampling import sample_inputs
 from ..physics.qoi import quantities
 from ..physics.simulate import simulate, simulate_batch
 from ..kl.metrics import r2_fluctuation, r2_score
-from .._version import __version__
+from .._common.version import __version__
 from ..inputs import CraneSpec
 
 #: The two standard run profiles: the one source of the pipeline's sizes, for ``reproduce`` and for the

@@ -11,7 +11,7 @@
   ``pce``, ``rbf``) behind one protocol.
 """
 
-from .._validation import require
+from .._common.validation import require
 
 require("torch", "surrogates", "cranelib.surrogate")
 

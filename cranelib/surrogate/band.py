@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import norm
 
-from .._validation import as_real
+from .._common.validation import as_real
 
 __all__ = ["band_scale", "coverage", "band_level", "z_of", "running_mean_std"]
 

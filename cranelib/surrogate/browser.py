@@ -38,7 +38,7 @@ import json
 
 import numpy as np
 
-from .._io import atomic_write
+from .._common.io import atomic_write
 from .band import running_mean_std
 from ..physics import checks, newmark
 from ..physics.simulate import NEWTON_ATOL, NEWTON_MAXIT, NEWTON_RTOL

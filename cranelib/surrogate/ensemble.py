@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_2d_finite, as_positive_int, as_real
+from .._common.validation import as_2d_finite, as_positive_int, as_real
 from ..kl.expansion import KLExpansion
 from . import fileformat
 from .band import band_level, band_scale, coverage, running_mean_std, z_of
@@ -217,7 +217,7 @@ class Ensemble:
             File name, used exactly as given.
         overwrite : bool
             Replace an existing file. Default False: an existing ``path`` raises :class:`FileExistsError`.
-            Written atomically (:func:`cranelib._io.atomic_write`): an interrupted save leaves nothing.
+            Written atomically (:func:`cranelib._common.io.atomic_write`): an interrupted save leaves nothing.
         """
         fileformat.save_ensemble(self, path, overwrite=overwrite)
 

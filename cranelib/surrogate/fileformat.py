@@ -30,7 +30,7 @@ reported as ``"member <k>: <why>"``.
 
 Reading checks every key, dtype, shape and value and refuses anything else with one
 :class:`~cranelib.surrogate.regressors.FormatError`, ``"not a cranelib surrogate file: <path>: <why>"``
-(``"not a cranelib ensemble file: ..."`` for an ensemble); files are written with :func:`cranelib._io.atomic_write`.
+(``"not a cranelib ensemble file: ..."`` for an ensemble); files are written with :func:`cranelib._common.io.atomic_write`.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ import zlib
 
 import numpy as np
 
-from .._io import atomic_write, describe_load_error
+from .._common.io import atomic_write, describe_load_error
 from ..kl.expansion import TruncatedKL
 from ..nn.network import ACTIVATIONS, MLP, MinMaxScaler
 from .regressors import REGRESSORS, ArrayReader, FormatError, LMMLPRegressor

@@ -35,7 +35,7 @@ import numpy as np
 from ..kl import metrics
 from ..physics.params import check_named_inputs
 from ..kl.expansion import KLExpansion, TruncatedKL
-from .._validation import as_2d_finite, as_positive_int, as_real
+from .._common.validation import as_2d_finite, as_positive_int, as_real
 from .band import band_level, band_scale, coverage, z_of
 from .browser import browser_json
 from .fileformat import load as _load, save as _save
@@ -506,7 +506,7 @@ class Surrogate:
             File name, used exactly as given (no suffix is appended; ``.npz`` is conventional).
         overwrite : bool
             Replace an existing file. Default False: an existing ``path`` raises
-            :class:`FileExistsError`. The file is written atomically (:func:`cranelib._io.atomic_write`):
+            :class:`FileExistsError`. The file is written atomically (:func:`cranelib._common.io.atomic_write`):
             an interrupted save never leaves a partial file at ``path`` or a temporary file beside it.
         """
         _save(self, path, overwrite=overwrite)

@@ -139,7 +139,7 @@ def test_allocation_guard_batch_and_sampling(monkeypatch):
         cl.simulate_batch(X)
     with pytest.raises(MemoryError, match=r"sample_inputs would need about .* TiB"):
         cl.sample_inputs(10**11, seed=1)
-    common = importlib.import_module("cranelib._validation")
+    common = importlib.import_module("cranelib._common.validation")
     monkeypatch.setattr(common, "available_memory_bytes", lambda: 2_000_000)
     monkeypatch.setattr(simmod, "MEMORY_CHECK_ABOVE", 0)
     with pytest.raises(MemoryError, match=r"simulate_batch would need about 4.\d+ MiB .* chunks of at most \d+ rows"):
@@ -151,7 +151,7 @@ def test_memory_guard_takes_the_address_space_limit_first(tmp_path):
     # under `ulimit -v` numpy's MemoryError came before the guard, which read only /proc/meminfo
     code = ("import resource; soft = 3 * 2**30; resource.setrlimit(resource.RLIMIT_AS, "
             "(soft, resource.getrlimit(resource.RLIMIT_AS)[1]))\n"
-            "import cranelib as cl\nfrom cranelib._validation import available_memory_bytes as a\n"
+            "import cranelib as cl\nfrom cranelib._common.validation import available_memory_bytes as a\n"
             "assert a() < soft, a()\n"
             "try:\n    cl.simulate_batch(cl.sample_inputs(60000, seed=1))\n"
             "except MemoryError as e:\n    print(type(e).__name__, e)\n")
@@ -162,7 +162,7 @@ def test_memory_guard_takes_the_address_space_limit_first(tmp_path):
 
 
 def test_memory_guard_reads_the_cgroup_limit(tmp_path):
-    from cranelib import _validation as v
+    from cranelib._common import validation as v
 
     (tmp_path / "cg").write_text("0::/jobs/me\n")
     leaf, parent = tmp_path / "fs" / "jobs" / "me", tmp_path / "fs" / "jobs"
@@ -183,7 +183,7 @@ def test_memory_guard_reads_the_cgroup_limit(tmp_path):
 
 
 def test_memory_guard_is_the_smallest_of_the_three(monkeypatch):
-    from cranelib import _validation as v
+    from cranelib._common import validation as v
 
     for vals, want in [((8, 3, 5), 3), ((8, None, 5), 5), ((None, None, None), None), ((4, None, None), 4)]:
         monkeypatch.setattr(v, "_meminfo_available", lambda: vals[0])
@@ -273,7 +273,7 @@ def test_a_kernel_s_own_error_or_a_compile_error_is_not_taken_for_a_damaged_cach
     code itself, or numba's typing error, propagates and no cache file is removed."""
     from numba import njit
 
-    from cranelib import _jit
+    from cranelib._common import jit as _jit
 
     removed = []
     monkeypatch.setattr(_jit, "remove_cache_files", lambda folder: removed.append(folder) or ["x"])

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import torch
 
-from ..._validation import check_real
+from ..._common.validation import check_real
 from ..network import MLP
 from .data import TrainingData
 from .loop import _Session, check_type, run_epochs

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..._validation import check_real
+from ..._common.validation import check_real
 from ..network import MLP
 from .data import TrainingData
 from .gauss_newton import _gn_function, _LayerwiseGN

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..._validation import as_positive_int, check_real
+from ..._common.validation import as_positive_int, check_real
 from ..network import MLP
 from .data import TrainingData
 from .gauss_newton import _LayerwiseGN

@@ -22,7 +22,7 @@ import time
 import numpy as np
 import torch
 
-from ..._validation import as_2d_finite
+from ..._common.validation import as_2d_finite
 from ..network import MLP
 from .data import TrainingData
 from .records import TrainResult

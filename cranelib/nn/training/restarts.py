@@ -6,7 +6,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..._validation import as_positive_int
+from ..._common.validation import as_positive_int
 from .threads import torch_threads
 
 __all__ = ["run_restarts"]

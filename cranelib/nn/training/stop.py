@@ -7,7 +7,7 @@ import math
 import time
 from dataclasses import dataclass
 
-from ..._validation import as_positive_int, check_real
+from ..._common.validation import as_positive_int, check_real
 
 __all__ = ["StopRule"]
 

@@ -7,7 +7,7 @@ from contextlib import contextmanager
 
 import torch
 
-from ..._validation import as_positive_int
+from ..._common.validation import as_positive_int
 from ..network import MLP
 
 __all__ = ["AUTO_THREADS_MIN_SIZE", "resolve_threads", "torch_threads", "usable_cores"]

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..._io import atomic_write
+from ..._common.io import atomic_write
 
 __all__ = ["RECORDS_FORMAT", "NUMERIC_PACKAGES", "package_digest", "study_key", "save_records", "load_records"]
 

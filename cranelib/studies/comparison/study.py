@@ -41,7 +41,7 @@ import numpy as np
 
 from ...inputs import InputDistribution, as_input_distribution
 from ...kl import metrics
-from ..._validation import as_positive_int
+from ..._common.validation import as_positive_int
 from ...physics.params import INPUT_NAMES
 from ...physics.simulate import simulate_batch
 from ...kl.expansion import KLExpansion

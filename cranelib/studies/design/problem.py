@@ -22,7 +22,7 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import norm
 
-from ..._validation import as_positive_int, as_real
+from ..._common.validation import as_positive_int, as_real
 from ...physics.params import CraneParams
 from ...physics.qoi import static_midspan_deflection
 from ...inputs import SIGMA, InputDistribution

@@ -31,7 +31,7 @@ import time
 import numpy as np
 from scipy.stats import norm, qmc
 
-from ..._validation import as_positive_int, as_seed
+from ..._common.validation import as_positive_int, as_seed
 from .problem import (CHECK_RATIO, BruteForceDesign, DesignResult, DesignSettings, GirderFamily, Requirement,
                              SpeedDesign, Verification, _limit_state, _Runs, _say, solver_model, static_root)
 from ..reliability import engine

@@ -25,7 +25,7 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import norm
 
-from ..._validation import require
+from ..._common.validation import require
 
 __all__ = ["start_points", "TrendGP", "is_weights", "is_population", "estimate", "u_function", "misclassified",
            "interval", "pick", "design_point"]

@@ -33,7 +33,7 @@ import time
 import numpy as np
 from scipy.stats import norm, qmc
 
-from ..._validation import as_positive_int, as_real, as_seed
+from ..._common.validation import as_positive_int, as_real, as_seed
 from ...inputs import InputDistribution, as_input_distribution
 from ...physics.checks import MAX_DEFLECTION_PER_SPAN
 from ...physics.params import INPUT_NAMES

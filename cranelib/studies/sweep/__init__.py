@@ -5,7 +5,7 @@
 - :mod:`.kl_study`: the KL of a sweep against the thousand-curve KL.
 """
 
-from ..._validation import require
+from ..._common.validation import require
 
 for _module in ("dask", "distributed", "zarr"):
     require(_module, "sweep", "cranelib.studies.sweep")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._validation import as_positive_int
+from ..._common.validation import as_positive_int
 
 __all__ = ["compare_kl", "distance_slope", "summarize"]
 

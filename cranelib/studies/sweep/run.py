@@ -43,7 +43,7 @@ import uuid
 import numpy as np
 
 from . import store as _st
-from ..._validation import as_positive_int, as_real, check_memory
+from ..._common.validation import as_positive_int, as_real, check_memory
 from .result import SweepResult, _acc_of, _from_store, _kl_from, open_sweep
 from .store import FORMAT, completed_chunks
 from .timers import PhaseTimer, timings_of

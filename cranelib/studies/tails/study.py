@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..._validation import as_positive_int, as_real, check_finite_rows
+from ..._common.validation import as_positive_int, as_real, check_finite_rows
 from ...inputs import InputDistribution, as_input_distribution
 from ...inputs.designs import DESIGNS, design_unit
 from ...kl import metrics

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from ..._validation import as_real
+from ..._common.validation import as_real
 
 __all__ = ["QuantileTable", "quantiles", "ks_distance", "Exceedance", "exceedance", "clopper_pearson",
            "DEFAULT_LEVELS"]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._validation import as_2d_finite, as_positive_int, as_real, as_seed
+from ..._common.validation import as_2d_finite, as_positive_int, as_real, as_seed
 from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import quantities

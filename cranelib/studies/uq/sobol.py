@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import norm
 
-from ..._validation import as_positive_int, as_real
+from ..._common.validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import INPUT_NAMES
 from .models import UQSetup, as_uq_setup, evaluate

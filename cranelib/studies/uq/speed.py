@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._validation import as_positive_int, as_real
+from ..._common.validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
 from ...physics.params import CraneParams
 from .models import DEFAULT_CHUNK, evaluate

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._validation import as_positive_int, as_real
+from ..._common.validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
 from .distribution import Exceedance, QuantileTable, exceedance, ks_distance, quantiles
 from .models import UQSetup, as_uq_setup, draw_in_chunks, evaluate

@@ -23,7 +23,7 @@ import os
 
 import numpy as np
 
-from ..._validation import as_2d_finite
+from ..._common.validation import as_2d_finite
 
 __all__ = ["Regressor", "ArrayReader", "FormatError", "check_training_data", "standardize_fit", "standardized_pair",
            "one_blas_thread"]

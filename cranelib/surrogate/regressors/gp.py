@@ -28,7 +28,7 @@ import warnings
 
 import numpy as np
 
-from ..._validation import as_positive_int
+from ..._common.validation import as_positive_int
 from .base import Regressor, check_training_data, one_blas_thread, standardized_pair
 
 __all__ = ["GPRegressor"]

@@ -15,7 +15,7 @@ import numpy as np
 from ...nn import (ACTIVATIONS, MLP, TRAINERS as _NN_TRAINERS, MinMaxScaler, TrainingData, divide_rows,
                    run_restarts, split_sizes, trainer_config, trainer_defaults, usable_cores)
 from ...nn.training import RUN_OPTIONS
-from ..._validation import as_2d_finite, as_positive_int
+from ..._common.validation import as_2d_finite, as_positive_int
 from .base import Regressor, check_training_data
 
 __all__ = ["LMMLPRegressor", "DEFAULT_SPLIT", "TRAINERS"]

@@ -25,7 +25,7 @@ from functools import partial
 
 import numpy as np
 
-from ..._validation import as_2d_finite, as_positive_int, as_real
+from ..._common.validation import as_2d_finite, as_positive_int, as_real
 from ...nn import (FAST_LM_STOP, MLP, FastLMSettings, TrainingData, run_restarts, torch_threads, train_lm_fast,
                    usable_cores)
 from .base import Regressor, check_training_data, standardize_fit

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._validation import as_positive_int, as_real
+from ..._common.validation import as_positive_int, as_real
 from ...nn.network import MLP
 from .base import Regressor, check_training_data, standardized_pair
 

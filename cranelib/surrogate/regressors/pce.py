@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._validation import as_2d_finite, as_positive_int, as_real
+from ..._common.validation import as_2d_finite, as_positive_int, as_real
 from .base import Regressor, check_training_data, one_blas_thread
 
 __all__ = ["PCERegressor"]

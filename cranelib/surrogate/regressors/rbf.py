@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._validation import as_2d_finite, as_real
+from ..._common.validation import as_2d_finite, as_real
 from .base import Regressor, check_training_data, standardize_fit
 
 __all__ = ["RBFRegressor"]
