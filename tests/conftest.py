@@ -15,8 +15,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-if str(Path(__file__).resolve().parent) not in sys.path:  # tests/_npz.py, for the tests in the package folders
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
+# tests/_npz.py and the helpers one test file takes from another (test_bands from test_tails, ...), for the tests in
+# the package folders: every folder of tests/ on the path (the test files' names are unique across them)
+for _folder in [Path(__file__).resolve().parent, *sorted(p for p in Path(__file__).resolve().parent.rglob("*")
+                                                          if p.is_dir() and any(p.glob("test_*.py")))]:
+    if str(_folder) not in sys.path:
+        sys.path.append(str(_folder))
 if str(ROOT / "book") not in sys.path:  # the builder package, book/builder/, imported as ``builder``
     sys.path.insert(0, str(ROOT / "book"))
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")

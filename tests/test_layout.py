@@ -380,3 +380,9 @@ def test_the_tests_mirror_the_packages():
             continue
         package = ROOT / "book" / "builder" if folder.parts == ("builder",) else PKG.joinpath(*folder.parts)
         assert (package / "__init__.py").is_file(), f"{path.relative_to(ROOT)}: no package {package.relative_to(ROOT)}"
+
+
+def test_test_file_names_are_unique_across_the_folders():
+    """The folders of tests/ share one import path (tests/conftest.py): a name given twice would shadow the other."""
+    names = [p.name for p in (ROOT / "tests").rglob("test_*.py")]
+    assert len(names) == len(set(names)), sorted({n for n in names if names.count(n) > 1})
