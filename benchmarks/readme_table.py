@@ -235,7 +235,8 @@ def _first_minute(rec: dict) -> list[str]:
     peer = f"{before}: {_t(imp['peer']['cranelib_s'])}" if "peer" in imp else ""
     rows.append(f"| `import cranelib` (`python -X importtime`, median of {imp['after']['runs']}; load "
                 f"{imp['after']['load_1min']:.1f}) | {_t(imp['after']['cranelib_s'])} | {peer} | |")
-    what = f"a new process: `import cranelib`, first `simulate`, first `simulate_batch` ({n} rows)"
+    what = (f"a new process: `import cranelib`, first `simulate` (it imports numba now, the import did before), first "
+            f"`simulate_batch` ({n} rows)")
     rows.append(f"| {what}, after the install's warm-up (`cranelib.warmup()`, {_t(m['after.install.warmup_s'])}) | "
                 f"{runs('after', 'after_install')}; a later process {runs('after', 'cached')} | {before}, no warm-up: "
                 f"cached {runs('peer', 'cached')} | |")
