@@ -11,7 +11,8 @@ own ``NUMBA_CACHE_DIR``, empty at the start:
 
 Each process times ``import cranelib``, the first ``simulate()`` (the paper's mean configuration, implicit
 scheme) and the first ``simulate_batch`` (``--rows`` sampled inputs, implicit scheme, the default lanes kernel)
-and keeps its stderr lines (the compile notice). The peer, measured in turns with it (round after round,
+and keeps its stderr lines (the compile notice); its CPU time (user + system) is recorded too, the fairer measure of
+the compile work on a loaded machine. The peer, measured in turns with it (round after round,
 alternating), is the package as it was before this change (``--before``, a git revision: both schemes in one
 compiled kernel, numba and scipy imported with cranelib, no warm-up): its ``cold`` and ``cached``. Finally
 ``python -X importtime -c "import cranelib"`` of both, the cumulative time of ``cranelib`` and of its heaviest
@@ -28,6 +29,7 @@ import argparse
 import datetime
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -73,11 +75,17 @@ def _env(src: Path, cache: Path) -> dict:
     return dict(env, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(cache))
 
 
+_CPU = []  # the last child's CPU time (user + system, s): less sensitive to the machine's load than its wall time
+
+
 def _run(code: str, env: dict, cwd: Path) -> tuple[str, str, float, float]:
     load = os.getloadavg()[0]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=cwd, timeout=1800)
     wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    _CPU[:] = [(r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)]
     if r.returncode != 0:
         raise RuntimeError(f"child failed ({r.returncode}):\n{r.stderr[-3000:]}")
     return r.stdout, r.stderr, wall, load
@@ -86,7 +94,8 @@ def _run(code: str, env: dict, cwd: Path) -> tuple[str, str, float, float]:
 def _first(env, cwd, rows) -> dict:
     out, err, wall, load = _run(CHILD.format(rows=rows), env, cwd)
     rec = json.loads(out.strip().splitlines()[-1])
-    rec.update(process_s=wall, load_1min=load, stderr=[ln for ln in err.splitlines() if ln.strip()])
+    rec.update(process_s=wall, process_cpu_s=_CPU[0], load_1min=load,
+               stderr=[ln for ln in err.splitlines() if ln.strip()])
     return rec
 
 
@@ -198,7 +207,7 @@ def main(argv=None) -> dict:
     summary = {}
     for who, scenarios in (("after", ("cold", "after_install", "cached", "upgrade")), ("peer", ("cold", "cached"))):
         for sc in scenarios:
-            for key in ("import_s", "simulate_s", "batch_s", "load_1min"):
+            for key in ("import_s", "simulate_s", "batch_s", "process_cpu_s", "load_1min"):
                 v = _median(res[who], sc, key)
                 if v is not None:
                     summary[f"{who}.{sc}.{key}"] = v

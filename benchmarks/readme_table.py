@@ -228,8 +228,9 @@ def _first_minute(rec: dict) -> list[str]:
         key = f"{who}.{sc}."
         if key + "simulate_s" not in m:
             return ""
+        cpu = f", the process's CPU {_t(m[key + 'process_cpu_s'])}" if key + "process_cpu_s" in m else ""
         return (f"import {_t(m[key + 'import_s'])}, simulate {_t(m[key + 'simulate_s'])}, batch "
-                f"{_t(m[key + 'batch_s'])} (load {m[key + 'load_1min']:.1f})")
+                f"{_t(m[key + 'batch_s'])} (load {m[key + 'load_1min']:.1f}{cpu})")
 
     imp = rec["importtime"]
     peer = f"{before}: {_t(imp['peer']['cranelib_s'])}" if "peer" in imp else ""
