@@ -76,9 +76,11 @@ def remove_cache_files(folder) -> list[str]:
 
 
 def load_factor() -> float:
-    """How much slower than on a quiet core a compilation runs now (1-minute load per core, at least 1)."""
+    """How much slower than on a quiet core a compilation runs now: the 1-minute load per core (with this process),
+    to the power 0.6, at least 1 (on the project's 2-core machine at load 7 to 8 a compile ran 2 to 3 times slower
+    than the estimates of a quiet core: ``benchmarks/bench_first_minute.py``)."""
     try:
-        return max(1.0, (os.getloadavg()[0] + 1.0) / (os.cpu_count() or 1))
+        return max(1.0, (os.getloadavg()[0] + 1.0) / (os.cpu_count() or 1)) ** 0.6
     except OSError:
         return 1.0
 
