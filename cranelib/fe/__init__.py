@@ -2,7 +2,7 @@
 
 - :mod:`.girder`: :class:`Girder`, the simply supported ``elasticBeamColumn`` model with consistent mass and
   OpenSees's Newmark average-acceleration rule, loaded and read through the elements' Hermite shape functions
-  (its section may vary element by element, its end at ``x = L`` may sit on a spring);
+  (its section may vary element by element, e.g. :class:`EndSegments`, its end at ``x = L`` may sit on a spring);
 - :mod:`.coupled`: :func:`simulate_fe`, the trolley and the swinging payload coupled to it step by step (the
   same physics as :func:`cranelib.simulate`, another discretization of the girder), returning an :class:`FEResponse`;
   :class:`FESimulator`, the same as a :class:`cranelib.physics.simulator.Simulator` (inputs in, curves out).
@@ -44,7 +44,7 @@ it raises the one-line :class:`~cranelib._validation.MissingExtraError`. This la
 ``inputs``) only. OpenSees's licence is not cranelib's MIT licence (see the README).
 """
 
-from .girder import Girder, hermite, opensees
+from .girder import EndSegments, Girder, hermite, opensees
 from .coupled import MODELS, FEResponse, FESimulator, simulate_fe
 
-__all__ = ["Girder", "hermite", "opensees", "MODELS", "FEResponse", "FESimulator", "simulate_fe"]
+__all__ = ["EndSegments", "Girder", "hermite", "opensees", "MODELS", "FEResponse", "FESimulator", "simulate_fe"]

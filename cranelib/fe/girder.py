@@ -218,6 +218,33 @@ class Girder:
         self.ops.wipe()
 
 
+class EndSegments:
+    """A girder section that varies along the span (for ``simulate_fe(section=...)``): end segments of length
+    ``length`` (m) at both supports whose bending stiffness and mass per metre are ``EI_factor`` and
+    ``m_b_factor`` times the middle's (e.g. a girder stiffened by cover plates near its supports).
+
+    Called with the element midpoints ``x`` (m) it returns the factors ``(EI_factor, m_b_factor)`` per element;
+    a mesh whose element ends fall on ``x = length`` and ``L - length`` models the segments exactly.
+    """
+
+    def __init__(self, length: float = 1.0, EI_factor: float = 2.0, m_b_factor: float = 1.5, L: float = 6.0):
+        for name, val in (("length", length), ("EI_factor", EI_factor), ("m_b_factor", m_b_factor), ("L", L)):
+            if isinstance(val, bool) or not isinstance(val, (int, float)) or not (math.isfinite(val) and val > 0):
+                raise ValueError(f"{name} = {val!r} is invalid; allowed range: {name} > 0 and finite")
+        if not length < L / 2:
+            raise ValueError(f"length = {length!r} m is invalid; allowed range: 0 < length < L/2 = {L / 2:g} m")
+        self.length, self.EI_factor, self.m_b_factor, self.L = float(length), float(EI_factor), float(m_b_factor), float(L)
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        end = (x < self.length) | (x > self.L - self.length)
+        return np.where(end, self.EI_factor, 1.0), np.where(end, self.m_b_factor, 1.0)
+
+    def __repr__(self):
+        return (f"EndSegments(length={self.length:g} m, EI x {self.EI_factor:g}, m_b x {self.m_b_factor:g}, "
+                f"L={self.L:g} m)")
+
+
 def _per_element(name, value, n):
     """``value`` (one number or one per element) as an array ``(n,)`` of finite positive floats, or a ValueError."""
     unit = {"EI": "N·m²", "m_b": "kg/m"}[name]

@@ -26,9 +26,9 @@ from .checks import PhysicalValidityError, PhysicalValidityWarning, SimulationEr
 from .response import BatchResponse, Response
 from .simulate import simulate, simulate_batch, warmup
 from .qoi import QOI_NAMES, Quantities, quantities, static_midspan_deflection
-from .simulator import CallableSimulator, CraneSimulator, ModalSimulator, Simulator, check_simulator
+from .simulator import CallableSimulator, CraneSimulator, ModalSimulator, Simulator, check_simulator, peak_model
 
 __all__ = ["INPUT_NAMES", "INPUT_UNITS", "CraneParams", "time_step", "AtRest", "ConstantSpeed", "SimulationError",
            "PhysicalValidityWarning", "PhysicalValidityError", "Response", "BatchResponse", "simulate",
            "simulate_batch", "warmup", "QOI_NAMES", "Quantities", "quantities", "static_midspan_deflection", "Simulator",
-           "CraneSimulator", "ModalSimulator", "CallableSimulator", "check_simulator"]
+           "CraneSimulator", "ModalSimulator", "CallableSimulator", "check_simulator", "peak_model"]

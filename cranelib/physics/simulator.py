@@ -11,11 +11,14 @@ A *simulator* is any object with
 :class:`ModalSimulator` is cranelib's modal solver (:func:`cranelib.simulate_batch`); the OpenSees girder is
 :class:`cranelib.fe.FESimulator`; :class:`CallableSimulator` wraps a user's own model (a Python function, or one
 that calls an external program) in the same protocol. :func:`check_simulator` says in one line what an object
-lacks.
+lacks; :func:`peak_model` turns a simulator into the reliability and design studies' model of the peak deflection
+(``X -> u_max``, or ``(X, params) -> u_max`` for a crane simulator that can be moved to other parameters:
+:meth:`CraneSimulator.with_base`).
 """
 
 from __future__ import annotations
 
+import copy
 import time
 from typing import Callable, Protocol, runtime_checkable
 
@@ -50,6 +53,35 @@ def check_simulator(sim) -> None:
     if len(sim.input_names) != len(sim.input_units):
         raise ValueError(f"simulator {type(sim).__name__}: {len(sim.input_names)} input_names but "
                          f"{len(sim.input_units)} input_units; allowed: one unit per input")
+
+
+def is_simulator(obj) -> bool:
+    """True for an object with a simulator's ``run`` and ``input_names`` (a plain function is a model, not one)."""
+    return hasattr(obj, "run") and hasattr(obj, "input_names")
+
+
+def peak_model(sim, per_params: bool = False):
+    """The simulator as a model of the peak midspan deflection ``u_max = max_t u(L/2, t)`` (m).
+
+    Parameters
+    ----------
+    sim : Simulator
+        Its inputs must be :data:`INPUT_NAMES` (the crane's five random inputs, in that order).
+    per_params : bool
+        False: ``X (n, 5) -> u_max (n,)`` on the simulator as it is. True: ``(X, params) -> u_max``, the
+        simulator moved to the configuration ``params`` (speed, time step, girder scale) by its ``with_base``
+        (:class:`CraneSimulator` has it; a simulator without it is refused in one line).
+    """
+    check_simulator(sim)
+    if tuple(sim.input_names) != INPUT_NAMES:
+        raise ValueError(f"simulator {type(sim).__name__} has inputs {tuple(sim.input_names)}; allowed: the crane's "
+                         f"{INPUT_NAMES} in that order")
+    if not per_params:
+        return lambda X: np.max(sim.run(X), axis=1)
+    if not callable(getattr(sim, "with_base", None)):
+        raise TypeError(f"simulator {type(sim).__name__} has no with_base(params): the design study runs each girder "
+                        "scale and speed on its own configuration; give a CraneSimulator or a model (X, params) -> u_max")
+    return lambda X, params: np.max(sim.with_base(params).run(X), axis=1)
 
 
 def checked_inputs(sim, X) -> np.ndarray:
@@ -105,6 +137,14 @@ class CraneSimulator(TimedRuns):
     def t(self) -> np.ndarray:
         """The time grid of the curves, s (``base.t``)."""
         return self.base.t
+
+    def with_base(self, base: CraneParams):
+        """The same simulator (same options) on the configuration ``base`` (a copy; its cost not yet timed)."""
+        if not isinstance(base, CraneParams):
+            raise TypeError(f"base must be a CraneParams, got {type(base).__name__}")
+        new = copy.copy(self)
+        new.base, new._cost = base, None
+        return new
 
     def curves(self, X) -> np.ndarray:
         """The solver's midspan curves of checked inputs ``X`` (``(n, 5)``), shape ``(n, nt)``, m: a subclass's."""

@@ -27,12 +27,15 @@ from ...physics.params import CraneParams
 from ...physics.qoi import static_midspan_deflection
 from ...inputs import SIGMA, InputDistribution
 from ...physics.simulate import simulate_batch
+from ...physics.simulator import is_simulator, peak_model
 from ..reliability.methods import MIN_PROBABILITY
 
-__all__ = ["QUANTITIES", "CHECK_RATIO", "Requirement", "GirderFamily", "Verification", "SpeedDesign", "DesignResult",
-           "BruteForceDesign", "DesignSettings", "solver_model", "static_root"]
+__all__ = ["QUANTITIES", "CERTIFICATES", "CHECK_RATIO", "Requirement", "GirderFamily", "Verification", "SpeedDesign", "DesignResult",
+           "BruteForceDesign", "DesignSettings", "solver_model", "as_design_model", "static_root"]
 
 QUANTITIES = ("u_max", "daf")
+#: how the design study verifies its answers (:class:`DesignSettings`)
+CERTIFICATES = ("is", "meta")
 #: the check point's ratio to the design: the design is within 0.5 % of the lightest
 CHECK_RATIO = 0.995
 
@@ -165,6 +168,19 @@ def solver_model(scheme: str = "implicit"):
         return simulate_batch(X, base=params, scheme=scheme, validity="ignore", outputs="peak").u_max
 
     return run
+
+
+def as_design_model(model):
+    """The design study's model ``(X (n, 5), params) -> u_max (n,)`` (m): the modal solver for None, a simulator's
+    peaks on each configuration (:func:`cranelib.physics.simulator.peak_model`, e.g. :class:`cranelib.fe.FESimulator`),
+    or the callable itself."""
+    if model is None:
+        return solver_model()
+    if is_simulator(model):
+        return peak_model(model, per_params=True)
+    if not callable(model):
+        raise TypeError(f"model must be a simulator or a callable (X, params) -> u_max, got {model!r}")
+    return model
 
 
 class _Runs:
@@ -381,6 +397,17 @@ class DesignSettings:
         Verification draws per block and at most per verification (two solver runs per draw).
     max_rounds : int
         Verifications per speed (a failed one moves the root and verifies again).
+    certificate : {"is", "meta"}
+        How each answer is verified: ``"is"``, direct importance sampling from ``Normal(centre, I)`` (two model
+        runs per draw, blocks of ``n_block``); ``"meta"``, meta-model importance sampling (Dubourg, Sudret &
+        Deheeger 2013), the density drawn from the learned limit state itself, so that a few dozen model runs
+        decide a certificate (for an expensive model, e.g. the FE girder): see :func:`~.search.verify_meta`.
+    meta_block, meta_population : int
+        ``"meta"``: model runs per block at each of the two scales (at most ``n_verify``), and the population of
+        GP predictions the density is drawn from.
+    meta_spread : float
+        ``"meta"``: the least standard deviation of the GP's limit state (``log u_max``) in the density, a floor
+        under the GP's own error bars (default 0.01, twice the GP's rms error at the chapter 13 verification).
     """
 
     n_init: int = 30
@@ -392,10 +419,18 @@ class DesignSettings:
     n_block: int = 1000
     n_verify: int = 16_000
     max_rounds: int = 3
+    certificate: str = "is"
+    meta_block: int = 25
+    meta_population: int = 200_000
+    meta_spread: float = 0.01
 
     def __post_init__(self):
+        if self.certificate not in CERTIFICATES:
+            raise ValueError(f"certificate = {self.certificate!r} is invalid; allowed: "
+                             f"{', '.join(map(repr, CERTIFICATES))}")
         for name, lo in (("n_init", 8), ("batch", 1), ("n_population", 1000), ("max_train", 10), ("n_block", 100),
-                         ("n_verify", 100), ("max_rounds", 1)):
+                         ("n_verify", 100), ("max_rounds", 1), ("meta_block", 10), ("meta_population", 1000)):
             object.__setattr__(self, name, as_positive_int(name, getattr(self, name), lo))
         object.__setattr__(self, "misclassified", as_real("misclassified", self.misclassified, 0.0, 1.0, lo_open=True))
         object.__setattr__(self, "s_rtol", as_real("s_rtol", self.s_rtol, 0.0, 0.01, lo_open=True))
+        object.__setattr__(self, "meta_spread", as_real("meta_spread", self.meta_spread, 0.0, 1.0))

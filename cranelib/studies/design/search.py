@@ -33,7 +33,8 @@ from scipy.stats import norm, qmc
 
 from ..._validation import as_positive_int, as_seed
 from .problem import (CHECK_RATIO, BruteForceDesign, DesignResult, DesignSettings, GirderFamily, Requirement,
-                             SpeedDesign, Verification, _limit_state, _Runs, _say, solver_model, static_root)
+                             SpeedDesign, Verification, _limit_state, _Runs, _say, as_design_model, solver_model,
+                      static_root)
 from ..reliability import engine
 from ..reliability.engine import is_weights
 from ..uq.rare import design_point
@@ -100,6 +101,57 @@ def _verify(runs, family, req, v, s_design, centre, rng, n_block, n_max):
     return ver, U, qd, qc
 
 
+def _meta_side(runs, gp, ls, req, v, s, centre, rng, st, z):
+    """Meta-model importance sampling of ``P`` at scale ``s`` (see :func:`verify_meta`): ``(p, lo, hi, U, q)``."""
+    E = centre + rng.standard_normal((st.meta_population, centre.size))
+    ok = runs.family.valid(E)
+    m, sd = gp.predict(gp.features(s, v, E))
+    pi = np.where(ok, norm.cdf(ls(s, E, m) / np.maximum(sd, st.meta_spread)), 0.0)  # the GP's P(the point fails)
+    w = is_weights(E, centre, ok)
+    p_eps, sd_eps = (float(x) for x in engine.estimate(w, pi))  # the augmented probability, GP predictions only
+    if p_eps <= 0:
+        return 0.0, 0.0, 0.0, E[:0], np.empty(0)
+    draw = w * pi / np.sum(w * pi)  # the quasi-optimal density phi(u) pi(u) / p_eps, on the population
+    idx, q = np.empty(0, int), np.empty(0)
+    while True:
+        new = rng.choice(E.shape[0], min(st.meta_block, st.n_verify - idx.size), p=draw)
+        uniq, inv = np.unique(new, return_inverse=True)  # a point drawn twice runs once
+        idx, q = np.append(idx, new), np.append(q, runs(s, v, E[uniq])[inv])
+        ratio = (q > req.limit) / pi[idx]
+        alpha = float(ratio.mean())
+        cov = math.hypot(sd_eps / p_eps, ratio.std(ddof=1) / math.sqrt(idx.size) / alpha) if alpha > 0 else math.inf
+        p = p_eps * alpha
+        lo, hi = (max(0.0, p - z * p * cov), p + z * p * cov) if alpha > 0 else (0.0, math.inf)
+        if hi <= req.pf or lo > req.pf or idx.size >= st.n_verify:
+            return p, float(lo), float(hi), E[idx], q
+
+
+def verify_meta(runs, gp, family, req, v, s_design, centre, rng, st):
+    """Verify ``s_design`` by meta-model importance sampling (meta-IS: Dubourg, Sudret & Deheeger 2013), with the
+    learned limit state as the density.
+
+    At each scale ``s`` (``s_design``, then ``0.995 s_design``) the GP gives every point of a population drawn
+    from ``Normal(centre, I)`` its probability of failing, ``pi(u) = Phi(g(u) / max(sd(u), st.meta_spread))``; the density
+    ``phi(u) pi(u) / p_eps`` (``p_eps = E[pi]``, GP predictions only) is drawn from that population, and
+    ``P = p_eps alpha`` with the correction ``alpha = E[1(g_model > 0) / pi]`` estimated by the model's runs
+    at its draws, in blocks of ``st.meta_block`` until the interval (normal, the two errors combined) is
+    decided against ``pf`` or ``st.n_verify`` draws. Where the GP is right ``alpha`` is near 1 with a small
+    spread, so a few dozen runs decide; its one assumption is that the GP gives every truly failing point a
+    ``pi`` above zero: its error bars cover the limit state, and ``st.meta_spread`` (a floor under them, in
+    ``log u_max``) keeps the density over the points a confident GP misplaces (without it the interval on a closed
+    form held only the sampling error and missed the exact value by 0.03 %, a 0.9 % bias). Returns the :class:`Verification` and the
+    draws and quantities of both scales (for the surrogate's accuracy)."""
+    z = norm.ppf(0.5 + req.conf / 2)
+    ls, n0 = _limit_state(family, req), runs.n
+    s_check = CHECK_RATIO * s_design
+    p, lo, hi, Ud, qd = _meta_side(runs, gp, ls, req, v, s_design, centre, rng, st, z)
+    pc, loc, hic, Uc, qc = _meta_side(runs, gp, ls, req, v, s_check, centre, rng, st, z)
+    ver = Verification(v=float(v), s_design=float(s_design), s_check=float(s_check), prob=p, lo=lo, hi=hi,
+                       prob_check=pc, lo_check=loc, hi_check=hic, n_samples=int(qd.size + qc.size),
+                       n_direct=int(runs.n - n0), feasible=bool(hi <= req.pf), lightest=bool(loc > req.pf))
+    return ver, [(s_design, v, Ud, qd), (s_check, v, Uc, qc)]
+
+
 def _secant(ver: Verification, pf: float) -> float:
     """The root of ``log P = log pf`` on the line through the two direct estimates (``log P`` against ``log s``),
     or a step of 1 % the right way where the line is not defined."""
@@ -129,8 +181,8 @@ def verify_design(s_design, v, requirement: Requirement | None = None, *, family
         ``s_design`` (OpenTURNS, on the model), moved to the target reliability index; the origin where the
         mean configuration already exceeds the limit; where FORM fails far in the tail (a very safe design),
         FORM from the static design point, or that point's own ray.
-    model : callable, optional
-        ``(X (n, 5), params) -> u_max (n,)`` in m instead of the solver.
+    model : Simulator or callable, optional
+        As in :func:`design`: a crane simulator or ``(X (n, 5), params) -> u_max (n,)`` in m instead of the solver.
     seed : int
         Seeds the draws.
     n_block, n_max : int
@@ -145,7 +197,7 @@ def verify_design(s_design, v, requirement: Requirement | None = None, *, family
     s_design, v = family.check_scale(s_design, "s_design"), family.check_speed(v)
     # at least DesignSettings' 100 draws: with 10 an estimate of 3.4 (a "probability") came out of a poor centre
     n_block, n_max = as_positive_int("n_block", n_block, 100), as_positive_int("n_max", n_max, 100)
-    runs = _Runs(solver_model() if model is None else model, family, req)
+    runs = _Runs(as_design_model(model), family, req)
     c = _form_centre(runs, family, req, s_design, v) if centre is None else np.asarray(centre, dtype=float)
     return _verify(runs, family, req, v, s_design, c, np.random.default_rng(as_seed("seed", seed)), n_block, n_max)[0]
 
@@ -281,8 +333,10 @@ def design(speeds, requirement: Requirement | None = None, *, family: GirderFami
         Default ``P(u_max > L/600) <= 1e-3``.
     family : GirderFamily, optional
         Default the paper's girder family.
-    model : callable, optional
-        ``(X (n, 5), params) -> u_max (n,)`` in m instead of the solver (tests use closed forms).
+    model : Simulator or callable, optional
+        Instead of the modal solver: a crane simulator (:mod:`cranelib.physics.simulator`, e.g.
+        :class:`cranelib.fe.FESimulator`, moved to each configuration by its ``with_base``; ``u_max`` the peak of
+        its midspan curve) or a callable ``(X (n, 5), params) -> u_max (n,)`` in m (tests use closed forms).
     seed : int
         Seeds every random draw.
     settings : DesignSettings, optional
@@ -305,7 +359,7 @@ def design(speeds, requirement: Requirement | None = None, *, family: GirderFami
     speeds = check_speeds(speeds, family)
     seed = as_seed("seed", seed)
     s_lo, s_hi, s_guess = _box(family, req)
-    runs = _Runs(solver_model() if model is None else model, family, req)
+    runs = _Runs(as_design_model(model), family, req)
     ss = np.random.SeedSequence(seed)
     r_init, r_pop, r_ver = ss.spawn(3)
     t0 = time.perf_counter()
@@ -320,10 +374,14 @@ def design(speeds, requirement: Requirement | None = None, *, family: GirderFami
         rng = np.random.default_rng(rv)
         s_root, vers = root.s, []
         for _ in range(st.max_rounds):
-            ver, U, qd, qc = _verify(runs, family, req, v, s_root / math.sqrt(CHECK_RATIO), root.centre, rng,
-                                     st.n_block, st.n_verify)
+            if st.certificate == "meta":
+                ver, drawn = verify_meta(runs, gp, family, req, v, s_root / math.sqrt(CHECK_RATIO), root.centre, rng, st)
+            else:
+                ver, U, qd, qc = _verify(runs, family, req, v, s_root / math.sqrt(CHECK_RATIO), root.centre, rng,
+                                         st.n_block, st.n_verify)
+                drawn = [(ver.s_design, v, U, qd), (ver.s_check, v, U, qc)]
             vers.append(ver)
-            samples += [(ver.s_design, v, U, qd), (ver.s_check, v, U, qc)]
+            samples += drawn
             _say(progress, f"design: v = {v:g} m/s, s = {ver.s_design:.5f}: P = {ver.prob:.3g} [{ver.lo:.3g}, "
                            f"{ver.hi:.3g}], at 0.995 s: {ver.prob_check:.3g} [{ver.lo_check:.3g}, {ver.hi_check:.3g}]"
                            f" ({ver.n_direct} runs){'' if ver.certified else ': not certified'}")
@@ -359,7 +417,7 @@ def brute_force(speeds, requirement: Requirement | None = None, *, family: Girde
     z = norm.ppf(0.5 + req.conf / 2)
     out = []
     for v, sv in zip(speeds, np.random.SeedSequence(as_seed("seed", seed)).spawn(len(speeds))):
-        runs = _Runs(solver_model() if model is None else model, family, req)
+        runs = _Runs(as_design_model(model), family, req)
         t0 = time.perf_counter()
         c = _form_centre(runs, family, req, math.sqrt(a0 * b0), v)
         n_form = runs.n

@@ -36,7 +36,8 @@ from scipy.stats import norm, qmc
 from ..._validation import as_positive_int, as_real, as_seed
 from ...inputs import InputDistribution, as_input_distribution
 from ...physics.checks import MAX_DEFLECTION_PER_SPAN
-from ...physics.params import INPUT_NAMES
+from ...physics.params import INPUT_NAMES, CraneParams
+from ...physics.simulator import is_simulator, peak_model
 from ..uq.distribution import clopper_pearson
 from ..uq.models import UQSetup
 from ..uq.rare import design_point as form_design_point
@@ -75,8 +76,12 @@ def reliability(limit: float, *, method: str = "active", inputs: InputDistributi
     max_direct : int
         Budget of direct simulations (besides the one at the mean inputs); ``"direct"`` and ``"is"`` stop there
         (``"is"`` refuses a budget its FORM search leaves fewer than 100 runs of), ``"active"`` stops learning there.
-    model : callable, optional
-        ``X (n, 5) -> u_max (n,)`` in m instead of the solver (tests use closed forms).
+    model : Simulator or callable, optional
+        Instead of the modal solver: a simulator (:mod:`cranelib.physics.simulator`, e.g.
+        :class:`cranelib.fe.FESimulator` or a :class:`~cranelib.physics.CallableSimulator` of one's own model),
+        whose ``u_max`` is the peak of its midspan curve and whose configuration is the inputs' base (``inputs``
+        default ``InputDistribution(model.base)``; a different crane is refused), or a callable ``X (n, 5) ->
+        u_max (n,)`` in m (tests use closed forms).
     progress : bool
         Show a progress bar of the direct runs against ``max_direct`` on stderr, each step's state beside it
         (tqdm, the ``[progress]`` extra; without it a plain line per step). Ctrl-C stops the estimate
@@ -89,7 +94,7 @@ def reliability(limit: float, *, method: str = "active", inputs: InputDistributi
     limit = as_real("limit", limit, 0.0, None, lo_open=True, unit="m")
     if method not in METHODS:
         raise ValueError(f"method = {method!r} is invalid; allowed: {', '.join(map(repr, METHODS))}")
-    inputs = as_input_distribution(inputs)
+    inputs, model = _with_model(inputs, model)
     base = inputs.base
     req = Request(limit=limit, inputs=inputs, seed=as_seed("seed", seed),
                   conf=as_real("conf", conf, 0.0, 1.0, lo_open=True, hi_open=True),
@@ -113,6 +118,21 @@ def reliability(limit: float, *, method: str = "active", inputs: InputDistributi
     bar.close()
     return ReliabilityEstimate(**{**est, "limit": limit, "method": method, "conf": req.conf, "n_direct": f.n,
                                   "n_beyond_validity": f.beyond, "seconds": time.perf_counter() - t0})
+
+
+def _with_model(inputs, model):
+    """The inputs and the ``X -> u_max`` model: a simulator's peaks on its own crane (see :func:`reliability`)."""
+    if not is_simulator(model):
+        return as_input_distribution(inputs), model
+    sim_base = getattr(model, "base", None)
+    if inputs is None and isinstance(sim_base, CraneParams):
+        inputs = InputDistribution(sim_base)
+    inputs = as_input_distribution(inputs)
+    if isinstance(sim_base, CraneParams) and (inputs.base.with_inputs(sim_base.inputs())
+                                              .replace(n_modes=sim_base.n_modes) != sim_base):
+        raise ValueError("inputs: its base configuration differs from the simulator's (span, speed, time step, ...); "
+                         "allowed: InputDistribution(model.base, sigma) or the same crane")
+    return inputs, peak_model(model)
 
 
 def compare_methods(limits, *, inputs: InputDistribution | None = None, seed=0, rel_halfwidth: float = 0.1,
