@@ -16,6 +16,7 @@ chapters:
   - file: book/11_uq
   - file: book/12_scale
   - file: book/13_design
+  - file: book/14_fe
   - file: book/explorer
   - file: book/get_code
   - file: book/glossary

@@ -105,11 +105,13 @@ def main(argv=None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--halfwidth", type=float, default=0.1, help="relative half-width asked of both estimates")
     ap.add_argument("--design", action="store_true")
+    ap.add_argument("--no-reliability", action="store_true", help="the design alone")
     a = ap.parse_args(argv)
     family = GirderFamily()
     rec = {"benchmark": "bench_fe_reliability", "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
            "machine": machine(), "seed": a.seed}
-    rec["reliability"] = reliability_check(family, a.scale, a.speed, a.elements, a.seed, a.halfwidth)
+    if not a.no_reliability:
+        rec["reliability"] = reliability_check(family, a.scale, a.speed, a.elements, a.seed, a.halfwidth)
     if a.design:
         rec["design"] = design_check(family, a.elements, a.seed)
     rec["machine"]["load_average_end"] = list(os.getloadavg())

@@ -277,7 +277,7 @@ RENDERERS = {"simulation.json": ("`benchmarks/bench_simulation.py`", _simulation
              "bench_tails_*.json": ("`benchmarks/bench_tails.py`", _tails, _machine_uq),
              "bench_book_*.json": ("`benchmarks/bench_book.py`", _book, _machine_uq),
              "bench_first_minute_*.json": ("`benchmarks/bench_first_minute.py`", _first_minute, _machine_uq),
-             "bench_fe_*.json": ("`benchmarks/bench_fe.py`", _fe, _machine_uq)}
+             "bench_fe_2*.json": ("`benchmarks/bench_fe.py`", _fe, _machine_uq)}
 
 
 def _record(pattern: str) -> Path | None:

@@ -26,7 +26,7 @@ CHAPTERS = sources.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
            "06_prediction": 3, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 7, "12_scale": 2,
-           "13_design": 2}
+           "13_design": 2, "14_fe": 1}
 
 
 class _Imgs(HTMLParser):

@@ -48,6 +48,7 @@ USED = {
                     "herman2017", "baudin2017"},
     "12_scale.ipynb": {"chan1979"},
     "13_design.ipynb": {"hasofer1974", "rackwitz1978", "baudin2017"},
+    "14_fe.ipynb": {"trinh2023", "mckenna2011", "dubourg2013", "echard2011", "echard2013"},
 }
 
 

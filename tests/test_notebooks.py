@@ -228,6 +228,7 @@ def test_params_overlay_reaches_the_chapters(tmp_path):
     ("04_eigenfunctions", {"n_samples": 60, "n_show": 2}),
     ("06_prediction", {"n_samples": 80, "n_heldout": 10, "epochs": 20}),  # no surrogate file: trains itself
     ("13_design", yaml.safe_load((BOOK / "profiles" / "quick.yaml").read_text())["13_design"]),
+    ("14_fe", yaml.safe_load((BOOK / "profiles" / "quick.yaml").read_text())["14_fe"]),
 ])
 def test_a_chapter_runs_on_its_own(tmp_path, chapter, parameters):
     import papermill as pm

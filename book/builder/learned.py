@@ -20,13 +20,13 @@ from cranelib.studies.uq.study import KS_AGREE
 
 __all__ = ["glued_values", "FINDINGS", "HEADLINE", "headline_page", "errata_finding", "claims_finding", "mse_finding",
            "orders_finding", "r2_finding", "cost_finding", "verdict_finding", "model_finding", "kl_quantities_finding", "replicates_finding",
-           "design_finding", "uq_finding", "reliability_finding", "scale_finding", "girder_finding", "learned_page",
+           "design_finding", "uq_finding", "reliability_finding", "scale_finding", "girder_finding", "fe_finding", "learned_page",
            "write_learned_page"]
 
 #: The chapters the page reads, with the title its links show.
 CHAPTERS = {"01_model": "chapter 1", "02_simulation": "chapter 2", "03_kl_convergence": "chapter 3",
             "05_training": "chapter 5", "06_prediction": "chapter 6", "08_scorecard": "chapter 8", "09_beyond": "chapter 9", "10_surrogates": "chapter 10", "11_uq": "chapter 11", "12_scale": "chapter 12",
-            "13_design": "chapter 13"}
+            "13_design": "chapter 13", "14_fe": "chapter 14"}
 
 
 def glued_values(nb_path) -> dict:
@@ -189,6 +189,12 @@ def girder_finding(v: dict) -> str:
             f"{v['cost_words']} bisection on the solver.")
 
 
+def fe_finding(v: dict) -> str:
+    """When the surrogate pays (chapter 14: ``pays_words``, ``be_words``)."""
+    return (f"On the girder in OpenSees the surrogate route reached the certified designs in {v['pays_words']}; "
+            f"it starts to pay at a cost of {v['be_words']}.")
+
+
 #: ``(label, chapter, finding)`` in the page's order.
 FINDINGS = [
     ("The paper's equations", "01_model", errata_finding),
@@ -206,6 +212,7 @@ FINDINGS = [
     ("Rare events", "11_uq", reliability_finding),
     ("Scale", "12_scale", scale_finding),
     ("Design", "13_design", girder_finding),
+    ("When the surrogate pays", "14_fe", fe_finding),
 ]
 
 

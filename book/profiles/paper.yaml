@@ -20,3 +20,5 @@ crane:
   sigma: 0.1
   theta0: -0.01
   dtheta0: 0.0
+14_fe:
+  fe_speeds: [0.4, 1.5, 3.0]   # issue 34 (the chapter's defaults: 6 elements, chapter 13's route sizes)

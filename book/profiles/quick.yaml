@@ -55,3 +55,10 @@ n_cov_points: 12
   design_peer_speeds: [0.4]
   design_peer_samples: 1000
   design_n_heldout: 40
+14_fe:
+  fe_check_elements: [4, 6]
+  fe_check_n: 2
+  fe_speeds: [3.0]
+  fe_population: 5000
+  fe_max_train: 40
+  fe_peer_samples: 1000

@@ -4,7 +4,8 @@
 - :mod:`.surrogates`: the regressors side by side (chapter 10);
 - :mod:`.uq`: uncertainty quantification (chapter 11);
 - :mod:`.sweep`: the sweep at scale (chapter 12);
-- :mod:`.design`: the girder design under uncertainty (chapter 13).
+- :mod:`.design`: the girder design under uncertainty (chapter 13);
+- :mod:`.fe`: the OpenSees girder (chapter 14).
 """
 
 try:  # figures import nothing of cranelib, not even its missing-extra helper: the same one-line message by hand
