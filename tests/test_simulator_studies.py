@@ -94,3 +94,21 @@ def test_meta_certificates_decide_with_few_runs_and_hold_the_exact_probability()
         assert ver.n_direct <= 2 * 400
         assert ver.lo <= _exact_p(ver.s_design, v) <= ver.hi and ver.lo_check <= _exact_p(ver.s_check, v) <= ver.hi_check
     assert d.verification.n_direct <= 100  # a few dozen runs per certificate (direct IS takes thousands)
+
+
+@pytest.mark.slow
+def test_the_fe_girder_plugs_into_reliability_and_agrees_with_the_modal_solver():
+    pytest.importorskip("openseespy")
+    from cranelib.fe import EndSegments, FESimulator
+
+    fam = GirderFamily()
+    p = fam.params(2.35, 3.0)
+    fe = FESimulator(p, n_elements=6)
+    moved = fe.with_base(fam.params(2.3, 3.0))
+    assert moved.n_elements == 6 and moved.base.EI == fam.params(2.3, 3.0).EI and fe.base is p
+    a = reliability(0.01, inputs=fam.inputs(2.35, 3.0), model=fe, seed=0)
+    b = reliability(0.01, inputs=fam.inputs(2.35, 3.0), model=ModalSimulator(p.replace(n_modes=20)), seed=0)
+    assert a.n_direct < 200 and abs(a.prob / b.prob - 1) < 0.05  # u_max agree to ~3e-4: the same probability
+    ends = FESimulator(p, n_elements=6, section=EndSegments())
+    c = reliability(0.01, inputs=fam.inputs(2.35, 3.0), model=ends, seed=0)
+    assert c.prob < a.prob  # stiffer ends: a smaller deflection, a rarer exceedance

@@ -313,7 +313,8 @@ def _march(girder: Girder, p: CraneParams, t, kin, x, coupled, tol, maxit, itera
 class FESimulator(CraneSimulator):
     """The OpenSees crane as a :class:`~cranelib.physics.simulator.Simulator` (inputs ``EI, m_b, m_c, m_p, l`` on
     ``base``): ``n_elements`` girder elements (>= 2); ``options`` go to :func:`simulate_fe` (``model``, ``mass``,
-    ``x``, ``rtol``)."""
+    ``x``, ``rtol``, ``section``, ``end_spring``); ``with_base(params)`` is the same girder on another configuration
+    (the design study runs each girder scale and speed so)."""
 
     def __init__(self, base: CraneParams | None = None, n_elements: int = 40, **options):
         super().__init__(base, **options)
