@@ -18,7 +18,13 @@ girder family (:class:`cranelib.studies.design.GirderFamily`: mean ``EI = 4.5e4 
   the measured cost of one FE run at each speed (its run count measured on the modal solver, which needs the
   same bisection: ``brute_force`` at the same settings).
 
-Run: ``python benchmarks/bench_fe_reliability.py [--design]``; the record goes to
+Recorded (2 shared cores, load 6-9): the reference ``P = 3.504e-3 [3.345e-3, 3.663e-3]`` (6550 FE runs, 594 s, half-width
+0.05), active learning ``3.689e-3`` with 107 FE runs (+5.3 %; at half-width 0.1: 3.668e-3, 75 runs, against a 0.1
+reference of 3.312e-3 from 2550 runs: +10.7 %, inside that reference's own +-8 %); the design s* = 2.3303, 2.3661,
+2.3907 at 0.4, 1.5, 3.0 m/s, each certified by 50 FE runs, 234 FE runs in all, 94-210 s against brute force's
+109 978 runs extrapolated to 6.6-15 h (0.4 % of it).
+
+Run: ``python benchmarks/bench_fe_reliability.py [--design] [--no-reliability] [--halfwidth 0.05]``; the record goes to
 ``benchmarks/results/bench_fe_reliability_<UTC time>.json`` with the machine and its load.
 """
 

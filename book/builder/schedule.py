@@ -19,7 +19,8 @@ from .errors import BuildError
 #: 13_design 46 s; every other chapter under 40 s), in seconds: with no earlier build's
 #: times at hand, the ready chapters start longest first (with the chapters waiting for them), so that the longest
 #: is not left to start last. Only the order changes, never a chapter's numbers.
-EXPECTED_SECONDS = {"10_surrogates": 510.0, "11_uq": 204.0, "12_scale": 87.0, "13_design": 46.0}
+EXPECTED_SECONDS = {"10_surrogates": 510.0, "11_uq": 204.0, "12_scale": 87.0, "13_design": 46.0,
+                    "14_fe": 131.0}  # 14_fe: papermill alone on 2 shared cores at load 5-7, 2026-12-25
 #: Chapters that must finish before another starts (a chapter's parameter -> the chapter writing it).
 PRODUCERS = {"surrogate_path": "05_training", "results_path": "05_training"}
 #: The artifacts behind each of those parameters: part of a consumer's cache key, kept with the producer's entry.
