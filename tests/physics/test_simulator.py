@@ -29,7 +29,7 @@ def test_the_modal_solver_and_the_fe_model_are_two_simulators_of_one_protocol():
     cm, cf = modal.run(X), fe.run(X)
     assert cm.shape == cf.shape == (1, P.n_steps + 1) and _rel_l2(cf[0], cm[0]) < 1e-3
     assert np.array_equal(own.run(X), cl.simulate_batch(X, base=P).displacement)
-    assert fe.cost_per_run > modal.cost_per_run > 0
+    assert fe.cost_per_run > 0 and modal.cost_per_run > 0  # measured, per run (their ratio: benchmarks/bench_fe.py)
     with pytest.raises(TypeError, match="lacks input_names, input_units, t, cost_per_run"):
         check_simulator(lambda x: x)
     with pytest.raises(ValueError, match=r"curves of shape \(3,\)"):

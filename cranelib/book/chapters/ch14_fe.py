@@ -1,6 +1,6 @@
 """Chapter 14 (when the surrogate pays): the FE girder checked against the modal solver, the non-uniform girder's
 reliability and design on the FE model, and the ledger of brute force against the surrogate route; the words
-chosen from the numbers, each with its threshold (tested on both sides in ``tests/test_fe_wording.py``)."""
+chosen from the numbers, each with its threshold (tested on both sides in ``tests/book/test_fe_wording.py``)."""
 
 from __future__ import annotations
 
