@@ -23,7 +23,7 @@ from scipy import optimize
 from scipy.stats import norm
 
 from ..._common.validation import as_positive_int, as_real
-from ...physics.params import CraneParams
+from ...physics.params import CraneParams, time_step
 from ...physics.qoi import static_midspan_deflection
 from ...inputs import SIGMA, InputDistribution
 from ...physics.simulate import simulate_batch
@@ -121,11 +121,11 @@ class GirderFamily:
         return mu * np.array([s ** 4, s ** 2, 1.0, 1.0, 1.0])
 
     def params(self, s, v) -> CraneParams:
-        """The mean configuration of girder ``s`` at speed ``v``; ``dt`` divides the pass ``L/v``."""
+        """The mean configuration of girder ``s`` at speed ``v``; its ``dt`` is the project's one rule's
+        (:func:`cranelib.physics.params.time_step`: the largest step <= ``dt_max`` dividing the pass ``L/v``)."""
         s, v = self.check_scale(s), self.check_speed(v)
-        t_end = self.base.L / v
-        n = max(1, math.ceil(t_end / self.dt_max - 1e-9))
-        return self.base.with_inputs(self.mean_inputs(s)).replace(v=v, dt=t_end / n)
+        dt, _ = time_step(self.base.L / v, self.dt_max)
+        return self.base.with_inputs(self.mean_inputs(s)).replace(v=v, dt=dt)
 
     def inputs(self, s, v=None) -> InputDistribution:
         """The random inputs of girder ``s``: ``mean(s) (1 + sigma z)``; their base is :meth:`params` at speed ``v``

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..._common.validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
-from ...physics.params import CraneParams
+from ...physics.params import CraneParams, time_step
 from .models import DEFAULT_CHUNK, evaluate
 from ...physics.analytic import moving_force_deflection
 from ...physics.simulate import simulate, simulate_batch
@@ -41,14 +41,13 @@ def speed_from_alpha(alpha, params: CraneParams):
 
 
 def params_at_speed(params: CraneParams, v: float, *, dt_max: float = 0.01, min_steps: int = 200) -> CraneParams:
-    """``params`` with trolley speed ``v`` (m/s) and a time step (s) that divides ``L / v`` into
-    ``max(min_steps, ceil(L / (v dt_max)))`` steps."""
+    """``params`` with trolley speed ``v`` (m/s) and the time step (s) of the project's one rule
+    (:func:`cranelib.physics.params.time_step`): ``L / v`` in ``max(min_steps, ceil(L / (v dt_max)))`` steps."""
     v = as_real("v", v, 0.0, None, lo_open=True, unit="m/s")
     dt_max = as_real("dt_max", dt_max, 0.0, None, lo_open=True, unit="s")
     min_steps = as_positive_int("min_steps", min_steps, 2)
-    t_end = params.L / v
-    n = max(min_steps, math.ceil(t_end / dt_max - 1e-9))
-    return params.replace(v=v, dt=t_end / n)
+    dt, _ = time_step(params.L / v, dt_max, min_steps)
+    return params.replace(v=v, dt=dt)
 
 
 @dataclass(frozen=True)
