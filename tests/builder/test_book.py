@@ -25,7 +25,7 @@ pytestmark = pytest.mark.slow  # builds the quick book and opens every page in C
 CHAPTERS = sources.toc_chapters(ROOT / "_toc.yml")
 #: Figures each page must show (glued PNGs); pages not listed must show none.
 FIGURES = {"01_model": 1, "02_simulation": 1, "03_kl_convergence": 1, "04_eigenfunctions": 2, "05_training": 2,
-           "06_prediction": 3, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 7, "12_scale": 2,
+           "06_prediction": 3, "07_verification": 7, "09_beyond": 2, "10_surrogates": 4, "11_uq": 8, "12_scale": 2,
            "13_design": 2, "14_fe": 1}
 
 
@@ -366,9 +366,15 @@ def test_footer_cite_link_resolves_from_every_depth(quick_book, browser, stem):
     assert hrefs, f"{stem}: no footer link"
     from urllib.parse import unquote, urlparse
 
+    names = []
     for href in hrefs:
+        if not href.startswith("file:"):  # the repository's own address, where the build names one
+            continue
         path = Path(unquote(urlparse(href).path))
-        assert path.is_file() and path.name == "cite.html", f"{stem}: footer link {href} does not resolve"
+        assert path.is_file(), f"{stem}: footer link {href} does not resolve"
+        names.append(path.name)
+    assert "cite.html" in names, f"{stem}: the footer does not link How to cite: {hrefs}"
+    assert set(names) <= {"cite.html", "get_code.html"}, f"{stem}: unexpected footer links {names}"
 
 
 def test_every_internal_link_and_anchor_resolves(quick_book):
