@@ -252,3 +252,23 @@ def test_learned_page_fits_two_screens_and_links_every_chapter(quick_book, brows
     height = browser.execute_script("return document.querySelector('article').getBoundingClientRect().height;")
     # issue 32: the page covers chapters 1-8 too (15 findings, 1630 px in the quick build of 2026-12-25): two screens
     assert height <= 2000, f"the findings take {height:.0f} px at 1400 px wide: more than two screens"
+
+
+@pytest.mark.parametrize("stem", ["book/13_design", "book/14_fe"])
+@pytest.mark.parametrize("theme", ["light", "dark"])
+def test_output_tables_read_in_both_themes(quick_book, browser, stem, theme):
+    """Every row of a chapter's output tables contrasts with its text, in the light and the dark theme (myst-nb's
+    fixed light stripe once put light text on a light row in the dark theme)."""
+    _open(browser, quick_book, stem, 1400)
+    browser.execute_script(f"document.documentElement.dataset.theme = '{theme}';")
+    rows = browser.execute_script("""
+        const out = [];
+        const bg = el => { for (; el; el = el.parentElement) { const c = getComputedStyle(el).backgroundColor;
+                           if (c && !c.endsWith(', 0)') && c !== 'transparent') return c; } return 'rgb(255, 255, 255)'; };
+        document.querySelectorAll('article div.cell_output tbody tr').forEach(tr => {
+            const td = tr.querySelector('td'); if (td) out.push([getComputedStyle(td).color, bg(tr)]); });
+        return out;""")
+    assert rows, f"{stem}: no output table"
+    lum = lambda c: sum(int(v) for v in re.findall(r"\d+", c)[:3]) / 765
+    worst = min(abs(lum(fg) - lum(bg)) for fg, bg in rows)
+    assert worst > 0.4, (theme, [r for r in rows if abs(lum(r[0]) - lum(r[1])) <= 0.4][:3])
