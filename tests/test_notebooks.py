@@ -157,7 +157,7 @@ def test_unknown_parameter_stops_the_chapter(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("parameters, message", [
     ({"n_samples": 5}, "parameter n_samples = 5 is invalid: out of range"),
-    ({"dt": 0.013}, "must divide t_end"),
+    ({"dt": 0.06}, "parameter dt = 0.06 is invalid: out of range"),  # any dt <= 0.05 s runs (the one time-step rule)
     ({"scheme": "rk4"}, "allowed: one of 'implicit', 'paper'"),
 ])
 def test_bad_value_stops_the_chapter(tmp_path, parameters, message):
