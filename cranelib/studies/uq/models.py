@@ -22,6 +22,7 @@ from ...physics.params import INPUT_NAMES, CraneParams
 from ...physics.qoi import quantities
 from .distribution import DEFAULT_LEVELS
 from ...physics.simulate import simulate_batch
+from ...physics.simulator import is_simulator
 
 __all__ = ["QoISample", "UQSetup", "as_uq_setup", "direct_model", "evaluate", "sample_qoi", "draw_in_chunks",
            "DEFAULT_CHUNK"]
@@ -138,8 +139,10 @@ def evaluate(model, X, t, *, base: CraneParams | None = None, chunk: int = DEFAU
 
     Parameters
     ----------
-    model : callable
-        ``model(X) -> curves``, ``(m, 5) -> (m, nt)``, midspan deflection in m.
+    model : callable or Simulator
+        ``model(X) -> curves``, ``(m, 5) -> (m, nt)``, midspan deflection in m; or a simulator of
+        :mod:`cranelib.physics.simulator` (``ModalSimulator``, ``cranelib.fe.FESimulator``, a ``CallableSimulator`` of
+        one's own), whose ``run`` is called: every study of this package takes either.
     X : array_like, shape (n, 5)
         Inputs ``[EI, m_b, m_c, m_p, l]``.
     t : array_like, shape (nt,)
@@ -157,6 +160,8 @@ def evaluate(model, X, t, *, base: CraneParams | None = None, chunk: int = DEFAU
     -------
     QoISample
     """
+    if is_simulator(model):
+        model = model.run
     X = as_2d_finite("X", X, len(INPUT_NAMES))
     chunk = _check_chunk(chunk)
     t = np.asarray(t, dtype=np.float64)

@@ -15,6 +15,7 @@ import numpy as np
 from ..._common.validation import as_positive_int, as_real
 from ...inputs import InputDistribution, as_input_distribution
 from .distribution import Exceedance, QuantileTable, exceedance, ks_distance, quantiles
+from ...physics.simulator import is_simulator
 from .models import UQSetup, as_uq_setup, draw_in_chunks, evaluate
 from .rare import along_ray, importance_sampling, limit_for_probability
 
@@ -110,12 +111,14 @@ def quantile_rows(Q: QuantileTable, scale: float = 1.0) -> list:
 
 
 def quiet(model):
-    """``model`` with its extrapolation warnings silenced (the extrapolated rows are measured instead)."""
+    """``model`` (a callable or a simulator) with its extrapolation warnings silenced (the extrapolated rows are
+    measured instead)."""
+    call = model.run if is_simulator(model) else model
 
     def run(X):
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=".*outside the training domain.*")
-            return model(X)
+            return call(X)
 
     return run
 

@@ -357,3 +357,18 @@ def test_models_returning_strings_or_nan_are_named():
         uq.sobol_indices(prob, Y, seed=0)
     with pytest.raises(ValueError, match=r"^Y has dtype <U"):
         uq.sobol_indices(prob, np.array(["a"] * 14), seed=0)
+
+
+def test_the_studies_take_a_simulator_as_they_take_a_model():
+    """A simulator of cranelib.physics.simulator (here the modal one; cranelib.fe.FESimulator alike) goes where a
+    callable model goes: evaluate (under every study of the package) and quiet call its run."""
+    from cranelib.physics import ModalSimulator
+    from cranelib.studies.uq.models import direct_model, evaluate
+    from cranelib.studies.uq.study import quiet
+
+    P = cl.CraneParams()
+    X = cl.sample_inputs(6, seed=4)
+    sim = ModalSimulator(P)
+    a, b = evaluate(sim, X, P.t, base=P, chunk=4), evaluate(direct_model(P), X, P.t, base=P, chunk=4)
+    np.testing.assert_array_equal(a.u_max, b.u_max)
+    np.testing.assert_array_equal(quiet(sim)(X[:2]), direct_model(P)(X[:2]))
