@@ -33,3 +33,16 @@ def blas() -> dict:
     except Exception as exc:  # threadpoolctl missing or failing: say so instead
         libs = [{"error": repr(exc)}]
     return {"libraries": libs, "env": {k: os.environ[k] for k in sorted(os.environ) if k.startswith("OPENBLAS_")}}
+
+
+def save_record(prefix: str, rec: dict) -> str:
+    """Write ``rec`` atomically to ``benchmarks/results/<prefix>_<UTC stamp>.json``, say where, return the path."""
+    import datetime
+
+    from cranelib._common.io import write_json_atomic
+
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", f"{prefix}_{stamp}.json")
+    write_json_atomic(path, rec)
+    print(f"\nrecord: {os.path.relpath(path)}")
+    return path

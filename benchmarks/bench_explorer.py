@@ -27,7 +27,6 @@ Run: ``python benchmarks/bench_explorer.py [--updates 41]``; the record goes to
 from __future__ import annotations
 
 import argparse
-import datetime
 import os
 import shutil
 import sys
@@ -36,10 +35,9 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
+from _machine import machine, save_record  # noqa: E402  (benchmarks/_machine.py)
 
 import cranelib as cl
-from cranelib._common.io import write_json_atomic
 from cranelib.book.chapters import explorer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -146,10 +144,7 @@ def main():
           f"{'within' if slow < BUDGET_MS else 'over'} the {BUDGET_MS:g} ms budget); {slow / fast:.2f} x the "
           f"unthrottled {fast:.1f} ms; load average {rec['machine']['load_average_start'][0]:.1f} at the start")
     if not a.no_json:
-        stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-        path = ROOT / "benchmarks" / "results" / f"bench_explorer_{stamp}.json"
-        write_json_atomic(path, rec)
-        print(f"record: {path}")
+        save_record("bench_explorer", rec)
     return 0 if slow < BUDGET_MS else 1
 
 

@@ -24,8 +24,7 @@ import time
 import numpy as np
 
 import cranelib as cl
-from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._common.io import write_json_atomic
+from _machine import machine, save_record  # noqa: E402  (benchmarks/_machine.py)
 from cranelib.fe import simulate_fe
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
@@ -128,10 +127,7 @@ def main(argv=None) -> dict:
               f"in this process {d['serial_s']:.3g} s ({d['speedup']:.2f}x); identical curves: {d['identical']}; CPU per "
               f"run {d['cpu_per_run_workers_s']:.3g} s on the workers, {d['cpu_per_run_serial_s']:.3g} s here "
               f"(load {d['load_1min_end']:.1f} at the end)")
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    path = os.path.join(ROOT, "results", f"bench_fe_{stamp}.json")
-    write_json_atomic(path, rec)
-    print(f"\nrecord: {os.path.relpath(path)}")
+    save_record("bench_fe", rec)
     return rec
 
 

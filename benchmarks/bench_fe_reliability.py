@@ -37,8 +37,7 @@ import time
 
 import numpy as np
 
-from _machine import machine  # noqa: E402  (benchmarks/_machine.py)
-from cranelib._io import write_json_atomic
+from _machine import machine, save_record  # noqa: E402  (benchmarks/_machine.py)
 from cranelib.fe import EndSegments, FESimulator
 from cranelib.studies.design import DesignSettings, GirderFamily, brute_force, design
 from cranelib.studies.reliability import reliability
@@ -121,10 +120,7 @@ def main(argv=None) -> dict:
     if a.design:
         rec["design"] = design_check(family, a.elements, a.seed)
     rec["machine"]["load_average_end"] = list(os.getloadavg())
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    path = os.path.join(ROOT, "results", f"bench_fe_reliability_{stamp}.json")
-    write_json_atomic(path, rec)
-    print(f"\nrecord: {os.path.relpath(path)}")
+    save_record("bench_fe_reliability", rec)
     return rec
 
 
