@@ -27,7 +27,6 @@ import cranelib as cl
 from _machine import machine, save_record  # noqa: E402  (benchmarks/_machine.py)
 from cranelib.fe import simulate_fe
 
-ROOT = os.path.dirname(os.path.abspath(__file__))
 P = cl.CraneParams()
 
 

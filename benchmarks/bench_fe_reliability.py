@@ -42,7 +42,6 @@ from cranelib.fe import EndSegments, FESimulator
 from cranelib.studies.design import DesignSettings, GirderFamily, brute_force, design
 from cranelib.studies.reliability import reliability
 
-ROOT = os.path.dirname(os.path.abspath(__file__))
 SPEEDS = (0.4, 1.5, 3.0)
 
 
